@@ -1,0 +1,88 @@
+"""What every command shares: exit codes, JSON output, progress bars, error conventions.
+
+Exit codes: 0 success; 1 a verification failed (a limit is exceeded); 2 bad input or usage;
+3 an internal error (a bug: please report it with the output of ``--debug``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import Any
+
+import click
+import numpy as np
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_INPUT = 2
+EXIT_INTERNAL = 3
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def emit_json(obj: Any) -> None:
+    """Print one JSON object on stdout (non-finite numbers become null)."""
+    click.echo(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
+
+
+def warn(message: str) -> None:
+    """One line ``warning: ...`` on stderr."""
+    click.echo(f"warning: {message}", err=True)
+
+
+def info(message: str, quiet: bool = False) -> None:
+    """A progress/status line on stderr (never on stdout, which may carry JSON)."""
+    if not quiet:
+        click.echo(message, err=True)
+
+
+def is_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def progress(iterable, length: int | None = None, label: str = "", quiet: bool = False):
+    """A progress bar on stderr when it is a terminal; the plain iterable otherwise."""
+    if quiet or not is_terminal():
+        return _NullBar(iterable)
+    return click.progressbar(iterable, length=length, label=label, file=sys.stderr)
+
+
+class _NullBar:
+    def __init__(self, iterable):
+        self._it = iterable
+
+    def __enter__(self):
+        return self._it
+
+    def __exit__(self, *exc):
+        return False
+
+    def update(self, n: int) -> None:  # same interface as click's bar
+        pass
+
+
+def fmt(value: float | None, spec: str = ".3f", none: str = "-") -> str:
+    """Format a number for a human table."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return none
+    return format(value, spec)

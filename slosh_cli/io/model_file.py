@@ -1,0 +1,124 @@
+"""The liquid model file (``model.yaml``).
+
+Schema (YAML mapping)::
+
+    omega_n: 22.7          # natural frequency of the first sloshing mode, rad/s   (required, > 0)
+    xi: 0.008              # damping ratio, dimensionless                           (required, 0 <= xi < 1)
+    omega_n_std: 0.02      # standard error of omega_n, rad/s                       (optional, >= 0)
+    xi_std: 0.001          # standard error of xi                                   (optional, >= 0)
+    source: "identify ..." # how the numbers were obtained                          (optional, text)
+    xi_is_estimate: true   # xi comes from a formula, not a measurement             (optional)
+    frequency_hz: 3.61     # omega_n / 2 pi, for people                             (written, ignored on load)
+    container: {radius: 0.035, fill: 0.08}   # m, if known                         (optional)
+    liquid: milk                             # or a viscosity nu_m2ps               (optional)
+
+Unknown keys are kept in ``extra`` and written back, so other tools can add their own.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.errors import InputError, ModelError
+from slosh_cli.io.atomic import atomic_write_text
+
+_KNOWN = ("omega_n", "xi", "omega_n_std", "xi_std", "source", "xi_is_estimate", "frequency_hz")
+
+
+@dataclass(frozen=True)
+class ModelFile:
+    """A liquid model with its provenance."""
+
+    model: LiquidModel
+    omega_n_std: float | None = None
+    xi_std: float | None = None
+    source: str | None = None
+    xi_is_estimate: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _number(doc: dict, key: str, path: str, required: bool) -> float | None:
+    if key not in doc or doc[key] is None:
+        if required:
+            raise InputError(f"missing required key '{key}' (a number)", path=path, field=key)
+        return None
+    val = doc[key]
+    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+        raise InputError(f"'{key}' must be a finite number, got {val!r}", path=path, field=key)
+    return float(val)
+
+
+def model_from_mapping(doc: Any, path: str) -> ModelFile:
+    """Validate a parsed model mapping (also used for an inline ``liquid:`` block)."""
+    if not isinstance(doc, dict):
+        raise InputError("a model must be a YAML mapping with keys omega_n and xi", path=path)
+    omega_n = _number(doc, "omega_n", path, True)
+    xi = _number(doc, "xi", path, True)
+    if omega_n <= 0:
+        raise InputError(f"omega_n must be > 0 rad/s, got {omega_n}", path=path, field="omega_n")
+    if not 0 <= xi < 1:
+        raise InputError(f"xi must satisfy 0 <= xi < 1, got {xi}", path=path, field="xi")
+    stds = {}
+    for key in ("omega_n_std", "xi_std"):
+        stds[key] = _number(doc, key, path, False)
+        if stds[key] is not None and stds[key] < 0:
+            raise InputError(f"{key} must be >= 0, got {stds[key]}", path=path, field=key)
+    source = doc.get("source")
+    if source is not None and not isinstance(source, str):
+        source = str(source)
+    try:
+        model = LiquidModel(omega_n=omega_n, xi=xi)
+    except ModelError as exc:  # pragma: no cover - checked above
+        raise InputError(str(exc), path=path) from exc
+    extra = {k: v for k, v in doc.items() if k not in _KNOWN}
+    return ModelFile(model=model, omega_n_std=stds["omega_n_std"], xi_std=stds["xi_std"],
+                     source=source, xi_is_estimate=bool(doc.get("xi_is_estimate", False)), extra=extra)
+
+
+def read_model(path: str | Path) -> ModelFile:
+    """Read and validate a model file. Raises InputError naming the file and key."""
+    path = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise InputError("model file not found", path=path) from exc
+    except OSError as exc:
+        raise InputError(f"cannot read model file: {exc.strerror}", path=path) from exc
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=path,
+                         line=None if line is None else line + 1) from exc
+    if doc is None:
+        raise InputError("model file is empty; it needs keys omega_n (rad/s) and xi", path=path)
+    return model_from_mapping(doc, path)
+
+
+def model_to_yaml(mf: ModelFile) -> str:
+    """The YAML text of a model file (with a comment header stating units)."""
+    doc: dict[str, Any] = {"omega_n": float(mf.model.omega_n), "xi": float(mf.model.xi)}
+    if mf.omega_n_std is not None:
+        doc["omega_n_std"] = float(mf.omega_n_std)
+    if mf.xi_std is not None:
+        doc["xi_std"] = float(mf.xi_std)
+    doc["frequency_hz"] = round(mf.model.omega_n / (2 * math.pi), 6)
+    if mf.xi_is_estimate:
+        doc["xi_is_estimate"] = True
+    if mf.source:
+        doc["source"] = mf.source
+    doc.update(mf.extra)
+    header = ("# slosh liquid model: equivalent spherical pendulum of the first sloshing mode\n"
+              "# omega_n: natural frequency (rad/s); xi: damping ratio (-); *_std: standard errors\n")
+    return header + yaml.safe_dump(doc, sort_keys=False)
+
+
+def write_model(path: str | Path, mf: ModelFile) -> None:
+    """Write a model file atomically."""
+    atomic_write_text(path, model_to_yaml(mf))
