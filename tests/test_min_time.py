@@ -1,0 +1,137 @@
+"""The minimum-time SOCP bound: analytic limits, re-simulation, monotonicity, infeasibility."""
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.liquid import LiquidModel, simulate_linear
+from slosh_cli.core.min_time import min_time_segment, trapezoid_time
+from slosh_cli.errors import InfeasibleError, ModelError
+
+GLASS = LiquidModel(22.7, 0.008)
+DT = 0.01
+P0 = np.array([0.45, 0.25, 0.40])
+P1 = np.array([0.45, -0.25, 0.40])
+
+
+def test_trapezoid_time_analytic():
+    assert trapezoid_time(0.5, 1.0, 5.0) == pytest.approx(0.5 + 0.2)       # trapezoid
+    assert trapezoid_time(0.1, 1.0, 5.0) == pytest.approx(2 * np.sqrt(0.02))  # triangle
+    assert trapezoid_time(0.0, 1.0, 5.0) == 0.0
+
+
+@pytest.mark.parametrize("delta,vel,acc", [
+    ([0.5, 0.0, 0.0], 1.0, 5.0),
+    ([0.123, 0.04, -0.06], [1.0, 0.8, 0.5], [5.0, 4.0, 3.0]),
+    ([0.3, -0.7, 0.2], [0.6, 1.0, 0.5], [5.0, 2.0, 3.0]),
+])
+def test_no_slosh_limit_gives_analytic_minimum_time(delta, vel, acc):
+    r = min_time_segment(P0, P0 + np.array(delta), GLASS, vel, acc, np.inf, DT)
+    t_exact = max(trapezoid_time(d, v, a) for d, v, a in
+                  zip(delta, np.broadcast_to(vel, 3), np.broadcast_to(acc, 3)))
+    assert t_exact - 1e-12 <= r.time <= t_exact + DT + 1e-12
+
+
+def test_norm_limits_analytic_minimum_time():
+    delta = np.array([0.3, 0.4, 0.0])  # 0.5 m
+    r = min_time_segment(P0, P0 + delta, GLASS, 1.0, 5.0, np.inf, DT, limit_mode="norm")
+    t_exact = trapezoid_time(0.5, 1.0, 5.0)
+    assert t_exact - 1e-12 <= r.time <= t_exact + DT + 1e-12
+    assert np.all(np.linalg.norm(r.acceleration, axis=1) <= 5.0 * (1 + 1e-6))
+    assert np.all(np.linalg.norm(r.velocity, axis=1) <= 1.0 * (1 + 1e-6))
+
+
+@pytest.mark.parametrize("alpha_deg,terminal", [(10.0, "tight"), (5.0, "tight"), (10.0, "frobenius")])
+def test_resimulated_trajectory_respects_the_limits(alpha_deg, terminal):
+    lim = np.radians(alpha_deg)
+    r = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, terminal=terminal)
+    tol = 1e-6 * lim  # solver tolerance (clarabel, relative 1e-8 gap) with margin
+    # motion, then 4 s at rest: everything re-simulated independently with the exact model
+    n_rest = 400
+    t = np.arange(r.n + 1 + n_rest) * DT
+    acc = np.vstack([r.acceleration[:, :2], np.zeros((n_rest, 2))])
+    states = simulate_linear(GLASS, t, acc, hold="zoh")
+    alpha = np.linalg.norm(states[:, 0, :], axis=1)
+    assert np.max(alpha) <= lim + tol
+    np.testing.assert_allclose(states[: r.n + 1, 0, :], r.tilt, atol=1e-9)
+    # arrival at rest at the goal, and task limits
+    np.testing.assert_allclose(r.position[-1], P1, atol=1e-6)
+    np.testing.assert_allclose(r.velocity[-1], 0.0, atol=1e-6)
+    np.testing.assert_allclose(r.position[0], P0)
+    assert np.all(np.abs(r.velocity) <= 1.0 * (1 + 1e-6))
+    assert np.all(np.abs(r.acceleration) <= 5.0 * (1 + 1e-6))
+    assert r.alpha_free_max <= lim + tol
+    # the slosh constraint costs time over the plain trapezoid
+    assert r.time > r.lower_bound_time + DT
+
+
+def test_undamped_free_oscillation_peak_equals_the_singular_value_bound():
+    model = LiquidModel(15.0, 0.0)
+    lim = np.radians(8.0)
+    r = min_time_segment([0, 0, 0], [0.3, 0.25, 0.0], model, 1.0, 4.0, lim, DT)
+    # after arrival the angle reaches (and never exceeds) the largest singular value
+    t = np.concatenate([r.t, r.t[-1] + np.arange(1, 2001) * 1e-3])
+    acc = np.vstack([r.acceleration[:, :2], np.zeros((2000, 2))])
+    states = simulate_linear(model, t, acc, hold="zoh")
+    after = np.linalg.norm(states[r.n:, 0, :], axis=1)
+    assert np.max(after) <= r.alpha_free_max * (1 + 1e-9)
+    assert np.max(after) >= r.alpha_free_max * (1 - 1e-3)  # 1 ms grid on a 0.42 s period
+    assert r.alpha_free_max <= lim * (1 + 1e-6)
+
+
+def test_smaller_limit_never_gives_a_shorter_time():
+    times = [min_time_segment(P0, P1, GLASS, 1.0, 5.0, np.radians(a), DT).time
+             for a in (np.inf, 20.0, 15.0, 10.0, 7.0, 5.0)]
+    assert all(b >= a for a, b in zip(times, times[1:])), times
+    assert times[-1] > times[0]
+
+
+def test_tight_terminal_is_never_slower_than_the_papers_sum_of_squares():
+    lim = np.radians(8.0)
+    p1 = P0 + np.array([0.3, 0.3, 0.0])  # diagonal: both axes oscillate
+    t_tight = min_time_segment(P0, p1, GLASS, 1.0, 5.0, lim, DT, terminal="tight").time
+    t_frob = min_time_segment(P0, p1, GLASS, 1.0, 5.0, lim, DT, terminal="frobenius").time
+    assert t_tight <= t_frob
+
+
+def test_result_is_minimal_one_sample_shorter_is_infeasible():
+    lim = np.radians(10.0)
+    r = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT)
+    with pytest.raises(InfeasibleError):
+        min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, max_time=(r.n - 1) * DT)
+
+
+def test_substeps_bound_the_tilt_between_samples():
+    lim = np.radians(10.0)
+    r = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, substeps=4)
+    # 20 points per sample: only the points between the 4 constrained ones may exceed, slightly
+    assert r.alpha_max_continuous <= lim * (1 + 2e-4)
+    r1 = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT)
+    assert r.time >= r1.time
+
+
+def test_vertical_move_needs_no_tilt():
+    r = min_time_segment(P0, P0 + [0, 0, 0.2], GLASS, 1.0, 5.0, 0.0, DT)
+    assert r.time <= trapezoid_time(0.2, 1.0, 5.0) + DT
+    assert np.max(r.alpha) <= 1e-9
+
+
+def test_infeasible_inputs_raise():
+    with pytest.raises(InfeasibleError):  # no horizontal motion without any tilt
+        min_time_segment(P0, P1, GLASS, 1.0, 5.0, 0.0, DT, max_time=1.0)
+    with pytest.raises(InfeasibleError):  # plain kinematics already need 0.7 s
+        min_time_segment(P0, P1, GLASS, 1.0, 5.0, np.inf, DT, max_time=0.5)
+    with pytest.raises(InfeasibleError):
+        min_time_segment(P0, P1, GLASS, 1.0, 5.0, np.radians(0.5), DT, max_time=1.0)
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(velocity=0.0), dict(acceleration=-1.0), dict(alpha_lim=-0.1), dict(dt=0.0),
+    dict(limit_mode="box"), dict(terminal="envelope"), dict(substeps=0),
+    dict(velocity=[1.0, 2.0, 1.0], limit_mode="norm"),
+])
+def test_invalid_parameters_raise_model_error(kwargs):
+    args = dict(velocity=1.0, acceleration=5.0, alpha_lim=0.2, dt=DT)
+    args.update(kwargs)
+    with pytest.raises(ModelError):
+        min_time_segment(P0, P1, GLASS, args.pop("velocity"), args.pop("acceleration"),
+                         args.pop("alpha_lim"), args.pop("dt"), **args)
