@@ -135,3 +135,14 @@ def test_invalid_parameters_raise_model_error(kwargs):
     with pytest.raises(ModelError):
         min_time_segment(P0, P1, GLASS, args.pop("velocity"), args.pop("acceleration"),
                          args.pop("alpha_lim"), args.pop("dt"), **args)
+
+
+def test_via_point_is_passed_and_costs_time():
+    lim = np.radians(10.0)
+    corner = [0.45, -0.10, 0.40]
+    goal = [0.30, -0.10, 0.40]
+    r = min_time_segment(P0, goal, GLASS, 1.0, 5.0, lim, DT, via=[corner])
+    assert np.min(np.linalg.norm(r.position - corner, axis=1)) <= 1e-6
+    assert np.max(r.alpha) <= lim * (1 + 1e-6) and r.alpha_free_max <= lim * (1 + 1e-6)
+    direct = min_time_segment(P0, goal, GLASS, 1.0, 5.0, lim, DT)
+    assert r.time >= direct.time  # the straight move is a relaxation: a lower bound

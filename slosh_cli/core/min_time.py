@@ -124,8 +124,11 @@ def _as3(value, name: str) -> np.ndarray:
 class _Problem:
     """The SOCP for a fixed number of samples; ``solve(n)`` returns the solution or None."""
 
-    def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps):
+    def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps,
+                 via=None, via_fractions=None):
         self.p0, self.p1, self.model = p0, p1, model
+        self.via = np.zeros((0, 3)) if via is None else via
+        self.via_fractions = np.zeros(0) if via_fractions is None else via_fractions
         self.v_max, self.a_max = v_max, a_max
         self.alpha_lim, self.dt = alpha_lim, dt
         self.limit_mode, self.terminal, self.substeps = limit_mode, terminal, substeps
@@ -133,6 +136,10 @@ class _Problem:
         d = discretise(model, dt)
         self.phi, self.gam = d.phi, d.gamma0
         self.sub = [discretise(model, dt * j / substeps) for j in range(1, substeps)]
+
+    def via_indices(self, n: int) -> list[int]:
+        """Sample index at which each via point is passed: round(fraction * n), in [1, n-1]."""
+        return [int(min(max(round(f * n), 1), max(n - 1, 1))) for f in self.via_fractions]
 
     def solve(self, n: int):
         import clarabel
@@ -162,6 +169,9 @@ class _Problem:
             row([(ip + i, 1.0)], self.p0[i])
             row([(iv + 3 * n + i, 1.0)], 0.0)
             row([(ip + 3 * n + i, 1.0)], self.p1[i])
+        for k, w in zip(self.via_indices(n), self.via):
+            for i in range(3):
+                row([(ip + 3 * k + i, 1.0)], w[i])
         if slosh:
             for j in range(4):
                 row([(is_ + j, 1.0)], 0.0)
@@ -296,7 +306,8 @@ def _free_max(model, s) -> float:
 
 def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
                      dt: float = 0.01, *, limit_mode: str = "axis", terminal: str = "tight",
-                     substeps: int = 1, max_time: float = 60.0) -> MinTimeResult:
+                     substeps: int = 1, max_time: float = 60.0, via=None,
+                     via_fractions=None) -> MinTimeResult:
     """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
 
     Args:
@@ -310,6 +321,12 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         terminal: ``"tight"`` (largest singular value, default) or ``"frobenius"`` (paper).
         substeps: also constrain the tilt at ``substeps - 1`` instants inside each sample.
         max_time: give up (InfeasibleError) if no motion of at most this duration exists, s.
+        via: optional pass-through points (K, 3), m, passed (not stopped at) in this order.
+            Each is passed at a fixed fraction of the motion (``via_fractions``, default: its
+            share of the polyline's length), so with via points the problem stays convex but
+            the time is the minimum *for that timing*, not over all timings. The analytic
+            start of the bisection (straight line) stays a lower bound.
+        via_fractions: (K,) increasing numbers in (0, 1).
 
     Raises:
         ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
@@ -332,19 +349,31 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
     if limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
         raise ModelError("limit_mode='norm' takes one scalar velocity and acceleration limit")
     alpha_lim = float(alpha_lim)
+    via = np.zeros((0, 3)) if via is None else np.asarray(via, dtype=float).reshape(-1, 3)
+    if not np.all(np.isfinite(via)):
+        raise ModelError("via points must be finite (m)")
+    if via_fractions is None:
+        chord = np.linalg.norm(np.diff(np.vstack([p0, via, p1]), axis=0), axis=1)
+        total = float(chord.sum())
+        via_fractions = (np.cumsum(chord)[:-1] / total if total > 0
+                         else np.linspace(0, 1, len(via) + 2)[1:-1])
+    via_fractions = np.asarray(via_fractions, dtype=float).reshape(-1)
+    if via_fractions.shape[0] != via.shape[0] or np.any(via_fractions <= 0) or \
+            np.any(via_fractions >= 1) or np.any(np.diff(via_fractions) <= 0):
+        raise ModelError("via_fractions must be one increasing number in (0, 1) per via point")
 
     delta = p1 - p0
     if limit_mode == "axis":
         t_lo = max(trapezoid_time(delta[i], v_max[i], a_max[i]) for i in range(3))
     else:
         t_lo = trapezoid_time(float(np.linalg.norm(delta)), v_max[0], a_max[0])
-    n_lo = max(1, int(np.ceil(t_lo / dt - 1e-9)))
+    n_lo = max(1 + len(via), int(np.ceil(t_lo / dt - 1e-9)))
     n_cap = int(np.floor(max_time / dt + 1e-9))
     if n_lo > n_cap:
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
                               f"more than max_time = {max_time} s")
     prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps))
+                    int(substeps), via, via_fractions)
     t_start = _time.perf_counter()
     n_solves = 0
     cache: dict[int, np.ndarray | None] = {}
@@ -367,6 +396,9 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         vnorm = np.abs(vel) / v_max if limit_mode == "axis" else np.linalg.norm(vel, axis=1)[:, None] / v_max[0]
         if np.any(vnorm > 1 + tol):
             return False
+        for k, w in zip(prob.via_indices(n), via):
+            if np.max(np.abs(pos[k] - w)) > tol * scale:
+                return False
         if np.max(np.abs(pos[-1] - p1)) > tol * scale or np.max(np.abs(vel[-1])) > tol * float(np.max(v_max)):
             return False
         if np.isfinite(alpha_lim):
