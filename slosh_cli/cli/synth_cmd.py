@@ -1,0 +1,117 @@
+"""``slosh synth``: render a synthetic depth recording of a sloshing glass (project layout)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress
+from slosh_cli.errors import InputError, ModelError
+
+
+def _crop(text: str | None):
+    if text is None:
+        return None
+    try:
+        vals = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--crop must be X,Y,W,H in pixels, got '{text}'", field="--crop") from None
+    if len(vals) != 4 or vals[2] < 8 or vals[3] < 8 or vals[0] < 0 or vals[1] < 0:
+        raise InputError(f"--crop must be X,Y,W,H (W, H >= 8 pixels), got '{text}'", field="--crop")
+    return vals
+
+
+@click.command("synth")
+@click.argument("out_dir", type=click.Path(file_okay=False))
+@click.option("--omega-n", type=float, required=True, help="Natural frequency, rad/s.")
+@click.option("--xi", type=float, required=True, help="Damping ratio.")
+@click.option("--duration", type=float, default=10.0, show_default=True, help="Record length, s.")
+@click.option("--fps", type=float, default=30.0, show_default=True, help="Frame rate, Hz.")
+@click.option("--distance", type=float, default=0.8, show_default=True,
+              help="Camera to liquid surface, m.")
+@click.option("--camera-tilt-deg", type=float, default=15.0, show_default=True,
+              help="Camera axis from the vertical, deg.")
+@click.option("--radius", type=float, default=0.04, show_default=True, help="Glass inner radius, m.")
+@click.option("--fill", type=float, default=0.08, show_default=True, help="Fill depth, m.")
+@click.option("--height", "glass_height", type=float, default=0.11, show_default=True,
+              help="Glass height, m.")
+@click.option("--amplitude-deg", type=float, default=4.0, show_default=True,
+              help="Surface tilt amplitude when the shake ends, deg.")
+@click.option("--still", type=float, default=0.5, show_default=True, help="Rest before the shake, s.")
+@click.option("--noise-scale", type=float, default=1.0, show_default=True,
+              help="Multiplies the Kinect-v2 depth noise model.")
+@click.option("--dropout", type=float, default=0.005, show_default=True,
+              help="Probability of a pixel without data.")
+@click.option("--jitter-ms", type=float, default=2.0, show_default=True,
+              help="Capture-time jitter (sd), ms.")
+@click.option("--drop-frames", type=float, default=0.02, show_default=True,
+              help="Probability of a dropped frame.")
+@click.option("--crop", default=None, metavar="X,Y,W,H", help="Keep only this pixel window.")
+@click.option("--with-roi", is_flag=True, help="Write the true ROI into recording.yaml.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
+@click.option("--quiet", is_flag=True, help="No progress output.")
+def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill, glass_height,
+          amplitude_deg, still, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi, seed,
+          as_json, quiet) -> int:
+    """Render a synthetic depth recording of a glass of opaque liquid into OUT_DIR.
+
+    A Kinect-v2-like depth camera looks down at an upright glass on a table; the glass is shaken
+    (two periods at omega_n) and the surface then decays freely (linear model). The result is a
+    project-layout recording (frames.csv, intrinsics.json, recording.yaml with `source:
+    synthetic` and the true values) that `slosh identify` reads.
+    """
+    from slosh_cli.core.synth import SynthConfig, prepare, render_frame
+    from slosh_cli.core.tank import cylinder_frequency
+    from slosh_cli.io.recording import write_recording
+
+    window = _crop(crop)
+    try:
+        cfg = SynthConfig(omega_n=omega_n, xi=xi, duration=duration, fps=fps, distance=distance,
+                          camera_tilt_deg=camera_tilt_deg, radius=radius, fill=fill,
+                          height=glass_height, amplitude_deg=amplitude_deg, still_s=still,
+                          noise_scale=noise_scale, dropout=dropout, jitter_s=jitter_ms * 1e-3,
+                          drop_frames=drop_frames, seed=seed)
+    except ModelError as exc:
+        raise InputError(str(exc)) from exc
+    scene = prepare(cfg)
+    k = cfg.intrinsics
+    roi = scene.roi_truth()
+    if window is not None:
+        x0, y0, w, h = window
+        if x0 + w > k.width or y0 + h > k.height:
+            raise InputError(f"--crop window exceeds the {k.width}x{k.height} image", field="--crop")
+        k = k.cropped(x0, y0, w, h)
+        roi = (roi[0] - x0, roi[1] - y0, roi[2])
+    meta = {
+        "source": "synthetic",
+        "generator": "slosh synth",
+        "depth_scale": 1000.0,
+        "container": {"radius": radius, "fill": fill},
+        "truth": {"omega_n": omega_n, "xi": xi, "excitation_end_s": round(scene.excite_end, 6),
+                  "roi_circle": [round(v, 3) for v in roi], "camera_tilt_deg": camera_tilt_deg,
+                  "distance_m": distance, "seed": seed},
+    }
+    if with_roi:
+        meta["roi"] = {"circle": [round(v, 3) for v in roi]}
+
+    def frames():
+        with progress(range(len(scene.t)), length=len(scene.t), label="rendering", quiet=quiet) as bar:
+            for i in bar:
+                img = render_frame(scene, i)
+                if window is not None:
+                    img = img[window[1]:window[1] + window[3], window[0]:window[0] + window[2]]
+                yield float(scene.t[i]), img
+
+    n = write_recording(out_dir, k, frames(), meta)
+    summary = {"out_dir": out_dir, "frames": n, "width": k.width, "height": k.height,
+               "omega_n": omega_n, "xi": xi, "tank_theory_omega_n": cylinder_frequency(radius, fill),
+               "excitation_end_s": scene.excite_end, "roi_circle": list(roi)}
+    if as_json:
+        emit_json(summary)
+    else:
+        info(f"wrote {n} frames ({k.width}x{k.height}) to {out_dir}: omega_n {omega_n:g} rad/s "
+             f"({omega_n / (2 * math.pi):.3f} Hz), xi {xi:g}; tank theory for R={radius:g} m, "
+             f"h={fill:g} m: {summary['tank_theory_omega_n']:.3f} rad/s", quiet)
+    return EXIT_OK

@@ -1,0 +1,247 @@
+"""Free-decay identification of omega_n and xi from the two tilt components.
+
+Model, both components ``j`` with a common natural frequency ``w`` and damping ratio ``z``
+(``s = t - t_start``, ``w_d = w sqrt(1 - z^2)``)::
+
+    tau_j(t) = c_j + exp(-z w s) (A_j cos(w_d s) + B_j sin(w_d s))
+
+The offsets ``c_j`` refine the rest normal. The components are fitted, never the tilt magnitude
+(it oscillates at twice the frequency).
+
+Steps: (1) Lomb-Scargle spectrum of the components (timestamps need not be uniform) for the
+frequency guess; (2) an amplitude envelope over one period; the free decay starts half a period
+after the envelope's maximum (the end of the excitation) and ends at the end of the record, or
+earlier if the envelope grows again (a new excitation); ``start``/``end`` override; (3) a grid
+over (w, z) with the linear parameters solved exactly (variable projection) for the initial
+guess; (4) ``scipy.optimize.least_squares`` with the ``soft_l1`` loss (scale: the robust residual
+sigma); (5) points beyond 5 robust sigmas are dropped and a plain least-squares polish gives the
+Jacobian, from which the standard errors follow, ``cov = s^2 (J^T J)^-1``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.signal import lombscargle
+
+from slosh_cli.errors import IdentificationError, ModelError
+
+MIN_CYCLES = 5.0
+
+
+@dataclass(frozen=True)
+class DecayFit:
+    omega_n: float
+    xi: float
+    omega_n_std: float
+    xi_std: float
+    params: np.ndarray          # (8,) [w, z, c_a, A_a, B_a, c_b, A_b, B_b]
+    t_ref: float                # s, time origin of the model (= start of the region)
+    t_start: float
+    t_end: float
+    used: np.ndarray            # (N,) bool: sample used in the final fit
+    in_region: np.ndarray       # (N,) bool: sample inside the fitted region
+    rms: float                  # rad, RMS residual of the samples used
+    cycles: float               # number of cycles in the region
+    decay_ratio: float          # amplitude at the end of the region / at its start
+    peak_ratio: float           # spectral peak over median spectrum
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if not (self.omega_n > 0 and 0 <= self.xi < 1):
+            raise ModelError(f"fit gave omega_n={self.omega_n}, xi={self.xi}")
+
+    @property
+    def offset(self) -> np.ndarray:
+        return self.params[[2, 5]]
+
+    def predict(self, t: np.ndarray) -> np.ndarray:
+        """Model tilt components (N, 2) at times ``t`` (rad)."""
+        return _model(self.params, np.asarray(t, dtype=float) - self.t_ref)
+
+
+def _model(p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    w, z = p[0], p[1]
+    wd = w * np.sqrt(max(1.0 - z * z, 1e-12))
+    e = np.exp(-z * w * s)
+    cs, sn = e * np.cos(wd * s), e * np.sin(wd * s)
+    return np.stack([p[2] + p[3] * cs + p[4] * sn, p[5] + p[6] * cs + p[7] * sn], axis=1)
+
+
+def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[float, float]:
+    """Angular frequency of the strongest spectral peak of both components, and the ratio of its
+    power to the median power (Lomb-Scargle, for non-uniform timestamps)."""
+    dt = np.median(np.diff(t))
+    f_max = 0.5 / dt
+    span = t[-1] - t[0]
+    if span <= 0 or f_max <= f_min:
+        raise IdentificationError("record too short for a spectrum")
+    df = 1.0 / (8.0 * span)
+    freqs = np.arange(f_min, f_max, df)
+    w = 2 * np.pi * freqs
+    power = np.zeros_like(w)
+    for j in range(y.shape[1]):
+        yj = y[:, j] - np.mean(y[:, j])
+        if np.any(yj):
+            power += lombscargle(t, yj, w)
+    k = int(np.argmax(power))
+    if 0 < k < len(w) - 1:  # parabolic refinement
+        a, b, c = power[k - 1], power[k], power[k + 1]
+        den = a - 2 * b + c
+        shift = 0.5 * (a - c) / den if den != 0 else 0.0
+        wk = w[k] + np.clip(shift, -0.5, 0.5) * (w[1] - w[0])
+    else:
+        wk = w[k]
+    med = np.median(power)
+    return float(wk), float(power[k] / med) if med > 0 else float("inf")
+
+
+def envelope(t: np.ndarray, y: np.ndarray, omega: float) -> np.ndarray:
+    """Amplitude of the tilt vector over a one-period window centred on each sample."""
+    period = 2 * np.pi / omega
+    yc = y - np.median(y, axis=0)
+    sq = np.sum(yc**2, axis=1)
+    cs = np.concatenate([[0.0], np.cumsum(sq)])
+    lo = np.searchsorted(t, t - period / 2)
+    hi = np.searchsorted(t, t + period / 2, side="right")
+    n = np.maximum(hi - lo, 1)
+    return np.sqrt(2.0 * (cs[hi] - cs[lo]) / n)
+
+
+def detect_region(t: np.ndarray, y: np.ndarray, omega: float) -> tuple[float, float]:
+    """The free-decay region (t_start, t_end): from half a period after the envelope maximum to
+    the end, or to where the envelope grows again to twice its running minimum (and to a third
+    of the maximum), which is a new excitation."""
+    env = envelope(t, y, omega)
+    period = 2 * np.pi / omega
+    k = int(np.argmax(env))
+    t_start = t[k] + 0.5 * period
+    i0 = int(np.searchsorted(t, t_start))
+    t_end = t[-1]
+    if i0 < len(t):
+        run_min = np.minimum.accumulate(env[i0:])
+        grow = np.nonzero((env[i0:] > 2.0 * run_min) & (env[i0:] > env[k] / 3.0))[0]
+        if grow.size:
+            t_end = t[i0 + grow[0]] - 0.5 * period
+    return float(t_start), float(t_end)
+
+
+def _linear_solve(w: float, z: float, s: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
+    wd = w * np.sqrt(1 - z * z)
+    e = np.exp(-z * w * s)
+    basis = np.stack([np.ones_like(s), e * np.cos(wd * s), e * np.sin(wd * s)], axis=1)
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    res = y - basis @ coef
+    return coef, float(np.sum(res**2))
+
+
+def _initial_guess(w0: float, s: np.ndarray, y: np.ndarray) -> np.ndarray:
+    best = (np.inf, None)
+    for w in w0 * np.linspace(0.97, 1.03, 25):
+        for z in np.geomspace(5e-4, 0.3, 40):
+            coef, sse = _linear_solve(w, z, s, y)
+            if sse < best[0]:
+                best = (sse, (w, z, coef))
+    w, z, coef = best[1]
+    # second, finer pass around the best grid point
+    for w2 in w * np.linspace(0.9975, 1.0025, 11):
+        for z2 in z * np.geomspace(0.8, 1.25, 11):
+            coef2, sse = _linear_solve(w2, z2, s, y)
+            if sse < best[0]:
+                best = (sse, (w2, z2, coef2))
+    w, z, coef = best[1]
+    return np.array([w, z, coef[0, 0], coef[1, 0], coef[2, 0], coef[0, 1], coef[1, 1], coef[2, 1]])
+
+
+def _robust_sigma(r: np.ndarray) -> float:
+    return float(1.4826 * np.median(np.abs(r - np.median(r))))
+
+
+def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: float | None = None,
+              min_cycles: float = MIN_CYCLES, min_peak_ratio: float = 8.0) -> DecayFit:
+    """Identify omega_n and xi from tilt components ``y`` (N, 2) rad at times ``t`` (N,) s.
+
+    ``start``/``end`` (same clock as ``t``) fix the free-decay region; otherwise it is detected.
+
+    Raises:
+        IdentificationError: no oscillation, a region too short, or a failed fit.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or y.shape != (t.size, 2):
+        raise ModelError("t must be (N,) and y (N, 2)")
+    if t.size < 12:
+        raise IdentificationError(f"only {t.size} usable frames: need at least 12 for a fit")
+    w_all, ratio_all = spectrum_peak(t, y)
+    if ratio_all < min_peak_ratio:
+        raise IdentificationError(
+            f"no oscillation found: the strongest spectral peak ({w_all / (2 * np.pi):.2f} Hz) is "
+            f"only {ratio_all:.1f}x the median spectrum (need {min_peak_ratio:g}x); "
+            "is the liquid opaque and the ROI on its surface?")
+    auto0, auto1 = detect_region(t, y, w_all)
+    t0 = auto0 if start is None else max(start, t[0])
+    t1 = auto1 if end is None else min(end, t[-1])
+    region = (t >= t0) & (t <= t1)
+    n_reg = int(region.sum())
+    period = 2 * np.pi / w_all
+    cycles = (t1 - t0) / period if t1 > t0 else 0.0
+    if cycles < min_cycles or n_reg < 12:
+        raise IdentificationError(
+            f"record too short to fit: the free decay ({t0 - t[0]:.2f}-{t1 - t[0]:.2f} s after the "
+            f"first frame) covers {max(cycles, 0):.1f} cycles of {w_all / (2 * np.pi):.2f} Hz; "
+            f"need at least {min_cycles:g} cycles ({min_cycles * period:.1f} s)")
+    tr, yr = t[region], y[region]
+    s = tr - t0
+    # refine the frequency on the region itself
+    w_reg, peak_ratio = spectrum_peak(tr, yr)
+    w0 = w_reg if abs(w_reg / w_all - 1) < 0.1 else w_all
+    p0 = _initial_guess(w0, s, yr)
+    r0 = (yr - _model(p0, s)).ravel()
+    sig0 = max(_robust_sigma(r0), 1e-6)
+    lb = np.array([0.8 * w0, 0.0] + [-np.inf] * 6)
+    ub = np.array([1.2 * w0, 0.95] + [np.inf] * 6)
+    p0 = np.clip(p0, lb + 1e-12, ub - 1e-12)
+
+    def resid(p, ss, yy):
+        return (yy - _model(p, ss)).ravel()
+
+    try:
+        sol = least_squares(resid, p0, bounds=(lb, ub), loss="soft_l1", f_scale=2 * sig0,
+                            x_scale="jac", args=(s, yr), method="trf")
+        r = resid(sol.x, s, yr).reshape(-1, 2)
+        sig = max(_robust_sigma(r.ravel()), 1e-9)
+        keep = np.all(np.abs(r) <= 5 * sig, axis=1)
+        sol2 = least_squares(resid, sol.x, bounds=(lb, ub), loss="linear", x_scale="jac",
+                             args=(s[keep], yr[keep]), method="trf")
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise IdentificationError(f"the damped-sinusoid fit failed: {exc}") from exc
+    p = sol2.x
+    res = resid(p, s[keep], yr[keep])
+    dof = max(res.size - p.size, 1)
+    s2 = float(res @ res) / dof
+    jac = sol2.jac
+    try:
+        cov = s2 * np.linalg.inv(jac.T @ jac)
+        std = np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        std = np.full(p.size, np.nan)
+    warns = []
+    amp0 = float(np.hypot(np.hypot(p[3], p[4]), np.hypot(p[6], p[7])))
+    decay_ratio = float(np.exp(-p[1] * p[0] * (t1 - t0)))
+    if p[1] <= 1e-6:
+        warns.append("the fitted damping is zero: the oscillation does not decay in the region")
+    if amp0 < 3 * np.sqrt(s2):
+        raise IdentificationError(
+            f"no oscillation found in the free decay: amplitude {np.degrees(amp0):.3f} deg is "
+            f"below 3x the noise ({np.degrees(np.sqrt(s2)):.3f} deg)")
+    if decay_ratio > 0.8:
+        warns.append(f"the amplitude decays only {100 * (1 - decay_ratio):.0f}% over the fitted "
+                     "region: xi is poorly determined; record a longer decay")
+    in_region = region.copy()
+    used = np.zeros(t.size, dtype=bool)
+    used[np.nonzero(region)[0][keep]] = True
+    return DecayFit(float(p[0]), float(p[1]), float(std[0]), float(std[1]), p, float(t0),
+                    float(t0), float(t1), used, in_region, float(np.sqrt(np.mean(res**2))),
+                    float(cycles), decay_ratio, float(peak_ratio), tuple(warns))

@@ -1,0 +1,105 @@
+"""Automatic region of interest: find the liquid surface in a depth image, return a disc on it.
+
+Method (on a reference image: the per-pixel median of a few frames near the end of the record,
+where the liquid is nearly at rest; 0 = no data):
+
+1. depth edges: pixels whose depth differs from a 4-neighbour by more than ``edge_m`` (the rim
+   stands centimetres above the liquid and the table far below it), or without data;
+2. the smooth regions between the edges (OpenCV connected components);
+3. candidates: regions that do not touch the image border, are large enough, and are *cavities*:
+   most of their surrounding ring (the rim, the inner wall) is nearer to the camera than they are;
+4. in each candidate, the dominant plane (open3d RANSAC) keeps the liquid and drops the inner
+   wall that a tilted camera sees; the largest candidate wins;
+5. the disc: centre at the point farthest from the region's boundary (OpenCV distance
+   transform), radius ``fraction`` of that distance - well inside the rim.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.core.plane_fit import Intrinsics
+from slosh_cli.errors import IdentificationError
+
+
+@dataclass(frozen=True)
+class AutoRoi:
+    cx: float
+    cy: float
+    r: float
+    region_pixels: int          # size of the liquid region found
+    inscribed_radius: float     # px, the largest disc inside it
+
+    def __post_init__(self) -> None:
+        if not self.r > 0:
+            raise IdentificationError("the automatic ROI is empty")
+
+
+def reference_image(frames: list[np.ndarray]) -> np.ndarray:
+    """Per-pixel median of the valid (non-zero) depths of a few frames; 0 where none."""
+    stack = np.stack([f.astype(np.float32) for f in frames])
+    stack[stack == 0] = np.nan
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(stack, axis=0)
+    return np.nan_to_num(med, nan=0.0)
+
+
+def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_area: int = 30,
+                 fraction: float = 0.8) -> AutoRoi:
+    """Find the liquid surface in a depth image (metres, 0 = none) and a disc well inside it."""
+    import cv2
+    import open3d as o3d
+
+    d = depth_m.astype(np.float32)
+    valid = d > 0
+    pad = np.pad(d, 1, mode="edge")
+    jump = np.zeros_like(d)
+    for nb in (pad[:-2, 1:-1], pad[2:, 1:-1], pad[1:-1, :-2], pad[1:-1, 2:]):
+        jump = np.maximum(jump, np.where(nb > 0, np.abs(nb - d), 0.0))
+    smooth = (valid & (jump <= edge_m)).astype(np.uint8)
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(smooth, connectivity=4)
+    h, w = d.shape
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    v, u = np.mgrid[0:h, 0:w]
+    best = None
+    for lab in range(1, n_lab):
+        x, y, bw, bh, area = stats[lab]
+        if area < min_area or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
+            continue
+        mask = (labels == lab).astype(np.uint8)
+        ring = (cv2.dilate(mask, kernel) > 0) & (mask == 0) & valid
+        if ring.sum() < 8:
+            continue
+        inner = np.median(d[mask > 0])
+        nearer = np.mean(d[ring] < inner - 0.005)
+        if nearer < 0.6:
+            continue
+        # the dominant plane of the region (drops the inner wall seen by a tilted camera)
+        rows, cols = np.nonzero(mask)
+        z = d[rows, cols].astype(float)
+        pts = np.stack([(cols - k.cx) / k.fx * z, (rows - k.cy) / k.fy * z, z], axis=1)
+        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+        _, idx = pc.segment_plane(0.004, 3, 200)
+        plane = np.zeros_like(mask)
+        idx = np.asarray(idx, dtype=np.int64)
+        plane[rows[idx], cols[idx]] = 1
+        plane = cv2.morphologyEx(plane, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
+        if plane.sum() < min_area:
+            continue
+        dist = cv2.distanceTransform(plane, cv2.DIST_L2, 5)
+        rmax = float(dist.max())
+        if best is None or plane.sum() > best[0]:
+            iy, ix = np.unravel_index(int(np.argmax(dist)), dist.shape)
+            best = (int(plane.sum()), float(ix), float(iy), rmax)
+    if best is None or best[3] * fraction < 2.0:
+        raise IdentificationError(
+            "could not find the liquid surface automatically (no flat region enclosed by a rim); "
+            "give --roi CX,CY,R in pixels (check it with --preview OUT.png)")
+    area, ix, iy, rmax = best
+    return AutoRoi(ix, iy, max(fraction * rmax - 1.0, 1.5), area, rmax)

@@ -1,0 +1,343 @@
+"""Depth recordings: reading the three supported layouts, writing the project's own.
+
+1. Project folder (written by ``slosh synth``)::
+
+       intrinsics.json   Open3D PinholeCameraIntrinsic JSON: width, height,
+                         intrinsic_matrix (9 numbers, column-major [fx,0,0, 0,fy,0, cx,cy,1])
+       frames.csv        header "t,file": capture time (s), path of a 16-bit PNG relative to the folder
+       recording.yaml    optional: depth_scale (units per metre, default 1000),
+                         roi: {circle: [cx, cy, r]} (pixels), container: {radius: m, fill: m}, source
+
+2. TUM RGB-D folder: ``depth.txt`` with "timestamp filename" lines (``#`` comments), 16-bit PNGs,
+   depth scale 5000; intrinsics from ``--intrinsics FILE`` or an ``intrinsics.json`` in the folder.
+
+3. RealSense ``.bag`` read with ``open3d.t.io.RSBagReader`` (its own intrinsics, depth scale and
+   timestamps).
+
+Depth PNGs are decoded with ``cv2.imread(..., cv2.IMREAD_UNCHANGED)``; an image that is not
+16-bit single-channel is an error; an unreadable one is reported as ``None`` (skipped and counted).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+import numpy as np
+import yaml
+
+from slosh_cli.core.plane_fit import Intrinsics
+from slosh_cli.errors import InputError
+from slosh_cli.io.csv_table import read_table
+
+
+@dataclass(frozen=True)
+class Recording:
+    """An opened recording (nothing decoded yet except for a .bag, which is read sequentially)."""
+
+    kind: str                          # "folder", "tum" or "bag"
+    path: str
+    intrinsics: Intrinsics
+    depth_scale: float                 # depth units per metre
+    t: np.ndarray                      # (N,) timestamps, s (as recorded)
+    files: list[str] = field(default_factory=list)   # absolute PNG paths (folder, tum)
+    roi: tuple[float, float, float] | None = None
+    container: dict[str, float] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+# ----------------------------------------------------------------------------- intrinsics
+def read_intrinsics(path: str | Path) -> Intrinsics:
+    """Read an Open3D PinholeCameraIntrinsic JSON file."""
+    path = str(path)
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise InputError("intrinsics file not found (Open3D PinholeCameraIntrinsic JSON: width, "
+                         "height, intrinsic_matrix)", path=path) from exc
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"not a readable JSON file: {exc}", path=path) from exc
+    if not isinstance(doc, dict):
+        raise InputError("expected a JSON object with width, height, intrinsic_matrix", path=path)
+    for key in ("width", "height", "intrinsic_matrix"):
+        if key not in doc:
+            raise InputError(f"missing key '{key}'", path=path, field=key)
+    m = doc["intrinsic_matrix"]
+    if (not isinstance(m, list) or len(m) != 9
+            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in m)):
+        raise InputError("intrinsic_matrix must be 9 numbers, column-major "
+                         "[fx,0,0, 0,fy,0, cx,cy,1]", path=path, field="intrinsic_matrix")
+    w, h = doc["width"], doc["height"]
+    if not (isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0):
+        raise InputError("width and height must be positive integers", path=path, field="width")
+    try:
+        return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
+    except Exception as exc:  # ModelError from validation
+        raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
+
+
+def intrinsics_json(k: Intrinsics) -> str:
+    doc = {"width": k.width, "height": k.height,
+           "intrinsic_matrix": [k.fx, 0.0, 0.0, 0.0, k.fy, 0.0, k.cx, k.cy, 1.0]}
+    return json.dumps(doc, indent=2) + "\n"
+
+
+# ----------------------------------------------------------------------------- PNG frames
+def read_depth_png(path: str) -> np.ndarray | None:
+    """Decode a 16-bit depth PNG. ``None`` if unreadable/corrupt; InputError if not 16-bit."""
+    import cv2
+
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        return None
+    if img.dtype != np.uint16 or img.ndim != 2:
+        chans = 1 if img.ndim == 2 else img.shape[2]
+        raise InputError(f"not a 16-bit single-channel depth image (got {img.dtype}, {chans} "
+                         "channel(s)); depth PNGs must be 16-bit grey", path=path)
+    return img
+
+
+def encode_depth_png(img: np.ndarray) -> bytes:
+    import cv2
+
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img, dtype=np.uint16))
+    if not ok:  # pragma: no cover
+        raise InputError("PNG encoding failed")
+    return buf.tobytes()
+
+
+# ----------------------------------------------------------------------------- layouts
+def _yaml(path: Path) -> dict:
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=str(path),
+                         line=None if mark is None else mark.line + 1) from exc
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise InputError("recording.yaml must be a mapping", path=str(path))
+    return doc
+
+
+def _roi_from_yaml(doc: dict, path: str) -> tuple[float, float, float] | None:
+    roi = doc.get("roi")
+    if roi is None:
+        return None
+    circle = roi.get("circle") if isinstance(roi, dict) else None
+    if (not isinstance(circle, list) or len(circle) != 3
+            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in circle)):
+        raise InputError("roi must be {circle: [cx, cy, r]} in pixels", path=path, field="roi")
+    if circle[2] <= 0:
+        raise InputError(f"roi radius must be > 0 pixels, got {circle[2]}", path=path, field="roi")
+    return float(circle[0]), float(circle[1]), float(circle[2])
+
+
+def _container_from_yaml(doc: dict, path: str) -> dict[str, float] | None:
+    cont = doc.get("container")
+    if cont is None:
+        return None
+    if not isinstance(cont, dict) or not all(
+            isinstance(cont.get(k), (int, float)) and cont.get(k) > 0 for k in ("radius", "fill")):
+        raise InputError("container must be {radius: m, fill: m} with both > 0", path=path,
+                         field="container")
+    return {"radius": float(cont["radius"]), "fill": float(cont["fill"])}
+
+
+def _check_increasing(t: np.ndarray, path: str, lines: Iterable[int], name: str) -> None:
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}",
+                         path=path, line=list(lines)[k], field=name)
+
+
+def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
+    meta = _yaml(root / "recording.yaml") if (root / "recording.yaml").is_file() else {}
+    ypath = str(root / "recording.yaml")
+    kpath = intrinsics or str(root / "intrinsics.json")
+    if intrinsics is None and not (root / "intrinsics.json").is_file():
+        raise InputError("missing intrinsics: no intrinsics.json in the recording folder and no "
+                         "--intrinsics FILE given", path=str(root))
+    k = read_intrinsics(kpath)
+    table_path = root / "frames.csv"
+    text = table_path.read_text(encoding="utf-8", errors="replace").splitlines()
+    t, files, lines = [], [], []
+    header = False
+    for lineno, raw in enumerate(text, start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if not header:
+            if cells != ["t", "file"]:
+                raise InputError(f"header must be 't,file', got '{line}'", path=str(table_path),
+                                 line=lineno)
+            header = True
+            continue
+        if len(cells) != 2:
+            raise InputError("expected 2 values: t,file", path=str(table_path), line=lineno)
+        try:
+            tv = float(cells[0])
+        except ValueError:
+            raise InputError(f"'{cells[0]}' is not a number", path=str(table_path), line=lineno,
+                             field="t") from None
+        if not math.isfinite(tv):
+            raise InputError("timestamp is not finite", path=str(table_path), line=lineno, field="t")
+        t.append(tv)
+        files.append(str(root / cells[1]))
+        lines.append(lineno)
+    if not t:
+        raise InputError("no frames listed", path=str(table_path))
+    t_arr = np.array(t)
+    _check_increasing(t_arr, str(table_path), lines, "t")
+    scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
+    if not isinstance(scale, (int, float)) or not scale > 0:
+        raise InputError(f"depth_scale must be > 0 units per metre, got {scale!r}", path=ypath,
+                         field="depth_scale")
+    return Recording("folder", str(root), k, float(scale), t_arr, files,
+                     _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
+
+
+def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
+    if intrinsics is None:
+        if not (root / "intrinsics.json").is_file():
+            raise InputError("missing intrinsics: a TUM RGB-D folder needs --intrinsics FILE (Open3D "
+                             "PinholeCameraIntrinsic JSON) or an intrinsics.json in the folder",
+                             path=str(root))
+        intrinsics = str(root / "intrinsics.json")
+    k = read_intrinsics(intrinsics)
+    listing = root / "depth.txt"
+    t, files, lines = [], [], []
+    for lineno, raw in enumerate(listing.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = line.split()
+        if len(parts) < 2:
+            raise InputError("expected 'timestamp filename'", path=str(listing), line=lineno)
+        try:
+            tv = float(parts[0])
+        except ValueError:
+            raise InputError(f"'{parts[0]}' is not a timestamp", path=str(listing), line=lineno) from None
+        t.append(tv)
+        files.append(str(root / parts[1]))
+        lines.append(lineno)
+    if not t:
+        raise InputError("no frames listed", path=str(listing))
+    t_arr = np.array(t)
+    _check_increasing(t_arr, str(listing), lines, "timestamp")
+    scale = 5000.0 if depth_scale is None else float(depth_scale)
+    return Recording("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"})
+
+
+def open_bag(path: Path, intrinsics: str | None, depth_scale: float | None):
+    """Open a RealSense .bag; returns (Recording without frames, reader)."""
+    import open3d as o3d
+
+    reader = o3d.t.io.RSBagReader()
+    try:
+        ok = reader.open(str(path))
+    except Exception as exc:
+        raise InputError(f"cannot open RealSense bag: {exc}", path=str(path)) from exc
+    if not ok:
+        raise InputError("cannot open RealSense bag (not a valid .bag file?)", path=str(path))
+    md = reader.metadata
+    if intrinsics is not None:
+        k = read_intrinsics(intrinsics)
+    else:
+        m = np.asarray(md.intrinsics.intrinsic_matrix)
+        k = Intrinsics(int(md.width), int(md.height), float(m[0, 0]), float(m[1, 1]),
+                       float(m[0, 2]), float(m[1, 2]))
+    scale = float(depth_scale) if depth_scale is not None else float(md.depth_scale)
+    rec = Recording("bag", str(path), k, scale, np.zeros(0), meta={"source": "RealSense bag"})
+    return rec, reader
+
+
+def iter_bag(reader) -> Iterator[tuple[float, np.ndarray]]:
+    """(timestamp s, uint16 depth) for each frame of an opened bag."""
+    while not reader.is_eof():
+        frame = reader.next_frame()
+        ts = reader.get_timestamp() * 1e-6
+        depth = np.asarray(frame.depth.to_legacy() if hasattr(frame.depth, "to_legacy")
+                           else frame.depth)
+        if depth.ndim == 3:
+            depth = depth[..., 0]
+        if depth.size:
+            yield ts, depth.astype(np.uint16, copy=False)
+    reader.close()
+
+
+def open_recording(path: str | Path, intrinsics: str | None = None,
+                   depth_scale: float | None = None) -> Recording:
+    """Open a project folder or a TUM RGB-D folder (use :func:`open_bag` for a .bag)."""
+    root = Path(path)
+    if depth_scale is not None and not depth_scale > 0:
+        raise InputError(f"depth scale must be > 0 units per metre, got {depth_scale}",
+                         field="--depth-scale")
+    if not root.exists():
+        raise InputError("recording not found", path=str(root))
+    if root.is_dir():
+        if (root / "frames.csv").is_file():
+            return _open_folder(root, intrinsics, depth_scale)
+        if (root / "depth.txt").is_file():
+            return _open_tum(root, intrinsics, depth_scale)
+        raise InputError("not a recording: expected frames.csv (project layout) or depth.txt "
+                         "(TUM RGB-D) in the folder, or a RealSense .bag file", path=str(root))
+    raise InputError("not a recording: expected a folder (frames.csv or depth.txt) or a .bag file",
+                     path=str(root))
+
+
+# ----------------------------------------------------------------------------- writing
+def write_recording(out_dir: str | Path, intrinsics: Intrinsics,
+                    frames: Iterable[tuple[float, np.ndarray]], meta: dict[str, Any]) -> int:
+    """Write a project-layout recording atomically: into a temporary folder beside ``out_dir``,
+    renamed at the end. ``out_dir`` must not exist or be empty. Returns the number of frames."""
+    out = Path(out_dir)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError("output exists and is not an empty folder; choose a new folder",
+                         path=str(out))
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"output folder '{parent}' does not exist", path=str(out))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
+    try:
+        (tmp / "depth").mkdir()
+        rows = ["t,file"]
+        n = 0
+        for t, img in frames:
+            name = f"depth/{n:06d}.png"
+            (tmp / name).write_bytes(encode_depth_png(img))
+            rows.append(f"{t:.6f},{name}")
+            n += 1
+        (tmp / "frames.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+        (tmp / "intrinsics.json").write_text(intrinsics_json(intrinsics), encoding="utf-8")
+        header = "# slosh recording metadata (depth_scale: units per metre; roi in pixels; m)\n"
+        (tmp / "recording.yaml").write_text(header + yaml.safe_dump(meta, sort_keys=False),
+                                            encoding="utf-8")
+        if out.exists():
+            out.rmdir()
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return n
+
+
+def frames_table_path(rec: Recording) -> str:
+    return str(Path(rec.path) / ("frames.csv" if rec.kind == "folder" else "depth.txt"))
+
+
+__all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_depth_png",
+           "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json",
+           "read_table"]
