@@ -263,6 +263,7 @@ class _Problem:
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.max_iter = 200
+        settings.max_threads = 1  # the machine is shared; the problem is small
         try:
             solver = clarabel.DefaultSolver(pmat, np.zeros(nvar), amat, np.asarray(b), cones,
                                             settings)
