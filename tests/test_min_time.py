@@ -146,3 +146,20 @@ def test_via_point_is_passed_and_costs_time():
     assert np.max(r.alpha) <= lim * (1 + 1e-6) and r.alpha_free_max <= lim * (1 + 1e-6)
     direct = min_time_segment(P0, goal, GLASS, 1.0, 5.0, lim, DT)
     assert r.time >= direct.time  # the straight move is a relaxation: a lower bound
+
+
+def test_initial_oscillation_is_accounted_for():
+    lim = np.radians(10.0)
+    first = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT)
+    # the exact state at arrival (tilt and rate), re-simulated
+    t = first.t
+    states = simulate_linear(GLASS, t, first.acceleration[:, :2], hold="zoh")
+    s_end = states[-1]
+    back = min_time_segment(P1, P0, GLASS, 1.0, 5.0, lim, DT, s0=s_end)
+    t2 = np.arange(back.n + 1 + 300) * DT
+    acc = np.vstack([back.acceleration[:, :2], np.zeros((300, 2))])
+    st = simulate_linear(GLASS, t2, acc, state0=s_end, hold="zoh")
+    assert np.max(np.linalg.norm(st[1:, 0, :], axis=1)) <= lim * (1 + 1e-6)
+    np.testing.assert_allclose(back.tilt[0], s_end[0])
+    longer = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, min_samples=first.n + 7)
+    assert longer.n == first.n + 7

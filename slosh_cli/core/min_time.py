@@ -125,8 +125,9 @@ class _Problem:
     """The SOCP for a fixed number of samples; ``solve(n)`` returns the solution or None."""
 
     def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps,
-                 via=None, via_fractions=None):
+                 via=None, via_fractions=None, s0=None):
         self.p0, self.p1, self.model = p0, p1, model
+        self.s0 = np.zeros((2, 2)) if s0 is None else s0
         self.via = np.zeros((0, 3)) if via is None else via
         self.via_fractions = np.zeros(0) if via_fractions is None else via_fractions
         self.v_max, self.a_max = v_max, a_max
@@ -173,8 +174,9 @@ class _Problem:
             for i in range(3):
                 row([(ip + 3 * k + i, 1.0)], w[i])
         if slosh:
-            for j in range(4):
-                row([(is_ + j, 1.0)], 0.0)
+            for ax in range(2):
+                for m in range(2):
+                    row([(is_ + 2 * ax + m, 1.0)], self.s0[m, ax])
         for k in range(n):
             for i in range(3):
                 a = ia + 3 * k + i
@@ -213,7 +215,7 @@ class _Problem:
                     cones.append(clarabel.SecondOrderConeT(4))
         if slosh:
             lim = self.alpha_lim
-            for k in range(1, n + 1):
+            for k in range(1, n + 1):  # the initial state is given, not constrained
                 row([], lim)
                 row([(is_ + 4 * k, -1.0)], 0.0)
                 row([(is_ + 4 * k + 2, -1.0)], 0.0)
@@ -277,7 +279,7 @@ class _Problem:
         return x[ia:ia + 3 * n].reshape(n, 3)
 
 
-def _rollout(model, p0, acc, dt, substeps=20):
+def _rollout(model, p0, acc, dt, substeps=20, s0=None):
     """Exact ZOH rollout of position, velocity and tilt; also the fine-grid max of |tau|."""
     n = acc.shape[0]
     vel = np.zeros((n + 1, 3))
@@ -288,8 +290,9 @@ def _rollout(model, p0, acc, dt, substeps=20):
         pos[k + 1] = pos[k] + vel[k] * dt + 0.5 * acc[k] * dt * dt
     d = discretise(model, dt)
     fine = [discretise(model, dt * j / substeps) for j in range(1, substeps)]
-    s = np.zeros((2, 2))            # [tau; tau'] x axes
+    s = np.zeros((2, 2)) if s0 is None else np.array(s0, dtype=float)  # [tau; tau'] x axes
     tilt = np.zeros((n + 1, 2))
+    tilt[0] = s[0]
     amax_c = 0.0
     for k in range(n):
         a = acc[k, :2]
@@ -308,7 +311,7 @@ def _free_max(model, s) -> float:
 def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
                      dt: float = 0.01, *, limit_mode: str = "axis", terminal: str = "tight",
                      substeps: int = 1, max_time: float = 60.0, via=None,
-                     via_fractions=None) -> MinTimeResult:
+                     via_fractions=None, s0=None, min_samples: int = 1) -> MinTimeResult:
     """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
 
     Args:
@@ -328,6 +331,10 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             the time is the minimum *for that timing*, not over all timings. The analytic
             start of the bisection (straight line) stays a lower bound.
         via_fractions: (K,) increasing numbers in (0, 1).
+        s0: initial slosh state (2, 2) ``[[tau_x, tau_y], [tau_x', tau_y']]`` (default: rest),
+            e.g. the residual oscillation of the previous segment. Feasibility stays monotone
+            in N (a zero-acceleration sample appended after arrival keeps every constraint).
+        min_samples: the motion lasts at least this many samples (e.g. for a slower yaw).
 
     Raises:
         ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
@@ -363,18 +370,22 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             np.any(via_fractions >= 1) or np.any(np.diff(via_fractions) <= 0):
         raise ModelError("via_fractions must be one increasing number in (0, 1) per via point")
 
+    s0 = np.zeros((2, 2)) if s0 is None else np.asarray(s0, dtype=float)
+    if s0.shape != (2, 2) or not np.all(np.isfinite(s0)):
+        raise ModelError("s0 must be a finite (2, 2) slosh state [[tau_x, tau_y], [tau_x', tau_y']]")
+
     delta = p1 - p0
     if limit_mode == "axis":
         t_lo = max(trapezoid_time(delta[i], v_max[i], a_max[i]) for i in range(3))
     else:
         t_lo = trapezoid_time(float(np.linalg.norm(delta)), v_max[0], a_max[0])
-    n_lo = max(1 + len(via), int(np.ceil(t_lo / dt - 1e-9)))
+    n_lo = max(1 + len(via), int(min_samples), int(np.ceil(t_lo / dt - 1e-9)))
     n_cap = int(np.floor(max_time / dt + 1e-9))
     if n_lo > n_cap:
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
                               f"more than max_time = {max_time} s")
     prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps), via, via_fractions)
+                    int(substeps), via, via_fractions, s0)
     t_start = _time.perf_counter()
     n_solves = 0
     cache: dict[int, np.ndarray | None] = {}
@@ -388,7 +399,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         return cache[n]
 
     def _check(acc, n) -> bool:
-        pos, vel, tilt, s, _ = _rollout(model, p0, acc, dt, substeps=1)
+        pos, vel, tilt, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0)
         tol = _FEAS_TOL
         scale = max(1.0, float(np.max(np.abs(delta))))
         if np.any(np.abs(acc) > a_max * (1 + tol)) if limit_mode == "axis" else \
@@ -404,7 +415,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             return False
         if np.isfinite(alpha_lim):
             atol = tol * max(alpha_lim, 1e-3)
-            if np.max(np.linalg.norm(tilt, axis=1)) > alpha_lim + atol:
+            if np.max(np.linalg.norm(tilt[1:], axis=1)) > alpha_lim + atol:
                 return False
             if _free_max(model, s) > alpha_lim + atol:
                 return False
@@ -427,7 +438,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             hi = mid
     acc = cache[hi]
     solve_time = _time.perf_counter() - t_start
-    pos, vel, tilt, s, amax_c = _rollout(model, p0, acc, dt)
+    pos, vel, tilt, s, amax_c = _rollout(model, p0, acc, dt, s0=s0)
     free = _free_max(model, s)
     alpha = np.linalg.norm(tilt, axis=1)
     acc_full = np.vstack([acc, np.zeros((1, 3))])
