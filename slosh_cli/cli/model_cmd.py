@@ -1,0 +1,58 @@
+"""``slosh model``: a liquid model file from tank theory (upright cylinder)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from slosh_cli.cli.common import EXIT_OK, emit_json, info
+
+
+@click.command()
+@click.option("--radius", "--radius-m", "radius", type=float, required=True, help="Inner radius of the container, m.")
+@click.option("--fill", "--fill-m", "fill", type=float, required=True, help="Liquid fill depth, m.")
+@click.option("--liquid", type=click.Choice(["water", "milk"]), default=None,
+              help="Liquid for the damping estimate (default water).")
+@click.option("--nu", type=float, default=None, help="Kinematic viscosity instead of --liquid, m^2/s.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="Model file to write (default: print the YAML on stdout).")
+@click.option("--json", "as_json", is_flag=True, help="Print the model as one JSON object.")
+def model(radius, fill, liquid, nu, output, as_json):
+    """Write a model file (omega_n, xi) for an upright cylindrical container from tank theory.
+
+    omega_n is the first antisymmetric mode (within ~2 % of measurements in the literature);
+    xi is the Mikishev-Dorozhkin clean-wall estimate, about +-30 %, marked as an estimate:
+    identify it from a recording (slosh identify) when it matters.
+    """
+    from slosh_cli.core.liquid import LiquidModel
+    from slosh_cli.core.tank import VISCOSITY_M2PS, cylinder_damping, cylinder_frequency
+    from slosh_cli.errors import InputError, ModelError
+    from slosh_cli.io.model_file import ModelFile, model_to_yaml, write_model
+
+    if liquid is not None and nu is not None:
+        raise click.UsageError("give either --liquid or --nu, not both")
+    liquid_name = liquid or ("custom" if nu is not None else "water")
+    nu_val = nu if nu is not None else VISCOSITY_M2PS[liquid_name]
+    try:
+        omega = cylinder_frequency(radius, fill)
+        xi = cylinder_damping(radius, fill, nu_val)
+        lm = LiquidModel(omega_n=omega, xi=xi)
+    except ModelError as exc:
+        raise InputError(str(exc)) from exc
+    mf = ModelFile(model=lm, xi_is_estimate=True,
+                   source=f"tank theory, upright cylinder R = {radius:g} m, h = {fill:g} m; "
+                          f"xi: Mikishev-Dorozhkin estimate (+-30 %), {liquid_name}, nu = {nu_val:g} m^2/s",
+                   extra={"container": {"radius": radius, "fill": fill},
+                          "liquid": {"name": liquid_name, "nu_m2ps": nu_val}})
+    if output is not None:
+        write_model(output, mf)
+        info(f"wrote {output}")
+    if as_json:
+        emit_json({"omega_n": omega, "xi": xi, "frequency_hz": omega / (2 * math.pi),
+                   "pendulum_length_m": lm.length, "xi_is_estimate": True, "source": mf.source})
+    elif output is None:
+        click.echo(model_to_yaml(mf), nl=False)
+    else:
+        click.echo(f"omega_n {omega:.3f} rad/s ({omega / (2 * math.pi):.3f} Hz), xi {xi:.4f} (estimate)")
+    return EXIT_OK

@@ -1,0 +1,194 @@
+"""The trajectory CSV: the contract between ``slosh plan``, ``slosh verify`` and other tools.
+
+Layout::
+
+    # robot: irb140                 optional metadata lines "# key: value" before the header;
+    # tool: 0,0,0.1,180,0,0         verify takes them as defaults, flags override them
+    # omega_n: 22.7
+    # xi: 0.008
+    # alpha_lim_deg: 15
+    t_s,x_m,y_m,z_m,yaw_deg,q1_deg,...,q6_deg,qd1_degps,...,alpha_deg
+    0.000000,0.522216910,0.000000000,0.335289340,0.000,...
+
+Columns are ``name_unit``. Known names and their units:
+
+=============  ==========================  ==========================================
+name           units                       meaning
+=============  ==========================  ==========================================
+t              s, ms                       time, strictly increasing (required)
+x, y, z        m, mm                       container frame origin in the robot base frame
+yaw            deg, rad                    container heading about the vertical
+q1 ... qN      deg, rad                    joint positions (IRC5: deg)
+qd1 ... qdN    degps, radps                joint velocities
+vx, vy, vz     mps, mmps                   container velocity (used for the end conditions)
+ax, ay, az     mps2, mmps2                 container acceleration (used as the model input)
+alpha          deg, rad                    a predicted sloshing angle (informational)
+tilt           deg, rad                    container tilt from vertical (informational)
+=============  ==========================  ==========================================
+
+A file needs ``t`` and either all of ``x, y, z`` or the joints ``q1 .. qN``. Metadata keys
+slosh knows: robot, flange, tool (x,y,z[,roll,pitch,yaw] in m and deg), omega_n (rad/s), xi,
+alpha_lim_deg, sample_time (s), acceleration_hold (linear | zoh), source. Others are kept.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.errors import InputError, ModelError
+from slosh_cli.io.atomic import atomic_write_text
+from slosh_cli.io.csv_table import Table, read_table
+
+_UNITS = {
+    "time": {"s": 1.0, "ms": 1e-3},
+    "length": {"m": 1.0, "mm": 1e-3},
+    "angle": {"deg": np.pi / 180.0, "rad": 1.0},
+    "angvel": {"degps": np.pi / 180.0, "radps": 1.0},
+    "vel": {"mps": 1.0, "mmps": 1e-3},
+    "acc": {"mps2": 1.0, "mmps2": 1e-3},
+}
+_FIXED = {"t": "time", "x": "length", "y": "length", "z": "length", "yaw": "angle",
+          "vx": "vel", "vy": "vel", "vz": "vel", "ax": "acc", "ay": "acc", "az": "acc",
+          "alpha": "angle", "tilt": "angle"}
+_JOINT = re.compile(r"^(q|qd)([1-9][0-9]*)$")
+
+
+@dataclass(frozen=True)
+class TrajectoryFile:
+    traj: Trajectory
+    meta: dict[str, str] = field(default_factory=dict)
+    meta_lines: dict[str, int] = field(default_factory=dict)
+    path: str = ""
+
+    def meta_float(self, key: str) -> float | None:
+        """A numeric metadata value, or None if absent; InputError naming the line if not a number."""
+        if key not in self.meta:
+            return None
+        try:
+            val = float(self.meta[key])
+        except ValueError:
+            raise InputError(f"metadata '{key}' must be a number, got '{self.meta[key]}'",
+                             path=self.path, line=self.meta_lines.get(key), field=key) from None
+        if not np.isfinite(val):
+            raise InputError(f"metadata '{key}' must be finite", path=self.path,
+                             line=self.meta_lines.get(key), field=key)
+        return val
+
+
+def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
+    """Column name -> (quantity name, factor to SI). Rejects unknown names and units."""
+    out = {}
+    for col in table.columns:
+        name, sep, unit = col.rpartition("_")
+        if not sep:
+            raise InputError(f"column '{col}' has no unit: write it as name_unit (e.g. t_s, x_m, q1_deg)",
+                             path=table.path, line=table.header_line, field=col)
+        m = _JOINT.match(name)
+        kind = ("angle" if m.group(1) == "q" else "angvel") if m else _FIXED.get(name)
+        if kind is None:
+            raise InputError(f"unknown column '{col}'; known: t, x, y, z, yaw, q1..qN, qd1..qdN, "
+                             "vx, vy, vz, ax, ay, az, alpha, tilt (each with a unit suffix)",
+                             path=table.path, line=table.header_line, field=col)
+        if unit not in _UNITS[kind]:
+            raise InputError(f"unknown unit '{unit}' for '{name}'; valid: {', '.join(_UNITS[kind])}",
+                             path=table.path, line=table.header_line, field=col)
+        out[name] = (col, _UNITS[kind][unit])
+    return out
+
+
+def read_trajectory(path: str | Path) -> TrajectoryFile:
+    """Read and validate a trajectory CSV into SI units."""
+    path = str(path)
+    table = read_table(path)
+    cols = _parse_columns(table)
+
+    def get(name: str) -> np.ndarray:
+        col, factor = cols[name]
+        return table.column(col) * factor
+
+    def group(names: list[str], what: str) -> np.ndarray | None:
+        present = [n for n in names if n in cols]
+        if not present:
+            return None
+        if len(present) != len(names):
+            missing = [cols.get(n, (n,))[0] for n in names if n not in cols]
+            raise InputError(f"{what} needs all of {', '.join(names)}; missing {', '.join(missing)}",
+                             path=path, line=table.header_line)
+        return np.stack([get(n) for n in names], axis=1)
+
+    if "t" not in cols:
+        raise InputError("missing the time column 't_s'", path=path, line=table.header_line, field="t_s")
+    table.require_increasing(cols["t"][0])
+    t = get("t")
+    position = group(["x", "y", "z"], "the container position")
+    nq = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "q"], default=0)
+    q = group([f"q{i}" for i in range(1, nq + 1)], "the joint positions") if nq else None
+    nqd = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "qd"], default=0)
+    qd = group([f"qd{i}" for i in range(1, nqd + 1)], "the joint velocities") if nqd else None
+    if qd is not None and (q is None or qd.shape[1] != q.shape[1]):
+        raise InputError("joint velocity columns qd1..qdN need matching joint columns q1..qN",
+                         path=path, line=table.header_line)
+    if position is None and q is None:
+        raise InputError("needs the container position (x_m, y_m, z_m) or joint columns (q1_deg ...)",
+                         path=path, line=table.header_line)
+    hold = table.meta.get("acceleration_hold", "linear").strip()
+    if hold not in ("linear", "zoh"):
+        raise InputError(f"acceleration_hold must be 'linear' or 'zoh', got '{hold}'", path=path,
+                         line=table.meta_lines.get("acceleration_hold"), field="acceleration_hold")
+    try:
+        traj = Trajectory(t=t, position=position, yaw=get("yaw") if "yaw" in cols else None, q=q, qd=qd,
+                          velocity=group(["vx", "vy", "vz"], "the container velocity"),
+                          acceleration=group(["ax", "ay", "az"], "the container acceleration"),
+                          alpha=get("alpha") if "alpha" in cols else None,
+                          tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold)
+    except ModelError as exc:
+        raise InputError(str(exc), path=path) from exc
+    return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path)
+
+
+def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:
+    """The CSV text of a trajectory (SI in, deg at the joints, m for positions)."""
+    names: list[str] = ["t_s"]
+    blocks: list[np.ndarray] = [traj.t[:, None]]
+    fmts: list[str] = ["%.6f"]
+
+    def add(cols: list[str], data: np.ndarray, fmt: str) -> None:
+        names.extend(cols)
+        blocks.append(data.reshape(traj.n, -1))
+        fmts.extend([fmt] * len(cols))
+
+    if traj.position is not None:
+        add(["x_m", "y_m", "z_m"], traj.position, "%.9f")
+    if traj.yaw is not None:
+        add(["yaw_deg"], np.degrees(traj.yaw), "%.6f")
+    if traj.q is not None:
+        add([f"q{i + 1}_deg" for i in range(traj.q.shape[1])], np.degrees(traj.q), "%.9f")
+    if traj.qd is not None:
+        add([f"qd{i + 1}_degps" for i in range(traj.qd.shape[1])], np.degrees(traj.qd), "%.7f")
+    if traj.velocity is not None:
+        add(["vx_mps", "vy_mps", "vz_mps"], traj.velocity, "%.9f")
+    if traj.acceleration is not None:
+        add(["ax_mps2", "ay_mps2", "az_mps2"], traj.acceleration, "%.9f")
+    if traj.alpha is not None:
+        add(["alpha_deg"], np.degrees(traj.alpha), "%.6f")
+    if traj.tilt is not None:
+        add(["tilt_deg"], np.degrees(traj.tilt), "%.6f")
+    meta = dict(meta or {})
+    if traj.acceleration is not None:
+        meta.setdefault("acceleration_hold", traj.acc_hold)
+    lines = [f"# {k}: {v}" for k, v in meta.items()]
+    lines.append(",".join(names))
+    data = np.hstack(blocks)
+    row_fmt = ",".join(fmts)
+    lines.extend(row_fmt % tuple(row) for row in data)
+    return "\n".join(lines) + "\n"
+
+
+def write_trajectory(path: str | Path, traj: Trajectory, meta: dict | None = None) -> None:
+    """Write a trajectory CSV atomically (temporary file + rename)."""
+    atomic_write_text(path, trajectory_to_csv(traj, meta))
