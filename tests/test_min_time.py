@@ -163,3 +163,21 @@ def test_initial_oscillation_is_accounted_for():
     np.testing.assert_allclose(back.tilt[0], s_end[0])
     longer = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, min_samples=first.n + 7)
     assert longer.n == first.n + 7
+
+
+@pytest.mark.parametrize("kind", ["tight", "frobenius"])
+def test_free_oscillation_bound_after_every_sample(kind):
+    """The reactive QP's cone as the per-sample constraint: the free oscillation that would
+    follow any sample stays under the limit (implies the tilt and arrival conditions)."""
+    lim = np.radians(10.0)
+    r = min_time_segment(P0, P1, GLASS, 1.0, 3.0, lim, 0.004, sample_bound=kind, jerk=100.0)
+    states = simulate_linear(GLASS, r.t, r.acceleration[:, :2], hold="zoh")
+    c = np.stack([states[:, 0, :], (states[:, 1, :] + GLASS.xi * GLASS.omega_n * states[:, 0, :])
+                  / GLASS.omega_d], axis=-1)
+    bound = (np.linalg.svd(c, compute_uv=False)[:, 0] if kind == "tight"
+             else np.linalg.norm(c, axis=(1, 2)))
+    assert np.max(bound) <= lim * (1 + 1e-6)
+    steps = np.diff(np.vstack([np.zeros(3), r.acceleration]), axis=0)
+    assert np.max(np.abs(steps)) <= 100.0 * 0.004 * (1 + 1e-6) + 1e-9
+    plain = min_time_segment(P0, P1, GLASS, 1.0, 3.0, lim, 0.004)
+    assert r.time >= plain.time

@@ -42,6 +42,7 @@ from slosh_cli.errors import InfeasibleError, ModelError
 
 LIMIT_MODES = ("axis", "norm")
 TERMINAL_MODES = ("tight", "frobenius")
+SAMPLE_BOUNDS = ("tilt", "tight", "frobenius")
 _FEAS_TOL = 1e-6  # relative tolerance of the own feasibility check of a solver answer
 
 
@@ -74,6 +75,8 @@ class MinTimeResult:
             the last row (after arrival) is zero, (n+1, 3).
         tilt: predicted tilt vector ``tau`` (linear model) at the samples, (n+1, 2), rad.
         alpha: predicted sloshing angle ``|tau|`` at the samples, (n+1,), rad.
+        tilt_rate: ``tau'`` at the samples, (n+1, 2), rad/s (``[tilt[-1], tilt_rate[-1]]`` is
+            the slosh state at arrival, the ``s0`` of a following segment).
         alpha_free_max: largest singular value of the free-oscillation coefficients at arrival
             (bound on the angle for all later times), rad.
         alpha_max_continuous: max of ``|tau(t)|`` over the motion evaluated on a fine grid
@@ -92,6 +95,7 @@ class MinTimeResult:
     acceleration: np.ndarray
     tilt: np.ndarray
     alpha: np.ndarray
+    tilt_rate: np.ndarray
     alpha_free_max: float
     alpha_max_continuous: float
     lower_bound_time: float
@@ -101,7 +105,8 @@ class MinTimeResult:
     def __post_init__(self) -> None:
         n1 = self.n + 1
         for name, shape in (("t", (n1,)), ("position", (n1, 3)), ("velocity", (n1, 3)),
-                            ("acceleration", (n1, 3)), ("tilt", (n1, 2)), ("alpha", (n1,))):
+                            ("acceleration", (n1, 3)), ("tilt", (n1, 2)), ("alpha", (n1,)),
+                            ("tilt_rate", (n1, 2))):
             val = np.asarray(getattr(self, name), dtype=float)
             if val.shape != shape:
                 raise ModelError(f"MinTimeResult.{name} has shape {val.shape}, expected {shape}")
@@ -125,8 +130,10 @@ class _Problem:
     """The SOCP for a fixed number of samples; ``solve(n)`` returns the solution or None."""
 
     def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps,
-                 via=None, via_fractions=None, s0=None):
+                 via=None, via_fractions=None, s0=None, j_max=None, sample_bound="tilt"):
         self.p0, self.p1, self.model = p0, p1, model
+        self.sample_bound = sample_bound
+        self.j_max = j_max
         self.s0 = np.zeros((2, 2)) if s0 is None else s0
         self.via = np.zeros((0, 3)) if via is None else via
         self.via_fractions = np.zeros(0) if via_fractions is None else via_fractions
@@ -150,8 +157,12 @@ class _Problem:
         iv = ia + 3 * n             # v_k, k <= n
         ip = iv + 3 * (n + 1)       # p_k
         is_ = ip + 3 * (n + 1)      # s_k: tau_x, tau_x', tau_y, tau_y'
-        it = is_ + (4 * (n + 1) if slosh else 0)  # t1, t2 (tight terminal cone)
-        nvar = it + (2 if slosh and self.terminal == "tight" else 0)
+        it = is_ + (4 * (n + 1) if slosh else 0)  # auxiliaries t1, t2 of the tight cones
+        n_aux = 0
+        if slosh:
+            n_aux = (2 if self.terminal == "tight" else 0) if self.sample_bound == "tilt" else \
+                (2 * n if self.sample_bound == "tight" else 0)
+        nvar = it + n_aux
 
         rows, cols, vals, b = [], [], [], []
         r = [0]
@@ -202,8 +213,14 @@ class _Problem:
                 for i in range(3):
                     row([(iv + 3 * k + i, 1.0)], self.v_max[i])
                     row([(iv + 3 * k + i, -1.0)], self.v_max[i])
-        if slosh and self.terminal == "tight":
-            row([(it, 1.0), (it + 1, 1.0)], self.alpha_lim)
+        if self.j_max is not None:  # |a_k - a_(k-1)| <= j dt, zero before and after
+            for k in range(n + 1):
+                for i in range(3):
+                    ent = ([(ia + 3 * k + i, 1.0)] if k < n else []) + \
+                          ([(ia + 3 * (k - 1) + i, -1.0)] if k > 0 else [])
+                    jl = self.j_max[i] * dt
+                    row(ent, jl)
+                    row([(c, -v) for c, v in ent], jl)
         if r[0] > n0:
             cones.append(clarabel.NonnegativeConeT(r[0] - n0))
         if self.limit_mode == "norm":
@@ -228,13 +245,8 @@ class _Problem:
                         row([(s0, -d.phi[0, 0]), (s0 + 1, -d.phi[0, 1]),
                              (ia + 3 * k + ax, -d.gamma0[0])], 0.0)
                     cones.append(clarabel.SecondOrderConeT(3))
-            # free-oscillation coefficients at arrival, linear in s_N
+            # free-oscillation coefficients after sample k, linear in s_k
             w, z, wd = self.model.omega_n, self.model.xi, self.model.omega_d
-            sn = is_ + 4 * n
-            ca = {sn: 1.0}                                    # a = tau_x
-            cb = {sn + 1: 1.0 / wd, sn: z * w / wd}           # b = (tau_x' + xi w tau_x)/wd
-            cc = {sn + 2: 1.0}                                # c = tau_y
-            cd = {sn + 3: 1.0 / wd, sn + 2: z * w / wd}       # d
 
             def lin(*terms):
                 out: dict[int, float] = {}
@@ -243,18 +255,32 @@ class _Problem:
                         out[c] = out.get(c, 0.0) + sign * v
                 return [(c, -v) for c, v in out.items()]
 
-            if self.terminal == "tight":
-                for tvar, e1, e2 in ((it, lin((1, ca), (1, cd)), lin((1, cc), (-1, cb))),
-                                     (it + 1, lin((1, ca), (-1, cd)), lin((1, cb), (1, cc)))):
-                    row([(tvar, -2.0)], 0.0)
-                    row(e1, 0.0)
-                    row(e2, 0.0)
-                    cones.append(clarabel.SecondOrderConeT(3))
-            else:
-                row([], lim)
-                for dct in (ca, cb, cc, cd):
-                    row(lin((1, dct)), 0.0)
-                cones.append(clarabel.SecondOrderConeT(5))
+            def free_cone(k: int, kind: str, tvar: int) -> None:
+                sk = is_ + 4 * k
+                ca = {sk: 1.0}                                    # a = tau_x
+                cb = {sk + 1: 1.0 / wd, sk: z * w / wd}           # b = (tau_x' + xi w tau_x)/wd
+                cc = {sk + 2: 1.0}                                # c = tau_y
+                cd = {sk + 3: 1.0 / wd, sk + 2: z * w / wd}       # d
+                if kind == "tight":
+                    row([(tvar, 1.0), (tvar + 1, 1.0)], lim)
+                    cones.append(clarabel.NonnegativeConeT(1))
+                    for tv, e1, e2 in ((tvar, lin((1, ca), (1, cd)), lin((1, cc), (-1, cb))),
+                                       (tvar + 1, lin((1, ca), (-1, cd)), lin((1, cb), (1, cc)))):
+                        row([(tv, -2.0)], 0.0)
+                        row(e1, 0.0)
+                        row(e2, 0.0)
+                        cones.append(clarabel.SecondOrderConeT(3))
+                else:
+                    row([], lim)
+                    for dct in (ca, cb, cc, cd):
+                        row(lin((1, dct)), 0.0)
+                    cones.append(clarabel.SecondOrderConeT(5))
+
+            if self.sample_bound == "tilt":
+                free_cone(n, self.terminal, it)
+            else:  # the free-oscillation bound after every sample (implies the terminal one)
+                for k in range(1, n + 1):
+                    free_cone(k, self.sample_bound, it + 2 * (k - 1))
 
         amat = sp.csc_matrix((vals, (rows, cols)), shape=(r[0], nvar))
         # objective: smoothness (sum of squared acceleration steps, zero before and after)
@@ -292,15 +318,16 @@ def _rollout(model, p0, acc, dt, substeps=20, s0=None):
     fine = [discretise(model, dt * j / substeps) for j in range(1, substeps)]
     s = np.zeros((2, 2)) if s0 is None else np.array(s0, dtype=float)  # [tau; tau'] x axes
     tilt = np.zeros((n + 1, 2))
-    tilt[0] = s[0]
+    rate = np.zeros((n + 1, 2))
+    tilt[0], rate[0] = s[0], s[1]
     amax_c = 0.0
     for k in range(n):
         a = acc[k, :2]
         for f in fine:
             amax_c = max(amax_c, float(np.linalg.norm(f.phi[0] @ s + f.gamma0[0] * a)))
         s = d.phi @ s + np.outer(d.gamma0, a)
-        tilt[k + 1] = s[0]
-    return pos, vel, tilt, s, amax_c
+        tilt[k + 1], rate[k + 1] = s[0], s[1]
+    return pos, vel, tilt, rate, s, amax_c
 
 
 def _free_max(model, s) -> float:
@@ -311,7 +338,8 @@ def _free_max(model, s) -> float:
 def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
                      dt: float = 0.01, *, limit_mode: str = "axis", terminal: str = "tight",
                      substeps: int = 1, max_time: float = 60.0, via=None,
-                     via_fractions=None, s0=None, min_samples: int = 1) -> MinTimeResult:
+                     via_fractions=None, s0=None, min_samples: int = 1,
+                     jerk=None, sample_bound: str = "tilt") -> MinTimeResult:
     """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
 
     Args:
@@ -335,6 +363,14 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             e.g. the residual oscillation of the previous segment. Feasibility stays monotone
             in N (a zero-acceleration sample appended after arrival keeps every constraint).
         min_samples: the motion lasts at least this many samples (e.g. for a slower yaw).
+        jerk: optional per-axis jerk limit, m/s^3, on the steps of the held acceleration
+            (``|a_k - a_(k-1)| <= jerk dt``, from and back to zero); makes the trajectory
+            trackable by a robot. The bound (``slosh bound``) leaves it out.
+        sample_bound: what is bounded at every sample: ``"tilt"`` (``|tau_k| <= alpha_lim``, the
+            bound's definition) or the free-oscillation bound after every sample, as the
+            reactive QP's cone does (``"tight"``: sigma_max, ``"frobenius"``: the paper's
+            envelope); the latter makes a reference the controller's cone never has to clip,
+            and implies the terminal condition.
 
     Raises:
         ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
@@ -345,6 +381,8 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         raise ModelError("p0 and p1 must be 3 finite coordinates (m)")
     if limit_mode not in LIMIT_MODES:
         raise ModelError(f"limit_mode must be one of {LIMIT_MODES}, got {limit_mode!r}")
+    if sample_bound not in SAMPLE_BOUNDS:
+        raise ModelError(f"sample_bound must be one of {SAMPLE_BOUNDS}, got {sample_bound!r}")
     if terminal not in TERMINAL_MODES:
         raise ModelError(f"terminal must be one of {TERMINAL_MODES}, got {terminal!r}")
     if not (np.isfinite(dt) and dt > 0):
@@ -354,6 +392,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
     if int(substeps) != substeps or substeps < 1:
         raise ModelError(f"substeps must be an integer >= 1, got {substeps}")
     v_max, a_max = _as3(velocity, "velocity"), _as3(acceleration, "acceleration")
+    j_max = None if jerk is None else _as3(jerk, "jerk")
     if limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
         raise ModelError("limit_mode='norm' takes one scalar velocity and acceleration limit")
     alpha_lim = float(alpha_lim)
@@ -385,7 +424,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
                               f"more than max_time = {max_time} s")
     prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps), via, via_fractions, s0)
+                    int(substeps), via, via_fractions, s0, j_max, sample_bound)
     t_start = _time.perf_counter()
     n_solves = 0
     cache: dict[int, np.ndarray | None] = {}
@@ -399,12 +438,16 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         return cache[n]
 
     def _check(acc, n) -> bool:
-        pos, vel, tilt, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0)
+        pos, vel, tilt, rate, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0)
         tol = _FEAS_TOL
         scale = max(1.0, float(np.max(np.abs(delta))))
         if np.any(np.abs(acc) > a_max * (1 + tol)) if limit_mode == "axis" else \
                 np.any(np.linalg.norm(acc, axis=1) > a_max[0] * (1 + tol)):
             return False
+        if j_max is not None:
+            steps = np.diff(np.vstack([np.zeros(3), acc, np.zeros(3)]), axis=0)
+            if np.any(np.abs(steps) > j_max * dt * (1 + tol) + tol * a_max):
+                return False
         vnorm = np.abs(vel) / v_max if limit_mode == "axis" else np.linalg.norm(vel, axis=1)[:, None] / v_max[0]
         if np.any(vnorm > 1 + tol):
             return False
@@ -419,6 +462,13 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                 return False
             if _free_max(model, s) > alpha_lim + atol:
                 return False
+            if sample_bound != "tilt":
+                c = np.stack([tilt, (rate + model.xi * model.omega_n * tilt) / model.omega_d],
+                             axis=-1)
+                b = (np.linalg.svd(c[1:], compute_uv=False)[:, 0] if sample_bound == "tight"
+                     else np.linalg.norm(c[1:], axis=(1, 2)))
+                if np.max(b) > alpha_lim + atol:
+                    return False
         return True
 
     # grow an upper bracket, then bisect
@@ -438,12 +488,12 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             hi = mid
     acc = cache[hi]
     solve_time = _time.perf_counter() - t_start
-    pos, vel, tilt, s, amax_c = _rollout(model, p0, acc, dt, s0=s0)
+    pos, vel, tilt, rate, s, amax_c = _rollout(model, p0, acc, dt, s0=s0)
     free = _free_max(model, s)
     alpha = np.linalg.norm(tilt, axis=1)
     acc_full = np.vstack([acc, np.zeros((1, 3))])
     return MinTimeResult(time=hi * dt, n=hi, dt=float(dt), t=np.arange(hi + 1) * dt,
                          position=pos, velocity=vel, acceleration=acc_full, tilt=tilt,
-                         alpha=alpha, alpha_free_max=free,
+                         alpha=alpha, tilt_rate=rate, alpha_free_max=free,
                          alpha_max_continuous=max(amax_c, float(alpha.max()), free),
                          lower_bound_time=t_lo, solve_time=solve_time, n_solves=n_solves)
