@@ -331,7 +331,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     mmap = coefficient_map(liquid)
     bnd = _bound_fn(cone)
     after = bnd((mmap @ rec_s[m_end]).T)
-    stops = stop_report(traj, targets, pass_through, np.array(rec_tg), start, opts.tol.position)
+    stops = stop_report(traj, targets, pass_through, np.array(rec_tg), start, opts.tol.position, motion_end)
     act = np.array(rec_act[1:], dtype=bool)
     return PlanResult(trajectory=traj, motion_time=m_end * dt, alpha_max=float(alpha.max()),
                       after_motion_bound=float(after),
@@ -344,27 +344,33 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
 
 
 def stop_report(traj: Trajectory, targets: np.ndarray, pass_through: list[bool], tg: np.ndarray,
-                start: np.ndarray, tol: float) -> list[dict]:
-    """Per stop: arrival time, final error, overshoot along the approach direction (m)."""
+                start: np.ndarray, tol: float, motion_end: int | None) -> list[dict]:
+    """Per stop: arrival time, error there, overshoot along the approach direction (m).
+
+    The overshoot is the largest excursion beyond the stop along the direction it was approached
+    from (the previous waypoint to the stop), from the start of the leg until the next leg starts
+    (for the last stop: until the end of the trajectory, settling included)."""
     out = []
     prev = np.asarray(start[:3], dtype=float)
     pos = traj.position
+    n = len(pos)
     for i, wp in enumerate(targets):
         if pass_through[i]:
             prev = wp[:3]
             continue
         idx = np.where(tg == i)[0]
-        if idx.size == 0:
+        last = i == len(targets) - 1
+        if idx.size == 0 or (last and motion_end is None) or (not last and idx[-1] + 1 >= n - 1 and motion_end is None):
             out.append({"waypoint": i, "arrived": False})
             prev = wp[:3]
             continue
-        seg = pos[idx[0]:min(idx[-1] + 2, len(pos))]
+        k_arr = motion_end if last else int(idx[-1])
+        seg = pos[idx[0]:(n if last else k_arr + 1)]
         d = wp[:3] - prev
         dn = np.linalg.norm(d)
         over = float(max(0.0, np.max((seg - wp[:3]) @ (d / dn)))) if dn > 1e-9 else 0.0
-        end = min(idx[-1] + 1, len(pos) - 1)
-        err = float(np.linalg.norm(pos[end] - wp[:3]))
-        out.append({"waypoint": i, "arrived": bool(err <= max(tol, 1e-3)), "time_s": float(traj.t[end]),
+        err = float(np.linalg.norm(pos[k_arr] - wp[:3]))
+        out.append({"waypoint": i, "arrived": bool(err <= max(tol, 1e-3)), "time_s": float(traj.t[k_arr]),
                     "error_m": err, "overshoot_m": over})
         prev = wp[:3]
     return out

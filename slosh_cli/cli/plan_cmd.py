@@ -1,0 +1,155 @@
+"""``slosh plan``: simulate the reactive anti-spilling controller along a path, write the joint
+trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
+from slosh_cli.errors import InfeasibleError
+
+TILT_LIMIT_DEG = 0.1
+"""Largest container tilt a planned trajectory may have, deg (checked before anything is written)."""
+
+
+def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None):
+    """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's."""
+    from slosh_cli.core.planner import PlanOptions, plan
+
+    opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim if alpha_lim is None else alpha_lim,
+                       mode=mode, cone=cone, **spec.settings)
+    return plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
+
+
+def check_result(res, spec) -> None:
+    """Refuse a trajectory that did not arrive or breaks a limit (nothing is written then)."""
+    if not res.arrived:
+        missing = [s for s in res.stops if not s.get("arrived")]
+        which = spec.waypoints[missing[0]["waypoint"]].name if missing else "the last stop"
+        raise InfeasibleError(f"the controller did not reach {which} within the simulated time "
+                              f"({res.trajectory.duration:.1f} s); try --mode consistent or lower limits")
+    lim = spec.robot.limits
+    traj = res.trajectory
+    tol = 1e-9
+    if np.any(traj.q < lim.q_min - tol) or np.any(traj.q > lim.q_max + tol):
+        raise InfeasibleError("the planned trajectory leaves a joint's range (internal check)")
+    if np.any(np.abs(traj.qd) > lim.v_max * (1 + 1e-6)):
+        raise InfeasibleError("the planned trajectory exceeds a joint velocity limit (internal check)")
+    if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
+        raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
+                              f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")
+    if math.isfinite(spec.alpha_lim) and res.alpha_max > spec.alpha_lim:
+        raise InfeasibleError(f"the predicted sloshing angle {math.degrees(res.alpha_max):.2f} deg exceeds "
+                              f"the limit {math.degrees(spec.alpha_lim):g} deg")
+
+
+def summary(res, spec, mode: str, cone: str) -> dict:
+    deg = math.degrees
+    ct = res.cycle_times * 1e3
+    st = res.solve_times * 1e3
+    return {
+        "path": spec.path, "mode": mode, "cone": cone,
+        "alpha_lim_deg": deg(spec.alpha_lim) if math.isfinite(spec.alpha_lim) else None,
+        "motion_time_s": res.motion_time,
+        "alpha_max_deg": deg(res.alpha_max),
+        "after_motion_bound_deg": deg(res.after_motion_bound),
+        "cone_active_share": res.cone_active_share,
+        "cycle_ms": {"p50": float(np.percentile(ct, 50)), "p99": float(np.percentile(ct, 99)),
+                     "max": float(ct.max())},
+        "qp_ms": {"p50": float(np.percentile(st, 50)), "p99": float(np.percentile(st, 99)),
+                  "max": float(st.max())},
+        "fallbacks": res.fallbacks, "generator_restarts": res.restarts,
+        "tilt_max_deg": deg(res.tilt_max),
+        "stops": [{**s, "name": spec.waypoints[s["waypoint"]].name} for s in res.stops],
+        "legs": res.leg_scales, "samples": res.trajectory.n, "sample_time_s": spec.dt,
+    }
+
+
+@click.command()
+@click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False),
+              help="Trajectory CSV to write (t_s, x_m.., yaw_deg, q1_deg.., qd1_degps.., alpha_deg).")
+@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+              help="Sloshing angle limit, deg (overrides the file's alpha_lim_deg).")
+@click.option("--rapid", "rapid_path", type=click.Path(dir_okay=False), default=None,
+              help="Also write a RAPID module (MoveAbsJ \\T:=) replaying the trajectory.")
+@click.option("--rapid-spacing", type=float, default=None,
+              help="Time between RAPID points, s (default 0.048).")
+@click.option("--cone", type=click.Choice(["envelope", "tight"]), default="envelope", show_default=True,
+              help="Anti-spill cone: the paper's envelope or the tight singular-value bound.")
+@click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
+              help="consistent: generator limits made consistent with the slosh and joint limits "
+                   "(arrives without overshoot); paper: exactly as published.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
+def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, plot_path, as_json, quiet):
+    """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
+
+    Simulates the reactive controller (ruckig generator + clarabel QP with the anti-spill cone)
+    every sample and writes the joint trajectory; `slosh verify OUT.csv` re-checks it with the
+    same models. Nothing is written if the run fails or breaks a limit (exit 2).
+    """
+    from slosh_cli.io.path_file import read_path
+    from slosh_cli.io.rapid import DEFAULT_SPACING, rapid_module
+    from slosh_cli.io.traj_csv import trajectory_to_csv
+    from slosh_cli.io.atomic import atomic_write_text
+
+    spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
+    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
+    res = run_plan(spec, mode, cone)
+    check_result(res, spec)
+    meta = spec.meta()
+    meta["source"] = f"slosh plan {path_file} (mode {mode}, cone {cone})"
+    meta["motion_end_s"] = f"{res.motion_time:.6f}"
+    csv_text = trajectory_to_csv(res.trajectory, meta)
+    rapid_text = None
+    if rapid_path is not None:
+        k_end = int(round(res.motion_time / spec.dt))
+        keep = [int(round(s["time_s"] / spec.dt)) for s in res.stops if "time_s" in s]
+        rapid_text = rapid_module(res.trajectory, spacing=spacing, keep=keep, end=k_end, name="SloshTraj",
+                                  comments=[f"generated by slosh plan from {path_file}",
+                                            f"robot {spec.robot_label}, tool {meta['tool']}",
+                                            f"mode {mode}, cone {cone}, alpha_lim_deg "
+                                            f"{meta.get('alpha_lim_deg', 'none')}"])
+    png = None
+    if plot_path is not None:
+        from slosh_cli.plots.plan_plot import plan_figure_png
+
+        ref = res if not math.isfinite(spec.alpha_lim) else run_plan(spec, mode, cone, alpha_lim=math.inf)
+        png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
+    # every output is rendered before the first is written: a failure leaves no partial set
+    atomic_write_text(out, csv_text)
+    if rapid_text is not None:
+        atomic_write_text(rapid_path, rapid_text)
+    if png is not None:
+        from slosh_cli.io.atomic import atomic_write_bytes
+
+        atomic_write_bytes(plot_path, png)
+    result = summary(res, spec, mode, cone)
+    result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
+    if as_json:
+        emit_json(result)
+    else:
+        _print(result)
+    return EXIT_OK
+
+
+def _print(r: dict) -> None:
+    lim = r["alpha_lim_deg"]
+    click.echo(f"motion time        {fmt(r['motion_time_s'])} s")
+    click.echo(f"alpha max          {fmt(r['alpha_max_deg'], '.2f')} deg (predicted, linear model; "
+               f"limit {fmt(lim, 'g', 'none')})")
+    click.echo(f"after the motion   <= {fmt(r['after_motion_bound_deg'], '.2f')} deg (free-oscillation bound)")
+    click.echo(f"cone active        {100 * r['cone_active_share']:.1f} % of the cycles")
+    click.echo(f"controller cycle   p50 {fmt(r['cycle_ms']['p50'])} ms, p99 {fmt(r['cycle_ms']['p99'])} ms, "
+               f"worst {fmt(r['cycle_ms']['max'])} ms")
+    click.echo(f"fallbacks          {r['fallbacks']}")
+    for s in r["stops"]:
+        click.echo(f"  {s['name']}: at {fmt(s.get('time_s'))} s, error {1000 * s.get('error_m', float('nan')):.3f} mm, "
+                   f"overshoot {1000 * s.get('overshoot_m', float('nan')):.3f} mm")
