@@ -477,8 +477,8 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         lo = hi
         if hi >= n_cap:
             raise InfeasibleError(
-                f"no rest-to-rest motion of at most {max_time} s from {p0.tolist()} to "
-                f"{p1.tolist()} keeps alpha <= {np.degrees(alpha_lim):.3g} deg with these limits")
+                f"no rest-to-rest motion of at most {max_time} s from {np.round(p0, 4).tolist()} to "
+                f"{np.round(p1, 4).tolist()} keeps alpha <= {np.degrees(alpha_lim):.3g} deg with these limits")
         hi = min(n_cap, max(hi + 1, int(np.ceil(hi * 1.5))))
     while hi - lo > 1:
         mid = (lo + hi) // 2

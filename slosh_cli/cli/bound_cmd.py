@@ -1,0 +1,109 @@
+"""``slosh bound``: the minimum rest-to-rest time of each segment of a path (a lower bound)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
+from slosh_cli.errors import InputError
+
+
+@click.command()
+@click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
+@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+              help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; 'inf': none).")
+@click.option("--dt", type=float, default=0.01, show_default=True,
+              help="Sample time of the bound's motions, s (the bound holds for motions sampled "
+                   "at this step).")
+@click.option("--terminal", type=click.Choice(["tight", "frobenius"]), default="tight",
+              show_default=True,
+              help="Arrival condition: largest singular value of the free oscillation (exact) or "
+                   "the paper's sum of squares (conservative).")
+@click.option("--max-time", type=float, default=60.0, show_default=True,
+              help="Give up on a segment that needs longer than this, s.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+def bound(path_file, alpha_lim, dt, terminal, max_time, as_json):
+    """Minimum rest-to-rest time of each segment of PATH.yaml (stop to stop).
+
+    For the container under the linear slosh model, the path's task velocity and acceleration
+    limits (per axis), alpha <= alpha_lim at every sample and the free-oscillation maximum
+    <= alpha_lim at arrival: a convex SOCP per number of samples (clarabel), bisected. Joint
+    limits, jerk and pass-through waypoints are left out, so each time is a lower bound on any
+    planner's time for that segment. A segment's yaw change needs at least the yaw trapezoid
+    time. See docs/bound.md.
+    """
+    from slosh_cli.core.min_time import min_time_segment, trapezoid_time
+    from slosh_cli.core.planner import task_targets
+    from slosh_cli.io.path_file import read_path
+
+    if not (math.isfinite(dt) and 0 < dt <= 1.0):
+        raise InputError(f"--dt must be in (0, 1] s, got {dt}", field="dt")
+    if not (max_time > 0):
+        raise InputError(f"--max-time must be > 0 s, got {max_time}", field="max_time")
+    spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    lim = spec.alpha_lim
+    fs = spec.robot.frame_state(spec.q0)
+    start = np.array([*fs.position, fs.yaw])
+    targets = task_targets(spec.waypoints, start)
+    vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
+    rows = []
+    prev, prev_name, vias = start, "start", 0
+    for i, (wp, tg) in enumerate(zip(spec.waypoints, targets)):
+        if wp.pass_through:
+            vias += 1
+            continue
+        d = tg[:3] - prev[:3]
+        t_kin = max(trapezoid_time(d[k], vel[k], acc[k]) for k in range(3))
+        t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
+        if np.any(d != 0):
+            res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
+                                   terminal=terminal, max_time=max_time)
+            t_tr, n, a_max, a_after, a_cont, solve = (res.time, res.n, res.alpha.max(),
+                                                       res.alpha_free_max,
+                                                       res.alpha_max_continuous, res.solve_time)
+        else:
+            t_tr, n, a_max, a_after, a_cont, solve = 0.0, 0, 0.0, 0.0, 0.0, 0.0
+        rows.append({
+            "from": prev_name, "to": wp.name, "waypoint": i,
+            "distance_m": float(np.linalg.norm(d)),
+            "time_s": max(t_tr, t_yaw),
+            "translation_time_s": t_tr, "samples": n,
+            "yaw_time_s": t_yaw, "kinematic_time_s": t_kin,
+            "alpha_max_deg": math.degrees(a_max),
+            "alpha_between_samples_deg": math.degrees(a_cont),
+            "alpha_after_arrival_deg": math.degrees(a_after),
+            "pass_through_ignored": vias, "solve_s": solve,
+        })
+        info(f"segment {prev_name} -> {wp.name}: {max(t_tr, t_yaw):.3f} s "
+             f"({solve:.2f} s to solve)", quiet=as_json)
+        prev, prev_name, vias = tg, wp.name, 0
+    total = float(sum(r["time_s"] for r in rows))
+    if as_json:
+        emit_json({
+            "path": str(path_file),
+            "alpha_lim_deg": math.degrees(lim) if math.isfinite(lim) else None,
+            "dt_s": dt, "terminal": terminal,
+            "liquid": {"omega_n": spec.liquid.omega_n, "xi": spec.liquid.xi},
+            "limits": {"velocity": vel[:3], "acceleration": acc[:3],
+                       "yaw_velocity_deg": math.degrees(vel[3]),
+                       "yaw_acceleration_deg": math.degrees(acc[3]), "semantics": "per axis"},
+            "segments": rows, "total_time_s": total,
+        })
+        return EXIT_OK
+    lim_txt = "none" if not math.isfinite(lim) else f"{math.degrees(lim):g} deg"
+    click.echo(f"minimum rest-to-rest time per segment (lower bound), alpha_lim {lim_txt}, "
+               f"dt {dt:g} s, liquid omega_n {spec.liquid.omega_n:g} rad/s xi {spec.liquid.xi:g}")
+    click.echo(f"{'segment':<28} {'dist m':>7} {'bound s':>8} {'no-slosh s':>10} {'yaw s':>6} "
+               f"{'alpha max':>9} {'after':>6}")
+    for r in rows:
+        seg = f"{r['from']} -> {r['to']}"
+        click.echo(f"{seg:<28} {r['distance_m']:>7.3f} {r['time_s']:>8.3f} "
+                   f"{r['kinematic_time_s']:>10.3f} {r['yaw_time_s']:>6.3f} "
+                   f"{fmt(r['alpha_max_deg'], '.2f'):>9} {fmt(r['alpha_after_arrival_deg'], '.2f'):>6}"
+                   + (f"  ({r['pass_through_ignored']} pass-through ignored)"
+                      if r["pass_through_ignored"] else ""))
+    click.echo(f"{'total':<28} {'':>7} {total:>8.3f}")
+    return EXIT_OK

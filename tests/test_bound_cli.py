@@ -1,0 +1,90 @@
+"""`slosh bound`: per-segment minimum times from a path file, JSON, errors."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from slosh_cli.cli.main import main
+from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.min_time import min_time_segment
+
+PATH = """robot: irb140
+tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}
+start_deg: [0, 20, 10, 0, 60, 0]
+waypoints:
+  - {xyz: [0.45, 0.25, 0.40], yaw_deg: 180}
+  - {xyz: [0.45, 0.0, 0.45], pass: true}
+  - {xyz: [0.45, -0.25, 0.40], yaw_deg: 150}
+limits: {velocity: 1.0, acceleration: 5.0, jerk: 100.0, yaw_velocity_deg: 90, yaw_acceleration_deg: 360}
+sample_time: 0.004
+liquid: {omega_n: 22.7, xi: 0.008}
+alpha_lim_deg: 10
+"""
+
+
+@pytest.fixture
+def path_file(tmp_path):
+    p = tmp_path / "path.yaml"
+    p.write_text(PATH)
+    return str(p)
+
+
+def run(*args):
+    return CliRunner().invoke(main, ["bound", *args])
+
+
+def test_json_per_segment_times_match_the_core(path_file):
+    r = run(path_file, "--json")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    segs = doc["segments"]
+    assert [s["to"] for s in segs] == ["waypoint 1", "waypoint 3"]
+    assert segs[1]["pass_through_ignored"] == 1
+    assert doc["alpha_lim_deg"] == pytest.approx(10.0)
+    assert doc["total_time_s"] == pytest.approx(sum(s["time_s"] for s in segs))
+    # the second segment, recomputed with the core (rest to rest, straight: via ignored)
+    ref = min_time_segment([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008),
+                           1.0, 5.0, np.radians(10.0), 0.01)
+    assert segs[1]["translation_time_s"] == pytest.approx(ref.time)
+    # the 30 deg heading change: trapezoid at 90 deg/s, 360 deg/s^2 (30/90 + 90/360 s)
+    assert segs[1]["yaw_time_s"] == pytest.approx(30 / 90 + 90 / 360)
+    assert segs[1]["time_s"] == pytest.approx(max(ref.time, segs[1]["yaw_time_s"]))
+    for s in segs:
+        assert s["alpha_max_deg"] <= 10.0 * (1 + 1e-6)
+        assert s["alpha_after_arrival_deg"] <= 10.0 * (1 + 1e-6)
+        assert s["time_s"] >= s["kinematic_time_s"]
+
+
+def test_smaller_limit_longer_bound_and_override(path_file):
+    t = {}
+    for a in ("inf", "15", "5"):
+        r = run(path_file, "--json", "--alpha-lim", a)
+        assert r.exit_code == 0, r.output
+        t[a] = json.loads(r.stdout)["total_time_s"]
+    assert t["inf"] < t["15"] < t["5"]
+    r = run(path_file, "--json", "--alpha-lim", "inf")
+    for s in json.loads(r.stdout)["segments"]:  # no slosh limit: the plain trapezoid
+        assert s["translation_time_s"] <= s["kinematic_time_s"] + 0.01 + 1e-9
+
+
+def test_human_table(path_file):
+    r = run(path_file)
+    assert r.exit_code == 0, r.output
+    assert "lower bound" in r.stdout and "total" in r.stdout
+    assert "1 pass-through ignored" in r.stdout
+
+
+def test_infeasible_and_bad_input_exit_2(path_file, tmp_path):
+    r = run(path_file, "--alpha-lim", "1", "--max-time", "1")
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: no rest-to-rest motion") and r.stderr.count("\n") == 1
+    r = run(path_file, "--dt", "0")
+    assert r.exit_code == 2 and "--dt" in r.stderr
+    r = run(str(tmp_path / "missing.yaml"))
+    assert r.exit_code == 2 and r.stderr.startswith("error:")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(PATH.replace("acceleration: 5.0", "acceleration: -5.0"))
+    r = run(str(bad))
+    assert r.exit_code == 2 and r.stderr.startswith("error:")
