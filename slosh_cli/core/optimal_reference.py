@@ -1,0 +1,200 @@
+"""The time-optimal container trajectory as the reference the reactive QP tracks (``--method optimal``).
+
+Built before the run, one *leg* per stop (the motion from one stop to the next, through its
+pass-through waypoints): :func:`slosh_cli.core.min_time.min_time_segment` with the planner's
+task limits (velocity, acceleration and jerk per axis, x y z) and the planning angle limit
+applied as the controller's own cone (the free-oscillation bound after every sample, which
+implies the bound at arrival), plus ``substeps`` tilt checks inside each sample. Each leg starts from the slosh state the previous
+leg's prediction leaves (so a stop that still oscillates is planned for, not assumed at rest).
+Pass-through waypoints are passed at a fixed share of the leg's time (its share of the polyline's
+length, see ``min_time_segment``). Yaw does not slosh: each leg's yaw is a trapezoid from the
+leg's start heading to the stop's heading stretched to the leg's duration (the leg is made
+longer if the yaw limits need it); headings given at pass-through waypoints are not followed.
+
+At run time ``next`` returns the precomputed sample one step ahead. After a leg's last sample it
+holds the stop until the actual container has arrived (``ArrivalTolerance``), then starts the
+next leg; it is ``finished`` once the last stop is reached. It records the largest distance
+between the actual state and the sample it was asked to track (``max_deviation``): when joint
+limits or the QP's cone bind, the QP deviates from the reference and this says by how much.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.min_time import MinTimeResult, min_time_segment, trapezoid_time
+from slosh_cli.core.otg import TaskLimits
+from slosh_cli.core.planner import Waypoint, task_targets
+from slosh_cli.core.reference import ArrivalTolerance, Reference
+from slosh_cli.errors import ModelError
+
+
+def yaw_profile(y0: float, y1: float, duration: float, v_max: float, a_max: float,
+                t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest-to-rest trapezoid from ``y0`` to ``y1`` lasting exactly ``duration`` (>= the minimum).
+
+    Uses the full acceleration ``a_max`` and the cruise speed that makes it last ``duration``.
+    Returns position, velocity, acceleration at the times ``t`` (clipped to [0, duration]).
+    """
+    d = float(y1 - y0)
+    t = np.clip(np.asarray(t, dtype=float), 0.0, duration)
+    if d == 0.0 or duration <= 0:
+        z = np.zeros_like(t)
+        return z + y0, z, z
+    sgn, d = np.sign(d), abs(d)
+    disc = (a_max * duration) ** 2 - 4.0 * a_max * d
+    if disc < -1e-9 * (a_max * duration) ** 2:
+        raise ModelError("yaw profile shorter than the yaw limits allow")
+    v = 0.5 * (a_max * duration - np.sqrt(max(disc, 0.0)))
+    v = min(v, v_max)
+    ta = v / a_max
+    tc = duration - 2 * ta
+    pos = np.where(t < ta, 0.5 * a_max * t**2,
+                   np.where(t < ta + tc, 0.5 * a_max * ta**2 + v * (t - ta),
+                            d - 0.5 * a_max * (duration - t) ** 2))
+    vel = np.where(t < ta, a_max * t, np.where(t < ta + tc, v, a_max * (duration - t)))
+    acc = np.where(t < ta, a_max, np.where(t < ta + tc, 0.0, -a_max))
+    return y0 + sgn * pos, sgn * vel, sgn * acc
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One precomputed leg: task samples (n+1, 4) of position, velocity, acceleration (ZOH),
+    the waypoint index each sample heads for, and the min-time solution behind it."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    target: np.ndarray
+    solution: MinTimeResult
+    stop: int
+
+    @property
+    def n(self) -> int:
+        return self.position.shape[0] - 1
+
+
+class OptimalReference:
+    """A :class:`slosh_cli.core.reference.ReferenceSource` replaying the min-time legs.
+
+    Args:
+        waypoints: the path (planner waypoints; the last one is a stop).
+        start: task position (x, y, z, yaw) at the start, at rest.
+        limits: the planner's task limits (velocity and acceleration used; jerk is not).
+        liquid: the linear model the QP predicts with.
+        dt: controller sample time, s.
+        alpha: planning angle limit, rad (``inf``: none).
+        substeps: tilt checks per sample in the SOCP (1 = samples only).
+        cone: the controller's cone kind (``tight`` or ``envelope``): the reference keeps the
+            same free-oscillation bound after every sample, so the QP never has to clip it.
+        use_jerk: also respect the task jerk limits (on the held acceleration's steps), which
+            keeps the reference trackable within the joint acceleration limits.
+        tol: when the container counts as arrived at a stop.
+        max_time: give up planning a leg longer than this, s.
+    """
+
+    def __init__(self, waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
+                 liquid: LiquidModel, dt: float, alpha: float, *, substeps: int = 2,
+                 use_jerk: bool = True, cone: str = "tight",
+                 tol: ArrivalTolerance = ArrivalTolerance(), max_time: float = 60.0) -> None:
+        if not waypoints or waypoints[-1].pass_through:
+            raise ModelError("a path needs waypoints and its last one must be a stop")
+        start = np.asarray(start, dtype=float)
+        self.targets = task_targets(waypoints, start)
+        self.tol = tol
+        self.dt = float(dt)
+        vel, acc = np.asarray(limits.velocity), np.asarray(limits.acceleration)
+        jerk = np.asarray(limits.jerk)
+        self.legs: list[Leg] = []
+        s0 = np.zeros((2, 2))
+        prev = start
+        vias: list[int] = []
+        for i, wp in enumerate(self.targets):
+            if waypoints[i].pass_through:
+                vias.append(i)
+                continue
+            t_yaw = trapezoid_time(wp[3] - prev[3], vel[3], acc[3])
+            sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt,
+                                   substeps=substeps, via=self.targets[vias, :3] if vias else None,
+                                   s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
+                                   max_time=max_time, jerk=jerk[:3] if use_jerk else None,
+                                   sample_bound="frobenius" if cone == "envelope" else "tight")
+            yp, yv, ya = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
+            # ZOH yaw acceleration of each sample interval: mean acceleration over it
+            ya_zoh = np.append(np.diff(yv) / self.dt, 0.0)
+            target = np.full(sol.n + 1, i)  # a sample heads for the first waypoint not yet passed
+            for j, k in reversed(list(zip(vias, _via_samples(sol, self.targets[vias, :3])))):
+                target[: k + 1] = j
+            self.legs.append(Leg(position=np.column_stack([sol.position, yp]),
+                                 velocity=np.column_stack([sol.velocity, yv]),
+                                 acceleration=np.column_stack([sol.acceleration, ya_zoh]),
+                                 target=target, solution=sol, stop=i))
+            s0 = np.array([sol.tilt[-1], sol.tilt_rate[-1]])
+            prev = wp
+            vias = []
+        self.leg = 0
+        self.k = 0
+        self.finished = False
+        self.max_deviation = 0.0
+        self._last: np.ndarray | None = None
+
+    @property
+    def planned_time(self) -> float:
+        """Sum of the legs' durations (the reference's motion time if tracked exactly), s."""
+        return float(sum(leg.n for leg in self.legs) * self.dt)
+
+    def _arrived(self, x: np.ndarray, xd: np.ndarray, wp: np.ndarray) -> bool:
+        t = self.tol
+        return (np.linalg.norm(x[:3] - wp[:3]) <= t.position and abs(x[3] - wp[3]) <= t.yaw
+                and np.linalg.norm(xd[:3]) <= t.speed and abs(xd[3]) <= t.speed)
+
+    def next(self, x: np.ndarray, xd: np.ndarray, xdd: np.ndarray) -> Reference:
+        x = np.asarray(x, dtype=float)
+        if self._last is not None:
+            self.max_deviation = max(self.max_deviation, float(np.linalg.norm(x[:3] - self._last)))
+        leg = self.legs[self.leg]
+        if self.k >= leg.n and not self.finished:
+            if self._arrived(x, np.asarray(xd, dtype=float), self.targets[leg.stop]):
+                if self.leg + 1 < len(self.legs):
+                    self.leg += 1
+                    self.k = 0
+                    leg = self.legs[self.leg]
+                else:
+                    self.finished = True
+        if self.finished:
+            wp = self.targets[-1]
+            z = np.zeros(4)
+            self._last = wp[:3].copy()
+            return Reference(wp.copy(), z, z, len(self.targets) - 1, True)
+        self.k = min(self.k + 1, leg.n)
+        k = self.k
+        self._last = leg.position[k, :3].copy()
+        acc = leg.acceleration[k] if k < leg.n else np.zeros(4)
+        return Reference(leg.position[k].copy(), leg.velocity[k].copy(), acc.copy(),
+                         int(leg.target[k]), False)
+
+
+def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
+    """Sample index at which the solution passes each via point (the closest sample, in order)."""
+    out = []
+    start = 0
+    for v in vias:
+        d = np.linalg.norm(sol.position[start:] - v, axis=1)
+        k = start + int(np.argmin(d))
+        out.append(k)
+        start = k
+    return out
+
+
+def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
+                      liquid: LiquidModel, opts, **kwargs) -> OptimalReference:
+    """The reference for ``plan(..., reference=...)``: start from the robot at ``q0``, the
+    planner options' ``dt``, planning angle ``opts.alpha_plan`` and arrival tolerance."""
+    fs = robot.frame_state(np.asarray(q0, dtype=float))
+    start = np.array([*fs.position, fs.yaw])
+    cone = "envelope" if opts.mode == "paper" else opts.cone
+    return OptimalReference(waypoints, start, limits, liquid, opts.dt, opts.alpha_plan,
+                            tol=opts.tol, max_time=opts.max_time, cone=cone, **kwargs)

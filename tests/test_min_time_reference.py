@@ -1,0 +1,63 @@
+"""The optimal reference (``--method optimal``): the reactive QP tracks the min-time legs."""
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.liquid import LiquidModel, simulate_linear
+from slosh_cli.core.min_time import min_time_segment, trapezoid_time
+from slosh_cli.core.optimal_reference import OptimalReference, optimal_reference, yaw_profile
+from slosh_cli.core.otg import TaskLimits
+from slosh_cli.core.planner import PlanOptions, Waypoint, plan
+from slosh_cli.core.robot import Tool
+from slosh_cli.io.robot_file import load_robot
+
+LIQUID = LiquidModel(22.7, 0.008)
+# 3 m/s^2: the IRB 140's joint acceleration limits do not bind on this path
+LIMITS = TaskLimits.from_scalars(1.0, 3.0, 100.0, np.radians(90), np.radians(360))
+Q0 = np.radians([0, 20, 10, 0, 60, 0])
+WPS = [Waypoint(np.array([0.45, 0.15, 0.40]), name="a"), Waypoint(np.array([0.45, -0.15, 0.40]), name="b")]
+
+
+def test_yaw_profile_is_an_exact_rest_to_rest_trapezoid():
+    t = np.linspace(0, 1.2, 1201)
+    p, v, a = yaw_profile(0.2, 1.0, 1.2, 1.5, 6.0, t)
+    assert p[0] == pytest.approx(0.2) and p[-1] == pytest.approx(1.0)
+    assert v[0] == 0 and v[-1] == pytest.approx(0.0, abs=1e-12)
+    assert np.max(np.abs(v)) <= 1.5 + 1e-12 and np.max(np.abs(a)) <= 6.0
+    np.testing.assert_allclose(np.gradient(p, t)[5:-5], v[5:-5], atol=0.01)
+    with pytest.raises(Exception):
+        yaw_profile(0.0, 1.0, 0.5 * trapezoid_time(1.0, 1.5, 6.0), 1.5, 6.0, t)
+
+
+def test_legs_are_chained_with_the_residual_oscillation():
+    start = np.array([0.52, 0.0, 0.335, np.pi])
+    ref = OptimalReference(WPS, start, LIMITS, LIQUID, 0.004, np.radians(10.0))
+    assert len(ref.legs) == 2
+    first, second = ref.legs
+    # leg 2 starts from leg 1's predicted slosh state; re-simulate both legs back to back
+    acc = np.vstack([first.acceleration[:-1, :2], second.acceleration[:, :2]])
+    t = np.arange(acc.shape[0]) * 0.004
+    st = simulate_linear(LIQUID, t, acc, hold="zoh")
+    assert np.max(np.linalg.norm(st[:, 0, :], axis=1)) <= np.radians(10.0) * (1 + 1e-6)
+    np.testing.assert_allclose(second.position[-1, :3], WPS[1].position, atol=1e-6)
+    assert ref.planned_time == pytest.approx((first.n + second.n) * 0.004)
+
+
+@pytest.mark.parametrize("alpha_deg", [10.0])
+def test_planner_tracks_the_optimal_reference(alpha_deg):
+    robot = load_robot("irb140", Tool((0, 0, 0.10), (180, 0, 0)))
+    opts = PlanOptions(dt=0.004, alpha_lim=np.radians(alpha_deg))
+    ref = optimal_reference(robot, Q0, WPS, LIMITS, LIQUID, opts)
+    res = plan(robot, Q0, WPS, LIMITS, LIQUID, opts, reference=ref)
+    assert res.arrived and res.fallbacks == 0
+    assert all(s["arrived"] and s["overshoot_m"] <= 1e-3 for s in res.stops)
+    assert res.alpha_max <= opts.alpha_plan * (1 + 1e-6)
+    assert ref.max_deviation <= 1e-3  # joint limits do not bind: the QP follows the reference
+    # the motion is the planned one (plus at most a few cycles waiting for arrival) and never
+    # shorter than the bound at the same angle
+    assert res.motion_time <= ref.planned_time + 5 * opts.dt
+    fs = robot.frame_state(Q0)
+    pts = [fs.position] + [w.position for w in WPS]
+    bound = sum(min_time_segment(a, b, LIQUID, 1.0, 3.0, opts.alpha_plan, 0.004).time
+                for a, b in zip(pts, pts[1:]))
+    assert res.motion_time >= bound - 1e-9
