@@ -12,7 +12,6 @@ import sys
 from typing import Any
 
 import click
-import numpy as np
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -21,6 +20,8 @@ EXIT_INTERNAL = 3
 
 
 def _jsonable(obj: Any) -> Any:
+    import numpy as np  # local: keep `slosh --help` free of heavy imports
+
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -83,7 +83,7 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     if plot_path is not None:
         from slosh_cli.plots.verify_plot import plot_verify
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
-    result = _result_dict(cert, traj, mf, model_source)
+    result = _result_dict(cert, traj, mf, model_source, alpha_lim)
     if as_json:
         emit_json(result)
     else:
@@ -91,7 +91,7 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     return EXIT_FAILED if cert.passed is False else EXIT_OK
 
 
-def _result_dict(cert, traj, mf, model_source) -> dict:
+def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
     deg = math.degrees
     models = {}
     for name, m in cert.models.items():
@@ -108,7 +108,7 @@ def _result_dict(cert, traj, mf, model_source) -> dict:
         "file": str(traj),
         "model": {"omega_n": mf.model.omega_n, "xi": mf.model.xi, "source": model_source},
         "models": models,
-        "alpha_lim_deg": None if cert.alpha_lim is None else deg(cert.alpha_lim),
+        "alpha_lim_deg": alpha_lim_deg,
         "pass": cert.passed,
         "motion_start_s": cert.motion_start,
         "motion_end_s": cert.motion_end,

@@ -80,6 +80,13 @@ class TrajectoryFile:
         return val
 
 
+def _suggest(name: str) -> str:
+    """A column name with its default unit, for messages (``z`` -> ``z_m``)."""
+    m = _JOINT.match(name)
+    kind = ("angle" if m.group(1) == "q" else "angvel") if m else _FIXED[name]
+    return f"{name}_{next(iter(_UNITS[kind]))}"
+
+
 def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
     """Column name -> (quantity name, factor to SI). Rejects unknown names and units."""
     out = {}
@@ -116,7 +123,7 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         if not present:
             return None
         if len(present) != len(names):
-            missing = [cols.get(n, (n,))[0] for n in names if n not in cols]
+            missing = [_suggest(n) for n in names if n not in cols]
             raise InputError(f"{what} needs all of {', '.join(names)}; missing {', '.join(missing)}",
                              path=path, line=table.header_line)
         return np.stack([get(n) for n in names], axis=1)
