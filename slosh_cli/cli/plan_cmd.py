@@ -8,20 +8,31 @@ import math
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
+from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
 from slosh_cli.errors import InfeasibleError
 
 TILT_LIMIT_DEG = 0.1
 """Largest container tilt a planned trajectory may have, deg (checked before anything is written)."""
 
 
-def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None):
-    """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's."""
+def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method: str = "reactive"):
+    """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's.
+
+    ``method="optimal"``: the QP tracks the min-time container trajectory
+    (core.optimal_reference); ``res.reference_deviation`` is then the largest distance (m)
+    between the container and that reference."""
     from slosh_cli.core.planner import PlanOptions, plan
 
     opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim if alpha_lim is None else alpha_lim,
                        mode=mode, cone=cone, **spec.settings)
-    return plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
+    reference = None
+    if method == "optimal":
+        from slosh_cli.core.optimal_reference import optimal_reference
+
+        reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
+    res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
+    res.reference_deviation = None if reference is None else reference.max_deviation
+    return res
 
 
 def check_result(res, spec) -> None:
@@ -83,11 +94,13 @@ def summary(res, spec, mode: str, cone: str) -> dict:
 @click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
               help="consistent: generator limits made consistent with the slosh and joint limits "
                    "(arrives without overshoot); paper: exactly as published.")
+@click.option("--method", type=click.Choice(["reactive", "optimal"]), default="reactive", show_default=True,
+              help="optimal: track the minimum-time container trajectory (see 'slosh bound').")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
-def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, plot_path, as_json, quiet):
+def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, plot_path, as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
     Simulates the reactive controller (ruckig generator + clarabel QP with the anti-spill cone)
@@ -102,7 +115,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, plot_
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
-    res = run_plan(spec, mode, cone)
+    res = run_plan(spec, mode, cone, method=method)
     check_result(res, spec)
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (mode {mode}, cone {cone})"
@@ -132,6 +145,12 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, plot_
 
         atomic_write_bytes(plot_path, png)
     result = summary(res, spec, mode, cone)
+    result["method"] = method
+    if res.reference_deviation is not None:
+        result["reference_deviation_m"] = res.reference_deviation
+        if res.reference_deviation > 1e-3:
+            warn(f"the QP deviated up to {1000 * res.reference_deviation:.1f} mm from the optimal "
+                 "reference (joint limits or the cone bind)")
     result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
     if as_json:
         emit_json(result)

@@ -11,9 +11,10 @@ length, see ``min_time_segment``). Yaw does not slosh: each leg's yaw is a trape
 leg's start heading to the stop's heading stretched to the leg's duration (the leg is made
 longer if the yaw limits need it); headings given at pass-through waypoints are not followed.
 
-At run time ``next`` returns the precomputed sample one step ahead. After a leg's last sample it
-holds the stop until the actual container has arrived (``ArrivalTolerance``), then starts the
-next leg; it is ``finished`` once the last stop is reached. It records the largest distance
+At run time ``next`` returns the precomputed sample one step ahead. A leg follows the previous
+one without waiting (it was planned from the slosh state the previous leg leaves at arrival;
+waiting would change its phase); after the last leg the reference holds the last stop until the
+actual container has arrived (``ArrivalTolerance``) and is then ``finished``. It records the largest distance
 between the actual state and the sample it was asked to track (``max_deviation``): when joint
 limits or the QP's cone bind, the QP deviates from the reference and this says by how much.
 """
@@ -157,13 +158,14 @@ class OptimalReference:
             self.max_deviation = max(self.max_deviation, float(np.linalg.norm(x[:3] - self._last)))
         leg = self.legs[self.leg]
         if self.k >= leg.n and not self.finished:
-            if self._arrived(x, np.asarray(xd, dtype=float), self.targets[leg.stop]):
-                if self.leg + 1 < len(self.legs):
-                    self.leg += 1
-                    self.k = 0
-                    leg = self.legs[self.leg]
-                else:
-                    self.finished = True
+            if self.leg + 1 < len(self.legs):
+                # next leg right away: it was planned from this leg's slosh state at arrival,
+                # which waiting would change (the QP tracks the stop within its tolerance)
+                self.leg += 1
+                self.k = 0
+                leg = self.legs[self.leg]
+            elif self._arrived(x, np.asarray(xd, dtype=float), self.targets[leg.stop]):
+                self.finished = True
         if self.finished:
             wp = self.targets[-1]
             z = np.zeros(4)
