@@ -4,7 +4,7 @@ robot: irb140                 # or {urdf: FILE, flange: FRAME}
 tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}   # container frame w.r.t. tool0; its z must point up
 start_deg: [0, 20, 10, 0, 60, 0]                   # joint configuration at rest, container upright
 waypoints:                    # container frame origin in the base frame (m), yaw about the vertical (deg)
-  - {xyz: [0.45, 0.25, 0.40], yaw_deg: 180}
+  - {xyz: [0.45, 0.25, 0.40], yaw_deg: 0}      # the start heading is 180: a half turn on the way
   - {xyz: [0.45, -0.25, 0.40]}
 limits: {velocity: 1.0, acceleration: 5.0, jerk: 100.0, yaw_velocity_deg: 90, yaw_acceleration_deg: 360}
 sample_time: 0.004

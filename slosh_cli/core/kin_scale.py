@@ -30,8 +30,12 @@ def time_scaled(limits: TaskLimits, c: float) -> TaskLimits:
 
 def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, pass_through: list[bool],
                   limits: TaskLimits, dt: float, pass_radius: float, pass_speed: float,
-                  max_steps: int, fill: float = 0.9, tilt_time_constant: float = 0.08):
+                  max_steps: int, fill: float = 0.9, tilt_time_constant: float = 0.08,
+                  yaw0: float | None = None):
     """Dry-run one leg in joint space.
+
+    ``yaw0`` is the continuous (unwrapped) heading at the start, so that the targets' unwrapped
+    yaw is approached the short way.
 
     Returns:
         (c, q_end, ratios) with the time scale c in (0, 1], the joints at the leg's end and the
@@ -45,7 +49,7 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
     q = np.asarray(q_start, dtype=float).copy()
     qd = np.zeros_like(q)
     fs = robot.frame_state(q, qd)
-    yaw = fs.yaw
+    yaw = fs.yaw if yaw0 is None else yaw0 + ((fs.yaw - yaw0 + np.pi) % (2 * np.pi) - np.pi)
     x = np.array([*fs.position, yaw])
     start = x.copy()
     src = OtgReference(targets, pass_through, [limits], dt, start, pass_radius, pass_speed,

@@ -263,7 +263,8 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
                 try:
                     c, q_leg, ratios = kinematic_leg(
                         robot, q_leg, targets[first:last + 1], pass_through[first:last + 1], gen,
-                        dt, opts.pass_radius, opts.pass_speed, int(opts.max_time / dt))
+                        dt, opts.pass_radius, opts.pass_speed, int(opts.max_time / dt),
+                        yaw0=float(start[3] if first == 0 else targets[first - 1, 3]))
                 except KinematicsError as exc:
                     raise KinematicsError(f"{waypoints[last].name}: {exc}") from exc
                 base.append(time_scaled(gen, c))

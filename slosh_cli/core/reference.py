@@ -50,6 +50,14 @@ class ArrivalTolerance:
     speed: float = 1e-3
 
 
+def pass_speed_for_distance(d: float, a: float, j: float) -> float:
+    """Largest speed from which a jerk-limited stop takes at most half the distance d:
+    v^2 / (2 a) + v a / (2 j) <= d / 2 (so a pass-through speed never forces an overshoot of the
+    next waypoint nor needs more than the previous gap to build up)."""
+    b = a / (2 * j)
+    return float(a * (-b + np.sqrt(b * b + d / a)))
+
+
 class OtgReference:
     """The paper's generator: ruckig from the actual task state to the current waypoint.
 
@@ -57,7 +65,8 @@ class OtgReference:
         targets: waypoint task positions (N, 4), yaw unwrapped.
         pass_through: (N,) bools; a pass-through waypoint is reached with a velocity along the
             chord from the previous to the next waypoint (``pass_speed`` times the translational
-            velocity limit) and the generator switches to the next waypoint once the reference has
+            velocity limit, capped by :func:`pass_speed_for_distance` of the shorter neighbouring
+            gap with the leg's acceleration and jerk limits) and the generator switches to the next waypoint once the reference has
             reached it or the container is within ``pass_radius``.
         leg_limits: generator limits per leg (a leg ends at a stop; one entry per stop).
         dt: sample time.
@@ -95,8 +104,12 @@ class OtgReference:
                 chord = self.targets[i + 1, :3] - prev[:3]
                 nrm = np.linalg.norm(chord)
                 if nrm > 1e-9:
-                    v = self.leg_limits[min(self._leg_of(i), len(self.leg_limits) - 1)].velocity[:3]
-                    self.target_velocity[i, :3] = pass_speed * np.min(v) * chord / nrm
+                    lim = self.leg_limits[min(self._leg_of(i), len(self.leg_limits) - 1)]
+                    d = min(np.linalg.norm(wp[:3] - prev[:3]), np.linalg.norm(self.targets[i + 1, :3] - wp[:3]))
+                    speed = min(pass_speed * float(np.min(lim.velocity[:3])),
+                                pass_speed_for_distance(d, float(np.min(lim.acceleration[:3])),
+                                                        float(np.min(lim.jerk[:3]))))
+                    self.target_velocity[i, :3] = speed * chord / nrm
             prev = wp
 
     def _leg_of(self, i: int) -> int:

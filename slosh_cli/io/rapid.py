@@ -66,7 +66,7 @@ def rapid_module(traj: Trajectory, spacing: float = DEFAULT_SPACING, keep: list[
     if nq > 6:
         raise InputError(f"RAPID jointtargets hold 6 robot axes, the robot has {nq}")
     q6 = np.zeros((len(idx), 6))
-    q6[:, :nq] = q
+    q6[:, :nq] = np.round(q, 4) + 0.0  # no "-0.0000"
     dur = np.concatenate([[0.0], np.diff(traj.t[idx])])
     n = len(idx)
     lines = [f"MODULE {name}"]

@@ -1,0 +1,13 @@
+# bench path 'straight': straight 0.5 m move along -y at 0.4 m height.
+# Shared by bench/bench_plan.py and the tests; start_deg puts the container upright at [0.45, 0.25, 0.4].
+robot: irb140
+tool:
+  xyz: [0, 0, 0.1]
+  rpy_deg: [180, 0, 0]
+start_deg: [29.0546, 14.44563, 6.46375, 0.0, 69.09062, 29.0546]
+waypoints:
+- xyz: [0.45, -0.25, 0.4]
+limits: {velocity: 1.0, acceleration: 5.0, jerk: 100.0, yaw_velocity_deg: 90, yaw_acceleration_deg: 360}
+sample_time: 0.004
+liquid: {omega_n: 22.7, xi: 0.008}
+alpha_lim_deg: 15
