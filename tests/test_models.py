@@ -183,3 +183,13 @@ def test_energy_bound_holds_for_the_free_nonlinear_pendulum(glass, rng):
         y = simulate_nonlinear(glass, const_acc([0, 0, 0], 3.0), t, state0=np.r_[n0, v0])
         peak = np.max(sloshing_angle(y[:, :3]))
         assert peak <= nonlinear_after_rest_bound(glass, n0, v0) + 1e-9
+
+
+@pytest.mark.parametrize("hold", ["linear", "zoh"])
+def test_uniform_filter_path_equals_the_stepwise_recurrence(glass, hold):
+    t = np.arange(0, 20, 0.004)
+    acc = np.column_stack([np.sin(3 * t) * (t < 10) + 1.0, np.cos(7 * t) * (t > 5)])  # a_0 != 0
+    fast = simulate_linear(glass, t, acc, hold=hold)                            # lfilter path
+    slow = simulate_linear(glass, t, acc, hold=hold, state0=np.zeros((2, 2)))   # loop path
+    assert np.max(np.abs(fast - slow)) < 1e-11 * np.max(np.abs(slow))
+    assert np.all(fast[0] == 0.0)

@@ -141,10 +141,12 @@ def simulate_linear(model: LiquidModel, t: np.ndarray, acc: np.ndarray,
     if hold not in ("linear", "zoh"):
         raise ModelError(f"hold must be 'linear' or 'zoh', got {hold!r}")
     n = t.shape[0]
+    dts = np.diff(t)
+    if state0 is None and n > 2 and np.ptp(dts) <= 1e-9 * dts[0]:
+        return _simulate_uniform(discretise(model, float(np.mean(dts))), acc, hold)
     out = np.zeros((n, 2, acc.shape[1]))
     if state0 is not None:
         out[0] = state0
-    dts = np.diff(t)
     cache: dict[float, Discretisation] = {}
     state = out[0].copy()
     for k in range(n - 1):
@@ -157,6 +159,32 @@ def simulate_linear(model: LiquidModel, t: np.ndarray, acc: np.ndarray,
         state = d.phi @ state + np.outer(d.gamma0, a0) + np.outer(d.gamma1, da)
         out[k + 1] = state
     return out
+
+
+def _simulate_uniform(d: Discretisation, acc: np.ndarray, hold: str) -> np.ndarray:
+    """The same recurrence for a uniform step and a zero initial state, as an IIR filter.
+
+    s_{k+1} = Phi s_k + G a_k + Gamma1 a_{k+1} (G = Gamma0 - Gamma1; Gamma1 = 0 for ZOH) has the
+    transfer function adj(zI - Phi) (G + Gamma1 z) / det(zI - Phi) per state component, run by
+    scipy.signal.lfilter in C instead of a Python loop over the samples. lfilter assumes zero
+    input before the first sample; with s_0 = 0 and any a_0, the FOH case is split into the
+    response to (a - a_0) (zero at k = 0) plus the ZOH response to the constant a_0.
+    """
+    from scipy.signal import lfilter
+
+    p = d.phi
+    den = np.array([1.0, -(p[0, 0] + p[1, 1]), p[0, 0] * p[1, 1] - p[0, 1] * p[1, 0]])
+
+    def run(g1: np.ndarray, u: np.ndarray) -> np.ndarray:
+        g = d.gamma0 - g1
+        num0 = [g1[0], g[0] - p[1, 1] * g1[0] + p[0, 1] * g1[1], -p[1, 1] * g[0] + p[0, 1] * g[1]]
+        num1 = [g1[1], p[1, 0] * g1[0] + g[1] - p[0, 0] * g1[1], p[1, 0] * g[0] - p[0, 0] * g[1]]
+        return np.stack([lfilter(num0, den, u, axis=0), lfilter(num1, den, u, axis=0)], axis=1)
+
+    if hold == "zoh":
+        return run(np.zeros(2), acc)
+    a0 = acc[:1]
+    return run(d.gamma1, acc - a0) + run(np.zeros(2), np.broadcast_to(a0, acc.shape))
 
 
 def free_response_coefficients(model: LiquidModel, tau: np.ndarray,
