@@ -47,21 +47,54 @@ class FrameResults:
 _STATE: dict = {}
 
 
-def _init(rays: RoiRays, scale: float, params: PlaneFitParams, shape: tuple[int, int]) -> None:
-    _STATE.update(rays=rays, scale=scale, params=params, shape=shape)
+def _worker_init() -> None:
     try:
         import cv2
 
         cv2.setNumThreads(1)
         import open3d as o3d
 
+        o3d.utility.set_max_threads(1)
         o3d.utility.random.seed(0)
     except Exception:  # pragma: no cover - optional tuning only
         pass
 
 
-def _fit_one(item) -> tuple:
-    rays, scale, params, shape = (_STATE["rays"], _STATE["scale"], _STATE["params"], _STATE["shape"])
+def _noop(x):
+    return x
+
+
+class FramePool:
+    """A process pool started *before* the parent runs any threaded library code (OpenMP,
+    OpenCV), so forked workers cannot inherit a held lock. Use as a context manager."""
+
+    def __init__(self, jobs: int | None = None) -> None:
+        self.jobs = max(1, jobs or os.cpu_count() or 1)
+        self._ex: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> "FramePool":
+        if self.jobs > 1:
+            import cv2  # noqa: F401 - imported once here, inherited by the forked workers
+            import open3d  # noqa: F401
+
+            methods = mp.get_all_start_methods()
+            ctx = mp.get_context("fork" if "fork" in methods else None)
+            self._ex = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init)
+            list(self._ex.map(_noop, range(self.jobs)))   # launch the workers now
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        if self._ex is not None:
+            self._ex.shutdown(wait=True, cancel_futures=True)
+        return False
+
+    def map(self, fn, args: list):
+        if self._ex is None:
+            return map(fn, args)
+        return self._ex.map(fn, args)
+
+
+def _fit_one(item, rays, scale, params, shape) -> tuple:
     if isinstance(item, str):
         try:
             img = read_depth_png(item)
@@ -80,34 +113,24 @@ def _fit_one(item) -> tuple:
     return ("skip", f.reason, f.rms, f.n_points)
 
 
-def _fit_chunk(items: Sequence) -> list[tuple]:
-    return [_fit_one(it) for it in items]
+def _fit_chunk(task) -> list[tuple]:
+    items, rays, scale, params, shape = task
+    return [_fit_one(it, rays, scale, params, shape) for it in items]
 
 
 def fit_frames(items: Sequence, rays: RoiRays, scale: float, shape: tuple[int, int],
-               params: PlaneFitParams = PlaneFitParams(), jobs: int | None = None,
+               params: PlaneFitParams = PlaneFitParams(), pool: FramePool | None = None,
                on_progress: Callable[[int], None] | None = None, chunk: int = 24) -> FrameResults:
-    """Fit every frame (a PNG path or a uint16 array). Raises InputError on a non-16-bit or
-    wrongly sized image (naming the file)."""
+    """Fit every frame (a PNG path or a uint16 array), in ``pool`` if given. Raises InputError
+    on a non-16-bit or wrongly sized image (naming the file)."""
     n = len(items)
-    jobs = max(1, min(jobs or os.cpu_count() or 1, max(1, n // chunk)))
-    chunks = [items[i:i + chunk] for i in range(0, n, chunk)]
+    tasks = [(items[i:i + chunk], rays, scale, params, shape) for i in range(0, n, chunk)]
     results: list[tuple] = []
-    if jobs == 1:
-        _init(rays, scale, params, shape)
-        for ch in chunks:
-            results.extend(_fit_chunk(ch))
-            if on_progress:
-                on_progress(len(ch))
-    else:
-        methods = mp.get_all_start_methods()
-        ctx = mp.get_context("fork" if "fork" in methods else None)
-        with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init,
-                                 initargs=(rays, scale, params, shape)) as ex:
-            for ch, res in zip(chunks, ex.map(_fit_chunk, chunks)):
-                results.extend(res)
-                if on_progress:
-                    on_progress(len(ch))
+    runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
+    for task, res in zip(tasks, runner(_fit_chunk, tasks)):
+        results.extend(res)
+        if on_progress:
+            on_progress(len(task[0]))
     normals = np.full((n, 3), np.nan)
     rms = np.full(n, np.nan)
     npts = np.zeros(n, dtype=int)

@@ -1,0 +1,260 @@
+"""``slosh identify``: omega_n and xi of the liquid from a depth recording of its free decay."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import click
+import numpy as np
+
+from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
+from slosh_cli.errors import IdentificationError, InputError
+
+MIN_USABLE_FRACTION = 0.5
+REF_FRAMES = 15
+
+
+def _roi_flag(text: str | None):
+    if text is None:
+        return None
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--roi must be CX,CY,R in pixels, got '{text}'", field="--roi") from None
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"--roi must be CX,CY,R in pixels, got '{text}'", field="--roi")
+    if vals[2] <= 0:
+        raise InputError(f"empty ROI: radius must be > 0 pixels, got {vals[2]:g}", field="--roi")
+    return tuple(vals)
+
+
+def _reference_indices(n: int) -> list[int]:
+    """Frames for the reference image (automatic ROI): spread over the last 20 % of the record,
+    where the liquid is nearest to rest."""
+    lo = int(0.8 * n)
+    idx = np.unique(np.linspace(lo, n - 1, min(REF_FRAMES, n - lo)).astype(int))
+    return [int(i) for i in idx]
+
+
+@click.command("identify")
+@click.argument("recording", type=click.Path())
+@click.option("--intrinsics", "intrinsics_path", default=None, metavar="FILE",
+              help="Open3D PinholeCameraIntrinsic JSON (overrides the recording's).")
+@click.option("--depth-scale", type=float, default=None,
+              help="Depth units per metre (default: metadata, 1000; TUM 5000).")
+@click.option("--roi", "roi_text", default=None, metavar="CX,CY,R",
+              help="Disc of liquid surface in pixels (default: metadata, else automatic).")
+@click.option("--start", type=float, default=None, help="Start of the free decay, s after the first frame.")
+@click.option("--end", type=float, default=None, help="End of the free decay, s after the first frame.")
+@click.option("--radius", type=float, default=None, help="Container radius, m (for tank theory).")
+@click.option("--fill", type=float, default=None, help="Fill depth, m (for tank theory).")
+@click.option("--min-cycles", type=float, default=5.0, show_default=True,
+              help="Fewest free-decay cycles accepted.")
+@click.option("-o", "--output", default=None, metavar="MODEL.yaml", help="Write the model file.")
+@click.option("--alpha-out", default=None, metavar="CSV", help="Per-frame tilt components (deg).")
+@click.option("--plot", "plot_path", default=None, metavar="PNG", help="Measured vs fitted plot.")
+@click.option("--preview", default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
+@click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--quiet", is_flag=True, help="No progress bar or status lines.")
+def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radius, fill,
+             min_cycles, output, alpha_out, plot_path, preview, jobs, as_json, quiet) -> int:
+    """Identify the natural frequency omega_n and damping ratio xi of a liquid.
+
+    RECORDING is a project folder (frames.csv, intrinsics.json, optional recording.yaml), a TUM
+    RGB-D folder (depth.txt) or a RealSense .bag. The liquid must be opaque to the depth camera
+    (milk, dyed water; clear water is invisible to IR sensors). The camera needs no extrinsic
+    calibration: the rest normal is estimated from the data.
+    """
+    from slosh_cli.io.frame_fit import FramePool
+
+    if jobs is not None and jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {jobs}", field="--jobs")
+    roi_given = _roi_flag(roi_text)
+    for name, val in (("--radius", radius), ("--fill", fill)):
+        if val is not None and not val > 0:
+            raise InputError(f"{name} must be > 0 m, got {val:g}", field=name)
+    if start is not None and end is not None and end <= start:
+        raise InputError(f"--end ({end:g} s) must be after --start ({start:g} s)", field="--end")
+    for out in (output, alpha_out, plot_path, preview):
+        if out is not None and not Path(out).resolve().parent.is_dir():
+            raise InputError("output folder does not exist", path=out)
+
+    with FramePool(jobs) as pool:   # started first: see FramePool
+        return _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, radius,
+                    fill, min_cycles, output, alpha_out, plot_path, preview, as_json, quiet)
+
+
+def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, radius, fill,
+         min_cycles, output, alpha_out, plot_path, preview, as_json, quiet) -> int:
+    from slosh_cli.core.decay_fit import fit_decay
+    from slosh_cli.core.plane_fit import (PlaneFitParams, rest_normal, roi_rays, rotate_rest,
+                                          tilt_components)
+    from slosh_cli.core.roi import find_surface, reference_image
+    from slosh_cli.io.frame_fit import fit_frames
+    from slosh_cli.io.recording import open_bag, iter_bag, open_recording, read_depth_png
+
+    path = Path(recording)
+    items: list
+    if path.suffix.lower() == ".bag" and path.is_file():
+        rec, reader = open_bag(path, intrinsics_path, depth_scale)
+        stamps, items = [], []
+        for ts, img in iter_bag(reader):
+            stamps.append(ts)
+            items.append(img)
+        if not stamps:
+            raise InputError("the bag holds no depth frames", path=str(path))
+        t = np.array(stamps)
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if bad.size:
+            raise InputError(f"timestamps must be strictly increasing (frame {bad[0] + 1})",
+                             path=str(path))
+    else:
+        rec = open_recording(path, intrinsics_path, depth_scale)
+        t = rec.t
+        items = list(rec.files)
+    n = len(items)
+    k = rec.intrinsics
+    shape = (k.height, k.width)
+
+    # the reference frames: shape/bit-depth check and the automatic ROI
+    ref_imgs, n_unreadable_ref = [], 0
+    for i in _reference_indices(n) if n > 1 else [0]:
+        img = items[i] if not isinstance(items[i], str) else read_depth_png(items[i])
+        if img is None:
+            n_unreadable_ref += 1
+            continue
+        if img.shape != shape:
+            raise InputError(f"image is {img.shape[1]}x{img.shape[0]} pixels, the intrinsics say "
+                             f"{k.width}x{k.height}", path=items[i] if isinstance(items[i], str) else None)
+        ref_imgs.append(img)
+    if not ref_imgs:
+        raise InputError("none of the reference frames near the end of the record could be read "
+                         "(corrupt PNGs?)", path=rec.path)
+    ref = reference_image(ref_imgs) / rec.depth_scale
+
+    if roi_given is not None:
+        roi, roi_source = roi_given, "--roi"
+    elif rec.roi is not None:
+        roi, roi_source = rec.roi, "recording.yaml"
+    else:
+        auto = find_surface(ref, k)
+        roi, roi_source = (auto.cx, auto.cy, auto.r), "automatic"
+    rays = roi_rays(k, *roi)
+    if rays.size < 3:
+        raise InputError(f"empty ROI: the disc ({roi[0]:g}, {roi[1]:g}, r={roi[2]:g}) px holds "
+                         f"{rays.size} pixels of the {k.width}x{k.height} image", field="roi")
+    info(f"{n} frames, ROI ({roi_source}) centre ({roi[0]:.1f}, {roi[1]:.1f}) px, radius "
+         f"{roi[2]:.1f} px ({rays.size} pixels)", quiet or as_json)
+
+    with progress(range(n), length=n, label="fitting planes", quiet=quiet) as bar:
+        res = fit_frames(items, rays, rec.depth_scale, shape, PlaneFitParams(), pool=pool,
+                         on_progress=getattr(bar, "update", None))
+    ok = res.ok
+    counts = res.counts()
+    n_ok = int(ok.sum())
+    n_unreadable = counts.get("unreadable or corrupt PNG", 0)
+    if n_ok < max(12, MIN_USABLE_FRACTION * n):
+        detail = ", ".join(f"{v} {k_}" for k_, v in counts.items()) or "none"
+        raise IdentificationError(f"too few usable frames: {n_ok} of {n} gave a surface plane "
+                                  f"(rejected: {detail}); need at least "
+                                  f"{max(12, math.ceil(MIN_USABLE_FRACTION * n))}")
+    t_rel = t - t[0]
+    n0 = rest_normal(res.normals[ok])
+    tilt0 = tilt_components(res.normals[ok], n0)
+    fit = fit_decay(t_rel[ok], tilt0, start=start, end=end, min_cycles=min_cycles)
+    rest = rotate_rest(n0, fit.offset)
+    tilt = tilt_components(res.normals[ok], rest)
+    model_t = np.linspace(fit.t_start, fit.t_end, max(200, int((fit.t_end - fit.t_start) * 200)))
+    model_tilt = fit.predict(model_t) - fit.offset
+    container = rec.container or {}
+    if radius is not None:
+        container = {**container, "radius": radius}
+    if fill is not None:
+        container = {**container, "fill": fill}
+    tank = None
+    if "radius" in container and "fill" in container:
+        from slosh_cli.core.tank import cylinder_frequency
+
+        tank = cylinder_frequency(container["radius"], container["fill"])
+
+    frames_used = int(fit.used.sum())
+    frames_rejected = n - n_ok
+    summary = {
+        "recording": str(path), "format": rec.kind,
+        "omega_n": fit.omega_n, "xi": fit.xi, "omega_n_std": fit.omega_n_std, "xi_std": fit.xi_std,
+        "frequency_hz": fit.omega_n / (2 * math.pi),
+        "frames_total": n, "frames_used": frames_used, "frames_rejected": frames_rejected,
+        "frames_unreadable": n_unreadable, "frames_with_plane": n_ok,
+        "reject_reasons": counts, "fit_outliers": int(fit.in_region[:].sum() - frames_used),
+        "fit_region_s": [fit.t_start, fit.t_end], "cycles": fit.cycles,
+        "decay_ratio": fit.decay_ratio, "rms_deg": math.degrees(fit.rms),
+        "roi": {"cx": roi[0], "cy": roi[1], "r": roi[2], "pixels": rays.size, "source": roi_source},
+        "rest_normal_camera": rest.tolist(),
+        "tank_theory_omega_n": tank, "container": container or None,
+        "warnings": list(fit.warnings),
+    }
+
+    # outputs, all after the fit succeeded (nothing is written on an error)
+    if output:
+        from slosh_cli.io.model_file import ModelFile, write_model
+        from slosh_cli.core.liquid import LiquidModel
+
+        extra = {"identify": {"recording": str(path), "fit_region_s": [round(fit.t_start, 4),
+                                                                       round(fit.t_end, 4)],
+                              "frames_used": frames_used, "frames_rejected": frames_rejected,
+                              "rms_deg": round(math.degrees(fit.rms), 5),
+                              "roi_circle_px": [round(v, 2) for v in roi], "roi_source": roi_source}}
+        if container:
+            extra["container"] = container
+        if tank is not None:
+            extra["tank_theory_omega_n"] = round(tank, 5)
+        write_model(output, ModelFile(LiquidModel(fit.omega_n, fit.xi), fit.omega_n_std,
+                                      fit.xi_std, f"slosh identify {path.name} (free decay "
+                                      f"{fit.t_start:.2f}-{fit.t_end:.2f} s, {frames_used} frames)",
+                                      False, extra))
+    if alpha_out:
+        from slosh_cli.io.alpha_csv import write_alpha_csv
+
+        write_alpha_csv(alpha_out, t_rel[ok], np.degrees(tilt), {
+            "source": f"slosh identify {path.name}", "t0_s": f"{t[0]:.6f}",
+            "roi_circle_px": ",".join(f"{v:.2f}" for v in roi),
+            "tilt_axes": "a: camera x made perpendicular to the rest normal; b = rest x a"})
+    if plot_path:
+        from slosh_cli.plots.identify_plot import plot_fit
+
+        used_ok = fit.used
+        plot_fit(plot_path, t_rel[ok], np.degrees(tilt), used_ok, model_t, np.degrees(model_tilt),
+                 (fit.t_start, fit.t_end),
+                 f"{path.name}: omega_n = {fit.omega_n:.3f} +- {fit.omega_n_std:.3f} rad/s, "
+                 f"xi = {fit.xi:.4f} +- {fit.xi_std:.4f}")
+    if preview:
+        from slosh_cli.plots.identify_plot import plot_preview
+
+        plot_preview(preview, ref, roi, f"{path.name}: ROI ({roi_source}) "
+                     f"({roi[0]:.1f}, {roi[1]:.1f}) r={roi[2]:.1f} px")
+    for w in fit.warnings:
+        warn(w)
+    if as_json:
+        emit_json(summary)
+    else:
+        lines = [
+            f"omega_n   {fmt(fit.omega_n, '.4f')} +- {fmt(fit.omega_n_std, '.4f')} rad/s "
+            f"({fmt(summary['frequency_hz'], '.4f')} Hz)",
+            f"xi        {fmt(fit.xi, '.5f')} +- {fmt(fit.xi_std, '.5f')}",
+        ]
+        if tank is not None:
+            lines.append(f"tank theory omega_n {tank:.4f} rad/s (R = {container['radius']:g} m, "
+                         f"h = {container['fill']:g} m; identified/theory = {fit.omega_n / tank:.4f})")
+        lines += [
+            f"free decay {fit.t_start:.2f}-{fit.t_end:.2f} s ({fit.cycles:.1f} cycles, amplitude "
+            f"ratio {fit.decay_ratio:.2f}), fit RMS {math.degrees(fit.rms):.3f} deg",
+            f"frames    {n} total, {n_ok} with a plane, {frames_used} used in the fit, "
+            f"{frames_rejected} rejected" + (f" ({', '.join(f'{v} {k_}' for k_, v in counts.items())})"
+                                             if counts else ""),
+            f"ROI       ({roi[0]:.1f}, {roi[1]:.1f}) r={roi[2]:.1f} px, {rays.size} pixels, {roi_source}",
+        ]
+        click.echo("\n".join(lines))
+    return EXIT_OK
+

@@ -1,0 +1,71 @@
+"""Figures of ``slosh identify``: the fit (components, model, residuals) and the ROI preview."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from slosh_cli.io.atomic import atomic_write_bytes
+
+
+def _save(fig, path: str) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def plot_fit(path: str, t: np.ndarray, tilt_deg: np.ndarray, used: np.ndarray,
+             t_model: np.ndarray, model_deg: np.ndarray, region: tuple[float, float],
+             title: str) -> None:
+    """Measured tilt components, the fitted damped sinusoids and the residuals (deg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    names = ("tilt a", "tilt b")
+    for j, ax in enumerate(axes[:2]):
+        ax.axvspan(region[0], region[1], color="0.92", label="fitted region")
+        ax.plot(t, tilt_deg[:, j], ".", ms=2.5, color="C0", label="measured")
+        ax.plot(t_model, model_deg[:, j], "-", lw=1.0, color="C3", label="fitted model")
+        ax.set_ylabel(f"{names[j]} (deg)")
+    axes[0].legend(loc="upper right", fontsize=8)
+    fit_at = np.stack([np.interp(t[used], t_model, model_deg[:, j]) for j in range(2)], axis=1)
+    res = tilt_deg[used] - fit_at
+    axes[2].plot(t[used], res[:, 0], ".", ms=2.5, label="a")
+    axes[2].plot(t[used], res[:, 1], ".", ms=2.5, label="b")
+    axes[2].axhline(0, color="k", lw=0.5)
+    axes[2].set_ylabel("residual (deg)")
+    axes[2].set_xlabel("time since first frame (s)")
+    axes[2].legend(loc="upper right", fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_preview(path: str, depth_m: np.ndarray, roi: tuple[float, float, float], title: str) -> None:
+    """A depth frame with the ROI disc drawn on it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = np.where(depth_m > 0, depth_m, np.nan)
+    fig, ax = plt.subplots(figsize=(7, 6))
+    im = ax.imshow(d, cmap="viridis")
+    fig.colorbar(im, ax=ax, label="depth (m)")
+    cx, cy, r = roi
+    ax.add_patch(plt.Circle((cx, cy), r, fill=False, color="r", lw=1.5))
+    ax.plot([cx], [cy], "r+")
+    pad = max(4 * r, 40)
+    ax.set_xlim(max(cx - pad, -0.5), min(cx + pad, d.shape[1] - 0.5))
+    ax.set_ylim(min(cy + pad, d.shape[0] - 0.5), max(cy - pad, -0.5))
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("u (px)")
+    ax.set_ylabel("v (px)")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
