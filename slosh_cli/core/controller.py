@@ -66,7 +66,7 @@ class ControllerConfig:
     cone: str = "envelope"
     w_pos: float = 1.0
     w_vel: float = 1.0
-    yaw_weight: float = 0.1
+    yaw_weight: float = 1.0
     tilt_time_constant: float = 0.08
     reg: float = 1e-7
 

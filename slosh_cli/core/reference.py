@@ -152,7 +152,8 @@ class OtgReference:
             self.restarts += 1
             if last is not None:
                 self.restart_log.append((float(np.max(np.abs(x - last.position))),
-                                         float(np.max(np.abs(xd - last.velocity)))))
+                                         float(np.max(np.abs(xd - last.velocity))),
+                                         int(np.argmax(np.abs(x - last.position))), self.index))
         s = self.otg.step(x, xd, xdd, wp, self.target_velocity[self.index])
         self._last = s
         self._otg_done = s.finished

@@ -1,0 +1,127 @@
+"""`slosh plan` through the CLI: outputs, verify round trip, RAPID structure, bad input."""
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from slosh_cli.cli.main import main
+from slosh_cli.io.rapid import parse_rapid
+from slosh_cli.io.traj_csv import read_trajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "data" / "sample_path.yaml"
+STRAIGHT = ROOT / "bench" / "paths" / "straight.yaml"
+
+
+def run(args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    d = tmp_path_factory.mktemp("plan")
+    out, mod, png = d / "traj.csv", d / "traj.mod", d / "plan.png"
+    r = run(["plan", STRAIGHT, "--alpha-lim", "12", "-o", out, "--rapid", mod, "--plot", png, "--json"])
+    return r, out, mod, png
+
+
+def test_plan_writes_outputs_and_verify_passes(planned):
+    r, out, mod, png = planned
+    assert r.exit_code == 0, r.output
+    import json
+
+    summary = json.loads(r.stdout)
+    assert summary["alpha_max_deg"] <= 12 and summary["fallbacks"] == 0
+    assert all(s["overshoot_m"] <= 1e-3 for s in summary["stops"])
+    assert png.stat().st_size > 10000
+    tf = read_trajectory(out)
+    for key in ("robot", "tool", "omega_n", "xi", "alpha_lim_deg", "sample_time"):
+        assert key in tf.meta
+    v = run(["verify", out, "--json"])
+    assert v.exit_code == 0, v.output
+    res = json.loads(v.stdout)
+    assert res["pass"] is True
+    assert res["models"]["nonlinear"]["alpha_max_deg"] <= 12.0 + 0.05
+
+
+def test_rapid_module_matches_the_csv(planned):
+    _, out, mod, _ = planned
+    text = mod.read_text()
+    lines = [ln.strip() for ln in text.strip().splitlines()]
+    assert lines[0].startswith("MODULE ") and lines[-1] == "ENDMODULE"
+    moves = [ln for ln in lines if ln.startswith("MoveAbsJ")]
+    assert moves[0].endswith("fine, tool0;") and moves[-1].endswith("fine, tool0;")
+    assert "\\T:=" in moves[1] and "\\T:=" in moves[-1]
+    q, dur = parse_rapid(text)
+    assert len(q) == len(dur) and int(re.search(r"n_points := (\d+);", text).group(1)) == len(q)
+    tf = read_trajectory(out)
+    t = np.cumsum(dur)
+    assert np.all(dur[1:] > 0) and np.max(dur) <= 0.048 + 1e-9
+    k = np.round(t / float(tf.meta["sample_time"])).astype(int)
+    assert np.allclose(tf.traj.t[k], t, atol=1e-6)
+    assert np.allclose(np.degrees(tf.traj.q[k]), q, atol=1e-4)
+    assert t[-1] == pytest.approx(float(tf.meta["motion_end_s"]), abs=1e-6)
+
+
+def _write(tmp_path, **changes):
+    doc = yaml.safe_load(SAMPLE.read_text())
+    for k, v in changes.items():
+        if v is None:
+            doc.pop(k, None)
+        else:
+            doc[k] = v
+    p = tmp_path / "path.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    return p
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"limits": {"velocity": 0, "acceleration": 5.0, "jerk": 100.0, "yaw_velocity_deg": 90,
+                 "yaw_acceleration_deg": 360}}, "limit 'velocity' must be > 0"),
+    ({"liquid": None}, "either inline"),
+    ({"liquid": {"omega_n": 22.7, "xi": 1.5}}, "xi must satisfy"),
+    ({"liquid": None, "model": "missing_model.yaml"}, "model file not found"),
+    ({"waypoints": [{"xyz": [0.45, 0.25, 0.40]}, {"xyz": [1.5, 0.0, 0.4]}]}, "waypoint 2 at (1.5, 0, 0.4)"),
+    ({"start_deg": [0, 20, 10, 0, 30, 0]}, "not upright"),
+])
+def test_bad_input_is_one_line_exit_2_and_leaves_files_alone(tmp_path, changes, message):
+    p = _write(tmp_path, **changes)
+    out = tmp_path / "traj.csv"
+    out.write_text("precious\n")
+    r = run(["plan", p, "-o", out])
+    assert r.exit_code == 2
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], r.stderr
+    assert out.read_text() == "precious\n"
+    assert sorted(x.name for x in tmp_path.iterdir()) == sorted(["path.yaml", "traj.csv"])
+
+
+def test_unreachable_waypoint_names_it_and_why(tmp_path):
+    p = _write(tmp_path, waypoints=[{"xyz": [0.45, 0.25, 0.40]}, {"xyz": [1.5, 0.0, 0.4], "name": "far"}])
+    r = run(["plan", p, "-o", tmp_path / "t.csv"])
+    assert r.exit_code == 2 and "'far'" in r.stderr and "out of reach" in r.stderr
+    assert re.search(r"path.yaml:\d+", r.stderr)
+
+
+def test_qp_infeasible_during_the_run_writes_nothing(tmp_path, monkeypatch):
+    from slosh_cli.core import controller
+
+    calls = {"n": 0}
+    orig = controller.Controller._solve
+
+    def failing(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] > 50:
+            return False, None, (None, None), "PrimalInfeasible"
+        return orig(self, *a, **k)
+
+    monkeypatch.setattr(controller.Controller, "_solve", failing)
+    out = tmp_path / "t.csv"
+    r = run(["plan", STRAIGHT, "--mode", "paper", "-o", out, "--rapid", tmp_path / "t.mod"])
+    assert r.exit_code == 2 and "QP is infeasible" in r.stderr
+    assert not out.exists() and not (tmp_path / "t.mod").exists()

@@ -1,0 +1,44 @@
+"""One QP cycle: upright equality, cone, fallback and the infeasible case."""
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.controller import Controller, ControllerConfig
+from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.otg import TaskLimits
+from slosh_cli.core.robot import Tool
+from slosh_cli.errors import InfeasibleError
+from slosh_cli.io.robot_file import load_robot
+
+Q0 = np.radians([0, 20, 10, 0, 60, 0])
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+
+
+def _limits():
+    return TaskLimits.from_scalars(1.0, 5.0, 100.0, np.radians(90), np.radians(360))
+
+
+@pytest.mark.parametrize("cone", ["envelope", "tight"])
+def test_step_keeps_upright_and_respects_the_cone(robot, cone):
+    alpha = np.radians(5)
+    ctrl = Controller(robot, LiquidModel(22.7, 0.008), _limits(), ControllerConfig(0.004, alpha, cone), Q0)
+    x0 = ctrl.task_position()
+    for k in range(60):  # ask for a violent jump sideways: the cone must hold it back
+        ref = x0 + np.array([0.0, 0.05, 0.0, 0.0])
+        info = ctrl.step(ref, np.array([0.0, 2.0, 0.0, 0.0]))
+        assert info.bound <= alpha * (1 + 1e-5)
+        assert np.degrees(ctrl.tilt) < 1e-3
+        assert np.linalg.norm(ctrl.fs.velocity[3:5]) < 1e-6  # world x/y angular velocity
+    assert info.cone_active
+
+
+def test_infeasible_cone_raises_instead_of_breaking_the_limit(robot):
+    alpha = np.radians(2)
+    ctrl = Controller(robot, LiquidModel(22.7, 0.008), _limits(), ControllerConfig(0.004, alpha), Q0)
+    ctrl.slosh = np.array([[2 * alpha, 0.0], [0.0, 0.0]])  # already twice over the limit
+    with pytest.raises(InfeasibleError, match="infeasible"):
+        ctrl.step(ctrl.task_position(), np.zeros(4))
