@@ -288,20 +288,28 @@ class _Problem:
         pa = (diff.T @ diff) / (n * float(np.max(self.a_max)) ** 2)
         pmat = sp.block_diag([sp.kron(pa, sp.eye(3)), sp.csc_matrix((nvar - 3 * n, nvar - 3 * n))])
         pmat = sp.triu(pmat, format="csc")
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.max_iter = 200
-        settings.max_threads = 1  # the machine is shared; the problem is small
-        try:
-            solver = clarabel.DefaultSolver(pmat, np.zeros(nvar), amat, np.asarray(b), cones,
-                                            settings)
-            sol = solver.solve()
-        except Exception as exc:  # clarabel raises on malformed data
-            raise InfeasibleError(f"clarabel failed on the minimum-time SOCP: {exc}") from exc
-        status = str(sol.status)
-        if status not in ("Solved", "AlmostSolved"):
+        b = np.asarray(b)
+        x = None
+        # a numerical failure is not an infeasibility certificate: retry with more static
+        # regularisation of the KKT system (long problems with via points need it)
+        for reg in (1e-8, 1e-7, 1e-6):
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            settings.max_iter = 200
+            settings.max_threads = 1  # the machine is shared; the problem is small
+            settings.static_regularization_constant = reg
+            try:
+                sol = clarabel.DefaultSolver(pmat, np.zeros(nvar), amat, b, cones, settings).solve()
+            except Exception as exc:  # clarabel raises on malformed data
+                raise InfeasibleError(f"clarabel failed on the minimum-time SOCP: {exc}") from exc
+            status = str(sol.status)
+            if status in ("Solved", "AlmostSolved"):
+                x = np.asarray(sol.x)
+                break
+            if status in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+                break
+        if x is None:
             return None
-        x = np.asarray(sol.x)
         return x[ia:ia + 3 * n].reshape(n, 3)
 
 

@@ -27,10 +27,12 @@ import numpy as np
 
 from slosh_cli.core.liquid import LiquidModel
 from slosh_cli.core.min_time import MinTimeResult, min_time_segment, trapezoid_time
+from slosh_cli.core.controller import DW, UP
 from slosh_cli.core.otg import TaskLimits
 from slosh_cli.core.planner import Waypoint, task_targets
 from slosh_cli.core.reference import ArrivalTolerance, Reference
-from slosh_cli.errors import ModelError
+from slosh_cli.core.robot import RobotModel
+from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 
 def yaw_profile(y0: float, y1: float, duration: float, v_max: float, a_max: float,
@@ -95,21 +97,30 @@ class OptimalReference:
             keeps the reference trackable within the joint acceleration limits.
         tol: when the container counts as arrived at a stop.
         max_time: give up planning a leg longer than this, s.
+        robot, q0: if given, each leg is dry-run in joint space (the controller's unconstrained
+            tracking, as ``core.kin_scale`` does for the generator) and, if a joint would use
+            more than ``fill`` of its velocity or acceleration limit, re-planned with its peak
+            task velocity, acceleration and jerk time-scaled (c, c^2, c^3) until it does not
+            (at most 4 times; ``scales`` lists the final c of each leg).
     """
 
     def __init__(self, waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
                  liquid: LiquidModel, dt: float, alpha: float, *, substeps: int = 2,
                  use_jerk: bool = True, cone: str = "tight",
-                 tol: ArrivalTolerance = ArrivalTolerance(), max_time: float = 60.0) -> None:
+                 tol: ArrivalTolerance = ArrivalTolerance(), max_time: float = 60.0,
+                 robot: RobotModel | None = None, q0: np.ndarray | None = None,
+                 fill: float = 0.9) -> None:
         if not waypoints or waypoints[-1].pass_through:
             raise ModelError("a path needs waypoints and its last one must be a stop")
         start = np.asarray(start, dtype=float)
         self.targets = task_targets(waypoints, start)
         self.tol = tol
         self.dt = float(dt)
-        vel, acc = np.asarray(limits.velocity), np.asarray(limits.acceleration)
-        jerk = np.asarray(limits.jerk)
         self.legs: list[Leg] = []
+        self.scales: list[float] = []
+        q = None if q0 is None else np.asarray(q0, dtype=float)
+        if robot is not None and q is None:
+            raise ModelError("a joint-consistent optimal reference needs q0 with the robot")
         s0 = np.zeros((2, 2))
         prev = start
         vias: list[int] = []
@@ -117,22 +128,30 @@ class OptimalReference:
             if waypoints[i].pass_through:
                 vias.append(i)
                 continue
-            t_yaw = trapezoid_time(wp[3] - prev[3], vel[3], acc[3])
-            sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt,
-                                   substeps=substeps, via=self.targets[vias, :3] if vias else None,
-                                   s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
-                                   max_time=max_time, jerk=jerk[:3] if use_jerk else None,
-                                   sample_bound="frobenius" if cone == "envelope" else "tight")
-            yp, yv, ya = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
-            # ZOH yaw acceleration of each sample interval: mean acceleration over it
-            ya_zoh = np.append(np.diff(yv) / self.dt, 0.0)
-            target = np.full(sol.n + 1, i)  # a sample heads for the first waypoint not yet passed
-            for j, k in reversed(list(zip(vias, _via_samples(sol, self.targets[vias, :3])))):
-                target[: k + 1] = j
-            self.legs.append(Leg(position=np.column_stack([sol.position, yp]),
-                                 velocity=np.column_stack([sol.velocity, yv]),
-                                 acceleration=np.column_stack([sol.acceleration, ya_zoh]),
-                                 target=target, solution=sol, stop=i))
+            scale = 1.0
+            lim_c = limits
+            for _attempt in range(5):
+                leg = self._leg(prev, wp, i, vias, lim_c, liquid, alpha, substeps, s0, max_time,
+                                use_jerk, cone)
+                if robot is None:
+                    break
+                r_v, r_a, q_end = _joint_ratios(robot, q, leg, self.dt)
+                c = min(1.0, fill / r_v if r_v > 0 else 1.0, np.sqrt(fill / r_a) if r_a > 0 else 1.0)
+                if c >= 0.999:
+                    break
+                # time-scale what the leg actually uses (a slosh-limited leg stays below the
+                # task limits, so scaling the limits alone would change nothing)
+                c *= 0.98
+                scale *= c
+                lim_c = _scaled_peaks(limits, leg, c, self.dt)
+            else:
+                raise InfeasibleError(f"the optimal reference to {waypoints[i].name} cannot be made "
+                                      "to respect the joint limits")
+            if robot is not None:
+                q = q_end
+            self.scales.append(scale)
+            self.legs.append(leg)
+            sol = leg.solution
             s0 = np.array([sol.tilt[-1], sol.tilt_rate[-1]])
             prev = wp
             vias = []
@@ -141,6 +160,26 @@ class OptimalReference:
         self.finished = False
         self.max_deviation = 0.0
         self._last: np.ndarray | None = None
+
+    def _leg(self, prev, wp, i, vias, limits, liquid, alpha, substeps, s0, max_time, use_jerk, cone):
+        vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
+                          np.asarray(limits.jerk))
+        t_yaw = trapezoid_time(wp[3] - prev[3], vel[3], acc[3])
+        sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt,
+                               substeps=substeps, via=self.targets[vias, :3] if vias else None,
+                               s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
+                               max_time=max_time, jerk=jerk[:3] if use_jerk else None,
+                               sample_bound="frobenius" if cone == "envelope" else "tight")
+        yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
+        # ZOH yaw acceleration of each sample interval: mean acceleration over it
+        ya_zoh = np.append(np.diff(yv) / self.dt, 0.0)
+        target = np.full(sol.n + 1, i)  # a sample heads for the first waypoint not yet passed
+        for j, k in reversed(list(zip(vias, _via_samples(sol, self.targets[vias, :3])))):
+            target[: k + 1] = j
+        return Leg(position=np.column_stack([sol.position, yp]),
+                   velocity=np.column_stack([sol.velocity, yv]),
+                   acceleration=np.column_stack([sol.acceleration, ya_zoh]),
+                   target=target, solution=sol, stop=i)
 
     @property
     def planned_time(self) -> float:
@@ -179,6 +218,53 @@ class OptimalReference:
                          int(leg.target[k]), False)
 
 
+def _scaled_peaks(limits: TaskLimits, leg: Leg, c: float, dt: float) -> TaskLimits:
+    """Task limits c, c^2, c^3 times the leg's peak velocity, acceleration and jerk per DoF
+    (never above the given limits; a DoF the leg does not use keeps a small positive limit)."""
+    jerk = np.abs(np.diff(np.vstack([np.zeros(4), leg.acceleration]), axis=0)).max(axis=0) / dt
+    out = []
+    for peak, lim, p in ((np.abs(leg.velocity).max(axis=0), limits.velocity, 1),
+                         (np.abs(leg.acceleration).max(axis=0), limits.acceleration, 2),
+                         (jerk, limits.jerk, 3)):
+        out.append(np.minimum(lim, np.maximum(peak * c**p, 1e-3 * lim)))
+    return TaskLimits(*out)
+
+
+def _joint_ratios(robot: RobotModel, q0: np.ndarray, leg: Leg, dt: float,
+                  tilt_time_constant: float = 0.08) -> tuple[float, float, np.ndarray]:
+    """Replay a leg in joint space with the controller's unconstrained tracking step (the same
+    square system as ``core.kin_scale.kinematic_leg``) and return the largest joint velocity and
+    acceleration ratios (value / limit) and the joints at the end."""
+    lim = robot.limits
+    q = np.asarray(q0, dtype=float).copy()
+    qd = np.zeros_like(q)
+    fs = robot.frame_state(q, qd)
+    yaw = leg.position[0, 3] + ((fs.yaw - leg.position[0, 3] + np.pi) % (2 * np.pi) - np.pi)
+    x = np.array([*fs.position, yaw])
+    r_v = r_a = 0.0
+    for k in range(1, leg.n + 1):
+        xd = fs.velocity[UP]
+        jac, jdq = fs.jacobian, fs.jdot_qdot
+        r_p = leg.position[k] - x - dt * xd - 0.5 * dt * dt * jdq[UP]
+        r_vel = leg.velocity[k] - xd - dt * jdq[UP]
+        y = (0.5 * r_p + r_vel) / (1.25 * dt)
+        zc = fs.rotation[:, 2]
+        w_des = np.array([zc[1], -zc[0]]) / tilt_time_constant
+        rhs = np.concatenate([y, (w_des - jac[DW] @ qd) / dt - jdq[DW]])
+        mat = np.vstack([jac[UP], jac[DW]])
+        if np.linalg.cond(mat) > 1e6:
+            raise KinematicsError("the optimal reference crosses a singular pose of the robot")
+        u = np.linalg.solve(mat, rhs)
+        r_a = max(r_a, float(np.max(np.abs(u) / lim.a_max)))
+        q = q + dt * qd + 0.5 * dt * dt * u
+        qd = qd + dt * u
+        r_v = max(r_v, float(np.max(np.abs(qd) / lim.v_max)))
+        fs = robot.frame_state(q, qd)
+        yaw = yaw + ((fs.yaw - yaw + np.pi) % (2 * np.pi) - np.pi)
+        x = np.array([*fs.position, yaw])
+    return r_v, r_a, q
+
+
 def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
     """Sample index at which the solution passes each via point (the closest sample, in order)."""
     out = []
@@ -192,11 +278,17 @@ def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
 
 
 def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
-                      liquid: LiquidModel, opts, **kwargs) -> OptimalReference:
+                      liquid: LiquidModel, opts, ref_margin: float = 0.03,
+                      **kwargs) -> OptimalReference:
     """The reference for ``plan(..., reference=...)``: start from the robot at ``q0``, the
-    planner options' ``dt``, planning angle ``opts.alpha_plan`` and arrival tolerance."""
+    planner options' ``dt`` and arrival tolerance, joint-consistent legs, and the angle
+    ``opts.alpha_plan (1 - ref_margin)``: a little under the QP's own limit, so that a small
+    tracking error (yaw, joints near a limit) does not make the QP's cone clip the reference
+    (a clipped reference near a stop cannot brake in time: the overshoot of issue 4)."""
     fs = robot.frame_state(np.asarray(q0, dtype=float))
     start = np.array([*fs.position, fs.yaw])
     cone = "envelope" if opts.mode == "paper" else opts.cone
-    return OptimalReference(waypoints, start, limits, liquid, opts.dt, opts.alpha_plan,
-                            tol=opts.tol, max_time=opts.max_time, cone=cone, **kwargs)
+    return OptimalReference(waypoints, start, limits, liquid, opts.dt,
+                            opts.alpha_plan * (1.0 - ref_margin),
+                            tol=opts.tol, max_time=opts.max_time, cone=cone, robot=robot,
+                            q0=q0, **kwargs)
