@@ -8,8 +8,10 @@ How the bound is obtained (for the interpolated input of :mod:`slosh_cli.core.pi
    piecewise-linear / piecewise-constant input). Nonlinear model: DOP853 with rtol 1e-9.
 3. Between grid points the tilt vector is bounded by its chord plus ``h^2/8 * 2 max|s''|``
    (:func:`slosh_cli.core.bounds.between_samples_bound`); the added margin is reported.
-4. After the container comes to rest: the linear free oscillation is bounded by the largest
-   singular value of its coefficient matrix, the nonlinear one by its energy.
+4. After the container comes to rest (``motion_end``): the simulated bound up to the last
+   sample, then, from the last sample's state on (zero input), the linear free oscillation
+   bounded by the largest singular value of its coefficient matrix, the nonlinear one by its
+   energy.
 
 The reported ``alpha_max`` is the larger of the during-motion bound and the after-rest bound.
 """
@@ -161,8 +163,15 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
                     np.linalg.norm(a_left[:, :2] * inv_l - cd * tau_d - w2 * tau, axis=1))
     mag = np.linalg.norm(tau, axis=1)
     upper, margin = between_samples_bound(mag, dd, grid)
-    k_end = int(np.searchsorted(grid, motion_end))
-    after_lin = linear_after_rest_bound(model, tau[k_end], tau_d[k_end]) if ends_at_rest else None
+    # After the motion: the simulated bound up to the last sample (the input may still carry
+    # sub-threshold creep there), then the free-oscillation bound from the last sample's state
+    # (the input is exactly zero after it).
+    k_last = int(np.searchsorted(grid, t_last - 1e-12))
+    rest_iv = (grid[:-1] >= motion_end - 1e-12) & (grid[1:] <= t_last + 1e-12)
+    after_lin = None
+    if ends_at_rest:
+        after_lin = max(linear_after_rest_bound(model, tau[k_last], tau_d[k_last]),
+                        float(np.max(upper[rest_iv], initial=0.0)))
     lin = _finish("linear", grid, mag, mag, upper, margin, motion_end, after_lin)
     # -- nonlinear model (full 3-D pivot acceleration)
     y = simulate_nonlinear(model, acc, grid)
@@ -174,7 +183,10 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     s_up, s_margin = between_samples_bound(s, ndd, grid)
     upright = (n[:-1, 2] > 0) & (n[1:, 2] > 0)
     up_alpha = np.where(upright, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)
-    after_nl = nonlinear_after_rest_bound(model, n[k_end], nd[k_end]) if ends_at_rest else None
+    after_nl = None
+    if ends_at_rest:
+        after_nl = max(nonlinear_after_rest_bound(model, n[k_last], nd[k_last]),
+                       float(np.max(up_alpha[rest_iv], initial=0.0)))
     nl_margin = float(np.max(up_alpha - np.maximum(alpha[:-1], alpha[1:]), initial=0.0))
     nl = _finish("nonlinear", grid, s, alpha, up_alpha, max(nl_margin, 0.0), motion_end, after_nl)
     return Certificate(linear=lin, nonlinear=nl, alpha_lim=alpha_lim, motion_start=motion.motion_start,
