@@ -196,7 +196,7 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     s = tr - t0
     # refine the frequency on the region itself
     w_reg, peak_ratio = spectrum_peak(tr, yr)
-    w0 = w_reg if abs(w_reg / w_all - 1) < 0.1 else w_all
+    w0 = w_reg
     p0 = _initial_guess(w0, s, yr)
     r0 = (yr - _model(p0, s)).ravel()
     sig0 = max(_robust_sigma(r0), 1e-6)
