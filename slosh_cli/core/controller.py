@@ -119,6 +119,7 @@ class Controller:
         s = clarabel.DefaultSettings()
         s.verbose = False
         s.max_iter = 100
+        s.max_threads = 1
         s.presolve_enable = False  # keep the row structure fixed for data updates
         self._settings = s
         self._layout()

@@ -24,15 +24,17 @@ and the mirrored lower bound. All arrays are per joint (rad, rad/s, rad/s^2).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
-def _upper_v1(q: np.ndarray, v: np.ndarray, q_max: np.ndarray, a: np.ndarray, dt: float) -> np.ndarray:
-    """Largest next velocity v1 that keeps (q1, v1) below the upper position limit."""
-    m = a * dt * dt / 8.0
-    c = q + 0.5 * dt * v + m - q_max
-    disc = np.maximum(0.25 * dt * dt - 2.0 * c / a, 0.0)
-    return np.where(c <= 0.0, a * (-0.5 * dt + np.sqrt(disc)), -2.0 * c / dt)
+def _upper_v1(q: float, v: float, q_max: float, a: float, dt: float) -> float:
+    """Largest next velocity v1 that keeps (q1, v1) below the upper position limit (one joint)."""
+    c = q + 0.5 * dt * v + a * dt * dt / 8.0 - q_max
+    if c <= 0.0:
+        return a * (-0.5 * dt + math.sqrt(0.25 * dt * dt - 2.0 * c / a))
+    return -2.0 * c / dt
 
 
 def joint_acc_bounds(q: np.ndarray, v: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,
@@ -42,19 +44,20 @@ def joint_acc_bounds(q: np.ndarray, v: np.ndarray, q_min: np.ndarray, q_max: np.
     If the state is outside the viable set (it never is when every step respects these bounds and
     the start is inside), the bounds can cross; they are then collapsed onto the maximum braking
     acceleration towards the violated limit, so the result is always usable (u_inf <= u_sup).
+    (Plain Python per joint: for 6 joints it is several times faster than numpy.)
     """
-    q = np.asarray(q, dtype=float)
-    v = np.asarray(v, dtype=float)
-    v1_hi = np.minimum(_upper_v1(q, v, q_max, a_max, dt), v_max)
-    v1_lo = np.maximum(-_upper_v1(-q, -v, -q_min, a_max, dt), -v_max)
-    u_sup = np.minimum(a_max, (v1_hi - v) / dt)
-    u_inf = np.maximum(-a_max, (v1_lo - v) / dt)
-    bad = u_inf > u_sup
-    if np.any(bad):
-        brake = np.clip(-v / dt, -a_max, a_max)
-        u_inf = np.where(bad, brake, u_inf)
-        u_sup = np.where(bad, brake, u_sup)
-    return u_inf, u_sup
+    n = len(q)
+    lo, hi = np.empty(n), np.empty(n)
+    for i, (qi, vi, qlo, qhi, vm, am) in enumerate(zip(q.tolist(), v.tolist(), q_min.tolist(),
+                                                       q_max.tolist(), v_max.tolist(), a_max.tolist())):
+        v1_hi = min(_upper_v1(qi, vi, qhi, am, dt), vm)
+        v1_lo = max(-_upper_v1(-qi, -vi, -qlo, am, dt), -vm)
+        u_sup = min(am, (v1_hi - vi) / dt)
+        u_inf = max(-am, (v1_lo - vi) / dt)
+        if u_inf > u_sup:
+            u_inf = u_sup = min(max(-vi / dt, -am), am)
+        lo[i], hi[i] = u_inf, u_sup
+    return lo, hi
 
 
 def in_viable_set(q: np.ndarray, v: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,

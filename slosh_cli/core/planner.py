@@ -114,6 +114,7 @@ class PlanResult:
     targets: np.ndarray | None = None
     reference: np.ndarray | None = None
     restarts: int = 0
+    cycle_cpu_times: np.ndarray | None = None
 
 
 def task_targets(waypoints: list[Waypoint], start: np.ndarray) -> np.ndarray:
@@ -282,7 +283,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     n_settle = int(round(opts.settle_time / dt))
     rec_q, rec_qd, rec_x, rec_a, rec_tilt, rec_b, rec_act, rec_tg = [], [], [], [], [], [], [], []
     rec_s, rec_ref = [], []
-    solve_t, cycle_t = [], []
+    solve_t, cycle_t, cycle_cpu = [], [], []
     fallbacks = 0
     xdd = np.zeros(4)
 
@@ -304,6 +305,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     while k < n_max:
         x, xd = ctrl.task_position(), ctrl.task_velocity()
         t0 = time.perf_counter()
+        c0 = time.thread_time()
         ref = reference.next(x, xd, xdd)
         if ref.finished and motion_end is None:
             motion_end = k
@@ -312,6 +314,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
             break
         info = ctrl.step(ref.position, ref.velocity)
         cycle_t.append(time.perf_counter() - t0)
+        cycle_cpu.append(time.thread_time() - c0)
         solve_t.append(info.solve_s)
         fallbacks += int(info.fallback)
         xd_new = ctrl.task_velocity()
@@ -341,7 +344,8 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
                       fallbacks=fallbacks, arrived=arrived, stops=stops, leg_scales=leg_info,
                       tilt_max=float(np.max(rec_tilt)), bound=np.array(rec_b),
                       cone_active=np.array(rec_act), targets=targets,
-                      reference=np.array(rec_ref), restarts=int(getattr(reference, 'restarts', 0)))
+                      reference=np.array(rec_ref), restarts=int(getattr(reference, 'restarts', 0)),
+                      cycle_cpu_times=np.array(cycle_cpu))
 
 
 def stop_report(traj: Trajectory, targets: np.ndarray, pass_through: list[bool], tg: np.ndarray,
