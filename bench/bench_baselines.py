@@ -1,0 +1,351 @@
+"""The benchmark suite against baselines (issue 5): every row is a real run, certified by `slosh verify`.
+
+For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit alpha_lim:
+
+* ``bound``: `slosh bound PATH --dt <sample_time> --json`, summed over the segments (a lower bound:
+  linear model, task limits, no joints, no jerk, pass-through waypoints left out);
+* ``zv`` / ``zvd``: the generator's reference (ruckig with the path's task limits, tracked
+  perfectly) convolved with a ZV / ZVD shaper of the liquid mode (complete suppression of the
+  residual oscillation). A shaper does not bound the angle *during* the motion, so for a finite
+  alpha_lim the generator's translational acceleration and jerk are scaled down (bisection) until
+  the shaped motion's predicted linear angle is <= alpha_lim (1 - 5 %), the planner's margin;
+* ``toppra``: TOPP-RA along the spline through each stop-to-stop segment's waypoints with the
+  task limits and the quasi-static rule |a_xy| <= g tan(alpha_lim);
+* ``paper``: `slosh plan --mode paper` (generator + the one-sample envelope cone, as published);
+* ``reactive``: `slosh plan` (default: consistent generator limits, envelope cone);
+* ``reactive_tight``: `slosh plan --cone tight`;
+* ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory).
+
+The container baselines (zv, zvd, toppra) are container trajectories (no robot: joint limits are
+not considered); the plan rows are joint trajectories of the IRB 140. Every trajectory is written
+as CSV and certified with `slosh verify FILE --json` (motion time = its motion_end - motion_start;
+alpha_max = the nonlinear model's certified maximum, during the motion and for all time after).
+Overshoot: the largest excursion beyond each stop along its approach direction.
+
+    .venv/bin/python bench/bench_baselines.py            # everything (~30 min on 2 cores)
+    .venv/bin/python bench/bench_baselines.py --paths bench/paths/straight.yaml --xis 0.02 --alphas 10
+
+Writes bench/results/baselines.json, bench/results/baselines.md (the table) and
+bench/results/baselines.png (motion time against alpha_lim per method), and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import math
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from click.testing import CliRunner
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from slosh_cli.cli.main import main as slosh  # noqa: E402
+from slosh_cli.core.liquid import simulate_linear  # noqa: E402
+from slosh_cli.core.planner import task_targets  # noqa: E402
+from slosh_cli.core.reference import ArrivalTolerance, OtgReference  # noqa: E402
+from slosh_cli.core.shaping import shape_trajectory, zv, zvd  # noqa: E402
+from slosh_cli.core.toppra_baseline import toppra_segment  # noqa: E402
+from slosh_cli.core.trajectory import Trajectory  # noqa: E402
+from slosh_cli.errors import SloshError  # noqa: E402
+from slosh_cli.io.path_file import read_path  # noqa: E402
+from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
+
+METHODS = ("bound", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
+PLAN_ARGS = {"paper": ["--mode", "paper"], "reactive": [], "reactive_tight": ["--cone", "tight"],
+             "optimal": ["--method", "optimal"]}
+MARGIN = 0.05
+
+
+def run_cli(args: list[str]) -> tuple[int, dict | None, str]:
+    r = CliRunner().invoke(slosh, args)
+    doc = None
+    if r.stdout.strip().startswith("{"):
+        doc = json.loads(r.stdout)
+    return r.exit_code, doc, r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+
+
+def variant(path: str, xi: float, alpha: float, tmp: Path) -> Path:
+    doc = yaml.safe_load(Path(path).read_text())
+    doc["liquid"] = {**doc.get("liquid", {}), "xi": xi}
+    doc.pop("alpha_lim_deg", None)
+    if math.isfinite(alpha):
+        doc["alpha_lim_deg"] = alpha
+    out = tmp / f"{Path(path).stem}_xi{xi}_a{alpha}.yaml"
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def start_of(spec) -> np.ndarray:
+    fs = spec.robot.frame_state(spec.q0)
+    return np.array([*fs.position, fs.yaw])
+
+
+def generator_reference(spec, limits) -> tuple[Trajectory, np.ndarray]:
+    """The ruckig generator's motion along the path, tracked perfectly (its own state fed back)."""
+    start = start_of(spec)
+    targets = task_targets(spec.waypoints, start)
+    pt = [w.pass_through for w in spec.waypoints]
+    n_legs = sum(1 for p in pt if not p)
+    src = OtgReference(targets, pt, [limits] * n_legs, spec.dt, start,
+                       spec.settings.get("pass_radius", 0.005), spec.settings.get("pass_speed", 0.5),
+                       ArrivalTolerance(1e-6, 1e-5, 1e-4))
+    x, xd, xdd = start.copy(), np.zeros(4), np.zeros(4)
+    xs, vs, as_, tg = [x], [xd], [xdd], [0]
+    for _ in range(int(60 / spec.dt)):
+        ref = src.next(x, xd, xdd)
+        if ref.finished:
+            break
+        x, xd, xdd = ref.position, ref.velocity, ref.acceleration
+        xs.append(x); vs.append(xd); as_.append(xdd); tg.append(ref.target)
+    xs, vs, as_ = np.array(xs), np.array(vs), np.array(as_)
+    t = np.arange(len(xs)) * spec.dt
+    return (Trajectory(t=t, position=xs[:, :3], yaw=xs[:, 3], velocity=vs[:, :3],
+                       acceleration=as_[:, :3]), np.array(tg))
+
+
+def predicted_alpha(model, traj: Trajectory) -> float:
+    """Linear-model maximum over the motion and the free oscillation after it (tight bound)."""
+    st = simulate_linear(model, traj.t, traj.acceleration[:, :2], hold="linear")
+    s = st[-1]
+    c = np.stack([s[0], (s[1] + model.xi * model.omega_n * s[0]) / model.omega_d], axis=-1)
+    return max(float(np.linalg.norm(st[:, 0, :], axis=1).max()),
+               float(np.linalg.svd(c, compute_uv=False)[0]))
+
+
+def shaped(spec, make, alpha: float):
+    """Shaped generator reference; for a finite alpha, the largest acceleration scale that keeps
+    the predicted angle under alpha (1 - margin)."""
+    shaper = make(spec.liquid)
+
+    def build(scale: float):
+        lim = spec.limits if scale >= 1 else spec.limits.scaled(scale, scale)
+        ref, tg = generator_reference(spec, lim)
+        out = shape_trajectory(shaper, ref)
+        tg = np.concatenate([tg, np.full(out.n - tg.size, tg[-1])])
+        return out, tg
+
+    out, tg = build(1.0)
+    scale = 1.0
+    if math.isfinite(alpha) and predicted_alpha(spec.liquid, out) > alpha * (1 - MARGIN):
+        lo, hi = 0.0, 1.0
+        best = None
+        for _ in range(14):
+            mid = 0.5 * (lo + hi)
+            cand = build(mid)
+            if predicted_alpha(spec.liquid, cand[0]) <= alpha * (1 - MARGIN):
+                lo, best = mid, cand
+            else:
+                hi = mid
+        if best is None:
+            raise SloshError("no acceleration scale keeps the shaped motion under the limit")
+        out, tg = best
+        scale = lo
+    return out, tg, scale
+
+
+def toppra_path(spec, alpha: float):
+    start = start_of(spec)
+    targets = task_targets(spec.waypoints, start)
+    vel, acc = spec.limits.velocity, spec.limits.acceleration
+    pieces, tgs, t0 = [], [], 0.0
+    seg = [start]
+    for i, (wp, tgt) in enumerate(zip(spec.waypoints, targets)):
+        seg.append(tgt)
+        if wp.pass_through:
+            continue
+        r = toppra_segment(np.array(seg), vel, acc, alpha, dt=spec.dt)
+        tt = r.to_trajectory()
+        keep = slice(0 if not pieces else 1, None)
+        pieces.append((tt.t[keep] + t0, tt.position[keep], tt.yaw[keep], tt.velocity[keep],
+                       tt.acceleration[keep]))
+        tgs.append(np.full(tt.t[keep].size, i))
+        t0 += r.time
+        seg = [tgt]
+    cat = [np.concatenate([p[k] for p in pieces]) for k in range(5)]
+    # uniform resampling at dt (segments end on their own grids)
+    t = np.arange(0.0, cat[0][-1] + 1e-9, spec.dt)
+    if t[-1] < cat[0][-1] - 1e-9:
+        t = np.append(t, cat[0][-1])
+    interp = lambda y: np.column_stack([np.interp(t, cat[0], y[:, j]) for j in range(y.shape[1])])  # noqa: E731
+    traj = Trajectory(t=t, position=interp(cat[1]), yaw=np.interp(t, cat[0], cat[2]),
+                      velocity=interp(cat[3]), acceleration=interp(cat[4]))
+    tg = np.interp(t, cat[0], np.concatenate(tgs)).round().astype(int)
+    return traj, tg
+
+
+def overshoot(positions: np.ndarray, tg: np.ndarray, spec) -> float:
+    """Largest excursion beyond a stop along its approach direction while heading for it or
+    waiting there (until the next target starts), m."""
+    start = start_of(spec)
+    targets = task_targets(spec.waypoints, start)
+    prev = start[:3]
+    worst = 0.0
+    for i, (wp, tgt) in enumerate(zip(spec.waypoints, targets)):
+        if wp.pass_through:
+            prev = tgt[:3]
+            continue
+        idx = np.nonzero(tg == i)[0]
+        if idx.size:
+            d = tgt[:3] - prev
+            if np.linalg.norm(d) > 1e-9:
+                seg = positions[idx[0]: idx[-1] + 1]
+                worst = max(worst, float(np.max((seg - tgt[:3]) @ (d / np.linalg.norm(d)))))
+        prev = tgt[:3]
+    return worst
+
+
+def verify(csv: Path) -> dict:
+    code, doc, err = run_cli(["verify", str(csv), "--json"])
+    if doc is None:
+        raise SloshError(f"verify failed: {err}")
+    nl = doc["models"]["nonlinear"]
+    return {"motion_time_s": doc["motion_end_s"] - doc["motion_start_s"],
+            "alpha_max_deg": nl["alpha_max_deg"], "alpha_after_deg": nl["after_motion_bound_deg"],
+            "alpha_max_linear_deg": doc["models"]["linear"]["alpha_max_deg"],
+            "verify_pass": doc["pass"], "verify_exit": code}
+
+
+def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict]:
+    yml = variant(path, xi, alpha, tmp)
+    spec = read_path(str(yml))
+    rows = []
+    base = {"path": Path(path).stem, "xi": xi, "alpha_lim_deg": alpha if math.isfinite(alpha) else None}
+    bound = None
+    for m in methods:
+        t0 = time.perf_counter()
+        row = {**base, "method": m}
+        try:
+            if m == "bound":
+                code, doc, err = run_cli(["bound", str(yml), "--dt", str(spec.dt), "--json"])
+                if code != 0:
+                    raise SloshError(err)
+                bound = doc["total_time_s"]
+                row.update(motion_time_s=bound, ratio=1.0)
+            else:
+                csv = tmp / f"{yml.stem}_{m}.csv"
+                meta = spec.meta()
+                if m in PLAN_ARGS:
+                    code, doc, err = run_cli(["plan", str(yml), "-o", str(csv), "--json", "--quiet",
+                                              *PLAN_ARGS[m]])
+                    if code != 0:
+                        raise SloshError(err)
+                    row.update(plan_motion_time_s=doc["motion_time_s"],
+                               overshoot_mm=1e3 * max([s.get("overshoot_m", 0.0) for s in doc["stops"]] or [0.0]),
+                               cone_active_share=doc["cone_active_share"],
+                               cycle_p99_ms=doc["cycle_ms"]["p99"],
+                               reference_deviation_mm=(1e3 * doc["reference_deviation_m"]
+                                                       if "reference_deviation_m" in doc else None))
+                else:
+                    if m in ("zv", "zvd"):
+                        traj, tg, scale = shaped(spec, zv if m == "zv" else zvd, spec.alpha_lim)
+                        row["acc_scale"] = scale
+                    else:
+                        traj, tg = toppra_path(spec, spec.alpha_lim)
+                    for k in ("robot", "tool", "flange"):
+                        meta.pop(k, None)
+                    meta["source"] = f"bench_baselines {m} (container trajectory, no robot)"
+                    write_trajectory(csv, traj, meta)
+                    row["overshoot_mm"] = 1e3 * overshoot(traj.position, tg, spec)
+                row.update(verify(csv))
+                if bound:
+                    row["ratio"] = row["motion_time_s"] / bound
+            row["status"] = "ok"
+        except SloshError as exc:
+            row["status"] = f"failed: {exc}"
+        row["wall_s"] = time.perf_counter() - t0
+        rows.append(row)
+        print(f"  {row['path']:<16} xi {xi:<6} alpha {base['alpha_lim_deg']!s:<5} {m:<15} "
+              f"{row.get('motion_time_s', float('nan')):7.3f} s  {row['status'][:60]}  "
+              f"({row['wall_s']:.1f} s)", file=sys.stderr, flush=True)
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    def f(v, spec=".3f"):
+        return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
+
+    out = ["| path | ξ | α_lim ° | method | motion s | ÷ bound | overshoot mm | α_max ° (verify, nonlinear) | pass | note |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        note = "" if r["status"] == "ok" else r["status"]
+        if r.get("acc_scale") is not None and r["acc_scale"] < 1:
+            note = (note + " " if note else "") + f"acc × {r['acc_scale']:.2f}"
+        out.append(f"| {r['path']} | {r['xi']} | {f(r['alpha_lim_deg'], 'g')} | {r['method']} | "
+                   f"{f(r.get('motion_time_s'))} | {f(r.get('ratio'), '.2f')} | "
+                   f"{f(r.get('overshoot_mm'), '.2f')} | {f(r.get('alpha_max_deg'), '.2f')} | "
+                   f"{ {True: 'yes', False: 'NO', None: '-'}.get(r.get('verify_pass'), '-') } | {note} |")
+    return "\n".join(out)
+
+
+def plot(rows: list[dict], png: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = sorted({r["path"] for r in rows})
+    xis = sorted({r["xi"] for r in rows})
+    fig, axes = plt.subplots(len(xis), len(paths), figsize=(3.6 * len(paths), 3.0 * len(xis)),
+                             squeeze=False, sharey=False)
+    for i, xi in enumerate(xis):
+        for j, p in enumerate(paths):
+            ax = axes[i][j]
+            for m in METHODS:
+                pts = [(r["alpha_lim_deg"] or 20.0, r["motion_time_s"]) for r in rows
+                       if r["path"] == p and r["xi"] == xi and r["method"] == m and r["status"] == "ok"]
+                if pts:
+                    pts.sort()
+                    ax.plot(*zip(*pts), "o-" if m != "bound" else "k--", label=m, ms=3)
+            ax.set_title(f"{p}, ξ = {xi}", fontsize=9)
+            ax.set_xlabel("α_lim (deg; 20 = none)", fontsize=8)
+            ax.set_ylabel("motion time (s)", fontsize=8)
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--paths", nargs="*", default=sorted(glob.glob(str(ROOT / "bench/paths/*.yaml"))))
+    ap.add_argument("--xis", default="0.005,0.02")
+    ap.add_argument("--alphas", default="inf,15,10,5")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--out", default=str(ROOT / "bench/results"))
+    args = ap.parse_args()
+    xis = [float(v) for v in args.xis.split(",")]
+    alphas = [float(v) for v in args.alphas.split(",")]
+    methods = [m for m in args.methods.split(",") if m]
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        raise SystemExit(f"unknown methods {sorted(unknown)}; known: {', '.join(METHODS)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as td:
+        for p in args.paths:
+            for xi in xis:
+                for a in alphas:
+                    rows.extend(run_one(p, xi, a, methods, Path(td)))
+    machine = f"{platform.machine()} {platform.processor() or ''}, {platform.system()} " \
+              f"{platform.release()}, python {platform.python_version()}"
+    doc = {"machine": machine, "wall_s": time.perf_counter() - t0, "rows": rows,
+           "command": "bench/bench_baselines.py " + " ".join(sys.argv[1:])}
+    (out / "baselines.json").write_text(json.dumps(doc, indent=1, default=float))
+    md = table(rows)
+    (out / "baselines.md").write_text(md + "\n")
+    plot(rows, out / "baselines.png")
+    print(f"# machine: {machine}; total {doc['wall_s']:.0f} s")
+    print(md)
+
+
+if __name__ == "__main__":
+    main()
