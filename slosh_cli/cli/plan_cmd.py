@@ -49,6 +49,8 @@ def check_result(res, spec) -> None:
         raise InfeasibleError("the planned trajectory leaves a joint's range (internal check)")
     if np.any(np.abs(traj.qd) > lim.v_max * (1 + 1e-6)):
         raise InfeasibleError("the planned trajectory exceeds a joint velocity limit (internal check)")
+    if np.any(np.abs(np.diff(traj.qd, axis=0)) > lim.a_max * spec.dt * (1 + 1e-6)):
+        raise InfeasibleError("the planned trajectory exceeds a joint acceleration limit (internal check)")
     if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
         raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
                               f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")

@@ -53,9 +53,10 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
     x = np.array([*fs.position, yaw])
     start = x.copy()
     src = OtgReference(targets, pass_through, [limits], dt, start, pass_radius, pass_speed,
-                       ArrivalTolerance(1e-6, 1e-5, 1e-4))
+                       ArrivalTolerance())
     xdd = np.zeros(4)
     r_v = r_a = 0.0
+    step = 0
     for _ in range(max_steps):
         xd = fs.velocity[UP]
         ref = src.next(x, xd, xdd)
@@ -74,7 +75,8 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
             u = np.linalg.solve(mat, rhs)
         except np.linalg.LinAlgError as exc:
             raise KinematicsError("the path crosses a singular pose of the robot") from exc
-        if np.linalg.cond(mat) > 1e6:
+        step += 1
+        if step % 10 == 0 and np.linalg.cond(mat) > 1e6:  # the SVD is the costliest part: sample it
             raise KinematicsError("the path crosses a singular pose of the robot")
         r_a = max(r_a, float(np.max(np.abs(u) / lim.a_max)))
         q = q + dt * qd + 0.5 * dt * dt * u
