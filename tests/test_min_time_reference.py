@@ -61,3 +61,37 @@ def test_planner_tracks_the_optimal_reference(alpha_deg):
     bound = sum(min_time_segment(a, b, LIQUID, 1.0, 3.0, opts.alpha_plan, 0.004).time
                 for a, b in zip(pts, pts[1:]))
     assert res.motion_time >= bound - 1e-9
+
+
+PATH_YAML = """robot: irb140
+tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}
+start_deg: [0, 20, 10, 0, 60, 0]
+waypoints:
+  - {xyz: [0.45, 0.15, 0.40]}
+  - {xyz: [0.45, -0.15, 0.40]}
+limits: {velocity: 1.0, acceleration: 3.0, jerk: 100.0, yaw_velocity_deg: 90, yaw_acceleration_deg: 360}
+sample_time: 0.004
+liquid: {omega_n: 22.7, xi: 0.008}
+alpha_lim_deg: 10
+"""
+
+
+def test_plan_method_optimal_cli_is_verified(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from slosh_cli.cli.main import main
+
+    p = tmp_path / "path.yaml"
+    p.write_text(PATH_YAML)
+    out = tmp_path / "traj.csv"
+    r = CliRunner().invoke(main, ["plan", str(p), "-o", str(out), "--method", "optimal", "--json",
+                                  "--quiet"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["method"] == "optimal" and doc["reference_deviation_m"] < 1e-3
+    assert all(s["overshoot_m"] <= 1e-3 for s in doc["stops"])
+    v = CliRunner().invoke(main, ["verify", str(out), "--json"])
+    assert v.exit_code == 0, v.output
+    assert json.loads(v.stdout)["models"]["nonlinear"]["alpha_max_deg"] <= 10.0

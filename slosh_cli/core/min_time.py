@@ -126,12 +126,79 @@ def _as3(value, name: str) -> np.ndarray:
     return arr
 
 
+def vertical_model(model: LiquidModel, a_z: float) -> LiquidModel:
+    """The linear model with the vertical acceleration kept (sloshing-physics notes):
+    ``tau'' + 2 xi w tau' + (w^2 + a_z / L) tau = a_xy / L``, i.e. the same damping
+    coefficient and input gain with the stiffness of the effective gravity ``g + a_z``."""
+    if a_z == 0.0:
+        return model
+    g_eff = model.g + a_z
+    if not g_eff > 0:
+        raise ModelError(f"a vertical acceleration of {a_z} m/s^2 cancels gravity")
+    w_eff = np.sqrt(g_eff / model.length)
+    return LiquidModel(float(w_eff), model.xi * model.omega_n / float(w_eff), float(g_eff))
+
+
+class _Discs:
+    """Exact discretisations per vertical acceleration value (cached)."""
+
+    def __init__(self, model: LiquidModel, dt: float, substeps: int) -> None:
+        self.model, self.dt, self.substeps = model, dt, substeps
+        self._cache: dict[float, tuple] = {}
+
+    def __call__(self, a_z: float = 0.0):
+        key = round(float(a_z), 12)
+        if key not in self._cache:
+            m = vertical_model(self.model, key)
+            d = discretise(m, self.dt)
+            sub = [discretise(m, self.dt * j / self.substeps) for j in range(1, self.substeps)]
+            self._cache[key] = (d, sub)
+        return self._cache[key]
+
+
+def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: float,
+               j_max: float | None) -> np.ndarray | None:
+    """The gentlest rest-to-rest vertical motion in n samples (least sum of squared ZOH
+    accelerations) within the limits, or None if there is none (a small clarabel QP)."""
+    import clarabel
+
+    if z1 == z0:
+        return np.zeros(n)
+    # variables a_0..a_(n-1); v_k = dt sum_(j<k) a_j; z_n - z0 = dt^2 sum_j (n - j - 1/2) a_j
+    low = sp.tril(np.ones((n, n)), k=-1, format="csc")[1:] * dt   # v_1..v_(n-1)
+    rows = [sp.csc_matrix(np.ones((1, n)) * dt),
+            sp.csc_matrix(((n - np.arange(n) - 0.5) * dt * dt)[None, :])]
+    b = [0.0, z1 - z0]
+    cones = [clarabel.ZeroConeT(2)]
+    eye = sp.eye(n, format="csc")
+    ineq = [eye, -eye, low, -low]
+    bi = [np.full(n, a_max)] * 2 + [np.full(n - 1, v_max)] * 2
+    if j_max is not None:
+        dmat = sp.diags([np.ones(n + 1), -np.ones(n + 1)], [0, -1], shape=(n + 1, n), format="csc")
+        ineq += [dmat, -dmat]
+        bi += [np.full(n + 1, j_max * dt)] * 2
+    amat = sp.vstack(rows + ineq, format="csc")
+    bvec = np.concatenate([b] + bi)
+    cones.append(clarabel.NonnegativeConeT(amat.shape[0] - 2))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_threads = 1
+    sol = clarabel.DefaultSolver(sp.eye(n, format="csc") / a_max**2, np.zeros(n), amat, bvec,
+                                 cones, settings).solve()
+    if str(sol.status) not in ("Solved", "AlmostSolved"):
+        return None
+    return np.asarray(sol.x)
+
+
 class _Problem:
     """The SOCP for a fixed number of samples; ``solve(n)`` returns the solution or None."""
 
     def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps,
-                 via=None, via_fractions=None, s0=None, j_max=None, sample_bound="tilt"):
+                 via=None, via_fractions=None, s0=None, j_max=None, sample_bound="tilt",
+                 vertical=False):
         self.p0, self.p1, self.model = p0, p1, model
+        self.vertical = vertical
+        self.discs = _Discs(model, dt, substeps)
         self.sample_bound = sample_bound
         self.j_max = j_max
         self.s0 = np.zeros((2, 2)) if s0 is None else s0
@@ -153,16 +220,24 @@ class _Problem:
         import clarabel
 
         dt, slosh = self.dt, self.slosh
+        az = np.zeros(n)
+        if self.vertical and slosh:
+            az = _z_profile(self.p0[2], self.p1[2], n, dt, self.v_max[2], self.a_max[2],
+                            None if self.j_max is None else self.j_max[2])
+            if az is None:
+                return None
         ia = 0                      # a_k, k < n: ia + 3k + i
         iv = ia + 3 * n             # v_k, k <= n
         ip = iv + 3 * (n + 1)       # p_k
-        is_ = ip + 3 * (n + 1)      # s_k: tau_x, tau_x', tau_y, tau_y'
-        it = is_ + (4 * (n + 1) if slosh else 0)  # auxiliaries t1, t2 of the tight cones
+        is_ = ip + 3 * (n + 1)      # s_k: tau_x, tau_x', tau_y, tau_y' (the paper's model)
+        # with ``vertical`` a second slosh state block: the model with the vertical acceleration
+        blocks = ([is_] + ([is_ + 4 * (n + 1)] if self.vertical else [])) if slosh else []
+        it = is_ + 4 * (n + 1) * len(blocks)  # auxiliaries t1, t2 of the tight cones
         n_aux = 0
         if slosh:
             n_aux = (2 if self.terminal == "tight" else 0) if self.sample_bound == "tilt" else \
                 (2 * n if self.sample_bound == "tight" else 0)
-        nvar = it + n_aux
+        nvar = it + n_aux * len(blocks)
 
         rows, cols, vals, b = [], [], [], []
         r = [0]
@@ -184,22 +259,27 @@ class _Problem:
         for k, w in zip(self.via_indices(n), self.via):
             for i in range(3):
                 row([(ip + 3 * k + i, 1.0)], w[i])
-        if slosh:
+        for base in blocks:
             for ax in range(2):
                 for m in range(2):
-                    row([(is_ + 2 * ax + m, 1.0)], self.s0[m, ax])
+                    row([(base + 2 * ax + m, 1.0)], self.s0[m, ax])
+        if self.vertical and slosh:  # the vertical motion is fixed (planned first)
+            for k in range(n):
+                row([(ia + 3 * k + 2, 1.0)], az[k])
         for k in range(n):
             for i in range(3):
                 a = ia + 3 * k + i
                 row([(iv + 3 * (k + 1) + i, 1.0), (iv + 3 * k + i, -1.0), (a, -dt)], 0.0)
                 row([(ip + 3 * (k + 1) + i, 1.0), (ip + 3 * k + i, -1.0), (iv + 3 * k + i, -dt),
                      (a, -0.5 * dt * dt)], 0.0)
-            if slosh:
+            for bi, base in enumerate(blocks):
+                d_k = self.discs(az[k] if bi else 0.0)[0]
+                phi, gam = d_k.phi, d_k.gamma0
                 for ax in range(2):
-                    s0, s1, a = is_ + 4 * k + 2 * ax, is_ + 4 * (k + 1) + 2 * ax, ia + 3 * k + ax
+                    s0, s1, a = base + 4 * k + 2 * ax, base + 4 * (k + 1) + 2 * ax, ia + 3 * k + ax
                     for m in range(2):
-                        row([(s1 + m, 1.0), (s0, -self.phi[m, 0]), (s0 + 1, -self.phi[m, 1]),
-                             (a, -self.gam[m])], 0.0)
+                        row([(s1 + m, 1.0), (s0, -phi[m, 0]), (s0 + 1, -phi[m, 1]),
+                             (a, -gam[m])], 0.0)
         cones.append(clarabel.ZeroConeT(r[0] - n_eq0))
 
         # --- limits
@@ -230,15 +310,16 @@ class _Problem:
                     for i in range(3):
                         row([(base + 3 * k + i, -1.0)], 0.0)
                     cones.append(clarabel.SecondOrderConeT(4))
-        if slosh:
+        for bi, is_ in enumerate(blocks):
             lim = self.alpha_lim
+            it_b = it + bi * n_aux
             for k in range(1, n + 1):  # the initial state is given, not constrained
                 row([], lim)
                 row([(is_ + 4 * k, -1.0)], 0.0)
                 row([(is_ + 4 * k + 2, -1.0)], 0.0)
                 cones.append(clarabel.SecondOrderConeT(3))
             for k in range(n):  # inside the samples
-                for d in self.sub:
+                for d in (self.discs(az[k] if bi else 0.0)[1]):
                     row([], lim)
                     for ax in range(2):
                         s0 = is_ + 4 * k + 2 * ax
@@ -277,10 +358,10 @@ class _Problem:
                     cones.append(clarabel.SecondOrderConeT(5))
 
             if self.sample_bound == "tilt":
-                free_cone(n, self.terminal, it)
+                free_cone(n, self.terminal, it_b)
             else:  # the free-oscillation bound after every sample (implies the terminal one)
                 for k in range(1, n + 1):
-                    free_cone(k, self.sample_bound, it + 2 * (k - 1))
+                    free_cone(k, self.sample_bound, it_b + 2 * (k - 1))
 
         amat = sp.csc_matrix((vals, (rows, cols)), shape=(r[0], nvar))
         # objective: smoothness (sum of squared acceleration steps, zero before and after)
@@ -313,8 +394,9 @@ class _Problem:
         return x[ia:ia + 3 * n].reshape(n, 3)
 
 
-def _rollout(model, p0, acc, dt, substeps=20, s0=None):
-    """Exact ZOH rollout of position, velocity and tilt; also the fine-grid max of |tau|."""
+def _rollout(model, p0, acc, dt, substeps=20, s0=None, vertical=False):
+    """Exact ZOH rollout of position, velocity and tilt; also the fine-grid max of |tau|
+    (``vertical``: with the vertical acceleration in the slosh model)."""
     n = acc.shape[0]
     vel = np.zeros((n + 1, 3))
     pos = np.zeros((n + 1, 3))
@@ -322,8 +404,7 @@ def _rollout(model, p0, acc, dt, substeps=20, s0=None):
     vel[1:] = np.cumsum(acc * dt, axis=0)
     for k in range(n):
         pos[k + 1] = pos[k] + vel[k] * dt + 0.5 * acc[k] * dt * dt
-    d = discretise(model, dt)
-    fine = [discretise(model, dt * j / substeps) for j in range(1, substeps)]
+    discs = _Discs(model, dt, substeps)
     s = np.zeros((2, 2)) if s0 is None else np.array(s0, dtype=float)  # [tau; tau'] x axes
     tilt = np.zeros((n + 1, 2))
     rate = np.zeros((n + 1, 2))
@@ -331,6 +412,7 @@ def _rollout(model, p0, acc, dt, substeps=20, s0=None):
     amax_c = 0.0
     for k in range(n):
         a = acc[k, :2]
+        d, fine = discs(acc[k, 2] if vertical else 0.0)
         for f in fine:
             amax_c = max(amax_c, float(np.linalg.norm(f.phi[0] @ s + f.gamma0[0] * a)))
         s = d.phi @ s + np.outer(d.gamma0, a)
@@ -347,7 +429,8 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                      dt: float = 0.01, *, limit_mode: str = "axis", terminal: str = "tight",
                      substeps: int = 1, max_time: float = 60.0, via=None,
                      via_fractions=None, s0=None, min_samples: int = 1,
-                     jerk=None, sample_bound: str = "tilt") -> MinTimeResult:
+                     jerk=None, sample_bound: str = "tilt",
+                     vertical: bool = False) -> MinTimeResult:
     """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
 
     Args:
@@ -379,6 +462,14 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             reactive QP's cone does (``"tight"``: sigma_max, ``"frobenius"``: the paper's
             envelope); the latter makes a reference the controller's cone never has to clip,
             and implies the terminal condition.
+        vertical: also constrain the model with the vertical acceleration, which the paper's
+            linear model drops: ``tau'' + 2 xi w tau' + (w^2 + a_z / L) tau = a_xy / L`` (the
+            effective gravity is ``g + a_z``, as in the nonlinear pendulum). Both models' tilt
+            and free-oscillation bounds are then constrained (a second slosh state block). To
+            stay convex the vertical motion is planned first for each N (the gentlest
+            rest-to-rest profile within the limits, a small QP) and fixed; the horizontal SOCP
+            has exact time-varying ZOH dynamics for it. Off for the bound (paper model, z free).
+            The result's ``tilt``/``alpha`` are the paper model's (what the planner's QP uses).
 
     Raises:
         ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
@@ -432,7 +523,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
                               f"more than max_time = {max_time} s")
     prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps), via, via_fractions, s0, j_max, sample_bound)
+                    int(substeps), via, via_fractions, s0, j_max, sample_bound, vertical)
     t_start = _time.perf_counter()
     n_solves = 0
     cache: dict[int, np.ndarray | None] = {}
@@ -464,8 +555,13 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                 return False
         if np.max(np.abs(pos[-1] - p1)) > tol * scale or np.max(np.abs(vel[-1])) > tol * float(np.max(v_max)):
             return False
-        if np.isfinite(alpha_lim):
-            atol = tol * max(alpha_lim, 1e-3)
+        if not np.isfinite(alpha_lim):
+            return True
+        atol = tol * max(alpha_lim, 1e-3)
+        for vert in (False, True) if vertical else (False,):
+            if vert:
+                _, _, tilt, rate, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0,
+                                                  vertical=True)
             if np.max(np.linalg.norm(tilt[1:], axis=1)) > alpha_lim + atol:
                 return False
             if _free_max(model, s) > alpha_lim + atol:

@@ -4,7 +4,9 @@ Built before the run, one *leg* per stop (the motion from one stop to the next, 
 pass-through waypoints): :func:`slosh_cli.core.min_time.min_time_segment` with the planner's
 task limits (velocity, acceleration and jerk per axis, x y z) and the planning angle limit
 applied as the controller's own cone (the free-oscillation bound after every sample, which
-implies the bound at arrival), plus ``substeps`` tilt checks inside each sample. Each leg starts from the slosh state the previous
+implies the bound at arrival), plus ``substeps`` tilt checks inside each sample, and lowered
+where the container accelerates downwards (``vertical=True``: the effective gravity g + a_z is
+smaller there and the nonlinear pendulum tilts more than the linear model says). Each leg starts from the slosh state the previous
 leg's prediction leaves (so a stop that still oscillates is planned for, not assumed at rest).
 Pass-through waypoints are passed at a fixed share of the leg's time (its share of the polyline's
 length, see ``min_time_segment``). Yaw does not slosh: each leg's yaw is a trapezoid from the
@@ -169,7 +171,8 @@ class OptimalReference:
                                substeps=substeps, via=self.targets[vias, :3] if vias else None,
                                s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
                                max_time=max_time, jerk=jerk[:3] if use_jerk else None,
-                               sample_bound="frobenius" if cone == "envelope" else "tight")
+                               sample_bound="frobenius" if cone == "envelope" else "tight",
+                               vertical=True)
         yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
         # ZOH yaw acceleration of each sample interval: mean acceleration over it
         ya_zoh = np.append(np.diff(yv) / self.dt, 0.0)
