@@ -125,3 +125,20 @@ def test_qp_infeasible_during_the_run_writes_nothing(tmp_path, monkeypatch):
     r = run(["plan", STRAIGHT, "--mode", "paper", "-o", out, "--rapid", tmp_path / "t.mod"])
     assert r.exit_code == 2 and "QP is infeasible" in r.stderr
     assert not out.exists() and not (tmp_path / "t.mod").exists()
+
+
+def test_path_file_with_a_urdf_robot_and_a_model_file(tmp_path):
+    from importlib import resources
+
+    from slosh_cli.io.path_file import read_path
+
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(resources.files("slosh_cli.robots").joinpath("irb140.urdf").read_text())
+    (tmp_path / "model.yaml").write_text("omega_n: 20.0\nxi: 0.01\n")
+    p = _write(tmp_path, robot={"urdf": "robot.urdf", "flange": "tool0"}, liquid=None, model="model.yaml",
+               alpha_lim_deg=None)
+    spec = read_path(p)
+    assert spec.liquid.omega_n == 20.0 and spec.liquid.xi == 0.01
+    assert math.isinf(spec.alpha_lim) and "alpha_lim_deg" not in spec.meta()
+    assert spec.meta()["flange"] == "tool0" and spec.meta()["robot"].endswith("robot.urdf")
+    assert read_path(p, alpha_lim_deg=7.5).alpha_lim == pytest.approx(math.radians(7.5))
