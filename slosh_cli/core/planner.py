@@ -42,6 +42,9 @@ from slosh_cli.core.kin_scale import kinematic_leg, time_scaled
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 MODES = ("consistent", "paper")
+RESYNC = (1e-4, 5e-3)
+"""``consistent`` mode: deviation (m or rad, m/s or rad/s) below which the generator continues its
+own profile instead of restarting from the actual state (see OtgReference)."""
 GEN_FILL = 0.98
 """Share of the task velocity/acceleration limits the generator uses in ``consistent`` mode."""
 
@@ -277,8 +280,10 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
                 d.update(k)
         else:
             leg_limits = [limits] * sum(1 for p in pass_through if not p)
+        # paper: the generator restarts from the actual state every cycle, as published
+        resync = (0.0, 0.0) if opts.mode == "paper" else RESYNC
         reference = OtgReference(targets, pass_through, leg_limits, dt, start, opts.pass_radius,
-                                 opts.pass_speed, opts.tol)
+                                 opts.pass_speed, opts.tol, resync=resync)
     n_max = int(round(opts.max_time / dt))
     n_settle = int(round(opts.settle_time / dt))
     rec_q, rec_qd, rec_x, rec_a, rec_tilt, rec_b, rec_act, rec_tg = [], [], [], [], [], [], [], []
