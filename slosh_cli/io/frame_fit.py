@@ -1,7 +1,7 @@
 """Decode the depth frames of a recording and fit the surface plane of each, in parallel.
 
-Frames are split into chunks handed to a process pool (``concurrent.futures``; the ``fork``
-start method where available, so the workers inherit the imported libraries). Each worker decodes
+Frames are split into chunks handed to a process pool (``concurrent.futures`` with the
+``forkserver`` start method, see :class:`FramePool`). Each worker decodes
 its PNGs with OpenCV and fits the planes (:mod:`slosh_cli.core.plane_fit`); only the small per-frame
 results travel back. Unreadable/corrupt PNGs are skipped and counted; a PNG that is not 16-bit
 or not of the intrinsics' size is an input error.
@@ -65,8 +65,10 @@ def _noop(x):
 
 
 class FramePool:
-    """A process pool started *before* the parent runs any threaded library code (OpenMP,
-    OpenCV), so forked workers cannot inherit a held lock. Use as a context manager."""
+    """A process pool whose workers come from a clean process: the ``forkserver`` start method
+    (a fresh server that imports open3d and OpenCV once, then forks the workers), so no worker
+    inherits the parent's OpenMP/OpenCV thread state (forking after OpenMP has run can hang).
+    Started early and asynchronously, so the imports overlap the parent's own work."""
 
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = max(1, jobs or os.cpu_count() or 1)
@@ -74,13 +76,15 @@ class FramePool:
 
     def __enter__(self) -> "FramePool":
         if self.jobs > 1:
-            import cv2  # noqa: F401 - imported once here, inherited by the forked workers
-            import open3d  # noqa: F401
-
             methods = mp.get_all_start_methods()
-            ctx = mp.get_context("fork" if "fork" in methods else None)
+            if "forkserver" in methods:
+                ctx = mp.get_context("forkserver")
+                ctx.set_forkserver_preload(["slosh_cli.io.frame_fit", "cv2", "open3d"])
+            else:  # pragma: no cover - Windows/macOS without forkserver
+                ctx = mp.get_context("spawn")
             self._ex = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init)
-            list(self._ex.map(_noop, range(self.jobs)))   # launch the workers now
+            for _ in range(self.jobs):   # start the workers now, do not wait for them
+                self._ex.submit(_noop, 0)
         return self
 
     def __exit__(self, *exc) -> bool:
