@@ -27,6 +27,7 @@ Overshoot: the largest excursion beyond each stop along its approach direction.
 
 Writes bench/results/baselines.json, bench/results/baselines.md (the table) and
 bench/results/baselines.png (motion time against alpha_lim per method), and prints the table.
+``--merge`` replaces only the rows it re-runs in an existing baselines.json.
 """
 
 from __future__ import annotations
@@ -285,6 +286,33 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def summary(rows: list[dict]) -> str:
+    """Per method and alpha_lim: runs that finished, verified passes, median ratio to the bound,
+    largest overshoot (over all paths and both xi)."""
+    alphas = sorted({r["alpha_lim_deg"] for r in rows}, key=lambda a: -(a or 1e9))
+    head = "| method | " + " | ".join(f"α_lim {a if a is not None else 'none'}" + ("°" if a else "")
+                                    for a in alphas) + " |"
+    out = [head, "|---|" + "---|" * len(alphas)]
+    for m in METHODS:
+        cells = []
+        for a in alphas:
+            sel = [r for r in rows if r["method"] == m and r["alpha_lim_deg"] == a]
+            if not sel:
+                cells.append("-")
+                continue
+            ok = [r for r in sel if r["status"] == "ok"]
+            if m == "bound":
+                cells.append(f"{len(ok)}/{len(sel)} solved")
+                continue
+            ratios = [r["ratio"] for r in ok if r.get("ratio") is not None]
+            passed = sum(1 for r in ok if r.get("verify_pass"))
+            over = max([r.get("overshoot_mm") or 0.0 for r in ok] or [0.0])
+            med = f"{np.median(ratios):.2f}" if ratios else "-"
+            cells.append(f"×{med} bound, {passed}/{len(sel)} verified, overshoot ≤ {over:.1f} mm")
+        out.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def plot(rows: list[dict], png: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -319,6 +347,8 @@ def main() -> None:
     ap.add_argument("--alphas", default="inf,15,10,5")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--out", default=str(ROOT / "bench/results"))
+    ap.add_argument("--merge", action="store_true",
+                    help="replace these rows in an existing baselines.json (re-run some methods)")
     args = ap.parse_args()
     xis = [float(v) for v in args.xis.split(",")]
     alphas = [float(v) for v in args.alphas.split(",")]
@@ -335,12 +365,23 @@ def main() -> None:
             for xi in xis:
                 for a in alphas:
                     rows.extend(run_one(p, xi, a, methods, Path(td)))
+    wall = time.perf_counter() - t0
+    commands = ["bench/bench_baselines.py " + " ".join(sys.argv[1:])]
+    if args.merge and (out / "baselines.json").exists():
+        old = json.loads((out / "baselines.json").read_text())
+        key = lambda r: (r["path"], r["xi"], r["alpha_lim_deg"], r["method"])  # noqa: E731
+        new_keys = {key(r) for r in rows}
+        order = {m: i for i, m in enumerate(METHODS)}
+        rows = [r for r in old["rows"] if key(r) not in new_keys] + rows
+        rows.sort(key=lambda r: (r["path"], r["xi"], -(r["alpha_lim_deg"] or 1e9), order[r["method"]]))
+        wall += old.get("wall_s", 0.0)
+        commands = old.get("commands", [old.get("command", "")]) + commands
     machine = f"{platform.machine()} {platform.processor() or ''}, {platform.system()} " \
               f"{platform.release()}, python {platform.python_version()}"
-    doc = {"machine": machine, "wall_s": time.perf_counter() - t0, "rows": rows,
-           "command": "bench/bench_baselines.py " + " ".join(sys.argv[1:])}
+    doc = {"machine": machine, "cpus": __import__("os").cpu_count(), "wall_s": wall, "rows": rows,
+           "commands": commands}
     (out / "baselines.json").write_text(json.dumps(doc, indent=1, default=float))
-    md = table(rows)
+    md = summary(rows) + "\n\n" + table(rows)
     (out / "baselines.md").write_text(md + "\n")
     plot(rows, out / "baselines.png")
     print(f"# machine: {machine}; total {doc['wall_s']:.0f} s")
