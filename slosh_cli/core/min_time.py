@@ -24,8 +24,13 @@ sample after arrival keeps every constraint), so the smallest feasible ``N`` is 
 bisection, starting from the analytic minimum time without the slosh constraint (a lower bound
 on ``N dt``). Joint limits, jerk and the vertical-acceleration coupling of the nonlinear model are
 ignored, so ``N dt`` is a lower bound on the rest-to-rest time of any planner that respects the
-same task limits and the sampled tilt limit. The tilt between samples is not constrained unless
-``substeps > 1``; ``MinTimeResult.alpha_max_continuous`` reports it.
+same task limits and the sampled tilt limit (``slosh bound``). The tilt between samples is not
+constrained unless ``substeps > 1``; ``MinTimeResult.alpha_max_continuous`` reports it.
+
+For a *reference* to track (``slosh plan --method optimal``, ``core.optimal_reference``) the
+options add what a robot and the real liquid need, each keeping the problem convex: a jerk
+limit, the free-oscillation bound after every sample (the reactive QP's cone), the vertical
+acceleration in a second slosh model, pass-through points, and an initial oscillation.
 """
 
 from __future__ import annotations
