@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import click
@@ -95,6 +96,7 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
     from slosh_cli.io.frame_fit import fit_frames
     from slosh_cli.io.recording import open_bag, iter_bag, open_recording, read_depth_png
 
+    clock = {"start": time.perf_counter()}
     path = Path(recording)
     items: list
     if path.suffix.lower() == ".bag" and path.is_file():
@@ -139,9 +141,10 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
     elif rec.roi is not None:
         roi, roi_source = rec.roi, "recording.yaml"
     else:
-        auto = find_surface(ref, k)
+        auto = pool.call(find_surface, ref, k)
         roi, roi_source = (auto.cx, auto.cy, auto.r), "automatic"
     rays = roi_rays(k, *roi)
+    clock["roi"] = time.perf_counter()
     if rays.size < 3:
         raise InputError(f"empty ROI: the disc ({roi[0]:g}, {roi[1]:g}, r={roi[2]:g}) px holds "
                          f"{rays.size} pixels of the {k.width}x{k.height} image", field="roi")
@@ -151,6 +154,7 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
     with progress(range(n), length=n, label="fitting planes", quiet=quiet) as bar:
         res = fit_frames(items, rays, rec.depth_scale, shape, PlaneFitParams(), pool=pool,
                          on_progress=getattr(bar, "update", None))
+    clock["frames"] = time.perf_counter()
     ok = res.ok
     counts = res.counts()
     n_ok = int(ok.sum())
@@ -166,6 +170,7 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
     fit = fit_decay(t_rel[ok], tilt0, start=start, end=end, min_cycles=min_cycles)
     rest = rotate_rest(n0, fit.offset)
     tilt = tilt_components(res.normals[ok], rest)
+    clock["fit"] = time.perf_counter()
     model_t = np.linspace(fit.t_start, fit.t_end, max(200, int((fit.t_end - fit.t_start) * 200)))
     model_tilt = fit.predict(model_t) - fit.offset
     container = rec.container or {}
@@ -194,6 +199,10 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
         "rest_normal_camera": rest.tolist(),
         "tank_theory_omega_n": tank, "container": container or None,
         "warnings": list(fit.warnings),
+        "timing_s": {"open_and_roi": clock["roi"] - clock["start"],
+                     "decode_and_planes": clock["frames"] - clock["roi"],
+                     "decay_fit": clock["fit"] - clock["frames"],
+                     "frames_per_s": n / max(clock["fit"] - clock["start"], 1e-9)},
     }
 
     # outputs, all after the fit succeeded (nothing is written on an error)

@@ -92,6 +92,12 @@ class FramePool:
             self._ex.shutdown(wait=True, cancel_futures=True)
         return False
 
+    def call(self, fn, *args):
+        """Run ``fn(*args)`` in a worker (keeps heavy imports out of the parent)."""
+        if self._ex is None:
+            return fn(*args)
+        return self._ex.submit(fn, *args).result()
+
     def map(self, fn, args: list):
         if self._ex is None:
             return map(fn, args)

@@ -54,13 +54,15 @@ def plot_preview(path: str, depth_m: np.ndarray, roi: tuple[float, float, float]
     import matplotlib.pyplot as plt
 
     d = np.where(depth_m > 0, depth_m, np.nan)
-    fig, ax = plt.subplots(figsize=(7, 6))
-    im = ax.imshow(d, cmap="viridis")
-    fig.colorbar(im, ax=ax, label="depth (m)")
     cx, cy, r = roi
+    pad = max(4 * r, 40)
+    win = d[int(max(cy - pad, 0)):int(cy + pad) + 1, int(max(cx - pad, 0)):int(cx + pad) + 1]
+    lo, hi = (np.nanpercentile(win, [1, 99]) if np.isfinite(win).any() else (None, None))
+    fig, ax = plt.subplots(figsize=(7, 6))
+    im = ax.imshow(d, cmap="viridis", vmin=lo, vmax=hi)
+    fig.colorbar(im, ax=ax, label="depth (m)")
     ax.add_patch(plt.Circle((cx, cy), r, fill=False, color="r", lw=1.5))
     ax.plot([cx], [cy], "r+")
-    pad = max(4 * r, 40)
     ax.set_xlim(max(cx - pad, -0.5), min(cx + pad, d.shape[1] - 0.5))
     ax.set_ylim(min(cy + pad, d.shape[0] - 0.5), max(cy - pad, -0.5))
     ax.set_title(title, fontsize=9)

@@ -1,0 +1,168 @@
+"""Accuracy and speed of `slosh identify` on synthetic Kinect-v2-like recordings (`slosh synth`).
+
+    .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N]
+    .venv/bin/python bench/bench_identify.py speed [--frames 900]
+    .venv/bin/python bench/bench_identify.py record-length
+
+accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
+identified with the ROI given (the renderer's true disc) and found automatically; targets
+omega_n within 1 %, xi within 15 %. Decay length: 2 time constants 2/(xi omega_n), 6-20 s.
+speed: end-to-end frames/s of the `slosh identify` command (process start, decode, ROI, planes,
+fit) on 512x424 frames, and the command's own internal figure.
+record-length: Monte Carlo of the decay fit alone (no rendering) at the per-frame tilt noise the
+renders show (~0.28 deg at 4 deg amplitude): sd(xi)/xi against the number of cycles recorded.
+Everything goes through the real command line, run as subprocesses; figures are printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SLOSH = str(ROOT / ".venv" / "bin" / "slosh")
+OMEGA = 21.2326   # tank theory for the default glass (R = 40 mm, h = 80 mm)
+
+
+def sh(*args) -> dict:
+    r = subprocess.run([SLOSH, *map(str, args)], capture_output=True, text=True)
+    if r.returncode != 0:
+        return {"error": r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"}
+    return json.loads(r.stdout) if r.stdout.strip().startswith("{") else {}
+
+
+def accuracy(quick: bool, seeds: int) -> int:
+    dists = [0.7, 0.9]
+    xis = [0.005, 0.02, 0.05]
+    tilts = [0.0, 40.0]
+    if quick:
+        dists, xis, tilts = [0.8], [0.02], [0.0, 40.0]
+    cases = [(d, z, tl, s) for d in dists for z in xis for tl in tilts for s in range(seeds)]
+    tmp = Path(tempfile.mkdtemp(prefix="bench_identify_"))
+
+    def one(case):
+        d, z, tl, seed = case
+        decay = min(max(2.0 / (z * OMEGA), 6.0), 20.0)
+        rec = tmp / f"d{d}_z{z}_t{tl}_s{seed}"
+        summ = sh("synth", rec, "--omega-n", OMEGA, "--xi", z, "--distance", d, "--camera-tilt-deg",
+                  tl, "--duration", round(decay + 1.1, 2), "--seed", 100 + seed, "--json", "--quiet")
+        roi = ",".join(f"{v:.3f}" for v in summ["roi_circle"])
+        out = []
+        for mode, extra in (("given", ["--roi", roi]), ("auto", [])):
+            res = sh("identify", rec, "--json", "--quiet", "--jobs", 1, *extra)
+            out.append((case, mode, res))
+        subprocess.run(["rm", "-rf", str(rec)])
+        return out
+
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(2) as ex:
+        rows = [r for res in ex.map(one, cases) for r in res]
+    print(f"# accuracy: omega_n true {OMEGA} rad/s; {len(rows)} identifications in "
+          f"{time.perf_counter() - t0:.0f} s")
+    print(f"{'dist_m':>6} {'xi':>6} {'tilt':>5} {'seed':>4} {'roi':>5} | {'omega_n':>8} "
+          f"{'err%':>6} {'xi_fit':>8} {'err%':>6} {'sd%':>5} | {'frames':>6} ok")
+    worst_w = worst_z = 0.0
+    fails = 0
+    for (d, z, tl, seed), mode, r in rows:
+        if "error" in r:
+            print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | ERROR {r['error']}")
+            fails += 1
+            continue
+        ew = 100 * (r["omega_n"] / OMEGA - 1)
+        ez = 100 * (r["xi"] / z - 1)
+        ok = abs(ew) <= 1 and abs(ez) <= 15
+        fails += not ok
+        worst_w, worst_z = max(worst_w, abs(ew)), max(worst_z, abs(ez))
+        print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | {r['omega_n']:8.4f} {ew:+6.2f} "
+              f"{r['xi']:8.5f} {ez:+6.1f} {100 * r['xi_std'] / r['xi']:5.1f} | "
+              f"{r['frames_used']:6d} {'yes' if ok else 'NO'}")
+    print(f"# worst |omega_n error| {worst_w:.2f} % (target 1 %), worst |xi error| {worst_z:.1f} % "
+          f"(target 15 %); {fails} of {len(rows)} outside the targets")
+    return 0 if fails == 0 else 1
+
+
+def speed(frames: int) -> int:
+    tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    rec = tmp / "rec"
+    dur = (frames - 1) / 30.0
+    sh("synth", rec, "--omega-n", OMEGA, "--xi", 0.01, "--duration", round(dur, 3),
+       "--drop-frames", 0, "--json", "--quiet")
+    n = len((rec / "frames.csv").read_text().splitlines()) - 1
+    for label, extra in (("automatic ROI", []), ("ROI given", ["--roi", "256,203,10"])):
+        best = None
+        for _ in range(2):
+            t0 = time.perf_counter()
+            r = sh("identify", rec, "--json", "--quiet", *extra)
+            wall = time.perf_counter() - t0
+            if best is None or wall < best[0]:
+                best = (wall, r)
+        wall, r = best
+        print(f"speed ({label}): {n} frames 512x424 in {wall:.2f} s wall = {n / wall:.0f} frames/s "
+              f"end to end (process start included); internal {r['timing_s']['frames_per_s']:.0f} "
+              f"frames/s; load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    subprocess.run(["rm", "-rf", str(tmp)])
+    return 0
+
+
+def record_length() -> int:
+    import numpy as np
+
+    sys.path.insert(0, str(ROOT))
+    from slosh_cli.core.decay_fit import fit_decay
+
+    rng = np.random.default_rng(0)
+    noise = math.radians(0.28)
+    amp = math.radians(4.0)
+    print("# sd(xi)/xi and mean error from 12 noise draws: 4 deg start amplitude, 0.28 deg "
+          "per-frame noise per component, 30 Hz, 3.38 Hz")
+    print(f"{'xi':>6} {'cycles':>6} {'seconds':>7} {'amp_end':>7} | {'sd%':>6} {'bias%':>6}")
+    for z in (0.005, 0.01, 0.02, 0.05):
+        for cyc in (10, 20, 40, 80):
+            dur = cyc * 2 * math.pi / OMEGA
+            if z * OMEGA * dur > 6 and cyc > 10:
+                continue   # decayed into the noise long before
+            est = []
+            for _ in range(12):
+                t = np.arange(0, dur + 1.5, 1 / 30) + rng.normal(0, 0.002, int((dur + 1.5) * 30) + 1)[
+                    : len(np.arange(0, dur + 1.5, 1 / 30))]
+                t = np.sort(t)
+                s = t - 1.5
+                e = np.where(s > 0, np.exp(-z * OMEGA * s), 0)
+                ph = OMEGA * math.sqrt(1 - z * z) * s
+                y = np.stack([amp * 0.87 * e * np.cos(ph), amp * 0.5 * e * np.cos(ph)], 1)
+                y[s <= 0] = rng.normal(0, amp * 0.3, ((s <= 0).sum(), 2))
+                y += rng.normal(0, noise, y.shape)
+                try:
+                    est.append(fit_decay(t, y).xi)
+                except Exception:
+                    pass
+            est = np.array(est)
+            print(f"{z:6.3f} {cyc:6d} {dur:7.1f} {math.exp(-z * OMEGA * dur):7.2f} | "
+                  f"{100 * est.std() / z:6.1f} {100 * (est.mean() / z - 1):+6.1f}")
+    return 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=["accuracy", "speed", "record-length"])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--seeds", type=int, default=1)
+    ap.add_argument("--frames", type=int, default=900)
+    a = ap.parse_args()
+    if a.what == "accuracy":
+        return accuracy(a.quick, a.seeds)
+    if a.what == "speed":
+        return speed(a.frames)
+    return record_length()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
