@@ -63,9 +63,10 @@ def summary(res, spec, mode: str, cone: str) -> dict:
     deg = math.degrees
     ct = res.cycle_times * 1e3
     st = res.solve_times * 1e3
+    cpu = res.cycle_cpu_times * 1e3 if res.cycle_cpu_times is not None else ct
     return {
         "path": spec.path, "mode": mode, "cone": cone,
-        "alpha_lim_deg": deg(spec.alpha_lim) if math.isfinite(spec.alpha_lim) else None,
+        "alpha_lim_deg": float(f"{deg(spec.alpha_lim):.9g}") if math.isfinite(spec.alpha_lim) else None,
         "motion_time_s": res.motion_time,
         "alpha_max_deg": deg(res.alpha_max),
         "after_motion_bound_deg": deg(res.after_motion_bound),
@@ -74,6 +75,8 @@ def summary(res, spec, mode: str, cone: str) -> dict:
                      "max": float(ct.max())},
         "qp_ms": {"p50": float(np.percentile(st, 50)), "p99": float(np.percentile(st, 99)),
                   "max": float(st.max())},
+        "cycle_cpu_ms": {"p50": float(np.percentile(cpu, 50)), "p99": float(np.percentile(cpu, 99)),
+                         "max": float(cpu.max())},
         "fallbacks": res.fallbacks, "generator_restarts": res.restarts,
         "tilt_max_deg": deg(res.tilt_max),
         "stops": [{**s, "name": spec.waypoints[s["waypoint"]].name} for s in res.stops],
@@ -169,7 +172,7 @@ def _print(r: dict) -> None:
     click.echo(f"after the motion   <= {fmt(r['after_motion_bound_deg'], '.2f')} deg (free-oscillation bound)")
     click.echo(f"cone active        {100 * r['cone_active_share']:.1f} % of the cycles")
     click.echo(f"controller cycle   p50 {fmt(r['cycle_ms']['p50'])} ms, p99 {fmt(r['cycle_ms']['p99'])} ms, "
-               f"worst {fmt(r['cycle_ms']['max'])} ms")
+               f"worst {fmt(r['cycle_ms']['max'])} ms (wall clock; CPU time p99 {fmt(r['cycle_cpu_ms']['p99'])} ms)")
     click.echo(f"fallbacks          {r['fallbacks']}")
     for s in r["stops"]:
         click.echo(f"  {s['name']}: at {fmt(s.get('time_s'))} s, error {1000 * s.get('error_m', float('nan')):.3f} mm, "
