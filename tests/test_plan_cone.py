@@ -66,3 +66,16 @@ def test_cone_rows_are_the_affine_coefficients(kind):
             half = 0.5 * (np.linalg.norm(s[1:3]) + np.linalg.norm(s[4:6]))
             assert half == pytest.approx(sigma_bound(c), rel=1e-12)
             assert s[6] == alpha
+
+
+@pytest.mark.parametrize("kind", ["envelope", "tight"])
+def test_in_place_fill_equals_rows(kind):
+    cone = SloshCone(LiquidModel(22.7, 0.008), DT, 0.2, kind)
+    rng = np.random.default_rng(3)
+    ja, a0 = rng.normal(size=(2, 6)), rng.normal(size=2)
+    s0 = rng.normal(size=(2, 2))
+    rows = cone.rows(s0, a0, ja)
+    a = np.full(rows.a.shape, 7.0)
+    b = np.full(rows.b.shape, 7.0)
+    cone.fill(a, b, s0, a0, ja)
+    assert np.allclose(a, rows.a, atol=1e-15) and np.allclose(b, rows.b, atol=1e-15)

@@ -180,6 +180,7 @@ class Controller:
         self._a_csc = sp.csc_matrix(a_mask.astype(float))
         assert self._p_csc.nnz == pr.size and self._a_csc.nnz == ar.size
         self._q = np.zeros(nx)
+        self._eye = np.eye(n)
         self._solver = None
 
     def _solve(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool):
@@ -192,10 +193,10 @@ class Controller:
         r_v = ref_vel - vu - dt * jdqu
         hq = 0.25 * dt * dt * self._qp + self._qv
         h = ju.T @ (hq[:, None] * ju)
-        h += cfg.reg * max(np.trace(h), 1e-12) * np.eye(n)
+        h += (cfg.reg * max(h.trace(), 1e-12)) * self._eye
         a, b = self._a, self._b
         self._p[:n, :n] = h
-        self._q[:n] = -0.5 * ju.T @ (self._qp * r_p) - (1.0 / dt) * ju.T @ (self._qv * r_v)
+        self._q[:n] = ju.T @ (-0.5 * self._qp * r_p - (1.0 / dt) * self._qv * r_v)
         # upright equality (ERRATA 4): world x/y angular velocity after the step = w_des
         zc = fs.rotation[:, 2]
         w_des = np.array([zc[1], -zc[0]]) / cfg.tilt_time_constant  # (z x e_z)_xy
@@ -217,19 +218,24 @@ class Controller:
         if with_task_rows:
             vmax, amax = self.limits.velocity, self.limits.acceleration
             pv = vu + dt * jdqu
-            b[r0:r0 + 16] = np.concatenate([(vmax - pv) / dt, (vmax + pv) / dt,
-                                            amax - jdqu, amax + jdqu])
+            b[r0:r0 + 4] = (vmax - pv) / dt
+            b[r0 + 4:r0 + 8] = (vmax + pv) / dt
+            b[r0 + 8:r0 + 12] = amax - jdqu
+            b[r0 + 12:r0 + 16] = amax + jdqu
         else:
             b[r0:r0 + 16] = 1e6
         if self.cone is not None:
-            cr = self.cone.rows(self.slosh, jdq[:2], jac[:2])
-            a[r0 + 16:] = cr.a
-            b[r0 + 16:] = cr.b
-        self._p_csc.data[:] = self._p[self._p_rows, self._p_cols]
-        self._a_csc.data[:] = a[self._a_rows, self._a_cols]
+            self.cone.fill(a[r0 + 16:], b[r0 + 16:], self.slosh, jdq[:2], jac[:2])
+        p_data = self._p[self._p_rows, self._p_cols]
+        a_data = a[self._a_rows, self._a_cols]
         t_qp = time.perf_counter()
-        self._solver = self._cl.DefaultSolver(self._p_csc, self._q, self._a_csc, b,
-                                              self._cones, self._settings)
+        if self._solver is None:  # set up once (symbolic factorisation); then only data updates
+            self._p_csc.data[:] = p_data
+            self._a_csc.data[:] = a_data
+            self._solver = self._cl.DefaultSolver(self._p_csc, self._q, self._a_csc, b,
+                                                  self._cones, self._settings)
+        else:
+            self._solver.update(P=p_data, q=self._q, A=a_data, b=b)
         sol = self._solver.solve()
         self.last_qp_s = time.perf_counter() - t_qp
         status = str(sol.status)

@@ -132,6 +132,32 @@ class SloshCone:
         b[6] = self.alpha
         return ConeRows(a, b, (("soc", 3), ("soc", 3), ("nonneg", 1)), 2)
 
+    def fill(self, a: np.ndarray, b: np.ndarray, s0: np.ndarray, a0: np.ndarray, ja: np.ndarray) -> None:
+        """Write the cone rows in place into ``a`` (rows x (n_u + n_aux)) and ``b`` (the controller's
+        preallocated blocks); the same rows as :meth:`rows`, without allocating them."""
+        c0 = ((self.mphi @ s0).T + np.outer(a0, self.mg)).reshape(4)
+        nu = ja.shape[1]
+        mg0, mg1 = self.mg
+        if self.kind == "envelope":
+            a[0, :nu] = 0.0
+            a[1, :nu] = -mg0 * ja[0]
+            a[2, :nu] = -mg1 * ja[0]
+            a[3, :nu] = -mg0 * ja[1]
+            a[4, :nu] = -mg1 * ja[1]
+            b[0] = self.alpha
+            b[1:5] = c0
+            return
+        # tight: v1 = (a+d, c-b) = (C00 + C11, C10 - C01), v2 = (C00 - C11, C01 + C10)
+        a[:] = 0.0
+        a[1, :nu] = -(mg0 * ja[0] + mg1 * ja[1])
+        a[2, :nu] = -(mg0 * ja[1] - mg1 * ja[0])
+        a[4, :nu] = -(mg0 * ja[0] - mg1 * ja[1])
+        a[5, :nu] = -(mg1 * ja[0] + mg0 * ja[1])
+        a[0, nu:] = (-2.0, 0.0)
+        a[3, nu:] = (0.0, -2.0)
+        a[6, nu:] = (1.0, 1.0)
+        b[:] = (0.0, c0[0] + c0[3], c0[2] - c0[1], 0.0, c0[0] - c0[3], c0[1] + c0[2], self.alpha)
+
     def step(self, s0: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The slosh state after one ZOH sample with horizontal acceleration a (2,)."""
         return self.disc.phi @ s0 + np.outer(self.disc.gamma0, a)
