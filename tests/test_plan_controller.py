@@ -42,3 +42,17 @@ def test_infeasible_cone_raises_instead_of_breaking_the_limit(robot):
     ctrl.slosh = np.array([[2 * alpha, 0.0], [0.0, 0.0]])  # already twice over the limit
     with pytest.raises(InfeasibleError, match="infeasible"):
         ctrl.step(ctrl.task_position(), np.zeros(4))
+
+
+def test_infeasible_task_rows_fall_back_and_keep_the_hard_constraints(robot):
+    """Task limits the current motion already breaks (centripetal J-dot q-dot > the acceleration
+    limit): the QP without the task rows is used, counted as a fallback; upright and joint
+    bounds still hold."""
+    tiny = TaskLimits.from_scalars(1.0, 1e-3, 100.0, np.radians(90), np.radians(360))
+    ctrl = Controller(robot, LiquidModel(22.7, 0.008), tiny, ControllerConfig(0.004, np.radians(10)), Q0)
+    ctrl.qd = np.radians([60.0, 0, 0, 0, 0, -60.0])  # swinging about the base axis
+    ctrl.fs = robot.frame_state(ctrl.q, ctrl.qd)
+    info = ctrl.step(ctrl.task_position(), ctrl.task_velocity())
+    assert info.fallback
+    assert np.linalg.norm(ctrl.fs.velocity[3:5]) < 1e-6
+    assert np.all(np.abs(info.u) <= robot.limits.a_max + 1e-9)
