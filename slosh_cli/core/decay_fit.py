@@ -112,8 +112,9 @@ def envelope(t: np.ndarray, y: np.ndarray, omega: float) -> np.ndarray:
 
 def detect_region(t: np.ndarray, y: np.ndarray, omega: float) -> tuple[float, float]:
     """The free-decay region (t_start, t_end): from half a period after the envelope maximum to
-    the end, or to where the envelope grows again to twice its running minimum (and to a third
-    of the maximum), which is a new excitation."""
+    the end, or to where the envelope (over two periods, so noise does not trigger it) grows
+    again to twice its running minimum and to a third of its maximum, and stays there for a
+    period: a new excitation."""
     env = envelope(t, y, omega)
     period = 2 * np.pi / omega
     k = int(np.argmax(env))
@@ -121,10 +122,22 @@ def detect_region(t: np.ndarray, y: np.ndarray, omega: float) -> tuple[float, fl
     i0 = int(np.searchsorted(t, t_start))
     t_end = t[-1]
     if i0 < len(t):
-        run_min = np.minimum.accumulate(env[i0:])
-        grow = np.nonzero((env[i0:] > 2.0 * run_min) & (env[i0:] > env[k] / 3.0))[0]
-        if grow.size:
-            t_end = t[i0 + grow[0]] - 0.5 * period
+        env2 = envelope(t, y, omega / 2.0)[i0:]
+        run_min = np.minimum.accumulate(env2)
+        cond = (env2 > 2.0 * run_min) & (env2 > env2.max() / 3.0)
+        tt = t[i0:]
+        j = 0
+        while j < cond.size:
+            if not cond[j]:
+                j += 1
+                continue
+            e = j
+            while e + 1 < cond.size and cond[e + 1]:
+                e += 1
+            if tt[e] - tt[j] >= period:
+                t_end = tt[j] - period
+                break
+            j = e + 1
     return float(t_start), float(t_end)
 
 

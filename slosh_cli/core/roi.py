@@ -51,7 +51,7 @@ def reference_image(frames: list[np.ndarray]) -> np.ndarray:
 
 
 def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_area: int = 30,
-                 fraction: float = 0.8) -> AutoRoi:
+                 fraction: float = 0.85) -> AutoRoi:
     """Find the liquid surface in a depth image (metres, 0 = none) and a disc well inside it."""
     import cv2
     import open3d as o3d

@@ -101,7 +101,7 @@ class Scene:
         """The rest normal (world +z) in camera coordinates."""
         return self.cam_rot.T @ np.array([0.0, 0.0, 1.0])
 
-    def roi_truth(self, fraction: float = 0.6) -> tuple[float, float, float]:
+    def roi_truth(self, fraction: float = 0.75) -> tuple[float, float, float]:
         """A disc (cx, cy, r pixels) on the visible surface at rest: centre of the surface,
         radius ``fraction`` of the inner radius (projected at the centre's depth), shrunk where
         the rim hides the surface under a tilted camera."""
