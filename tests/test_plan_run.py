@@ -90,3 +90,18 @@ def test_a_lower_limit_gives_a_longer_motion(planned):
     spec_inf = read_path(PATHS / "straight.yaml", alpha_lim_deg=math.inf)
     t_inf = run_plan(spec_inf, "consistent", "envelope").motion_time
     assert t_inf < t15 < t10
+
+
+def test_the_paper_scheme_circles_where_the_consistent_generator_arrives(planned):
+    """Issue item 4: with the published scheme (user task limits, one-sample cone) the container
+    does not settle at the stop; the consistent generator arrives without overshoot (above)."""
+    from slosh_cli.core.planner import PlanOptions, plan
+
+    spec = read_path(PATHS / "straight.yaml", alpha_lim_deg=ALPHA)
+    opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, mode="paper", max_time=4.0)
+    res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
+    assert not res.arrived
+    target = spec.waypoints[0].position
+    dist = np.linalg.norm(res.trajectory.position - target, axis=1)
+    assert dist[-1] > 1e-3  # still away from the stop after 4 s (the consistent plan needs 1.43 s)
+    assert planned["straight"][1].motion_time < 1.5
