@@ -21,8 +21,8 @@ Schema (SI unless the key says ``_deg``)::
     pass_radius: 0.005            # m, see slosh_cli.core.reference.OtgReference
     pass_speed: 0.5               # share of the velocity limit at pass-through waypoints
 
-Errors name the file, the line and the key. The first and the last waypoint must be stops when
-there is one; every waypoint must be reachable upright (checked with inverse kinematics).
+Errors name the file, the line and the key. The last waypoint must be a stop; every waypoint must
+be reachable upright (checked with inverse kinematics, seeded from the previous waypoint's joints).
 """
 
 from __future__ import annotations
@@ -306,7 +306,7 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
             q_seed = solve_upright_ik(robot, q_seed, xyz, yaw)
         except KinematicsError as exc:
             raise e(f"{name} at ({', '.join(f'{v:g}' for v in xyz)}) m, yaw {math.degrees(yaw):g} deg "
-                    f"is unreachable upright: {exc}") from exc
+                    f"cannot be reached upright: {exc}") from exc
         waypoints.append(Waypoint(position=xyz, yaw=wyaw, pass_through=pas, name=name))
     if waypoints[-1].pass_through:
         raise InputError("the last waypoint must be a stop (pass: false)", path=path,
