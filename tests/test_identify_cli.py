@@ -153,3 +153,10 @@ def test_tum_layout(rec, tmp_path):
     assert r.exit_code == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["format"] == "tum" and s["omega_n"] == pytest.approx(W, rel=0.01)
+
+
+def test_bad_bag(tmp_path):
+    bag = tmp_path / "x.bag"
+    bag.write_bytes(b"not a rosbag")
+    r = run("identify", bag, "--json")
+    assert r.exit_code == 2 and "RealSense bag" in r.stderr and r.stdout == ""

@@ -247,7 +247,8 @@ def open_bag(path: Path, intrinsics: str | None, depth_scale: float | None):
 
     reader = o3d.t.io.RSBagReader()
     try:
-        ok = reader.open(str(path))
+        with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+            ok = reader.open(str(path))
     except Exception as exc:
         raise InputError(f"cannot open RealSense bag: {exc}", path=str(path)) from exc
     if not ok:
