@@ -42,6 +42,10 @@ from slosh_cli.core.kin_scale import kinematic_leg, time_scaled
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 MODES = ("consistent", "paper")
+JERK_MODES = ("scaled", "half_period", "period")
+"""Jerk choices tried per leg in ``consistent`` mode: jerk scaled with the acceleration, or jerk
+ramps lasting RAMP_PERIODS damped periods."""
+RAMP_PERIODS = {"half_period": 0.5, "period": 1.0, "1.5_periods": 1.5, "2_periods": 2.0}
 RESYNC = (1e-4, 5e-3)
 """``consistent`` mode: deviation (m or rad, m/s or rad/s) below which the generator continues its
 own profile instead of restarting from the actual state (see OtgReference)."""
@@ -195,13 +199,13 @@ def shape_limits(targets: np.ndarray, pass_through: list[bool], start: np.ndarra
             return _dry_run(src, x_start, s_start, liquid, opts.dt, bound, 0, max_steps)
 
         best = None
-        for jerk_mode in ("scaled", "half_period", "period"):
+        for jerk_mode in JERK_MODES:
             def lim_of(scale: float) -> TaskLimits:
                 acc = limits.acceleration[0] * scale
                 if jerk_mode == "scaled":
                     jscale = scale
                 else:
-                    ramp = period * (0.5 if jerk_mode == "half_period" else 1.0)
+                    ramp = period * RAMP_PERIODS[jerk_mode]
                     jscale = min(scale, acc / ramp / limits.jerk[0])
                 return limits.scaled(scale, jscale)
 
