@@ -4,8 +4,13 @@
 setup:
 	@bash scripts/setup.sh
 
+# identify the liquid from the shipped (synthetic) recording, plan the sample path with it,
+# certify the result; everything lands in out/.
 demo: setup
-	.venv/bin/slosh verify data/sample_traj.csv --plot out/verify.png
+	mkdir -p out
+	.venv/bin/slosh identify data/sample_recording -o out/model.yaml --alpha-out out/alpha.csv --plot out/identify.png
+	.venv/bin/slosh plan data/sample_path.yaml --model out/model.yaml -o out/traj.csv --rapid out/traj.mod --plot out/plan.png
+	.venv/bin/slosh verify out/traj.csv --plot out/verify.png
 
 test: setup
 	.venv/bin/python -m pytest -q -n 2 -m "not slow"

@@ -142,3 +142,14 @@ def test_path_file_with_a_urdf_robot_and_a_model_file(tmp_path):
     assert math.isinf(spec.alpha_lim) and "alpha_lim_deg" not in spec.meta()
     assert spec.meta()["flange"] == "tool0" and spec.meta()["robot"].endswith("robot.urdf")
     assert read_path(p, alpha_lim_deg=7.5).alpha_lim == pytest.approx(math.radians(7.5))
+
+
+def test_model_flag_overrides_the_path_files_liquid(tmp_path):
+    (tmp_path / "model.yaml").write_text("omega_n: 15.0\nxi: 0.02\n")
+    out = tmp_path / "t.csv"
+    r = run(["plan", STRAIGHT, "--model", tmp_path / "model.yaml", "--alpha-lim", "10", "-o", out, "--quiet"])
+    assert r.exit_code == 0, r.output
+    tf = read_trajectory(out)
+    assert float(tf.meta["omega_n"]) == 15.0 and float(tf.meta["xi"]) == 0.02
+    r = run(["plan", STRAIGHT, "--model", tmp_path / "nope.yaml", "-o", tmp_path / "u.csv"])
+    assert r.exit_code == 2 and "nope.yaml" in r.stderr and not (tmp_path / "u.csv").exists()

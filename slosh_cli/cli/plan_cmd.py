@@ -103,9 +103,12 @@ def summary(res, spec, mode: str, cone: str) -> dict:
               help="optimal: track the minimum-time container trajectory (see 'slosh bound').")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
+@click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
+              help="Liquid model file (e.g. from slosh identify); overrides the path file's liquid/model.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
-def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, plot_path, as_json, quiet):
+def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, plot_path, model_path,
+         as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
     Simulates the reactive controller (ruckig generator + clarabel QP with the anti-spill cone)
@@ -118,6 +121,12 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     from slosh_cli.io.atomic import atomic_write_text
 
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    if model_path is not None:
+        import dataclasses
+
+        from slosh_cli.io.model_file import read_model
+
+        spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
     res = run_plan(spec, mode, cone, method=method)
