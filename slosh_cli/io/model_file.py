@@ -27,6 +27,7 @@ import yaml
 from slosh_cli.core.liquid import LiquidModel
 from slosh_cli.errors import InputError, ModelError
 from slosh_cli.io.atomic import atomic_write_text
+from slosh_cli.io.yaml_doc import read_yaml
 
 _KNOWN = ("omega_n", "xi", "omega_n_std", "xi_std", "source", "xi_is_estimate", "frequency_hz")
 
@@ -84,18 +85,7 @@ def model_from_mapping(doc: Any, path: str) -> ModelFile:
 def read_model(path: str | Path) -> ModelFile:
     """Read and validate a model file. Raises InputError naming the file and key."""
     path = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError("model file not found", path=path) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read model file: {exc.strerror}", path=path) from exc
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=path,
-                         line=None if line is None else line + 1) from exc
+    _, doc = read_yaml(path, "model file")
     if doc is None:
         raise InputError("model file is empty; it needs keys omega_n (rad/s) and xi", path=path)
     return model_from_mapping(doc, path)

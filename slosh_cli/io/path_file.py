@@ -41,6 +41,7 @@ from slosh_cli.core.planner import Waypoint
 from slosh_cli.core.reach import solve_upright_ik
 from slosh_cli.core.robot import RobotModel, Tool
 from slosh_cli.errors import InputError, KinematicsError, ModelError
+from slosh_cli.io.yaml_doc import read_yaml
 from slosh_cli.io.model_file import model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
 
@@ -133,18 +134,7 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         alpha_lim_deg: overrides the file's ``alpha_lim_deg`` (``--alpha-lim``); ``inf`` = none.
     """
     path = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError("path file not found", path=path) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read the path file: {exc.strerror}", path=path) from exc
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=path,
-                         line=None if mark is None else mark.line + 1) from exc
+    text, doc = read_yaml(path, "path file")
     if not isinstance(doc, dict):
         raise InputError("a path file must be a YAML mapping (robot, tool, start_deg, waypoints, "
                          "limits, liquid or model, ...)", path=path)

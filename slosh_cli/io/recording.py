@@ -33,6 +33,7 @@ import numpy as np
 import yaml
 
 from slosh_cli.core.plane_fit import Intrinsics
+from slosh_cli.io.yaml_doc import read_yaml
 from slosh_cli.errors import InputError
 from slosh_cli.io.csv_table import read_table
 
@@ -117,12 +118,7 @@ def encode_depth_png(img: np.ndarray) -> bytes:
 
 # ----------------------------------------------------------------------------- layouts
 def _yaml(path: Path) -> dict:
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=str(path),
-                         line=None if mark is None else mark.line + 1) from exc
+    _, doc = read_yaml(path, "recording.yaml")
     if doc is None:
         return {}
     if not isinstance(doc, dict):
