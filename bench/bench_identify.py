@@ -1,7 +1,7 @@
 """Accuracy and speed of `slosh identify` on synthetic Kinect-v2-like recordings (`slosh synth`).
 
     .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N]
-    .venv/bin/python bench/bench_identify.py speed [--frames 900]
+    .venv/bin/python bench/bench_identify.py speed [--frames 900 1800]
     .venv/bin/python bench/bench_identify.py record-length
 
 accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
@@ -68,7 +68,7 @@ def accuracy(quick: bool, seeds: int) -> int:
     print(f"# accuracy: omega_n true {OMEGA} rad/s; {len(rows)} identifications in "
           f"{time.perf_counter() - t0:.0f} s")
     print(f"{'dist_m':>6} {'xi':>6} {'tilt':>5} {'seed':>4} {'roi':>5} | {'omega_n':>8} "
-          f"{'err%':>6} {'xi_fit':>8} {'err%':>6} {'sd%':>5} | {'frames':>6} ok")
+          f"{'err%':>6} {'sd%':>5} {'xi_fit':>8} {'err%':>6} {'sd%':>5} | {'frames':>6} ok")
     worst_w = worst_z = 0.0
     fails = 0
     for (d, z, tl, seed), mode, r in rows:
@@ -82,7 +82,7 @@ def accuracy(quick: bool, seeds: int) -> int:
         fails += not ok
         worst_w, worst_z = max(worst_w, abs(ew)), max(worst_z, abs(ez))
         print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | {r['omega_n']:8.4f} {ew:+6.2f} "
-              f"{r['xi']:8.5f} {ez:+6.1f} {100 * r['xi_std'] / r['xi']:5.1f} | "
+              f"{100 * r['omega_n_std'] / r['omega_n']:5.2f} {r['xi']:8.5f} {ez:+6.1f} {100 * r['xi_std'] / r['xi']:5.1f} | "
               f"{r['frames_used']:6d} {'yes' if ok else 'NO'}")
     print(f"# worst |omega_n error| {worst_w:.2f} % (target 1 %), worst |xi error| {worst_z:.1f} % "
           f"(target 15 %); {fails} of {len(rows)} outside the targets")
@@ -107,7 +107,8 @@ def speed(frames: int) -> int:
         wall, r = best
         print(f"speed ({label}): {n} frames 512x424 in {wall:.2f} s wall = {n / wall:.0f} frames/s "
               f"end to end (process start included); internal {r['timing_s']['frames_per_s']:.0f} "
-              f"frames/s; load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+              f"frames/s; phases {json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
+              f"load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     subprocess.run(["rm", "-rf", str(tmp)])
     return 0
 
@@ -155,12 +156,14 @@ def main() -> int:
     ap.add_argument("what", choices=["accuracy", "speed", "record-length"])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, default=1)
-    ap.add_argument("--frames", type=int, default=900)
+    ap.add_argument("--frames", type=int, nargs="+", default=[900, 1800])
     a = ap.parse_args()
     if a.what == "accuracy":
         return accuracy(a.quick, a.seeds)
     if a.what == "speed":
-        return speed(a.frames)
+        for n in a.frames:
+            speed(n)
+        return 0
     return record_length()
 
 

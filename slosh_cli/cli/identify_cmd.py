@@ -13,7 +13,7 @@ from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
 from slosh_cli.errors import IdentificationError, InputError
 
 MIN_USABLE_FRACTION = 0.5
-REF_FRAMES = 15
+REF_FRAMES = 11
 
 
 def _roi_flag(text: str | None):
@@ -82,12 +82,13 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         if out is not None and not Path(out).resolve().parent.is_dir():
             raise InputError("output folder does not exist", path=out)
 
+    clock = {"start": time.perf_counter()}
     with FramePool(jobs) as pool:   # started first: see FramePool
-        return _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, radius,
+        return _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start, end, radius,
                     fill, min_cycles, output, alpha_out, plot_path, preview, as_json, quiet)
 
 
-def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, radius, fill,
+def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start, end, radius, fill,
          min_cycles, output, alpha_out, plot_path, preview, as_json, quiet) -> int:
     from slosh_cli.core.decay_fit import fit_decay
     from slosh_cli.core.plane_fit import (PlaneFitParams, rest_normal, roi_rays, rotate_rest,
@@ -96,7 +97,6 @@ def _run(pool, recording, intrinsics_path, depth_scale, roi_given, start, end, r
     from slosh_cli.io.frame_fit import fit_frames
     from slosh_cli.io.recording import open_bag, iter_bag, open_recording, read_depth_png
 
-    clock = {"start": time.perf_counter()}
     path = Path(recording)
     items: list
     if path.suffix.lower() == ".bag" and path.is_file():

@@ -78,24 +78,25 @@ def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[flo
     span = t[-1] - t[0]
     if span <= 0 or f_max <= f_min:
         raise IdentificationError("record too short for a spectrum")
-    df = 1.0 / (8.0 * span)
+    df = 1.0 / span                   # coarse grid (one bin per 1/span), then a fine one at the peak
+
+    def power_at(freqs: np.ndarray) -> np.ndarray:
+        w = 2 * np.pi * freqs
+        pw = np.zeros_like(w)
+        for j in range(y.shape[1]):
+            yj = y[:, j] - np.mean(y[:, j])
+            if np.any(yj):
+                pw += lombscargle(t, yj, w)
+        return pw
+
     freqs = np.arange(f_min, f_max, df)
-    w = 2 * np.pi * freqs
-    power = np.zeros_like(w)
-    for j in range(y.shape[1]):
-        yj = y[:, j] - np.mean(y[:, j])
-        if np.any(yj):
-            power += lombscargle(t, yj, w)
+    power = power_at(freqs)
     k = int(np.argmax(power))
-    if 0 < k < len(w) - 1:  # parabolic refinement
-        a, b, c = power[k - 1], power[k], power[k + 1]
-        den = a - 2 * b + c
-        shift = 0.5 * (a - c) / den if den != 0 else 0.0
-        wk = w[k] + np.clip(shift, -0.5, 0.5) * (w[1] - w[0])
-    else:
-        wk = w[k]
+    fine = np.linspace(max(freqs[k] - df, f_min), freqs[k] + df, 41)
+    pf = power_at(fine)
+    wk = 2 * np.pi * fine[int(np.argmax(pf))]
     med = np.median(power)
-    return float(wk), float(power[k] / med) if med > 0 else float("inf")
+    return float(wk), float(pf.max() / med) if med > 0 else float("inf")
 
 
 def envelope(t: np.ndarray, y: np.ndarray, omega: float) -> np.ndarray:
@@ -150,20 +151,34 @@ def _linear_solve(w: float, z: float, s: np.ndarray, y: np.ndarray) -> tuple[np.
     return coef, float(np.sum(res**2))
 
 
+def _grid_sse(w: float, zs: np.ndarray, s: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """SSE and linear coefficients of the model for one w and many z at once (batched normal
+    equations of the basis [1, e cos, e sin])."""
+    wd = w * np.sqrt(1 - zs * zs)[:, None]
+    e = np.exp(-zs[:, None] * w * s[None, :])
+    basis = np.stack([np.ones_like(e), e * np.cos(wd * s), e * np.sin(wd * s)], axis=-1)  # (Z,N,3)
+    gram = np.einsum("znk,znl->zkl", basis, basis)
+    rhs = np.einsum("znk,nj->zkj", basis, y)
+    coef = np.linalg.solve(gram + 1e-15 * np.eye(3), rhs)                               # (Z,3,2)
+    sse = np.sum(y * y) - np.einsum("zkj,zkj->z", rhs, coef)
+    return sse, coef
+
+
 def _initial_guess(w0: float, s: np.ndarray, y: np.ndarray) -> np.ndarray:
     best = (np.inf, None)
+    zs = np.geomspace(5e-4, 0.3, 40)
     for w in w0 * np.linspace(0.97, 1.03, 25):
-        for z in np.geomspace(5e-4, 0.3, 40):
-            coef, sse = _linear_solve(w, z, s, y)
-            if sse < best[0]:
-                best = (sse, (w, z, coef))
+        sse, coef = _grid_sse(w, zs, s, y)
+        i = int(np.argmin(sse))
+        if sse[i] < best[0]:
+            best = (sse[i], (w, zs[i], coef[i]))
     w, z, coef = best[1]
-    # second, finer pass around the best grid point
-    for w2 in w * np.linspace(0.9975, 1.0025, 11):
-        for z2 in z * np.geomspace(0.8, 1.25, 11):
-            coef2, sse = _linear_solve(w2, z2, s, y)
-            if sse < best[0]:
-                best = (sse, (w2, z2, coef2))
+    zs2 = z * np.geomspace(0.8, 1.25, 11)
+    for w2 in w * np.linspace(0.9975, 1.0025, 11):   # a finer pass around the best grid point
+        sse, coef2 = _grid_sse(w2, zs2, s, y)
+        i = int(np.argmin(sse))
+        if sse[i] < best[0]:
+            best = (sse[i], (w2, zs2[i], coef2[i]))
     w, z, coef = best[1]
     return np.array([w, z, coef[0, 0], coef[1, 0], coef[2, 0], coef[0, 1], coef[1, 1], coef[2, 1]])
 

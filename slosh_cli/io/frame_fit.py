@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -68,37 +69,50 @@ class FramePool:
     """A process pool whose workers come from a clean process: the ``forkserver`` start method
     (a fresh server that imports open3d and OpenCV once, then forks the workers), so no worker
     inherits the parent's OpenMP/OpenCV thread state (forking after OpenMP has run can hang).
-    Started early and asynchronously, so the imports overlap the parent's own work."""
+    Started early, in a thread, so the server's imports overlap the parent's own work."""
 
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = max(1, jobs or os.cpu_count() or 1)
         self._ex: ProcessPoolExecutor | None = None
+        self._starter: threading.Thread | None = None
 
     def __enter__(self) -> "FramePool":
         if self.jobs > 1:
-            methods = mp.get_all_start_methods()
-            if "forkserver" in methods:
-                ctx = mp.get_context("forkserver")
-                ctx.set_forkserver_preload(["slosh_cli.io.frame_fit", "cv2", "open3d"])
-            else:  # pragma: no cover - Windows/macOS without forkserver
-                ctx = mp.get_context("spawn")
-            self._ex = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init)
-            for _ in range(self.jobs):   # start the workers now, do not wait for them
-                self._ex.submit(_noop, 0)
+            self._starter = threading.Thread(target=self._start, daemon=True)
+            self._starter.start()
         return self
 
+    def _start(self) -> None:
+        methods = mp.get_all_start_methods()
+        if "forkserver" in methods:
+            ctx = mp.get_context("forkserver")
+            ctx.set_forkserver_preload(["slosh_cli.io.frame_fit", "cv2", "open3d"])
+        else:  # pragma: no cover - Windows/macOS without forkserver
+            ctx = mp.get_context("spawn")
+        self._ex = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init)
+        for _ in range(self.jobs):   # start the workers now
+            self._ex.submit(_noop, 0)
+
+    def _ready(self) -> None:
+        if self._starter is not None:
+            self._starter.join()
+            self._starter = None
+
     def __exit__(self, *exc) -> bool:
+        self._ready()
         if self._ex is not None:
             self._ex.shutdown(wait=True, cancel_futures=True)
         return False
 
     def call(self, fn, *args):
         """Run ``fn(*args)`` in a worker (keeps heavy imports out of the parent)."""
+        self._ready()
         if self._ex is None:
             return fn(*args)
         return self._ex.submit(fn, *args).result()
 
     def map(self, fn, args: list):
+        self._ready()
         if self._ex is None:
             return map(fn, args)
         return self._ex.map(fn, args)
