@@ -304,11 +304,16 @@ def summary(rows: list[dict]) -> str:
             if m == "bound":
                 cells.append(f"{len(ok)}/{len(sel)} solved")
                 continue
+            if not ok:
+                cells.append(f"0/{len(sel)} finished")
+                continue
             ratios = [r["ratio"] for r in ok if r.get("ratio") is not None]
             passed = sum(1 for r in ok if r.get("verify_pass"))
             over = max([r.get("overshoot_mm") or 0.0 for r in ok] or [0.0])
             med = f"{np.median(ratios):.2f}" if ratios else "-"
-            cells.append(f"×{med} bound, {passed}/{len(sel)} verified, overshoot ≤ {over:.1f} mm")
+            ver = "no limit" if a is None else f"{passed}/{len(sel)} pass verify"
+            fin = "" if len(ok) == len(sel) else f"{len(ok)}/{len(sel)} finished, "
+            cells.append(f"{fin}×{med} (median), {ver}, overshoot ≤ {over:.1f} mm")
         out.append(f"| {m} | " + " | ".join(cells) + " |")
     return "\n".join(out)
 
@@ -330,9 +335,14 @@ def plot(rows: list[dict], png: Path) -> None:
                        if r["path"] == p and r["xi"] == xi and r["method"] == m and r["status"] == "ok"]
                 if pts:
                     pts.sort()
-                    ax.plot(*zip(*pts), "o-" if m != "bound" else "k--", label=m, ms=3)
+                    line, = ax.plot(*zip(*pts), "o-" if m != "bound" else "k--", label=m, ms=3)
+                    bad = [(r["alpha_lim_deg"], r["motion_time_s"]) for r in rows
+                           if r["path"] == p and r["xi"] == xi and r["method"] == m
+                           and r.get("verify_pass") is False]
+                    if bad:  # fails `slosh verify` (alpha exceeds the limit)
+                        ax.plot(*zip(*bad), "x", color=line.get_color(), ms=9, mew=2)
             ax.set_title(f"{p}, ξ = {xi}", fontsize=9)
-            ax.set_xlabel("α_lim (deg; 20 = none)", fontsize=8)
+            ax.set_xlabel("α_lim (deg; 20 = none); x = fails verify", fontsize=8)
             ax.set_ylabel("motion time (s)", fontsize=8)
             ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
@@ -347,6 +357,8 @@ def main() -> None:
     ap.add_argument("--alphas", default="inf,15,10,5")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--out", default=str(ROOT / "bench/results"))
+    ap.add_argument("--report-only", action="store_true",
+                    help="rewrite baselines.md and baselines.png from baselines.json, run nothing")
     ap.add_argument("--merge", action="store_true",
                     help="replace these rows in an existing baselines.json (re-run some methods)")
     args = ap.parse_args()
@@ -358,6 +370,13 @@ def main() -> None:
         raise SystemExit(f"unknown methods {sorted(unknown)}; known: {', '.join(METHODS)}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.report_only:
+        doc = json.loads((out / "baselines.json").read_text())
+        md = summary(doc["rows"]) + "\n\n" + table(doc["rows"])
+        (out / "baselines.md").write_text(md + "\n")
+        plot(doc["rows"], out / "baselines.png")
+        print(md)
+        return
     rows = []
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as td:
