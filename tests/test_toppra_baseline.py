@@ -20,7 +20,7 @@ def test_straight_line_respects_limits_and_matches_the_trapezoid(alpha_deg):
     tol = 1e-6
     assert np.all(np.abs(r.velocity) <= 1.0 + tol)
     assert np.all(np.abs(r.acceleration) <= 5.0 + tol)
-    a_tilt = G * np.tan(lim)
+    a_tilt = G * np.tan(lim) if np.isfinite(lim) else np.inf
     if np.isfinite(lim):
         assert np.all(np.linalg.norm(r.acceleration[:, :2], axis=1) <= a_tilt + tol)
     np.testing.assert_allclose(r.coords[0], STRAIGHT[0], atol=1e-9)
