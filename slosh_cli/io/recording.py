@@ -35,7 +35,6 @@ import yaml
 from slosh_cli.core.plane_fit import Intrinsics
 from slosh_cli.io.yaml_doc import read_yaml
 from slosh_cli.errors import InputError
-from slosh_cli.io.csv_table import read_table
 
 
 @dataclass(frozen=True)
@@ -336,5 +335,4 @@ def frames_table_path(rec: Recording) -> str:
 
 
 __all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_depth_png",
-           "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json",
-           "read_table"]
+           "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json"]
