@@ -117,6 +117,9 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         t = rec.t
         items = list(rec.files)
     n = len(items)
+    if start is not None and start >= t[-1] - t[0]:
+        raise InputError(f"--start {start:g} s is at or after the end of the record "
+                         f"({t[-1] - t[0]:.2f} s after the first frame)", field="--start")
     k = rec.intrinsics
     shape = (k.height, k.width)
 
