@@ -52,30 +52,36 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
 
     if z1 == z0:
         return np.zeros(n)
-    # variables a_0..a_(n-1); v_k = dt sum_(j<k) a_j; z_n - z0 = dt^2 sum_j (n - j - 1/2) a_j
-    low = sp.tril(np.ones((n, n)), k=-1, format="csc")[1:] * dt   # v_1..v_(n-1)
-    rows = [sp.csc_matrix(np.ones((1, n)) * dt),
-            sp.csc_matrix(((n - np.arange(n) - 0.5) * dt * dt)[None, :])]
-    b = [0.0, z1 - z0]
-    cones = [clarabel.ZeroConeT(2)]
-    eye = sp.eye(n, format="csc")
-    ineq = [eye, -eye, low, -low]
+    # variables x = [a_0..a_(n-1), v_0..v_n] (sparse): v_(k+1) = v_k + dt a_k, v_0 = v_n = 0,
+    # z_n - z0 = sum_k (dt v_k + dt^2/2 a_k)
+    nv = 2 * n + 1
+    k = np.arange(n)
+    dyn = sp.csc_matrix((np.concatenate([np.ones(n), -np.ones(n), -dt * np.ones(n)]),
+                         (np.concatenate([k, k, k]), np.concatenate([n + 1 + k, n + k, k]))),
+                        shape=(n, nv))
+    ends = sp.csc_matrix(([1.0, 1.0], ([0, 1], [n, 2 * n])), shape=(2, nv))
+    disp = sp.csc_matrix(np.concatenate([np.full(n, 0.5 * dt * dt), np.full(n, dt), [0.0]])[None, :])
+    eye_a = sp.hstack([sp.eye(n), sp.csc_matrix((n, n + 1))], format="csc")
+    eye_v = sp.hstack([sp.csc_matrix((n - 1, n + 1)), sp.eye(n - 1), sp.csc_matrix((n - 1, 1))],
+                      format="csc")
+    ineq = [eye_a, -eye_a, eye_v, -eye_v]
     bi = [np.full(n, a_max)] * 2 + [np.full(n - 1, v_max)] * 2
     if j_max is not None:
         dmat = sp.diags([np.ones(n + 1), -np.ones(n + 1)], [0, -1], shape=(n + 1, n), format="csc")
+        dmat = sp.hstack([dmat, sp.csc_matrix((n + 1, n + 1))], format="csc")
         ineq += [dmat, -dmat]
         bi += [np.full(n + 1, j_max * dt)] * 2
-    amat = sp.vstack(rows + ineq, format="csc")
-    bvec = np.concatenate([b] + bi)
-    cones.append(clarabel.NonnegativeConeT(amat.shape[0] - 2))
+    amat = sp.vstack([dyn, ends, disp] + ineq, format="csc")
+    bvec = np.concatenate([np.zeros(n + 2), [z1 - z0]] + bi)
+    cones = [clarabel.ZeroConeT(n + 3), clarabel.NonnegativeConeT(amat.shape[0] - n - 3)]
+    pmat = sp.block_diag([sp.eye(n) / a_max**2, sp.csc_matrix((n + 1, n + 1))], format="csc")
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_threads = 1
-    sol = clarabel.DefaultSolver(sp.eye(n, format="csc") / a_max**2, np.zeros(n), amat, bvec,
-                                 cones, settings).solve()
+    sol = clarabel.DefaultSolver(pmat, np.zeros(nv), amat, bvec, cones, settings).solve()
     if str(sol.status) not in ("Solved", "AlmostSolved"):
         return None
-    return np.asarray(sol.x)
+    return np.asarray(sol.x)[:n]
 
 
 class _Problem:
@@ -261,7 +267,7 @@ class _Problem:
         x = None
         # a numerical failure is not an infeasibility certificate: retry with more static
         # regularisation of the KKT system (long problems with via points need it)
-        for reg in (1e-8, 1e-7, 1e-6):
+        for reg in (1e-7, 1e-6, 1e-8):
             settings = clarabel.DefaultSettings()
             settings.verbose = False
             settings.max_iter = 200
