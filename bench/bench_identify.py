@@ -45,7 +45,9 @@ def accuracy(quick: bool, seeds: int) -> int:
     tilts = [0.0, 40.0]
     if quick:
         dists, xis, tilts = [0.8], [0.02], [0.0, 40.0]
-    cases = [(d, z, tl, s) for d in dists for z in xis for tl in tilts for s in range(seeds)]
+    # every render gets its own seed, so the cases' noise is independent
+    cases = [(d, z, tl, 100 + i) for i, (d, z, tl, _) in
+             enumerate((d, z, tl, s) for d in dists for z in xis for tl in tilts for s in range(seeds))]
     tmp = Path(tempfile.mkdtemp(prefix="bench_identify_"))
 
     def one(case):
@@ -53,7 +55,7 @@ def accuracy(quick: bool, seeds: int) -> int:
         decay = min(max(2.0 / (z * OMEGA), 6.0), 20.0)
         rec = tmp / f"d{d}_z{z}_t{tl}_s{seed}"
         summ = sh("synth", rec, "--omega-n", OMEGA, "--xi", z, "--distance", d, "--camera-tilt-deg",
-                  tl, "--duration", round(decay + 1.1, 2), "--seed", 100 + seed, "--json", "--quiet")
+                  tl, "--duration", round(decay + 1.1, 2), "--seed", seed, "--json", "--quiet")
         roi = ",".join(f"{v:.3f}" for v in summ["roi_circle"])
         out = []
         for mode, extra in (("given", ["--roi", roi]), ("auto", [])):
@@ -84,6 +86,21 @@ def accuracy(quick: bool, seeds: int) -> int:
         print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | {r['omega_n']:8.4f} {ew:+6.2f} "
               f"{100 * r['omega_n_std'] / r['omega_n']:5.2f} {r['xi']:8.5f} {ez:+6.1f} {100 * r['xi_std'] / r['xi']:5.1f} | "
               f"{r['frames_used']:6d} {'yes' if ok else 'NO'}")
+    import numpy as np
+
+    groups: dict = {}
+    for (d, z, tl, seed), mode, r in rows:
+        if "error" not in r:
+            groups.setdefault((d, z, tl, mode), []).append(
+                (100 * (r["omega_n"] / OMEGA - 1), 100 * r["omega_n_std"] / r["omega_n"],
+                 100 * (r["xi"] / z - 1), 100 * r["xi_std"] / r["xi"]))
+    if seeds > 1:
+        print("# over seeds: mean error, scatter (sd) and mean reported sd, in %")
+        for key, vals in groups.items():
+            v = np.array(vals)
+            print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} roi={key[3]}: omega_n "
+                  f"{v[:, 0].mean():+.3f} / {v[:, 0].std():.3f} / {v[:, 1].mean():.3f}; xi "
+                  f"{v[:, 2].mean():+.1f} / {v[:, 2].std():.1f} / {v[:, 3].mean():.1f} (n={len(v)})")
     print(f"# worst |omega_n error| {worst_w:.2f} % (target 1 %), worst |xi error| {worst_z:.1f} % "
           f"(target 15 %); {fails} of {len(rows)} outside the targets")
     return 0 if fails == 0 else 1
