@@ -170,7 +170,11 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
     t_rel = t - t[0]
     n0 = rest_normal(res.normals[ok])
     tilt0 = tilt_components(res.normals[ok], n0)
-    fit = fit_decay(t_rel[ok], tilt0, start=start, end=end, min_cycles=min_cycles)
+    try:
+        fit = fit_decay(t_rel[ok], tilt0, start=start, end=end, min_cycles=min_cycles)
+    except IdentificationError as exc:
+        raise IdentificationError(f"{exc} [ROI ({roi_source}) {roi[0]:.1f},{roi[1]:.1f},"
+                                  f"{roi[2]:.1f} px]") from exc
     rest = rotate_rest(n0, fit.offset)
     tilt = tilt_components(res.normals[ok], rest)
     clock["fit"] = time.perf_counter()

@@ -56,6 +56,7 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
     import cv2
     import open3d as o3d
 
+    o3d.utility.random.seed(0)   # same ROI on every run (RANSAC below)
     d = depth_m.astype(np.float32)
     valid = d > 0
     pad = np.pad(d, 1, mode="edge")

@@ -138,7 +138,13 @@ def _fit_one(item, rays, scale, params, shape) -> tuple:
 
 
 def _fit_chunk(task) -> list[tuple]:
-    items, rays, scale, params, shape = task
+    first, items, rays, scale, params, shape = task
+    try:  # RANSAC's random stream depends on the chunk, not on which worker runs it
+        import open3d as o3d
+
+        o3d.utility.random.seed(int(first))
+    except Exception:  # pragma: no cover
+        pass
     return [_fit_one(it, rays, scale, params, shape) for it in items]
 
 
@@ -148,13 +154,13 @@ def fit_frames(items: Sequence, rays: RoiRays, scale: float, shape: tuple[int, i
     """Fit every frame (a PNG path or a uint16 array), in ``pool`` if given. Raises InputError
     on a non-16-bit or wrongly sized image (naming the file)."""
     n = len(items)
-    tasks = [(items[i:i + chunk], rays, scale, params, shape) for i in range(0, n, chunk)]
+    tasks = [(i, items[i:i + chunk], rays, scale, params, shape) for i in range(0, n, chunk)]
     results: list[tuple] = []
     runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
     for task, res in zip(tasks, runner(_fit_chunk, tasks)):
         results.extend(res)
         if on_progress:
-            on_progress(len(task[0]))
+            on_progress(len(task[1]))
     normals = np.full((n, 3), np.nan)
     rms = np.full(n, np.nan)
     npts = np.zeros(n, dtype=int)
