@@ -160,3 +160,9 @@ def test_bad_bag(tmp_path):
     bag.write_bytes(b"not a rosbag")
     r = run("identify", bag, "--json")
     assert r.exit_code == 2 and "RealSense bag" in r.stderr and r.stdout == ""
+
+
+def test_deterministic_across_workers(rec):
+    a = json.loads(run("identify", rec, "--json", "--quiet", "--jobs", 1).stdout)
+    b = json.loads(run("identify", rec, "--json", "--quiet", "--jobs", 2).stdout)
+    assert a["omega_n"] == b["omega_n"] and a["xi"] == b["xi"] and a["roi"] == b["roi"]
