@@ -80,6 +80,8 @@ class FramePool:
         if self.jobs > 1:
             self._starter = threading.Thread(target=self._start, daemon=True)
             self._starter.start()
+        else:   # in-process: single-threaded RANSAC too, so results match the workers' exactly
+            _worker_init()
         return self
 
     def _start(self) -> None:
