@@ -30,6 +30,15 @@ def _roi_flag(text: str | None):
     return tuple(vals)
 
 
+def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
+    """The ROI as the model file records it: the circle given, or the automatic region."""
+    if roi_info["shape"] == "circle":
+        return {"roi_circle_px": [round(roi_info[k], 2) for k in ("cx", "cy", "r")]}
+    return {"roi_region_px": {"centre": [round(roi_info["cx"], 2), round(roi_info["cy"], 2)],
+                              "ellipse": roi_info["ellipse"], "pixels": int(pixels),
+                              "margin_px": round(roi_info["margin_px"], 2)}}
+
+
 def _reference_indices(n: int) -> list[int]:
     """Frames for the reference image (automatic ROI): spread over the last 20 % of the record,
     where the liquid is nearest to rest."""
@@ -91,8 +100,8 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
 def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start, end, radius, fill,
          min_cycles, output, alpha_out, plot_path, preview, as_json, quiet) -> int:
     from slosh_cli.core.decay_fit import fit_decay
-    from slosh_cli.core.plane_fit import (PlaneFitParams, rest_normal, roi_rays, rotate_rest,
-                                          tilt_components)
+    from slosh_cli.core.plane_fit import (PlaneFitParams, mask_rays, rest_normal, roi_rays,
+                                          rotate_rest, tilt_components)
     from slosh_cli.core.roi import find_surface, reference_image
     from slosh_cli.io.frame_fit import fit_frames
     from slosh_cli.io.recording import open_bag, iter_bag, open_recording, read_depth_png
@@ -139,20 +148,32 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
                          "(corrupt PNGs?)", path=rec.path)
     ref = reference_image(ref_imgs) / rec.depth_scale
 
+    auto = None
     if roi_given is not None:
         roi, roi_source = roi_given, "--roi"
     elif rec.roi is not None:
         roi, roi_source = rec.roi, "recording.yaml"
     else:
         auto = pool.call(find_surface, ref, k)
-        roi, roi_source = (auto.cx, auto.cy, auto.r), "automatic"
-    rays = roi_rays(k, *roi)
+        roi_source = "automatic"
+    if auto is None:
+        rays = roi_rays(k, *roi)
+        roi_info = {"shape": "circle", "cx": roi[0], "cy": roi[1], "r": roi[2]}
+        roi_text = f"disc ({roi[0]:.1f}, {roi[1]:.1f}) r={roi[2]:.1f} px"
+        roi_short = f"{roi[0]:.1f},{roi[1]:.1f},{roi[2]:.1f} px"
+    else:
+        rays = mask_rays(k, auto.mask)
+        ell = [round(v, 2) for v in auto.ellipse]
+        roi_info = {"shape": "region", "cx": auto.cx, "cy": auto.cy, "ellipse": ell,
+                    "margin_px": auto.margin_px, "liquid_region_pixels": auto.region_pixels}
+        roi_text = (f"region at ({auto.cx:.1f}, {auto.cy:.1f}), ~ellipse {ell[2]:.1f} x {ell[3]:.1f} "
+                    f"px at {ell[4]:.0f} deg, {auto.margin_px:.1f} px inside the liquid region")
+        roi_short = f"region centred {auto.cx:.1f},{auto.cy:.1f}, {rays.size} px"
     clock["roi"] = time.perf_counter()
     if rays.size < 3:
-        raise InputError(f"empty ROI: the disc ({roi[0]:g}, {roi[1]:g}, r={roi[2]:g}) px holds "
-                         f"{rays.size} pixels of the {k.width}x{k.height} image", field="roi")
-    info(f"{n} frames, ROI ({roi_source}) centre ({roi[0]:.1f}, {roi[1]:.1f}) px, radius "
-         f"{roi[2]:.1f} px ({rays.size} pixels)", quiet or as_json)
+        raise InputError(f"empty ROI: the {roi_text} holds {rays.size} pixels of the "
+                         f"{k.width}x{k.height} image", field="roi")
+    info(f"{n} frames, ROI ({roi_source}): {roi_text} ({rays.size} pixels)", quiet or as_json)
 
     with progress(range(n), length=n, label="fitting planes", quiet=quiet) as bar:
         res = fit_frames(items, rays, rec.depth_scale, shape, PlaneFitParams(), pool=pool,
@@ -173,8 +194,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
     try:
         fit = fit_decay(t_rel[ok], tilt0, start=start, end=end, min_cycles=min_cycles)
     except IdentificationError as exc:
-        raise IdentificationError(f"{exc} [ROI ({roi_source}) {roi[0]:.1f},{roi[1]:.1f},"
-                                  f"{roi[2]:.1f} px]") from exc
+        raise IdentificationError(f"{exc} [ROI ({roi_source}) {roi_short}]") from exc
     rest = rotate_rest(n0, fit.offset)
     tilt = tilt_components(res.normals[ok], rest)
     clock["fit"] = time.perf_counter()
@@ -202,7 +222,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         "reject_reasons": counts, "fit_outliers": int(fit.in_region[:].sum() - frames_used),
         "fit_region_s": [fit.t_start, fit.t_end], "cycles": fit.cycles,
         "decay_ratio": fit.decay_ratio, "rms_deg": math.degrees(fit.rms),
-        "roi": {"cx": roi[0], "cy": roi[1], "r": roi[2], "pixels": rays.size, "source": roi_source},
+        "roi": {**roi_info, "pixels": rays.size, "source": roi_source},
         "rest_normal_camera": rest.tolist(),
         "tank_theory_omega_n": tank, "container": container or None,
         "warnings": list(fit.warnings),
@@ -221,7 +241,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
                                                                        round(fit.t_end, 4)],
                               "frames_used": frames_used, "frames_rejected": frames_rejected,
                               "rms_deg": round(math.degrees(fit.rms), 5),
-                              "roi_circle_px": [round(v, 2) for v in roi], "roi_source": roi_source}}
+                              **_roi_model_entry(roi_info, rays.size), "roi_source": roi_source}}
         if container:
             extra["container"] = container
         if tank is not None:
@@ -235,7 +255,10 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
 
         write_alpha_csv(alpha_out, t_rel[ok], np.degrees(tilt), {
             "source": f"slosh identify {path.name}", "t0_s": f"{t[0]:.6f}",
-            "roi_circle_px": ",".join(f"{v:.2f}" for v in roi),
+            **({"roi_circle_px": ",".join(f"{v:.2f}" for v in roi)} if auto is None else
+               {"roi_region_px": f"centre {auto.cx:.2f},{auto.cy:.2f}; ellipse "
+                                 + ",".join(f"{v:.2f}" for v in auto.ellipse)
+                                 + f"; {rays.size} pixels"}),
             "tilt_axes": "a: camera x made perpendicular to the rest normal; b = rest x a"})
     if plot_path:
         from slosh_cli.plots.identify_plot import plot_fit
@@ -248,8 +271,10 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
     if preview:
         from slosh_cli.plots.identify_plot import plot_preview
 
-        plot_preview(preview, ref, roi, f"{path.name}: ROI ({roi_source}) "
-                     f"({roi[0]:.1f}, {roi[1]:.1f}) r={roi[2]:.1f} px")
+        plot_preview(preview, ref, roi if auto is None else None,
+                     f"{path.name}: ROI ({roi_source}) {roi_short}",
+                     mask=None if auto is None else auto.mask,
+                     ellipse=None if auto is None else auto.ellipse)
     for w in fit.warnings:
         warn(w)
     if as_json:
@@ -269,7 +294,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
             f"frames    {n} total, {n_ok} with a plane, {frames_used} used in the fit, "
             f"{frames_rejected} rejected" + (f" ({', '.join(f'{v} {k_}' for k_, v in counts.items())})"
                                              if counts else ""),
-            f"ROI       ({roi[0]:.1f}, {roi[1]:.1f}) r={roi[2]:.1f} px, {rays.size} pixels, {roi_source}",
+            f"ROI       {roi_text}, {rays.size} pixels, {roi_source}",
         ]
         click.echo("\n".join(lines))
     return EXIT_OK

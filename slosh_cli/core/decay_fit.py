@@ -232,26 +232,36 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     ub = np.array([1.2 * w0, 0.95] + [np.inf] * 6)
     p0 = np.clip(p0, lb + 1e-12, ub - 1e-12)
 
-    def resid(p, ss, yy):
-        return (yy - _model(p, ss)).ravel()
+    def resid(p, ss, yy, wt):
+        return ((yy - _model(p, ss)) * wt).ravel()
 
     try:
+        one = np.ones(2)
         sol = least_squares(resid, p0, bounds=(lb, ub), loss="soft_l1", f_scale=2 * sig0,
-                            x_scale="jac", args=(s, yr), method="trf")
-        r = resid(sol.x, s, yr).reshape(-1, 2)
+                            x_scale="jac", args=(s, yr, one), method="trf")
+        # each component weighted by its own noise (a tilted camera sees the surface
+        # foreshortened along one axis: that component is noisier), then refitted robustly
+        r = (yr - _model(sol.x, s))
+        sig_j = np.array([max(_robust_sigma(r[:, j]), 1e-9) for j in range(2)])
+        wt = sig_j.min() / sig_j
+        sol = least_squares(resid, sol.x, bounds=(lb, ub), loss="soft_l1",
+                            f_scale=2 * sig_j.min(), x_scale="jac", args=(s, yr, wt), method="trf")
+        r = (yr - _model(sol.x, s)) * wt
         sig = max(_robust_sigma(r.ravel()), 1e-9)
         keep = np.all(np.abs(r) <= 5 * sig, axis=1)
         sol2 = least_squares(resid, sol.x, bounds=(lb, ub), loss="linear", x_scale="jac",
-                             args=(s[keep], yr[keep]), method="trf")
+                             args=(s[keep], yr[keep], wt), method="trf")
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise IdentificationError(f"the damped-sinusoid fit failed: {exc}") from exc
     p = sol2.x
-    res = resid(p, s[keep], yr[keep])
-    dof = max(res.size - p.size, 1)
+    resw = resid(p, s[keep], yr[keep], wt)
+    res = resid(p, s[keep], yr[keep], one)
+    dof = max(resw.size - p.size, 1)
+    s2w = float(resw @ resw) / dof
     s2 = float(res @ res) / dof
     jac = sol2.jac
     try:
-        cov = s2 * np.linalg.inv(jac.T @ jac)
+        cov = s2w * np.linalg.inv(jac.T @ jac)
         std = np.sqrt(np.clip(np.diag(cov), 0, None))
     except np.linalg.LinAlgError:
         std = np.full(p.size, np.nan)

@@ -94,8 +94,14 @@ class RoiRays:
 def roi_rays(k: Intrinsics, cx: float, cy: float, r: float) -> RoiRays:
     """Pixels whose centre lies in the disc (cx, cy, r); may be empty (the caller checks)."""
     v, u = np.mgrid[0:k.height, 0:k.width]
-    inside = (u - cx) ** 2 + (v - cy) ** 2 <= r * r
-    rows, cols = np.nonzero(inside)
+    return mask_rays(k, (u - cx) ** 2 + (v - cy) ** 2 <= r * r)
+
+
+def mask_rays(k: Intrinsics, mask: np.ndarray) -> RoiRays:
+    """The pixels of a boolean (height, width) mask (e.g. the automatic ROI)."""
+    if mask.shape != (k.height, k.width):
+        raise ModelError(f"ROI mask is {mask.shape[1]}x{mask.shape[0]}, the image {k.width}x{k.height}")
+    rows, cols = np.nonzero(mask)
     return RoiRays(rows, cols, (cols - k.cx) / k.fx, (rows - k.cy) / k.fy)
 
 

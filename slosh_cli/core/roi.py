@@ -1,4 +1,5 @@
-"""Automatic region of interest: find the liquid surface in a depth image, return a disc on it.
+"""Automatic region of interest: find the liquid surface in a depth image, return the part of it
+well inside the rim.
 
 Method (on a reference image: the per-pixel median of a few frames near the end of the record,
 where the liquid is nearly at rest; 0 = no data):
@@ -10,8 +11,12 @@ where the liquid is nearly at rest; 0 = no data):
    most of their surrounding ring (the rim, the inner wall) is nearer to the camera than they are;
 4. in each candidate, the dominant plane (open3d RANSAC) keeps the liquid and drops the inner
    wall that a tilted camera sees; the largest candidate wins;
-5. the disc: centre at the point farthest from the region's boundary (OpenCV distance
-   transform), radius ``fraction`` of that distance - well inside the rim.
+5. the ROI: the pixels of that plane region farther than a margin from its boundary (OpenCV
+   distance transform; margin ``(1 - fraction)`` of the largest inscribed radius + 1 px, at least
+   ``min_margin_px``), the largest connected piece. Not a disc in the image: a tilted camera sees
+   the circular surface as an ellipse, partly hidden by the near rim (a lens shape), and a disc
+   inscribed in that wastes most of it (at 40 deg: ~2x fewer pixels, and narrower). The ellipse
+   fitted to the ROI's outline (OpenCV ``fitEllipse``) is reported and drawn.
 """
 
 from __future__ import annotations
@@ -26,15 +31,21 @@ from slosh_cli.errors import IdentificationError
 
 @dataclass(frozen=True)
 class AutoRoi:
-    cx: float
+    mask: np.ndarray            # (H, W) bool: the ROI pixels
+    cx: float                   # px, centroid of the ROI
     cy: float
-    r: float
+    ellipse: tuple[float, float, float, float, float]   # cx, cy, semi-axes a >= b (px), angle (deg)
+    margin_px: float            # distance kept from the liquid region's boundary
     region_pixels: int          # size of the liquid region found
     inscribed_radius: float     # px, the largest disc inside it
 
     def __post_init__(self) -> None:
-        if not self.r > 0:
+        if self.mask.ndim != 2 or self.mask.dtype != bool or not self.mask.any():
             raise IdentificationError("the automatic ROI is empty")
+
+    @property
+    def pixels(self) -> int:
+        return int(self.mask.sum())
 
 
 def reference_image(frames: list[np.ndarray]) -> np.ndarray:
@@ -51,8 +62,9 @@ def reference_image(frames: list[np.ndarray]) -> np.ndarray:
 
 
 def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_area: int = 30,
-                 fraction: float = 0.85) -> AutoRoi:
-    """Find the liquid surface in a depth image (metres, 0 = none) and a disc well inside it."""
+                 fraction: float = 0.85, min_margin_px: float = 2.0) -> AutoRoi:
+    """Find the liquid surface in a depth image (metres, 0 = none) and the part of it well inside
+    the rim."""
     import cv2
     import open3d as o3d
 
@@ -96,11 +108,33 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
         dist = cv2.distanceTransform(plane, cv2.DIST_L2, 5)
         rmax = float(dist.max())
         if best is None or plane.sum() > best[0]:
-            iy, ix = np.unravel_index(int(np.argmax(dist)), dist.shape)
-            best = (int(plane.sum()), float(ix), float(iy), rmax)
-    if best is None or best[3] * fraction < 2.0:
-        raise IdentificationError(
-            "could not find the liquid surface automatically (no flat region enclosed by a rim); "
-            "give --roi CX,CY,R in pixels (check it with --preview OUT.png)")
-    area, ix, iy, rmax = best
-    return AutoRoi(ix, iy, max(fraction * rmax - 1.0, 1.5), area, rmax)
+            best = (int(plane.sum()), dist, rmax)
+    if best is None or best[2] * fraction < 2.0:
+        raise _not_found()
+    area, dist, rmax = best
+    margin = max((1.0 - fraction) * rmax + 1.0, min_margin_px)
+    inner = (dist >= margin).astype(np.uint8)
+    n_in, lab_in, st_in, _ = cv2.connectedComponentsWithStats(inner, connectivity=4)
+    if n_in < 2:
+        raise _not_found()
+    keep = 1 + int(np.argmax(st_in[1:, cv2.CC_STAT_AREA]))
+    mask = lab_in == keep
+    if mask.sum() < 12:
+        raise _not_found()
+    rows, cols = np.nonzero(mask)
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    cnt = max(contours, key=len)
+    if len(cnt) >= 5:
+        (ex, ey), (d1, d2), ang = cv2.fitEllipse(cnt)
+        a, b = max(d1, d2) / 2, min(d1, d2) / 2
+        ang = float(ang + (90.0 if d2 > d1 else 0.0)) % 180.0   # angle of the major axis
+    else:
+        ex, ey, a, b, ang = float(cols.mean()), float(rows.mean()), 1.0, 1.0, 0.0
+    return AutoRoi(mask, float(cols.mean()), float(rows.mean()),
+                   (float(ex), float(ey), float(a), float(b), ang), float(margin), area, rmax)
+
+
+def _not_found() -> IdentificationError:
+    return IdentificationError(
+        "could not find the liquid surface automatically (no flat region enclosed by a rim); "
+        "give --roi CX,CY,R in pixels (check it with --preview OUT.png)")

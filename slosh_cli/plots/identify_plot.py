@@ -46,22 +46,39 @@ def plot_fit(path: str, t: np.ndarray, tilt_deg: np.ndarray, used: np.ndarray,
     plt.close(fig)
 
 
-def plot_preview(path: str, depth_m: np.ndarray, roi: tuple[float, float, float], title: str) -> None:
-    """A depth frame with the ROI disc drawn on it."""
+def plot_preview(path: str, depth_m: np.ndarray, roi: tuple[float, float, float] | None, title: str,
+                 mask: np.ndarray | None = None,
+                 ellipse: tuple[float, float, float, float, float] | None = None) -> None:
+    """A depth frame with the ROI drawn on it: the disc given, or the automatic region's outline
+    (and the ellipse fitted to it, dashed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     d = np.where(depth_m > 0, depth_m, np.nan)
-    cx, cy, r = roi
+    if roi is not None:
+        cx, cy, r = roi
+    else:
+        rows, cols = np.nonzero(mask)
+        cx, cy = float(cols.mean()), float(rows.mean())
+        r = 0.5 * max(np.ptp(cols) + 1, np.ptp(rows) + 1)
     pad = max(4 * r, 40)
     win = d[int(max(cy - pad, 0)):int(cy + pad) + 1, int(max(cx - pad, 0)):int(cx + pad) + 1]
     lo, hi = (np.nanpercentile(win, [1, 99]) if np.isfinite(win).any() else (None, None))
     fig, ax = plt.subplots(figsize=(7, 6))
     im = ax.imshow(d, cmap="viridis", vmin=lo, vmax=hi)
     fig.colorbar(im, ax=ax, label="depth (m)")
-    ax.add_patch(plt.Circle((cx, cy), r, fill=False, color="r", lw=1.5))
+    if roi is not None:
+        ax.add_patch(plt.Circle((cx, cy), r, fill=False, color="r", lw=1.5))
+    else:
+        from matplotlib.patches import Ellipse
+
+        ax.contour(mask.astype(float), levels=[0.5], colors="r", linewidths=1.5)
+        if ellipse is not None:
+            ex, ey, a, b, ang = ellipse
+            ax.add_patch(Ellipse((ex, ey), 2 * a, 2 * b, angle=ang, fill=False, color="w",
+                                 lw=1.0, ls="--"))
     ax.plot([cx], [cy], "r+")
     ax.set_xlim(max(cx - pad, -0.5), min(cx + pad, d.shape[1] - 0.5))
     ax.set_ylim(min(cy + pad, d.shape[0] - 0.5), max(cy - pad, -0.5))
