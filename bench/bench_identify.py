@@ -93,14 +93,17 @@ def accuracy(quick: bool, seeds: int) -> int:
         if "error" not in r:
             groups.setdefault((d, z, tl, mode), []).append(
                 (100 * (r["omega_n"] / OMEGA - 1), 100 * r["omega_n_std"] / r["omega_n"],
-                 100 * (r["xi"] / z - 1), 100 * r["xi_std"] / r["xi"]))
+                 100 * (r["xi"] / z - 1), 100 * r["xi_std"] / r["xi"],
+                 100 * r.get("xi_std_iid", float("nan")) / r["xi"]))
     if seeds > 1:
-        print("# over seeds: mean error, scatter (sd) and mean reported sd, in %")
+        print("# over seeds: mean error, scatter (sd) and mean reported sd, in %; xi also the RMS "
+              "error and the mean sd of s^2 (J^T J)^-1 alone (iid)")
         for key, vals in groups.items():
             v = np.array(vals)
             print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} roi={key[3]}: omega_n "
                   f"{v[:, 0].mean():+.3f} / {v[:, 0].std():.3f} / {v[:, 1].mean():.3f}; xi "
-                  f"{v[:, 2].mean():+.1f} / {v[:, 2].std():.1f} / {v[:, 3].mean():.1f} (n={len(v)})")
+                  f"{v[:, 2].mean():+.1f} / {v[:, 2].std():.1f} / {v[:, 3].mean():.1f}, RMS "
+                  f"{np.sqrt(np.mean(v[:, 2] ** 2)):.1f}, iid {v[:, 4].mean():.1f} (n={len(v)})")
     print(f"# worst |omega_n error| {worst_w:.2f} % (target 1 %), worst |xi error| {worst_z:.1f} % "
           f"(target 15 %); {fails} of {len(rows)} outside the targets")
     return 0 if fails == 0 else 1

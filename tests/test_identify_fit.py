@@ -111,3 +111,34 @@ def test_spectrum_nonuniform_samples():
     t = np.sort(rng.uniform(0, 10, 280))
     w, ratio = spectrum_peak(t, np.stack([np.sin(20.0 * t), np.cos(20.0 * t)], 1))
     assert w == pytest.approx(20.0, rel=2e-3) and ratio > 50
+
+
+def _calibration(rng, noise_fn, n=30, z=0.02):
+    """Scatter of the xi errors over n draws, the mean reported xi_std and the mean iid one."""
+    errs, sds, iid = [], [], []
+    for _ in range(n):
+        t, y = _decay(rng, z=z, dur=6.5, noise=0.0)
+        y = y + noise_fn(t, y)
+        f = fit_decay(t, y)
+        errs.append(f.xi - z)
+        sds.append(f.xi_std)
+        iid.append(f.xi_std_iid)
+    return np.sqrt(np.mean(np.square(errs))), np.mean(sds), np.mean(iid)
+
+
+def test_error_bars_unequal_components():
+    """Component b 3x noisier than a (a tilted camera): each is weighted by its own noise, and
+    the reported xi_std matches the scatter over 30 draws (within the draws' own ~15 %)."""
+    rng = np.random.default_rng(11)
+    rms, sd, _ = _calibration(rng, lambda t, y: rng.normal(0, 1, y.shape) * [0.0015, 0.0045])
+    assert 0.7 < rms / sd < 1.35
+
+
+def test_error_bars_noise_growing_with_tilt():
+    """Noise growing with the tilt (large early in the decay, small in the tail): s^2 (J^T J)^-1
+    is too optimistic, the Newey-West sandwich that the fit reports is not."""
+    rng = np.random.default_rng(12)
+    rms, sd, iid = _calibration(
+        rng, lambda t, y: rng.normal(0, 1, y.shape) * (0.0005 + 0.12 * np.abs(y - [0.01, -0.004])))
+    assert sd > 1.1 * iid
+    assert 0.7 < rms / sd < 1.35

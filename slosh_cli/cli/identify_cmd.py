@@ -216,6 +216,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
     summary = {
         "recording": str(path), "format": rec.kind,
         "omega_n": fit.omega_n, "xi": fit.xi, "omega_n_std": fit.omega_n_std, "xi_std": fit.xi_std,
+        "omega_n_std_iid": fit.omega_n_std_iid, "xi_std_iid": fit.xi_std_iid,
         "frequency_hz": fit.omega_n / (2 * math.pi),
         "frames_total": n, "frames_used": frames_used, "frames_rejected": frames_rejected,
         "frames_unreadable": n_unreadable, "frames_with_plane": n_ok,

@@ -15,7 +15,9 @@ earlier if the envelope grows again (a new excitation); ``start``/``end`` overri
 over (w, z) with the linear parameters solved exactly (variable projection) for the initial
 guess; (4) ``scipy.optimize.least_squares`` with the ``soft_l1`` loss (scale: the robust residual
 sigma); (5) points beyond 5 robust sigmas are dropped and a plain least-squares polish gives the
-Jacobian, from which the standard errors follow, ``cov = s^2 (J^T J)^-1``.
+Jacobian, from which the standard errors follow: the larger of ``s^2 (J^T J)^-1`` (independent,
+equal noise) and the Newey-West sandwich (noise varying over the decay or correlated between
+frames, see ``_hac_cov``). The components are weighted by their own robust noise sigma.
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ class DecayFit:
     decay_ratio: float          # amplitude at the end of the region / at its start
     peak_ratio: float           # spectral peak over median spectrum
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    omega_n_std_iid: float = float("nan")   # s^2 (J^T J)^-1 alone (the std fields: the larger
+    xi_std_iid: float = float("nan")        # of it and the Newey-West one, see _hac_cov)
 
     def __post_init__(self) -> None:
         if not (self.omega_n > 0 and 0 <= self.xi < 1):
@@ -261,10 +265,12 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     s2 = float(res @ res) / dof
     jac = sol2.jac
     try:
-        cov = s2w * np.linalg.inv(jac.T @ jac)
-        std = np.sqrt(np.clip(np.diag(cov), 0, None))
+        binv = np.linalg.inv(jac.T @ jac)
+        std_iid = np.sqrt(np.clip(np.diag(s2w * binv), 0, None))
+        std_hac = np.sqrt(np.clip(np.diag(_hac_cov(jac, resw, binv, p.size)), 0, None))
+        std = np.maximum(std_iid, std_hac)
     except np.linalg.LinAlgError:
-        std = np.full(p.size, np.nan)
+        std = std_iid = np.full(p.size, np.nan)
     warns = []
     amp0 = float(np.hypot(np.hypot(p[3], p[4]), np.hypot(p[6], p[7])))
     decay_ratio = float(np.exp(-p[1] * p[0] * (t1 - t0)))
@@ -282,4 +288,23 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     used[np.nonzero(region)[0][keep]] = True
     return DecayFit(float(p[0]), float(p[1]), float(std[0]), float(std[1]), p, float(t0),
                     float(t0), float(t1), used, in_region, float(np.sqrt(np.mean(res**2))),
-                    float(cycles), decay_ratio, float(peak_ratio), tuple(warns))
+                    float(cycles), decay_ratio, float(peak_ratio), tuple(warns),
+                    float(std_iid[0]), float(std_iid[1]))
+
+
+def _hac_cov(jac: np.ndarray, r: np.ndarray, binv: np.ndarray, n_par: int) -> np.ndarray:
+    """Heteroscedasticity- and autocorrelation-consistent (Newey-West) covariance of a
+    least-squares fit: ``B^-1 S B^-1`` with ``B = J^T J`` and ``S`` the long-run covariance of the
+    per-frame scores ``g_t = sum_j J_tj r_tj`` (both components of a frame together), Bartlett
+    weights up to lag ``L = floor(4 (N/100)^(2/9))``, scaled by ``N / (N - p)``. It holds when
+    the per-frame noise is not constant over the decay (e.g. it grows with the surface's tilt
+    seen by a tilted camera) or is correlated from frame to frame, where ``s^2 (J^T J)^-1``
+    is too optimistic."""
+    n = r.size // 2
+    g = (jac * r[:, None]).reshape(n, 2, -1).sum(axis=1)          # (N, p)
+    lag = int(4 * (n / 100.0) ** (2.0 / 9.0))
+    s = g.T @ g
+    for l in range(1, min(lag, n - 1) + 1):
+        c = g[l:].T @ g[:-l]
+        s += (1.0 - l / (lag + 1.0)) * (c + c.T)
+    return binv @ s @ binv * (n / max(n - n_par, 1))
