@@ -166,8 +166,8 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         ell = [round(v, 2) for v in auto.ellipse]
         roi_info = {"shape": "region", "cx": auto.cx, "cy": auto.cy, "ellipse": ell,
                     "margin_px": auto.margin_px, "liquid_region_pixels": auto.region_pixels}
-        roi_text = (f"region at ({auto.cx:.1f}, {auto.cy:.1f}), ~ellipse {ell[2]:.1f} x {ell[3]:.1f} "
-                    f"px at {ell[4]:.0f} deg, {auto.margin_px:.1f} px inside the liquid region")
+        roi_text = (f"region at ({auto.cx:.1f}, {auto.cy:.1f}), ~ellipse semi-axes {ell[2]:.1f} x "
+                    f"{ell[3]:.1f} px at {ell[4]:.0f} deg, {auto.margin_px:.1f} px inside the liquid region")
         roi_short = f"region centred {auto.cx:.1f},{auto.cy:.1f}, {rays.size} px"
     clock["roi"] = time.perf_counter()
     if rays.size < 3:
