@@ -182,14 +182,7 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
             continue
         if len(cells) != 2:
             raise InputError("expected 2 values: t,file", path=str(table_path), line=lineno)
-        try:
-            tv = float(cells[0])
-        except ValueError:
-            raise InputError(f"'{cells[0]}' is not a number", path=str(table_path), line=lineno,
-                             field="t") from None
-        if not math.isfinite(tv):
-            raise InputError("timestamp is not finite", path=str(table_path), line=lineno, field="t")
-        t.append(tv)
+        t.append(_timestamp(cells[0], table_path, lineno, "t"))
         files.append(str(root / cells[1]))
         lines.append(lineno)
     if not t:
@@ -202,6 +195,18 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
                          field="depth_scale")
     return Recording("folder", str(root), k, float(scale), t_arr, files,
                      _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
+
+
+def _timestamp(cell: str, path: Path, lineno: int, field: str) -> float:
+    """A frame timestamp (s) from a listing cell; InputError naming the line if not finite."""
+    try:
+        tv = float(cell)
+    except ValueError:
+        raise InputError(f"'{cell}' is not a timestamp (a number of seconds)", path=str(path), line=lineno,
+                         field=field) from None
+    if not math.isfinite(tv):
+        raise InputError("timestamp is not finite", path=str(path), line=lineno, field=field)
+    return tv
 
 
 def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
@@ -221,11 +226,7 @@ def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> 
         parts = line.split()
         if len(parts) < 2:
             raise InputError("expected 'timestamp filename'", path=str(listing), line=lineno)
-        try:
-            tv = float(parts[0])
-        except ValueError:
-            raise InputError(f"'{parts[0]}' is not a timestamp", path=str(listing), line=lineno) from None
-        t.append(tv)
+        t.append(_timestamp(parts[0], listing, lineno, "timestamp"))
         files.append(str(root / parts[1]))
         lines.append(lineno)
     if not t:
