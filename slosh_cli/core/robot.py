@@ -9,7 +9,7 @@ All quantities are SI (m, rad, s) and expressed in the robot base frame (= world
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -159,10 +159,6 @@ class RobotModel:
     @property
     def joint_names(self) -> list[str]:
         return [str(n) for n in self.model.names[1:]]
-
-    def with_tool(self, tool: Tool) -> "RobotModel":
-        """Not supported in place (pinocchio frames are appended): build a new model instead."""
-        raise NotImplementedError
 
     def frame_state(self, q: np.ndarray, v: np.ndarray | None = None) -> FrameState:
         """Pose, Jacobian and J-dot q-dot of the container frame at (q, v)."""
