@@ -9,11 +9,6 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
-from slosh_cli.errors import InfeasibleError
-
-TILT_LIMIT_DEG = 0.1
-"""Largest container tilt a planned trajectory may have, deg (checked before anything is written)."""
-
 
 def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method: str = "reactive"):
     """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's.
@@ -33,30 +28,6 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
     res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
     res.reference_deviation = None if reference is None else reference.max_deviation
     return res
-
-
-def check_result(res, spec) -> None:
-    """Refuse a trajectory that did not arrive or breaks a limit (nothing is written then)."""
-    if not res.arrived:
-        missing = [s for s in res.stops if not s.get("arrived")]
-        which = spec.waypoints[missing[0]["waypoint"]].name if missing else "the last stop"
-        raise InfeasibleError(f"the controller did not reach {which} within the simulated time "
-                              f"({res.trajectory.duration:.1f} s); try --mode consistent or lower limits")
-    lim = spec.robot.limits
-    traj = res.trajectory
-    tol = 1e-9
-    if np.any(traj.q < lim.q_min - tol) or np.any(traj.q > lim.q_max + tol):
-        raise InfeasibleError("the planned trajectory leaves a joint's range (internal check)")
-    if np.any(np.abs(traj.qd) > lim.v_max * (1 + 1e-6)):
-        raise InfeasibleError("the planned trajectory exceeds a joint velocity limit (internal check)")
-    if np.any(np.abs(np.diff(traj.qd, axis=0)) > lim.a_max * spec.dt * (1 + 1e-6)):
-        raise InfeasibleError("the planned trajectory exceeds a joint acceleration limit (internal check)")
-    if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
-        raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
-                              f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")
-    if math.isfinite(spec.alpha_lim) and res.alpha_max > spec.alpha_lim:
-        raise InfeasibleError(f"the predicted sloshing angle {math.degrees(res.alpha_max):.2f} deg exceeds "
-                              f"the limit {math.degrees(spec.alpha_lim):g} deg")
 
 
 def summary(res, spec, mode: str, cone: str) -> dict:
@@ -130,7 +101,10 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
     res = run_plan(spec, mode, cone, method=method)
-    check_result(res, spec)
+    from slosh_cli.core.plan_checks import check_plan
+
+    check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
+               [w.name for w in spec.waypoints])
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (mode {mode}, cone {cone})"
     meta["motion_end_s"] = f"{res.motion_time:.6f}"

@@ -1,0 +1,46 @@
+"""The last check of a planned trajectory before anything is written: arrival and every limit.
+
+A plan that fails it is refused (InfeasibleError), never written with a broken limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slosh_cli.core.robot import JointLimits
+from slosh_cli.errors import InfeasibleError
+
+TILT_LIMIT_DEG = 0.1
+"""Largest container tilt a planned trajectory may have, deg."""
+
+
+def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_names: list[str]) -> None:
+    """Raise InfeasibleError if ``res`` (a planner.PlanResult) did not arrive or breaks a limit.
+
+    Args:
+        limits: the robot's joint limits (rad, rad/s, rad/s^2).
+        dt: sample time, s (joint accelerations are checked as velocity steps).
+        alpha_lim: the sloshing limit, rad (inf: none).
+        waypoint_names: names of the path's waypoints, for the message.
+    """
+    if not res.arrived:
+        missing = [s for s in res.stops if not s.get("arrived")]
+        which = waypoint_names[missing[0]["waypoint"]] if missing else "the last stop"
+        raise InfeasibleError(f"the controller did not reach {which} within the simulated time "
+                              f"({res.trajectory.duration:.1f} s); try --mode consistent or lower limits")
+    traj = res.trajectory
+    tol = 1e-9
+    if np.any(traj.q < limits.q_min - tol) or np.any(traj.q > limits.q_max + tol):
+        raise InfeasibleError("the planned trajectory leaves a joint's range (internal check)")
+    if np.any(np.abs(traj.qd) > limits.v_max * (1 + 1e-6)):
+        raise InfeasibleError("the planned trajectory exceeds a joint velocity limit (internal check)")
+    if np.any(np.abs(np.diff(traj.qd, axis=0)) > limits.a_max * dt * (1 + 1e-6)):
+        raise InfeasibleError("the planned trajectory exceeds a joint acceleration limit (internal check)")
+    if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
+        raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
+                              f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")
+    if math.isfinite(alpha_lim) and res.alpha_max > alpha_lim:
+        raise InfeasibleError(f"the predicted sloshing angle {math.degrees(res.alpha_max):.2f} deg exceeds "
+                              f"the limit {math.degrees(alpha_lim):g} deg")
