@@ -44,9 +44,11 @@ def test_json_per_segment_times_match_the_core(path_file):
     assert segs[1]["pass_through_ignored"] == 1
     assert doc["alpha_lim_deg"] == pytest.approx(10.0)
     assert doc["total_time_s"] == pytest.approx(sum(s["time_s"] for s in segs))
-    # the second segment, recomputed with the core (rest to rest, straight: via ignored)
+    assert doc["jerk_limited"] is True
+    # the second segment, recomputed with the core (rest to rest, straight: via ignored; the
+    # path's jerk limit of 100 m/s^3 on the acceleration steps)
     ref = min_time_segment([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008),
-                           1.0, 5.0, np.radians(10.0), 0.01)
+                           1.0, 5.0, np.radians(10.0), 0.01, jerk=100.0)
     assert segs[1]["translation_time_s"] == pytest.approx(ref.time)
     # the 30 deg heading change: trapezoid at 90 deg/s, 360 deg/s^2 (30/90 + 90/360 s)
     assert segs[1]["yaw_time_s"] == pytest.approx(30 / 90 + 90 / 360)
@@ -57,6 +59,21 @@ def test_json_per_segment_times_match_the_core(path_file):
         assert s["time_s"] >= s["kinematic_time_s"]
 
 
+def test_no_jerk_is_the_looser_velocity_acceleration_bound(path_file):
+    r = run(path_file, "--json", "--no-jerk")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["jerk_limited"] is False and doc["limits"]["jerk"] is None
+    ref = min_time_segment([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008),
+                           1.0, 5.0, np.radians(10.0), 0.01)
+    assert doc["segments"][1]["translation_time_s"] == pytest.approx(ref.time)
+    jerk = json.loads(run(path_file, "--json").stdout)
+    # the jerk limit only removes motions: never faster, and here measurably slower
+    for a, b in zip(doc["segments"], jerk["segments"]):
+        assert b["translation_time_s"] >= a["translation_time_s"] - 1e-12
+    assert jerk["total_time_s"] > doc["total_time_s"] + 0.01
+
+
 def test_smaller_limit_longer_bound_and_override(path_file):
     t = {}
     for a in ("inf", "15", "5"):
@@ -64,9 +81,40 @@ def test_smaller_limit_longer_bound_and_override(path_file):
         assert r.exit_code == 0, r.output
         t[a] = json.loads(r.stdout)["total_time_s"]
     assert t["inf"] < t["15"] < t["5"]
-    r = run(path_file, "--json", "--alpha-lim", "inf")
+    r = run(path_file, "--json", "--alpha-lim", "inf", "--no-jerk")
     for s in json.loads(r.stdout)["segments"]:  # no slosh limit: the plain trapezoid
         assert s["translation_time_s"] <= s["kinematic_time_s"] + 0.01 + 1e-9
+
+
+def test_no_slosh_limit_with_jerk_is_ruckigs_time_optimal_profile(path_file):
+    """Without a slosh limit the per-axis bound is the slowest axis's time-optimal jerk-limited
+    rest-to-rest profile, which ruckig computes in continuous time (ZOH samples: within 2 dt)."""
+    from ruckig import InputParameter, Ruckig, Trajectory
+
+    doc = json.loads(run(path_file, "--json", "--alpha-lim", "inf").stdout)
+    for seg, delta in zip(doc["segments"], _axis_deltas(path_file)):
+        times = []
+        for d in delta:
+            if abs(d) < 1e-12:
+                continue
+            inp = InputParameter(1)
+            inp.current_position, inp.target_position = [0.0], [float(d)]
+            inp.max_velocity, inp.max_acceleration, inp.max_jerk = [1.0], [5.0], [100.0]
+            traj = Trajectory(1)
+            Ruckig(1).calculate(inp, traj)
+            times.append(traj.duration)
+        assert abs(seg["translation_time_s"] - max(times)) <= 2 * doc["dt_s"] + 1e-9, (seg, times)
+
+
+def _axis_deltas(path_file):
+    from slosh_cli.core.planner import task_targets
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(path_file)
+    fs = spec.robot.frame_state(spec.q0)
+    tg = task_targets(spec.waypoints, np.array([*fs.position, fs.yaw]))
+    stops = [np.array(fs.position)] + [t[:3] for t, w in zip(tg, spec.waypoints) if not w.pass_through]
+    return [b - a for a, b in zip(stops[:-1], stops[1:])]
 
 
 def test_human_table(path_file):

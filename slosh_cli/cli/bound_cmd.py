@@ -22,18 +22,22 @@ from slosh_cli.errors import InputError
               show_default=True,
               help="Arrival condition: largest singular value of the free oscillation (exact) or "
                    "the paper's sum of squares (conservative).")
+@click.option("--jerk/--no-jerk", "use_jerk", default=True, show_default=True,
+              help="Respect the path's jerk limit (the acceleration steps between samples; every "
+                   "planner here obeys it). --no-jerk: velocity and acceleration only, a looser "
+                   "bound that lets the acceleration jump.")
 @click.option("--max-time", type=float, default=60.0, show_default=True,
               help="Give up on a segment that needs longer than this, s.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-def bound(path_file, alpha_lim, dt, terminal, max_time, as_json):
+def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     """Minimum rest-to-rest time of each segment of PATH.yaml (stop to stop).
 
-    For the container under the linear slosh model, the path's task velocity and acceleration
-    limits (per axis), alpha <= alpha_lim at every sample and the free-oscillation maximum
-    <= alpha_lim at arrival: a convex SOCP per number of samples (clarabel), bisected. Joint
-    limits, jerk and pass-through waypoints are left out, so each time is a lower bound on any
-    planner's time for that segment. A segment's yaw change needs at least the yaw trapezoid
-    time. See docs/bound.md.
+    For the container under the linear slosh model, the path's task velocity, acceleration and
+    jerk limits (per axis; --no-jerk: without the jerk limit), alpha <= alpha_lim at every sample
+    and the free-oscillation maximum <= alpha_lim at arrival: a convex SOCP per number of
+    samples (clarabel), bisected. Joint limits and pass-through waypoints are left out, so each
+    time is a lower bound on any planner's time for that segment within the path's limits. A
+    segment's yaw change needs at least the yaw trapezoid time. See docs/bound.md.
     """
     from slosh_cli.core.min_time import min_time_segment, trapezoid_time
     from slosh_cli.core.planner import task_targets
@@ -49,6 +53,7 @@ def bound(path_file, alpha_lim, dt, terminal, max_time, as_json):
     start = np.array([*fs.position, fs.yaw])
     targets = task_targets(spec.waypoints, start)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
+    jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
     rows = []
     prev, prev_name, vias = start, "start", 0
     for i, (wp, tg) in enumerate(zip(spec.waypoints, targets)):
@@ -60,7 +65,7 @@ def bound(path_file, alpha_lim, dt, terminal, max_time, as_json):
         t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
         if np.any(d != 0):
             res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
-                                   terminal=terminal, max_time=max_time)
+                                   terminal=terminal, max_time=max_time, jerk=jerk)
             t_tr, n, a_max, a_after, a_cont, solve = (res.time, res.n, res.alpha.max(),
                                                        res.alpha_free_max,
                                                        res.alpha_max_continuous, res.solve_time)
@@ -85,17 +90,18 @@ def bound(path_file, alpha_lim, dt, terminal, max_time, as_json):
         emit_json({
             "path": str(path_file),
             "alpha_lim_deg": math.degrees(lim) if math.isfinite(lim) else None,
-            "dt_s": dt, "terminal": terminal,
+            "dt_s": dt, "terminal": terminal, "jerk_limited": use_jerk,
             "liquid": {"omega_n": spec.liquid.omega_n, "xi": spec.liquid.xi},
             "limits": {"velocity": vel[:3], "acceleration": acc[:3],
                        "yaw_velocity_deg": math.degrees(vel[3]),
+                       "jerk": None if jerk is None else jerk,
                        "yaw_acceleration_deg": math.degrees(acc[3]), "semantics": "per axis"},
             "segments": rows, "total_time_s": total,
         })
         return EXIT_OK
     lim_txt = "none" if not math.isfinite(lim) else f"{math.degrees(lim):g} deg"
     click.echo(f"minimum rest-to-rest time per segment (lower bound), alpha_lim {lim_txt}, "
-               f"dt {dt:g} s, liquid omega_n {spec.liquid.omega_n:g} rad/s xi {spec.liquid.xi:g}")
+               f"dt {dt:g} s, {'jerk-limited' if use_jerk else 'no jerk limit'}, liquid omega_n {spec.liquid.omega_n:g} rad/s xi {spec.liquid.xi:g}")
     click.echo(f"{'segment':<28} {'dist m':>7} {'bound s':>8} {'no-slosh s':>10} {'yaw s':>6} "
                f"{'alpha max':>9} {'after':>6}")
     for r in rows:

@@ -10,6 +10,10 @@ import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
 
+OPTIMAL_MARGIN = 0.005
+"""Planning margin of ``--method optimal`` (the QP's cone at alpha_lim (1 - 0.5 %)), unless the path sets one."""
+
+
 def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method: str = "reactive"):
     """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's.
 
@@ -18,8 +22,13 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
     between the container and that reference."""
     from slosh_cli.core.planner import PlanOptions, plan
 
+    settings = dict(spec.settings)
+    if method == "optimal":
+        # the reference is certified below alpha_plan (1 - 0.5 %): the QP's cone only needs a
+        # small margin (the reactive generator's 5 % covers what it cannot predict)
+        settings.setdefault("margin", OPTIMAL_MARGIN)
     opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim if alpha_lim is None else alpha_lim,
-                       mode=mode, cone=cone, **spec.settings)
+                       mode=mode, cone=cone, **settings)
     reference = None
     if method == "optimal":
         from slosh_cli.core.optimal_reference import optimal_reference
@@ -65,8 +74,9 @@ def summary(res, spec, mode: str, cone: str) -> dict:
               help="Also write a RAPID module (MoveAbsJ \\T:=) replaying the trajectory.")
 @click.option("--rapid-spacing", type=float, default=None,
               help="Time between RAPID points, s (default 0.048).")
-@click.option("--cone", type=click.Choice(["envelope", "tight"]), default="envelope", show_default=True,
-              help="Anti-spill cone: the paper's envelope or the tight singular-value bound.")
+@click.option("--cone", type=click.Choice(["envelope", "tight"]), default=None,
+              help="Anti-spill cone: the paper's envelope or the tight singular-value bound "
+                   "(default: envelope for --method reactive, tight for --method optimal).")
 @click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
               help="consistent: generator limits made consistent with the slosh and joint limits "
                    "(arrives without overshoot); paper: exactly as published.")
@@ -91,6 +101,8 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     from slosh_cli.io.traj_csv import trajectory_to_csv
     from slosh_cli.io.atomic import atomic_write_text
 
+    if cone is None:
+        cone = "tight" if method == "optimal" else "envelope"
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     if model_path is not None:
         import dataclasses

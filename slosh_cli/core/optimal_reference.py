@@ -34,6 +34,7 @@ from slosh_cli.core.otg import TaskLimits
 from slosh_cli.core.planner import Waypoint, task_targets
 from slosh_cli.core.reference import ArrivalTolerance, Reference
 from slosh_cli.core.robot import RobotModel
+from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 
@@ -162,6 +163,8 @@ class OptimalReference:
         self.finished = False
         self.max_deviation = 0.0
         self._last: np.ndarray | None = None
+        self.planned_alpha = float(alpha)
+        self.certified = float("nan")
 
     def _leg(self, prev, wp, i, vias, limits, liquid, alpha, substeps, s0, max_time, use_jerk, cone):
         vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
@@ -280,18 +283,60 @@ def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
     return out
 
 
+def reference_trajectory(ref: OptimalReference) -> Trajectory:
+    """The reference's container motion, all legs back to back, as a ZOH :class:`Trajectory`
+    (what the QP is asked to track; certified by :func:`slosh_cli.core.verify.certify`)."""
+    pos = [ref.legs[0].position[:1, :3]]
+    vel = [ref.legs[0].velocity[:1, :3]]
+    acc = []
+    for leg in ref.legs:
+        pos.append(leg.position[1:, :3])
+        vel.append(leg.velocity[1:, :3])
+        acc.append(leg.acceleration[:-1, :3])
+    acc.append(np.zeros((1, 3)))
+    p = np.vstack(pos)
+    return Trajectory(t=np.arange(p.shape[0]) * ref.dt, position=p, velocity=np.vstack(vel),
+                      acceleration=np.vstack(acc), acc_hold="zoh")
+
+
 def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
-                      liquid: LiquidModel, opts, ref_margin: float = 0.03,
+                      liquid: LiquidModel, opts, ref_margin: float = 0.005, attempts: int = 4,
                       **kwargs) -> OptimalReference:
     """The reference for ``plan(..., reference=...)``: start from the robot at ``q0``, the
-    planner options' ``dt`` and arrival tolerance, joint-consistent legs, and the angle
-    ``opts.alpha_plan (1 - ref_margin)``: a little under the QP's own limit, so that a small
-    tracking error (yaw, joints near a limit) does not make the QP's cone clip the reference
-    (a clipped reference near a stop cannot brake in time: the overshoot of issue 4)."""
+    planner options' ``dt`` and arrival tolerance, joint-consistent legs, and a *certified*
+    angle: the reference's own container motion, run through the certificate ``slosh verify``
+    issues (:func:`slosh_cli.core.verify.certify`: linear and nonlinear model, between samples,
+    after arrival), stays at or below ``target = opts.alpha_plan (1 - ref_margin)``.
+
+    The legs are first planned for ``target`` itself (the SOCP constrains the linear model with
+    and without the vertical acceleration at the samples and half-way); if the certificate
+    exceeds it (the nonlinear pendulum tilts a little more at large angles), the legs are
+    re-planned for ``alpha target / certified`` (at most ``attempts`` times). The QP's own
+    cone, ``opts.alpha_plan``, is then above the reference, so the QP never has to clip it (a
+    clipped reference near a stop cannot brake in time: the overshoot of issue 4).
+    ``OptimalReference.certified`` holds the certified maximum (rad) and ``planned_alpha`` the
+    angle the legs were planned for.
+    """
+    from slosh_cli.core.verify import certify
+
     fs = robot.frame_state(np.asarray(q0, dtype=float))
     start = np.array([*fs.position, fs.yaw])
     cone = "envelope" if opts.mode == "paper" else opts.cone
-    return OptimalReference(waypoints, start, limits, liquid, opts.dt,
-                            opts.alpha_plan * (1.0 - ref_margin),
-                            tol=opts.tol, max_time=opts.max_time, cone=cone, robot=robot,
-                            q0=q0, **kwargs)
+    target = opts.alpha_plan * (1.0 - ref_margin)
+    alpha = target
+    for _ in range(attempts):
+        ref = OptimalReference(waypoints, start, limits, liquid, opts.dt, alpha,
+                               tol=opts.tol, max_time=opts.max_time, cone=cone, robot=robot,
+                               q0=q0, **kwargs)
+        ref.planned_alpha = alpha
+        if not np.isfinite(target):
+            ref.certified = float("nan")
+            return ref
+        cert = certify(reference_trajectory(ref), liquid)
+        ref.certified = max(cert.linear.alpha_max, cert.nonlinear.alpha_max)
+        if ref.certified <= target:
+            return ref
+        alpha *= 0.999 * target / ref.certified
+    raise InfeasibleError(
+        f"the optimal reference could not be made to certify below {np.degrees(target):.3f} deg "
+        f"(last: {np.degrees(ref.certified):.3f} deg planned for {np.degrees(alpha):.3f} deg)")

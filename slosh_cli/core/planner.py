@@ -291,7 +291,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     n_max = int(round(opts.max_time / dt))
     n_settle = int(round(opts.settle_time / dt))
     rec_q, rec_qd, rec_x, rec_a, rec_tilt, rec_b, rec_act, rec_tg = [], [], [], [], [], [], [], []
-    rec_s, rec_ref = [], []
+    rec_s, rec_ref, rec_v = [], [], []
     solve_t, cycle_t, cycle_cpu = [], [], []
     fallbacks = 0
     xdd = np.zeros(4)
@@ -300,6 +300,7 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
         rec_q.append(ctrl.q.copy())
         rec_qd.append(ctrl.qd.copy())
         rec_x.append(ctrl.task_position())
+        rec_v.append(ctrl.task_velocity()[:3])
         rec_a.append(float(np.linalg.norm(ctrl.slosh[0])))
         rec_tilt.append(ctrl.tilt)
         rec_b.append(bound)
@@ -338,7 +339,13 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     t = np.arange(n) * dt
     xs = np.array(rec_x)
     alpha = np.array(rec_a)
+    # container velocity at the samples and the ZOH acceleration between them (the mean over
+    # each sample, the input the controller propagates the slosh model with): verify then
+    # certifies the motion exactly as it was simulated, not a spline through the positions
+    vs = np.array(rec_v)
+    acc = np.vstack([np.diff(vs, axis=0) / dt, np.zeros((1, 3))])
     traj = Trajectory(t=t, position=xs[:, :3], yaw=xs[:, 3], q=np.array(rec_q), qd=np.array(rec_qd),
+                      velocity=vs, acceleration=acc, acc_hold="zoh",
                       alpha=alpha, tilt=np.array(rec_tilt))
     m_end = motion_end if motion_end is not None else n - 1
     mmap = coefficient_map(liquid)
