@@ -3,7 +3,10 @@
 For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit alpha_lim:
 
 * ``bound``: `slosh bound PATH --dt <sample_time> --json`, summed over the segments (a lower bound:
-  linear model, task limits, no joints, no jerk, pass-through waypoints left out);
+  linear model, the path's velocity, acceleration and jerk limits, no joints, pass-through
+  waypoints left out); every ratio ("÷ bound") is to this row;
+* ``bound_no_jerk``: the same with `--no-jerk` (velocity and acceleration only: looser; the
+  column "÷ no-jerk" divides by it);
 * ``zv`` / ``zvd``: the generator's reference (ruckig with the path's task limits, tracked
   perfectly) convolved with a ZV / ZVD shaper of the liquid mode (complete suppression of the
   residual oscillation). A shaper does not bound the angle *during* the motion, so for a finite
@@ -59,7 +62,7 @@ from slosh_cli.errors import SloshError  # noqa: E402
 from slosh_cli.io.path_file import read_path  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
-METHODS = ("bound", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
+METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
 PLAN_ARGS = {"paper": ["--mode", "paper"], "reactive": [], "reactive_tight": ["--cone", "tight"],
              "optimal": ["--method", "optimal"]}
 MARGIN = 0.05
@@ -219,17 +222,25 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
     spec = read_path(str(yml))
     rows = []
     base = {"path": Path(path).stem, "xi": xi, "alpha_lim_deg": alpha if math.isfinite(alpha) else None}
-    bound = None
+    bound = bound_nj = None
+    bound_doc = None
     for m in methods:
         t0 = time.perf_counter()
         row = {**base, "method": m}
         try:
-            if m == "bound":
-                code, doc, err = run_cli(["bound", str(yml), "--dt", str(spec.dt), "--json"])
+            if m in ("bound", "bound_no_jerk"):
+                code, doc, err = run_cli(["bound", str(yml), "--dt", str(spec.dt), "--json",
+                                          *(["--no-jerk"] if m == "bound_no_jerk" else [])])
                 if code != 0:
                     raise SloshError(err)
-                bound = doc["total_time_s"]
-                row.update(motion_time_s=bound, ratio=1.0)
+                if m == "bound":
+                    bound, bound_doc = doc["total_time_s"], doc
+                else:
+                    bound_nj = doc["total_time_s"]
+                row.update(motion_time_s=doc["total_time_s"],
+                           segments=[{"to": sg["to"], "time_s": sg["time_s"],
+                                      "pass_through_ignored": sg["pass_through_ignored"]}
+                                     for sg in doc["segments"]])
             else:
                 csv = tmp / f"{yml.stem}_{m}.csv"
                 meta = spec.meta()
@@ -244,6 +255,8 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
                                cycle_p99_ms=doc["cycle_ms"]["p99"],
                                reference_deviation_mm=(1e3 * doc["reference_deviation_m"]
                                                        if "reference_deviation_m" in doc else None))
+                    if "reference" in doc and bound_doc is not None:
+                        row["segments"] = segment_ratios(doc, bound_doc)
                 else:
                     if m in ("zv", "zvd"):
                         traj, tg, scale = shaped(spec, zv if m == "zv" else zvd, spec.alpha_lim)
@@ -256,8 +269,10 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
                     write_trajectory(csv, traj, meta)
                     row["overshoot_mm"] = 1e3 * overshoot(traj.position, tg, spec)
                 row.update(verify(csv))
-                if bound:
-                    row["ratio"] = row["motion_time_s"] / bound
+            if bound and row.get("motion_time_s") is not None:
+                row["ratio"] = row["motion_time_s"] / bound
+            if bound_nj and row.get("motion_time_s") is not None:
+                row["ratio_no_jerk"] = row["motion_time_s"] / bound_nj
             row["status"] = "ok"
         except SloshError as exc:
             row["status"] = f"failed: {exc}"
@@ -269,18 +284,63 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
     return rows
 
 
+def segment_ratios(plan_doc: dict, bound_doc: dict) -> list[dict]:
+    """Per stop-to-stop segment of an optimal plan: its time (between the arrivals at the stops)
+    against the bound's segment, whether joint limits slowed the reference there, and how many
+    pass-through waypoints the bound left out (where the ratio also measures the detour)."""
+    out, t_prev = [], 0.0
+    stops = {s["waypoint"]: s for s in plan_doc["stops"]}
+    legs = {leg["waypoint"]: leg for leg in plan_doc["reference"]["legs"]}
+    for seg in bound_doc["segments"]:
+        st, leg = stops.get(seg["waypoint"]), legs.get(seg["waypoint"])
+        if st is None or leg is None or st.get("time_s") is None:
+            continue
+        t = st["time_s"] - t_prev
+        t_prev = st["time_s"]
+        out.append({"to": seg["to"], "time_s": t, "bound_s": seg["time_s"],
+                    "ratio": t / seg["time_s"] if seg["time_s"] > 0 else None,
+                    "joint_limited": leg["joint_limited"],
+                    "pass_through_ignored": seg["pass_through_ignored"]})
+    return out
+
+
+def target_summary(rows: list[dict]) -> str:
+    """The issue's target for the optimal mode: <= 1.02 x the bound where joint limits do not
+    bind, per stop-to-stop segment (segments with pass-through waypoints listed apart: the bound
+    goes straight from stop to stop there)."""
+    free, via, joint = [], [], []
+    for r in rows:
+        if r["method"] != "optimal" or r["status"] != "ok" or r["alpha_lim_deg"] is None:
+            continue
+        for sg in r.get("segments", []):
+            item = (sg["ratio"], f"{r['path']} ξ {r['xi']} α {r['alpha_lim_deg']:g}° → {sg['to']}")
+            (joint if sg["joint_limited"] else via if sg["pass_through_ignored"] else free).append(item)
+    lines = ["Optimal mode per stop-to-stop segment, limited α (segment time between arrivals ÷ the "
+             "bound's segment):", ""]
+    for name, items in (("joint limits do not bind, no pass-through waypoint", free),
+                        ("joint limits bind (reference slowed by the joint dry run)", joint),
+                        ("with pass-through waypoints (the bound goes straight)", via)):
+        if not items:
+            continue
+        r = np.array([i[0] for i in items])
+        worst = max(items)
+        lines.append(f"* {name}: {len(items)} segments, ratio median {np.median(r):.3f}, "
+                     f"max {worst[0]:.3f} ({worst[1]}); ≤ 1.02: {int(np.sum(r <= 1.02))}/{len(items)}")
+    return "\n".join(lines)
+
+
 def table(rows: list[dict]) -> str:
     def f(v, spec=".3f"):
         return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
-    out = ["| path | ξ | α_lim ° | method | motion s | ÷ bound | overshoot mm | α_max ° (verify, nonlinear) | pass | note |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| path | ξ | α_lim ° | method | motion s | ÷ bound | ÷ no-jerk | overshoot mm | α_max ° (verify, nonlinear) | pass | note |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         note = "" if r["status"] == "ok" else r["status"]
         if r.get("acc_scale") is not None and r["acc_scale"] < 1:
             note = (note + " " if note else "") + f"acc × {r['acc_scale']:.2f}"
         out.append(f"| {r['path']} | {r['xi']} | {f(r['alpha_lim_deg'], 'g')} | {r['method']} | "
-                   f"{f(r.get('motion_time_s'))} | {f(r.get('ratio'), '.2f')} | "
+                   f"{f(r.get('motion_time_s'))} | {f(r.get('ratio'), '.3f')} | {f(r.get('ratio_no_jerk'), '.3f')} | "
                    f"{f(r.get('overshoot_mm'), '.2f')} | {f(r.get('alpha_max_deg'), '.2f')} | "
                    f"{ {True: 'yes', False: 'NO', None: '-'}.get(r.get('verify_pass'), '-') } | {note} |")
     return "\n".join(out)
@@ -301,8 +361,10 @@ def summary(rows: list[dict]) -> str:
                 cells.append("-")
                 continue
             ok = [r for r in sel if r["status"] == "ok"]
-            if m == "bound":
-                cells.append(f"{len(ok)}/{len(sel)} solved")
+            if m in ("bound", "bound_no_jerk"):
+                rat = [r["ratio"] for r in ok if r.get("ratio") is not None]
+                cells.append(f"{len(ok)}/{len(sel)} solved" +
+                             (f", ×{np.median(rat):.3f} (median)" if m != "bound" and rat else ""))
                 continue
             if not ok:
                 cells.append(f"0/{len(sel)} finished")
@@ -335,7 +397,8 @@ def plot(rows: list[dict], png: Path) -> None:
                        if r["path"] == p and r["xi"] == xi and r["method"] == m and r["status"] == "ok"]
                 if pts:
                     pts.sort()
-                    line, = ax.plot(*zip(*pts), "o-" if m != "bound" else "k--", label=m, ms=3)
+                    style = {"bound": "k--", "bound_no_jerk": "k:"}.get(m, "o-")
+                    line, = ax.plot(*zip(*pts), style, label=m, ms=3)
                     bad = [(r["alpha_lim_deg"], r["motion_time_s"]) for r in rows
                            if r["path"] == p and r["xi"] == xi and r["method"] == m
                            and r.get("verify_pass") is False]
@@ -372,7 +435,7 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     if args.report_only:
         doc = json.loads((out / "baselines.json").read_text())
-        md = summary(doc["rows"]) + "\n\n" + table(doc["rows"])
+        md = summary(doc["rows"]) + "\n\n" + target_summary(doc["rows"]) + "\n\n" + table(doc["rows"])
         (out / "baselines.md").write_text(md + "\n")
         plot(doc["rows"], out / "baselines.png")
         print(md)
@@ -400,7 +463,7 @@ def main() -> None:
     doc = {"machine": machine, "cpus": __import__("os").cpu_count(), "wall_s": wall, "rows": rows,
            "commands": commands}
     (out / "baselines.json").write_text(json.dumps(doc, indent=1, default=float))
-    md = summary(rows) + "\n\n" + table(rows)
+    md = summary(rows) + "\n\n" + target_summary(rows) + "\n\n" + table(rows)
     (out / "baselines.md").write_text(md + "\n")
     plot(rows, out / "baselines.png")
     print(f"# machine: {machine}; total {doc['wall_s']:.0f} s")

@@ -43,24 +43,51 @@ def test_legs_are_chained_with_the_residual_oscillation():
     assert ref.planned_time == pytest.approx((first.n + second.n) * 0.004)
 
 
-@pytest.mark.parametrize("alpha_deg", [10.0])
-def test_planner_tracks_the_optimal_reference(alpha_deg):
+@pytest.mark.parametrize("wps", [WPS[1:], WPS], ids=["one stop", "two stops"])
+def test_planner_tracks_the_optimal_reference(wps):
+    """The QP follows the certified reference; the motion is never below the bound (the path's
+    velocity, acceleration and jerk limits at alpha_lim itself; a second segment may start from
+    any slosh state the first may leave), and with one stop it is within the issue's 2 %.
+    With two stops the second leg starts with the first one's residual swing (~9 deg): the
+    nonlinear pendulum's amplitude-dependent period then drifts from the linear prediction and
+    the certificate makes the reference slower (planned ~9.1 deg for 9.9): measured 1.608 s
+    against a bound of 1.520 s."""
     robot = load_robot("irb140", Tool((0, 0, 0.10), (180, 0, 0)))
-    opts = PlanOptions(dt=0.004, alpha_lim=np.radians(alpha_deg))
-    ref = optimal_reference(robot, Q0, WPS, LIMITS, LIQUID, opts)
-    res = plan(robot, Q0, WPS, LIMITS, LIQUID, opts, reference=ref)
+    alpha = np.radians(10.0)
+    opts = PlanOptions(dt=0.004, alpha_lim=alpha, cone="tight", margin=0.005)
+    ref = optimal_reference(robot, Q0, wps, LIMITS, LIQUID, opts)
+    assert ref.scales == [1.0] * len(wps)  # joint limits do not bind at 3 m/s^2
+    assert ref.certified <= opts.alpha_plan * (1 - 0.005) + 1e-12
+    res = plan(robot, Q0, wps, LIMITS, LIQUID, opts, reference=ref)
     assert res.arrived and res.fallbacks == 0
     assert all(s["arrived"] and s["overshoot_m"] <= 1e-3 for s in res.stops)
     assert res.alpha_max <= opts.alpha_plan * (1 + 1e-6)
-    assert ref.max_deviation <= 1e-3  # joint limits do not bind: the QP follows the reference
-    # the motion is the planned one (plus at most a few cycles waiting for arrival) and never
-    # shorter than the bound at the same angle
-    assert res.motion_time <= ref.planned_time + 5 * opts.dt
+    assert ref.max_deviation <= 1e-5  # the QP follows the reference
+    assert res.motion_time <= ref.planned_time + 2 * opts.dt
     fs = robot.frame_state(Q0)
-    pts = [fs.position] + [w.position for w in WPS]
-    bound = sum(min_time_segment(a, b, LIQUID, 1.0, 3.0, opts.alpha_plan, 0.004).time
-                for a, b in zip(pts, pts[1:]))
+    pts = [fs.position] + [w.position for w in wps]
+    bound = sum(min_time_segment(a, b, LIQUID, 1.0, 3.0, alpha, 0.004, jerk=100.0,
+                                 s0_free=k > 0).time
+                for k, (a, b) in enumerate(zip(pts, pts[1:])))
     assert res.motion_time >= bound - 1e-9
+    if len(wps) == 1:
+        assert res.motion_time <= 1.02 * bound, (res.motion_time, bound)
+
+
+def test_a_free_initial_state_is_a_lower_bound_for_a_following_segment():
+    """s0_free: the solver picks the initial swing (free oscillation <= alpha_lim); that time is
+    <= the time from rest and equal to the time with that state given as s0."""
+    a, p0, p1 = np.radians(10.0), [0.45, 0.15, 0.40], [0.45, -0.15, 0.40]
+    rest = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0)
+    free = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0_free=True)
+    assert free.time < rest.time  # a swing in the right phase helps
+    s0 = np.array([free.tilt[0], free.tilt_rate[0]])
+    from slosh_cli.core.min_time_socp import _free_max
+
+    assert _free_max(LIQUID, s0) <= a * (1 + 1e-6)
+    given = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0=s0 * (1 - 1e-7))
+    assert given.time == pytest.approx(free.time, abs=0.004 + 1e-9)
+    assert given.alpha_max_continuous <= a * 1.01
 
 
 PATH_YAML = """robot: irb140
@@ -91,6 +118,10 @@ def test_plan_method_optimal_cli_is_verified(tmp_path):
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
     assert doc["method"] == "optimal" and doc["reference_deviation_m"] < 1e-3
+    assert doc["cone"] == "tight"  # the optimal method's default
+    ref = doc["reference"]
+    assert ref["certified_alpha_deg"] <= 10.0 * 0.995 * 0.995 + 1e-9
+    assert [leg["joint_limited"] for leg in ref["legs"]] == [False, False]
     assert all(s["overshoot_m"] <= 1e-3 for s in doc["stops"])
     v = CliRunner().invoke(main, ["verify", str(out), "--json"])
     assert v.exit_code == 0, v.output

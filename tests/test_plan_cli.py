@@ -49,6 +49,31 @@ def test_plan_writes_outputs_and_verify_passes(planned):
     assert res["models"]["nonlinear"]["alpha_max_deg"] <= 12.0 + 0.05
 
 
+def test_plan_csv_carries_the_simulated_container_motion(planned):
+    """Container velocity (J q-dot, from the joint columns: 1e-6 m/s) and the ZOH acceleration the
+    slosh model was propagated with (the mean over each sample); verify's linear model then
+    certifies the planner's own prediction: its maximum is the prediction plus at most the
+    between-samples margin (0.5 % here)."""
+    import json
+
+    from slosh_cli.io.robot_file import load_robot
+    from slosh_cli.core.robot import Tool
+
+    r, out, _, _ = planned
+    tf = read_trajectory(out)
+    traj = tf.traj
+    assert tf.meta["acceleration_hold"] == "zoh" and traj.acc_hold == "zoh"
+    dt = float(tf.meta["sample_time"])
+    np.testing.assert_allclose(traj.acceleration[:-1], np.diff(traj.velocity, axis=0) / dt, atol=1e-5)
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    for k in range(0, traj.n, 37):
+        fs = robot.frame_state(traj.q[k], traj.qd[k])
+        np.testing.assert_allclose(traj.velocity[k], fs.velocity[:3], atol=1e-6)
+    predicted = json.loads(r.stdout)["alpha_max_deg"]
+    lin = json.loads(run(["verify", out, "--json"]).stdout)["models"]["linear"]["alpha_max_deg"]
+    assert predicted - 1e-6 <= lin <= predicted * 1.005
+
+
 def test_rapid_module_matches_the_csv(planned):
     _, out, mod, _ = planned
     text = mod.read_text()

@@ -51,6 +51,39 @@ def test_after_rest_bound_covers_a_long_tail(glass):
     assert cert.linear.after_bound < 1.05 * np.max(tail.linear.alpha[mask])
 
 
+def test_nonlinear_after_rest_bound_is_tight_for_an_elliptic_swing(glass):
+    """A move in x, then y (the swing left is elliptic, not planar). The energy bound at the last
+    sample is loose there (the kinetic energy never vanishes at the largest angle); the
+    certificate takes it after the simulated window instead: still above a 20 s free
+    simulation, and within 1 % of it."""
+    from scipy.interpolate import PPoly
+
+    from slosh_cli.core.bounds import nonlinear_after_rest_bound
+    from slosh_cli.core.nonlinear import simulate_nonlinear
+
+    dt, m = 0.004, 100  # 0.4 s; the motion ends at 0.148 s
+    acc = np.zeros((m + 1, 3))
+    # two pulses a quarter of the period (69 ms) apart: a nearly circular swing
+    acc[0:10, 0], acc[10:20, 0] = 1.0, -1.0
+    acc[17:27, 1], acc[27:37, 1] = 1.0, -1.0
+    t = np.arange(m + 1) * dt
+    vel = np.vstack([np.zeros(3), np.cumsum(acc[:-1] * dt, axis=0)])
+    pos = np.vstack([np.zeros(3), np.cumsum(vel[:-1] * dt + 0.5 * dt * dt * acc[:-1], axis=0)])
+    traj = Trajectory(t=t, position=pos, velocity=vel, acceleration=acc, acc_hold="zoh")
+    cert = certify(traj, glass, None)
+    assert cert.ends_at_rest
+    t_end = t[-1] + 20.0
+    ppoly = PPoly(np.vstack([acc[:-1], np.zeros((1, 3))])[None], np.append(t, t_end))
+    grid = np.concatenate([t, np.arange(t[-1] + 0.001, t_end, 0.001)])
+    y = simulate_nonlinear(glass, ppoly, grid)
+    alpha = np.arccos(np.clip(y[:, 2] / np.linalg.norm(y[:, :3], axis=1), -1.0, 1.0))
+    k = 37  # the last held acceleration ends here: the free swing starts
+    free_max = float(np.max(alpha[k:]))
+    energy_at_last = nonlinear_after_rest_bound(glass, y[k, :3], y[k, 3:])
+    assert energy_at_last > 1.02 * free_max  # the bound at the last sample: loose here
+    assert free_max - 1e-6 <= cert.nonlinear.after_bound <= 1.01 * free_max
+
+
 def test_models_agree_at_small_amplitude_and_limit_decides(glass):
     traj = smooth_move(dist=0.05, duration=1.5)
     cert = certify(traj, glass, np.radians(5))

@@ -35,9 +35,12 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     For the container under the linear slosh model, the path's task velocity, acceleration and
     jerk limits (per axis; --no-jerk: without the jerk limit), alpha <= alpha_lim at every sample
     and the free-oscillation maximum <= alpha_lim at arrival: a convex SOCP per number of
-    samples (clarabel), bisected. Joint limits and pass-through waypoints are left out, so each
-    time is a lower bound on any planner's time for that segment within the path's limits. A
-    segment's yaw change needs at least the yaw trapezoid time. See docs/bound.md.
+    samples (clarabel), bisected. Joint limits and pass-through waypoints are left out, and a
+    segment after the first may start with any slosh state whose free oscillation stays
+    <= alpha_lim (what a previous segment may leave), so each time is a lower bound on any
+    planner's time for that segment within the path's limits; "from rest" is the time with the
+    liquid at rest at the segment's start. A segment's yaw change needs at least the yaw
+    trapezoid time. See docs/bound.md.
     """
     from slosh_cli.core.min_time import min_time_segment, trapezoid_time
     from slosh_cli.core.planner import task_targets
@@ -63,14 +66,20 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
         d = tg[:3] - prev[:3]
         t_kin = max(trapezoid_time(d[k], vel[k], acc[k]) for k in range(3))
         t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
+        t_rest = None
         if np.any(d != 0):
+            kw = dict(terminal=terminal, max_time=max_time, jerk=jerk)
             res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
-                                   terminal=terminal, max_time=max_time, jerk=jerk)
+                                   s0_free=bool(rows), **kw)
             t_tr, n, a_max, a_after, a_cont, solve = (res.time, res.n, res.alpha.max(),
                                                        res.alpha_free_max,
                                                        res.alpha_max_continuous, res.solve_time)
+            if rows and math.isfinite(lim):
+                rest = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt, **kw)
+                t_rest, solve = rest.time, solve + rest.solve_time
         else:
             t_tr, n, a_max, a_after, a_cont, solve = 0.0, 0, 0.0, 0.0, 0.0, 0.0
+        t_rest = t_tr if t_rest is None else t_rest
         rows.append({
             "from": prev_name, "to": wp.name, "waypoint": i,
             "distance_m": float(np.linalg.norm(d)),
@@ -81,11 +90,14 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
             "alpha_between_samples_deg": math.degrees(a_cont),
             "alpha_after_arrival_deg": math.degrees(a_after),
             "pass_through_ignored": vias, "solve_s": solve,
+            "initial_slosh": "free" if rows else "rest",
+            "time_from_rest_s": max(t_rest, t_yaw),
         })
         info(f"segment {prev_name} -> {wp.name}: {max(t_tr, t_yaw):.3f} s "
              f"({solve:.2f} s to solve)", quiet=as_json)
         prev, prev_name, vias = tg, wp.name, 0
     total = float(sum(r["time_s"] for r in rows))
+    total_rest = float(sum(r["time_from_rest_s"] for r in rows))
     if as_json:
         emit_json({
             "path": str(path_file),
@@ -96,20 +108,23 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
                        "yaw_velocity_deg": math.degrees(vel[3]),
                        "jerk": None if jerk is None else jerk,
                        "yaw_acceleration_deg": math.degrees(acc[3]), "semantics": "per axis"},
-            "segments": rows, "total_time_s": total,
+            "segments": rows, "total_time_s": total, "total_time_from_rest_s": total_rest,
         })
         return EXIT_OK
     lim_txt = "none" if not math.isfinite(lim) else f"{math.degrees(lim):g} deg"
     click.echo(f"minimum rest-to-rest time per segment (lower bound), alpha_lim {lim_txt}, "
                f"dt {dt:g} s, {'jerk-limited' if use_jerk else 'no jerk limit'}, liquid omega_n {spec.liquid.omega_n:g} rad/s xi {spec.liquid.xi:g}")
-    click.echo(f"{'segment':<28} {'dist m':>7} {'bound s':>8} {'no-slosh s':>10} {'yaw s':>6} "
-               f"{'alpha max':>9} {'after':>6}")
+    click.echo(f"{'segment':<28} {'dist m':>7} {'bound s':>8} {'from rest':>9} {'no-slosh s':>10} "
+               f"{'yaw s':>6} {'alpha max':>9} {'after':>6}")
     for r in rows:
         seg = f"{r['from']} -> {r['to']}"
-        click.echo(f"{seg:<28} {r['distance_m']:>7.3f} {r['time_s']:>8.3f} "
+        click.echo(f"{seg:<28} {r['distance_m']:>7.3f} {r['time_s']:>8.3f} {r['time_from_rest_s']:>9.3f} "
                    f"{r['kinematic_time_s']:>10.3f} {r['yaw_time_s']:>6.3f} "
                    f"{fmt(r['alpha_max_deg'], '.2f'):>9} {fmt(r['alpha_after_arrival_deg'], '.2f'):>6}"
                    + (f"  ({r['pass_through_ignored']} pass-through ignored)"
                       if r["pass_through_ignored"] else ""))
-    click.echo(f"{'total':<28} {'':>7} {total:>8.3f}")
+    click.echo(f"{'total':<28} {'':>7} {total:>8.3f} {total_rest:>9.3f}")
+    if len(rows) > 1 and math.isfinite(lim):
+        click.echo("bound: a segment after the first starts from the best slosh state a previous "
+                   "segment may leave (free oscillation <= alpha_lim); from rest: liquid at rest there")
     return EXIT_OK

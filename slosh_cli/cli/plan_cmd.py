@@ -36,6 +36,18 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
         reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
     res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
     res.reference_deviation = None if reference is None else reference.max_deviation
+    res.reference = None
+    if reference is not None:
+        deg = math.degrees
+        res.reference = {
+            "planned_alpha_deg": deg(reference.planned_alpha),
+            "certified_alpha_deg": deg(reference.certified) if math.isfinite(reference.certified) else None,
+            "time_s": reference.planned_time,
+            "legs": [{"to": spec.waypoints[leg.stop].name, "waypoint": leg.stop,
+                      "duration_s": leg.n * spec.dt, "joint_time_scale": float(c),
+                      "joint_limited": bool(c < 1.0)}
+                     for leg, c in zip(reference.legs, reference.scales)],
+        }
     return res
 
 
@@ -146,6 +158,12 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         atomic_write_bytes(plot_path, png)
     result = summary(res, spec, mode, cone)
     result["method"] = method
+    if res.reference is not None:
+        result["reference"] = res.reference
+        slow = [leg for leg in res.reference["legs"] if leg["joint_limited"]]
+        for leg in slow:
+            warn(f"joint limits bind on the leg to {leg['to']}: the optimal reference is slowed to "
+                 f"{leg['joint_time_scale']:.3f} of its speed there")
     if res.reference_deviation is not None:
         result["reference_deviation_m"] = res.reference_deviation
         if res.reference_deviation > 1e-3:
@@ -169,6 +187,15 @@ def _print(r: dict) -> None:
     click.echo(f"controller cycle   p50 {fmt(r['cycle_ms']['p50'])} ms, p99 {fmt(r['cycle_ms']['p99'])} ms, "
                f"worst {fmt(r['cycle_ms']['max'])} ms (wall clock; CPU time p99 {fmt(r['cycle_cpu_ms']['p99'])} ms)")
     click.echo(f"fallbacks          {r['fallbacks']}")
+    ref = r.get("reference")
+    if ref is not None:
+        legs = ", ".join(f"{leg['to']} {fmt(leg['duration_s'])} s"
+                         + (f" (joint-limited, x{leg['joint_time_scale']:.3f})" if leg["joint_limited"] else "")
+                         for leg in ref["legs"])
+        click.echo(f"optimal reference  {fmt(ref['time_s'])} s, planned for {fmt(ref['planned_alpha_deg'], '.3f')} deg, "
+                   f"certified {fmt(ref['certified_alpha_deg'], '.3f')} deg; deviation "
+                   f"{1000 * r.get('reference_deviation_m', float('nan')):.4f} mm")
+        click.echo(f"  legs: {legs}")
     for s in r["stops"]:
         click.echo(f"  {s['name']}: at {fmt(s.get('time_s'))} s, error {1000 * s.get('error_m', float('nan')):.3f} mm, "
                    f"overshoot {1000 * s.get('overshoot_m', float('nan')):.3f} mm")

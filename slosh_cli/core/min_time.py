@@ -136,7 +136,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                      substeps: int = 1, max_time: float = 60.0, via=None,
                      via_fractions=None, s0=None, min_samples: int = 1,
                      jerk=None, sample_bound: str = "tilt",
-                     vertical: bool = False) -> MinTimeResult:
+                     vertical: bool = False, s0_free: bool = False) -> MinTimeResult:
     """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
 
     Args:
@@ -159,6 +159,11 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         s0: initial slosh state (2, 2) ``[[tau_x, tau_y], [tau_x', tau_y']]`` (default: rest),
             e.g. the residual oscillation of the previous segment. Feasibility stays monotone
             in N (a zero-acceleration sample appended after arrival keeps every constraint).
+        s0_free: the initial slosh state is a variable, any state whose free oscillation stays
+            <= alpha_lim (the arrival condition of a previous segment): the best state a
+            previous segment could leave, so the time is a lower bound for a segment that
+            follows another without waiting (``slosh bound``); ``s0`` is then ignored and the
+            result's ``tilt[0]``, ``tilt_rate[0]`` are the chosen state. Not with ``vertical``.
         min_samples: the motion lasts at least this many samples (e.g. for a slower yaw).
         jerk: optional per-axis jerk limit, m/s^3, on the steps of the held acceleration
             (``|a_k - a_(k-1)| <= jerk dt``, from and back to zero); makes the trajectory
@@ -228,21 +233,25 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
     if n_lo > n_cap:
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
                               f"more than max_time = {max_time} s")
+    if s0_free and vertical:
+        raise ModelError("s0_free is not supported with vertical=True")
     prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps), via, via_fractions, s0, j_max, sample_bound, vertical)
+                    int(substeps), via, via_fractions, s0, j_max, sample_bound, vertical, s0_free)
     t_start = _time.perf_counter()
     n_solves = 0
-    cache: dict[int, np.ndarray | None] = {}
+    cache: dict[int, tuple | None] = {}
 
     def feasible(n: int):
         nonlocal n_solves
         if n not in cache:
             n_solves += 1
-            acc = prob.solve(n)
-            cache[n] = acc if acc is not None and _check(acc, n) else None
+            sol = prob.solve(n)
+            cache[n] = sol if sol is not None and _check(*sol, n) else None
         return cache[n]
 
-    def _check(acc, n) -> bool:
+    def _check(acc, s0, n) -> bool:
+        if s0_free and np.isfinite(alpha_lim) and _free_max(model, s0) > alpha_lim * (1 + _FEAS_TOL):
+            return False
         pos, vel, tilt, rate, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0)
         tol = _FEAS_TOL
         scale = max(1.0, float(np.max(np.abs(delta))))
@@ -296,7 +305,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             lo = mid
         else:
             hi = mid
-    acc = cache[hi]
+    acc, s0 = cache[hi]
     solve_time = _time.perf_counter() - t_start
     pos, vel, tilt, rate, s, amax_c = _rollout(model, p0, acc, dt, s0=s0)
     free = _free_max(model, s)

@@ -89,7 +89,10 @@ class _Problem:
 
     def __init__(self, p0, p1, model, v_max, a_max, alpha_lim, dt, limit_mode, terminal, substeps,
                  via=None, via_fractions=None, s0=None, j_max=None, sample_bound="tilt",
-                 vertical=False):
+                 vertical=False, s0_free=False):
+        if s0_free and vertical:
+            raise ModelError("a free initial slosh state is not supported with the vertical model")
+        self.s0_free = bool(s0_free) and bool(np.isfinite(alpha_lim))
         self.p0, self.p1, self.model = p0, p1, model
         self.vertical = vertical
         self.discs = _Discs(model, dt, substeps)
@@ -111,6 +114,8 @@ class _Problem:
         return [int(min(max(round(f * n), 1), max(n - 1, 1))) for f in self.via_fractions]
 
     def solve(self, n: int):
+        """The held accelerations (n, 3) and the initial slosh state (2, 2) (the given one, or
+        the solver's choice with ``s0_free``), or None if infeasible."""
         import clarabel
 
         dt, slosh = self.dt, self.slosh
@@ -131,7 +136,8 @@ class _Problem:
         if slosh:
             n_aux = (2 if self.terminal == "tight" else 0) if self.sample_bound == "tilt" else \
                 (2 * n if self.sample_bound == "tight" else 0)
-        nvar = it + n_aux * len(blocks)
+        i_free = it + n_aux * len(blocks)  # auxiliaries of the initial state's cone (s0_free)
+        nvar = i_free + (2 if self.s0_free else 0)
 
         rows, cols, vals, b = [], [], [], []
         r = [0]
@@ -153,7 +159,7 @@ class _Problem:
         for k, w in zip(self.via_indices(n), self.via):
             for i in range(3):
                 row([(ip + 3 * k + i, 1.0)], w[i])
-        for base in blocks:
+        for base in blocks if not self.s0_free else []:
             for ax in range(2):
                 for m in range(2):
                     row([(base + 2 * ax + m, 1.0)], self.s0[m, ax])
@@ -251,6 +257,8 @@ class _Problem:
                         row(lin((1, dct)), 0.0)
                     cones.append(clarabel.SecondOrderConeT(5))
 
+            if self.s0_free:  # any state a previous segment may leave: free oscillation <= lim
+                free_cone(0, "tight", i_free)
             if self.sample_bound == "tilt":
                 free_cone(n, self.terminal, it_b)
             else:  # the free-oscillation bound after every sample (implies the terminal one)
@@ -285,7 +293,10 @@ class _Problem:
                 break
         if x is None:
             return None
-        return x[ia:ia + 3 * n].reshape(n, 3)
+        s0 = self.s0
+        if self.s0_free:
+            s0 = x[is_:is_ + 4].reshape(2, 2).T.copy()  # [tau_x, tau_x', tau_y, tau_y'] -> [[tau], [tau']]
+        return x[ia:ia + 3 * n].reshape(n, 3), s0
 
 
 def _rollout(model, p0, acc, dt, substeps=20, s0=None, vertical=False):

@@ -112,7 +112,7 @@ class OptimalReference:
                  use_jerk: bool = True, cone: str = "tight",
                  tol: ArrivalTolerance = ArrivalTolerance(), max_time: float = 60.0,
                  robot: RobotModel | None = None, q0: np.ndarray | None = None,
-                 fill: float = 0.9) -> None:
+                 fill: float = 0.97) -> None:
         if not waypoints or waypoints[-1].pass_through:
             raise ModelError("a path needs waypoints and its last one must be a stop")
         start = np.asarray(start, dtype=float)

@@ -10,8 +10,8 @@ How the bound is obtained (for the interpolated input of :mod:`slosh_cli.core.pi
    (:func:`slosh_cli.core.bounds.between_samples_bound`); the added margin is reported.
 4. After the container comes to rest (``motion_end``): the simulated bound up to the last
    sample, then, from the last sample's state on (zero input), the linear free oscillation
-   bounded by the largest singular value of its coefficient matrix, the nonlinear one by its
-   energy.
+   bounded by the largest singular value of its coefficient matrix; the nonlinear one simulated
+   on until its energy bound is below the simulated maximum (``_nonlinear_free_bound``).
 
 The reported ``alpha_max`` is the larger of the during-motion bound and the after-rest bound.
 """
@@ -87,6 +87,50 @@ class Certificate:
         return bool(self.model_passed("linear") and self.model_passed("nonlinear"))
 
 
+MAX_FREE_PERIODS = 40.0
+"""Longest free swing the nonlinear after-rest bound simulates, in natural periods."""
+
+
+def _nonlinear_upper(model: LiquidModel, y: np.ndarray, a_right: np.ndarray, a_left: np.ndarray,
+                     grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|n_xy| / |n| at the grid points and the upper bound of the angle on each interval."""
+    n, nd = y[:, :3], y[:, 3:]
+    s = np.linalg.norm(n[:, :2], axis=1) / np.linalg.norm(n, axis=1)
+    ndd = np.maximum(np.linalg.norm(acceleration_rhs(model, n, nd, a_right)[:, :2], axis=1),
+                     np.linalg.norm(acceleration_rhs(model, n, nd, a_left)[:, :2], axis=1))
+    s_up, _ = between_samples_bound(s, ndd, grid)
+    upright = (n[:-1, 2] > 0) & (n[1:, 2] > 0)
+    return s, np.where(upright, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)
+
+
+def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: float, h: float,
+                          chunk_periods: float = 3.0) -> float:
+    """Bound of the nonlinear angle for all time after ``y_end`` with the pivot at rest, rad.
+
+    The energy bound (:func:`nonlinear_after_rest_bound`) is exact for a planar swing but loose for
+    an elliptic one (whose kinetic energy never vanishes: up to sqrt(2) for a circular swing).
+    Damping only lowers the energy, so the free swing is simulated chunk by chunk (step ``h``,
+    the same between-samples bound as during the motion) until the energy bound at the end of
+    the simulated swing is below its simulated maximum, or for at most ``MAX_FREE_PERIODS``:
+    the result is max(simulated maximum, energy bound at the end), valid for all later time.
+    """
+    best = simulated_max
+    y = np.asarray(y_end, dtype=float)
+    e_bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
+    chunk = chunk_periods * model.period
+    grid = np.linspace(0.0, chunk, int(np.ceil(chunk / h)) + 1)
+    zero_acc = np.zeros((grid.size, 3))
+    rest = PPoly(np.zeros((1, 1, 3)), np.array([0.0, chunk]))
+    periods = 0.0
+    while e_bound > best and periods < MAX_FREE_PERIODS:
+        ys = simulate_nonlinear(model, rest, grid, state0=y)
+        best = max(best, float(np.max(_nonlinear_upper(model, ys, zero_acc, zero_acc, grid)[1])))
+        y = ys[-1]
+        e_bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
+        periods += chunk_periods
+    return max(best, e_bound)
+
+
 def _with_rest_tail(acc: PPoly, t_end: float) -> PPoly:
     """The acceleration PPoly extended by a zero segment up to ``t_end`` (container at rest)."""
     if t_end <= acc.x[-1]:
@@ -123,7 +167,9 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         positions: container positions (N, 3) if not in ``traj`` (e.g. from forward kinematics).
         rotations: container orientations (N, 3, 3), if known (for the tilt check).
         points_per_period: evaluation density, points per natural period (>= 8).
-        after_periods: free oscillation simulated after the motion (for the curve and t_max).
+        after_periods: free oscillation simulated after the motion (the curve, t_max and the
+            nonlinear after-rest bound, which is the simulated maximum over this window and the
+            energy bound at its end).
     """
     if points_per_period < 8:
         raise ModelError("points_per_period must be >= 8")
@@ -175,18 +221,14 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     lin = _finish("linear", grid, mag, mag, upper, margin, motion_end, after_lin)
     # -- nonlinear model (full 3-D pivot acceleration)
     y = simulate_nonlinear(model, acc, grid)
-    n, nd = y[:, :3], y[:, 3:]
+    n = y[:, :3]
     alpha = sloshing_angle(n)
-    s = np.linalg.norm(n[:, :2], axis=1) / np.linalg.norm(n, axis=1)
-    ndd = np.maximum(np.linalg.norm(acceleration_rhs(model, n, nd, a_right)[:, :2], axis=1),
-                     np.linalg.norm(acceleration_rhs(model, n, nd, a_left)[:, :2], axis=1))
-    s_up, s_margin = between_samples_bound(s, ndd, grid)
-    upright = (n[:-1, 2] > 0) & (n[1:, 2] > 0)
-    up_alpha = np.where(upright, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)
+    s, up_alpha = _nonlinear_upper(model, y, a_right, a_left, grid)
     after_nl = None
     if ends_at_rest:
-        after_nl = max(nonlinear_after_rest_bound(model, n[k_last], nd[k_last]),
-                       float(np.max(up_alpha[rest_iv], initial=0.0)))
+        tail_iv = grid[:-1] >= motion_end - 1e-12
+        after_nl = _nonlinear_free_bound(model, y[-1], float(np.max(up_alpha[tail_iv], initial=0.0)),
+                                         model.period / points_per_period)
     nl_margin = float(np.max(up_alpha - np.maximum(alpha[:-1], alpha[1:]), initial=0.0))
     nl = _finish("nonlinear", grid, s, alpha, up_alpha, max(nl_margin, 0.0), motion_end, after_nl)
     return Certificate(linear=lin, nonlinear=nl, alpha_lim=alpha_lim, motion_start=motion.motion_start,
