@@ -238,7 +238,10 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
                 else:
                     bound_nj = doc["total_time_s"]
                 row.update(motion_time_s=doc["total_time_s"],
+                           through_waypoints_time_s=doc["total_through_waypoints_time_s"],
                            segments=[{"to": sg["to"], "time_s": sg["time_s"],
+                                      "time_from_rest_s": sg["time_from_rest_s"],
+                                      "through_waypoints_time_s": sg["through_waypoints_time_s"],
                                       "pass_through_ignored": sg["pass_through_ignored"]}
                                      for sg in doc["segments"]])
             else:
@@ -297,8 +300,11 @@ def segment_ratios(plan_doc: dict, bound_doc: dict) -> list[dict]:
             continue
         t = st["time_s"] - t_prev
         t_prev = st["time_s"]
+        via = seg.get("through_waypoints_time_s")
         out.append({"to": seg["to"], "time_s": t, "bound_s": seg["time_s"],
                     "ratio": t / seg["time_s"] if seg["time_s"] > 0 else None,
+                    "ratio_from_rest": t / seg["time_from_rest_s"] if seg["time_from_rest_s"] > 0 else None,
+                    "ratio_through_waypoints": t / via if via else None,
                     "joint_limited": leg["joint_limited"],
                     "pass_through_ignored": seg["pass_through_ignored"]})
     return out
@@ -306,26 +312,39 @@ def segment_ratios(plan_doc: dict, bound_doc: dict) -> list[dict]:
 
 def target_summary(rows: list[dict]) -> str:
     """The issue's target for the optimal mode: <= 1.02 x the bound where joint limits do not
-    bind, per stop-to-stop segment (segments with pass-through waypoints listed apart: the bound
-    goes straight from stop to stop there)."""
-    free, via, joint = [], [], []
+    bind, per stop-to-stop segment, in three groups: no pass-through waypoint and joint limits
+    not binding (the target's case); joint limits binding; with pass-through waypoints (the bound
+    goes straight from stop to stop, so the ratio to the timing through the waypoints is given
+    too). For a segment after the first the bound may start from any swing the previous segment
+    leaves; "from rest" divides by the bound with the liquid at rest there."""
+    groups: dict[str, list] = {"free": [], "joint": [], "via": []}
     for r in rows:
         if r["method"] != "optimal" or r["status"] != "ok" or r["alpha_lim_deg"] is None:
             continue
         for sg in r.get("segments", []):
-            item = (sg["ratio"], f"{r['path']} ξ {r['xi']} α {r['alpha_lim_deg']:g}° → {sg['to']}")
-            (joint if sg["joint_limited"] else via if sg["pass_through_ignored"] else free).append(item)
+            label = f"{r['path']} ξ {r['xi']} α {r['alpha_lim_deg']:g}° → {sg['to']}"
+            key = "joint" if sg["joint_limited"] else "via" if sg["pass_through_ignored"] else "free"
+            groups[key].append((sg, label))
+    names = {"free": "joint limits do not bind, no pass-through waypoint (the target)",
+             "joint": "joint limits bind (the reference is slowed by the joint dry run)",
+             "via": "with pass-through waypoints"}
     lines = ["Optimal mode per stop-to-stop segment, limited α (segment time between arrivals ÷ the "
              "bound's segment):", ""]
-    for name, items in (("joint limits do not bind, no pass-through waypoint", free),
-                        ("joint limits bind (reference slowed by the joint dry run)", joint),
-                        ("with pass-through waypoints (the bound goes straight)", via)):
+    for key, items in groups.items():
         if not items:
             continue
-        r = np.array([i[0] for i in items])
-        worst = max(items)
-        lines.append(f"* {name}: {len(items)} segments, ratio median {np.median(r):.3f}, "
-                     f"max {worst[0]:.3f} ({worst[1]}); ≤ 1.02: {int(np.sum(r <= 1.02))}/{len(items)}")
+        parts = []
+        for field, what in (("ratio", "÷ bound"), ("ratio_from_rest", "÷ bound from rest"),
+                            ("ratio_through_waypoints", "÷ through the waypoints")):
+            vals = [(sg[field], lab) for sg, lab in items if sg.get(field) is not None]
+            if not vals or (field == "ratio_from_rest" and all(
+                    abs(sg["ratio_from_rest"] - sg["ratio"]) < 1e-12 for sg, _ in items)):
+                continue
+            arr = np.array([v for v, _ in vals])
+            worst = max(vals)
+            parts.append(f"{what}: median {np.median(arr):.3f}, max {worst[0]:.3f} ({worst[1]}), "
+                         f"≤ 1.02 in {int(np.sum(arr <= 1.02))}/{len(arr)}")
+        lines.append(f"* {names[key]}, {len(items)} segments — " + "; ".join(parts))
     return "\n".join(lines)
 
 

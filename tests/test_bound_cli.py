@@ -45,11 +45,23 @@ def test_json_per_segment_times_match_the_core(path_file):
     assert doc["alpha_lim_deg"] == pytest.approx(10.0)
     assert doc["total_time_s"] == pytest.approx(sum(s["time_s"] for s in segs))
     assert doc["jerk_limited"] is True
-    # the second segment, recomputed with the core (rest to rest, straight: via ignored; the
-    # path's jerk limit of 100 m/s^3 on the acceleration steps)
-    ref = min_time_segment([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008),
-                           1.0, 5.0, np.radians(10.0), 0.01, jerk=100.0)
+    # the second segment, recomputed with the core (straight: via ignored; the path's jerk limit
+    # of 100 m/s^3 on the acceleration steps; it may start from any swing the first one leaves)
+    args = ([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008), 1.0, 5.0,
+            np.radians(10.0), 0.01)
+    ref = min_time_segment(*args, jerk=100.0, s0_free=True)
+    rest = min_time_segment(*args, jerk=100.0)
     assert segs[1]["translation_time_s"] == pytest.approx(ref.time)
+    assert [s["initial_slosh"] for s in segs] == ["rest", "free"]
+    assert segs[1]["time_from_rest_s"] == pytest.approx(max(rest.time, segs[1]["yaw_time_s"]))
+    assert segs[1]["time_s"] < segs[1]["time_from_rest_s"]  # a swing in the right phase helps
+    assert segs[0]["time_from_rest_s"] == segs[0]["time_s"]
+    # through the pass-through waypoint (at TOPP-RA's passage share): a feasible timing, so no
+    # faster than the straight segment
+    assert segs[0]["through_waypoints_time_s"] is None
+    assert segs[1]["through_waypoints_time_s"] >= segs[1]["time_s"]
+    assert doc["total_through_waypoints_time_s"] == pytest.approx(
+        segs[0]["time_s"] + segs[1]["through_waypoints_time_s"])
     # the 30 deg heading change: trapezoid at 90 deg/s, 360 deg/s^2 (30/90 + 90/360 s)
     assert segs[1]["yaw_time_s"] == pytest.approx(30 / 90 + 90 / 360)
     assert segs[1]["time_s"] == pytest.approx(max(ref.time, segs[1]["yaw_time_s"]))
@@ -65,7 +77,7 @@ def test_no_jerk_is_the_looser_velocity_acceleration_bound(path_file):
     doc = json.loads(r.stdout)
     assert doc["jerk_limited"] is False and doc["limits"]["jerk"] is None
     ref = min_time_segment([0.45, 0.25, 0.40], [0.45, -0.25, 0.40], LiquidModel(22.7, 0.008),
-                           1.0, 5.0, np.radians(10.0), 0.01)
+                           1.0, 5.0, np.radians(10.0), 0.01, s0_free=True)
     assert doc["segments"][1]["translation_time_s"] == pytest.approx(ref.time)
     jerk = json.loads(run(path_file, "--json").stdout)
     # the jerk limit only removes motions: never faster, and here measurably slower

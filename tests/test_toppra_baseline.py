@@ -68,3 +68,26 @@ def test_bad_arguments(kwargs):
     args.update(kwargs)
     with pytest.raises(ModelError):
         toppra_segment(**args)
+
+
+def test_passage_fractions_are_symmetric_increasing_and_help_the_socp():
+    """TOPP-RA's passage shares: increasing, symmetric on a symmetric arc, and on an L-shaped
+    path a better timing for the min-time SOCP than shares of the length."""
+    from slosh_cli.core.liquid import LiquidModel
+    from slosh_cli.core.min_time import min_time_segment
+    from slosh_cli.core.toppra_baseline import passage_fractions
+
+    ang = np.radians(np.linspace(-60, 60, 7))
+    arc = np.column_stack([0.5 * np.cos(ang), 0.5 * np.sin(ang), np.full(7, 0.4)])
+    f = passage_fractions(arc, 1.0, 5.0, np.radians(10))
+    assert f.shape == (5,) and np.all(np.diff(f) > 0)
+    np.testing.assert_allclose(f + f[::-1], 1.0, atol=0.01)
+    # slower near the ends than uniform shares of the length (the motion starts and stops there)
+    assert f[0] > 1 / 6 + 0.03
+    corner = np.array([[0.35, 0.25, 0.4], [0.6, 0.25, 0.4], [0.6, -0.15, 0.4]])
+    fc = passage_fractions(corner, 1.0, 5.0, np.radians(10))
+    liquid, a = LiquidModel(22.7, 0.008), np.radians(10)
+    t_top = min_time_segment(corner[0], corner[2], liquid, 1.0, 5.0, a, 0.01, via=corner[1:2],
+                             via_fractions=fc).time
+    t_len = min_time_segment(corner[0], corner[2], liquid, 1.0, 5.0, a, 0.01, via=corner[1:2]).time
+    assert t_top < t_len

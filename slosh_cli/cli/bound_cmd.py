@@ -44,6 +44,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     """
     from slosh_cli.core.min_time import min_time_segment, trapezoid_time
     from slosh_cli.core.planner import task_targets
+    from slosh_cli.core.toppra_baseline import passage_fractions
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):
@@ -58,17 +59,17 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
     jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
     rows = []
-    prev, prev_name, vias = start, "start", 0
+    prev, prev_name, vias = start, "start", []
     for i, (wp, tg) in enumerate(zip(spec.waypoints, targets)):
         if wp.pass_through:
-            vias += 1
+            vias.append(tg[:3])
             continue
         d = tg[:3] - prev[:3]
         t_kin = max(trapezoid_time(d[k], vel[k], acc[k]) for k in range(3))
         t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
         t_rest = None
+        kw = dict(terminal=terminal, max_time=max_time, jerk=jerk)
         if np.any(d != 0):
-            kw = dict(terminal=terminal, max_time=max_time, jerk=jerk)
             res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
                                    s0_free=bool(rows), **kw)
             t_tr, n, a_max, a_after, a_cont, solve = (res.time, res.n, res.alpha.max(),
@@ -80,6 +81,14 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
         else:
             t_tr, n, a_max, a_after, a_cont, solve = 0.0, 0, 0.0, 0.0, 0.0, 0.0
         t_rest = t_tr if t_rest is None else t_rest
+        t_via = None
+        if vias:  # through the pass-through waypoints at TOPP-RA's passage shares (achievable)
+            pts = np.vstack([prev[:3], *vias, tg[:3]])
+            via_res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
+                                       via=pts[1:-1], s0_free=bool(rows),
+                                       via_fractions=passage_fractions(pts, vel[:3], acc[:3], lim),
+                                       **kw)
+            t_via, solve = via_res.time, solve + via_res.solve_time
         rows.append({
             "from": prev_name, "to": wp.name, "waypoint": i,
             "distance_m": float(np.linalg.norm(d)),
@@ -89,15 +98,18 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
             "alpha_max_deg": math.degrees(a_max),
             "alpha_between_samples_deg": math.degrees(a_cont),
             "alpha_after_arrival_deg": math.degrees(a_after),
-            "pass_through_ignored": vias, "solve_s": solve,
+            "pass_through_ignored": len(vias), "solve_s": solve,
+            "through_waypoints_time_s": None if t_via is None else max(t_via, t_yaw),
             "initial_slosh": "free" if rows else "rest",
             "time_from_rest_s": max(t_rest, t_yaw),
         })
         info(f"segment {prev_name} -> {wp.name}: {max(t_tr, t_yaw):.3f} s "
              f"({solve:.2f} s to solve)", quiet=as_json)
-        prev, prev_name, vias = tg, wp.name, 0
+        prev, prev_name, vias = tg, wp.name, []
     total = float(sum(r["time_s"] for r in rows))
     total_rest = float(sum(r["time_from_rest_s"] for r in rows))
+    total_via = float(sum(r["time_s"] if r["through_waypoints_time_s"] is None
+                          else r["through_waypoints_time_s"] for r in rows))
     if as_json:
         emit_json({
             "path": str(path_file),
@@ -109,6 +121,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
                        "jerk": None if jerk is None else jerk,
                        "yaw_acceleration_deg": math.degrees(acc[3]), "semantics": "per axis"},
             "segments": rows, "total_time_s": total, "total_time_from_rest_s": total_rest,
+            "total_through_waypoints_time_s": total_via,
         })
         return EXIT_OK
     lim_txt = "none" if not math.isfinite(lim) else f"{math.degrees(lim):g} deg"
@@ -121,8 +134,8 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
         click.echo(f"{seg:<28} {r['distance_m']:>7.3f} {r['time_s']:>8.3f} {r['time_from_rest_s']:>9.3f} "
                    f"{r['kinematic_time_s']:>10.3f} {r['yaw_time_s']:>6.3f} "
                    f"{fmt(r['alpha_max_deg'], '.2f'):>9} {fmt(r['alpha_after_arrival_deg'], '.2f'):>6}"
-                   + (f"  ({r['pass_through_ignored']} pass-through ignored)"
-                      if r["pass_through_ignored"] else ""))
+                   + (f"  ({r['pass_through_ignored']} pass-through ignored; through them "
+                      f"{r['through_waypoints_time_s']:.3f} s)" if r["pass_through_ignored"] else ""))
     click.echo(f"{'total':<28} {'':>7} {total:>8.3f} {total_rest:>9.3f}")
     if len(rows) > 1 and math.isfinite(lim):
         click.echo("bound: a segment after the first starts from the best slosh state a previous "

@@ -8,8 +8,10 @@ implies the bound at arrival), plus ``substeps`` tilt checks inside each sample,
 where the container accelerates downwards (``vertical=True``: the effective gravity g + a_z is
 smaller there and the nonlinear pendulum tilts more than the linear model says). Each leg starts from the slosh state the previous
 leg's prediction leaves (so a stop that still oscillates is planned for, not assumed at rest).
-Pass-through waypoints are passed at a fixed share of the leg's time (its share of the polyline's
-length, see ``min_time_segment``). Yaw does not slosh: each leg's yaw is a trapezoid from the
+Pass-through waypoints are passed at a fixed share of the leg's time: the share at which the
+time-optimal TOPP-RA timing along the spline through them (quasi-static tilt limit) passes them
+(:func:`slosh_cli.core.toppra_baseline.passage_fractions`; shares of the polyline's length if
+TOPP-RA fails). With the shares fixed the leg is the minimum for that timing, not over all. Yaw does not slosh: each leg's yaw is a trapezoid from the
 leg's start heading to the stop's heading stretched to the leg's duration (the leg is made
 longer if the yaw limits need it); headings given at pass-through waypoints are not followed.
 
@@ -34,6 +36,7 @@ from slosh_cli.core.otg import TaskLimits
 from slosh_cli.core.planner import Waypoint, task_targets
 from slosh_cli.core.reference import ArrivalTolerance, Reference
 from slosh_cli.core.robot import RobotModel
+from slosh_cli.core.toppra_baseline import passage_fractions
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -170,7 +173,12 @@ class OptimalReference:
         vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                           np.asarray(limits.jerk))
         t_yaw = trapezoid_time(wp[3] - prev[3], vel[3], acc[3])
+        fractions = None
+        if vias:
+            fractions = passage_fractions(np.vstack([prev[:3], self.targets[vias, :3], wp[:3]]),
+                                          vel[:3], acc[:3], alpha)
         sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt,
+                               via_fractions=fractions,
                                substeps=substeps, via=self.targets[vias, :3] if vias else None,
                                s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
                                max_time=max_time, jerk=jerk[:3] if use_jerk else None,
