@@ -22,9 +22,10 @@ discretisation, :func:`slosh_cli.core.liquid.discretise`). The constraints are
 That is a convex SOCP (clarabel). Feasibility is monotone in ``N`` (appending a zero-acceleration
 sample after arrival keeps every constraint), so the smallest feasible ``N`` is found by
 bisection, starting from the analytic minimum time without the slosh constraint (a lower bound
-on ``N dt``). Joint limits, jerk and the vertical-acceleration coupling of the nonlinear model are
+on ``N dt``). Joint limits and the vertical-acceleration coupling of the nonlinear model are
 ignored, so ``N dt`` is a lower bound on the rest-to-rest time of any planner that respects the
-same task limits and the sampled tilt limit (``slosh bound``). The tilt between samples is not
+same task limits and the sampled tilt limit (``slosh bound``, which adds the path's jerk limit,
+``jerk=``, and for a segment after the first lets the initial swing be chosen, ``s0_free=``). The tilt between samples is not
 constrained unless ``substeps > 1``; ``MinTimeResult.alpha_max_continuous`` reports it.
 
 For a *reference* to track (``slosh plan --method optimal``, ``core.optimal_reference``) the
