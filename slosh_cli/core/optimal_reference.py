@@ -105,9 +105,11 @@ class OptimalReference:
         max_time: give up planning a leg longer than this, s.
         robot, q0: if given, each leg is dry-run in joint space (the controller's unconstrained
             tracking, as ``core.kin_scale`` does for the generator) and, if a joint would use
-            more than ``fill`` of its velocity or acceleration limit, re-planned with its peak
-            task velocity, acceleration and jerk time-scaled (c, c^2, c^3) until it does not
-            (at most 4 times; ``scales`` lists the final c of each leg).
+            more than ``fill`` of its velocity or acceleration limit, re-planned with what
+            binds lowered (the peak task velocity by fill / velocity ratio, the peak
+            acceleration by fill / acceleration ratio, jerk with it), at most 4 times, then
+            with the whole leg time-scaled (c, c^2, c^3), at most 4 more; ``scales`` lists
+            per leg the product of min(c_v, sqrt(c_a)), the time scale of what bound).
     """
 
     def __init__(self, waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
@@ -136,20 +138,28 @@ class OptimalReference:
                 continue
             scale = 1.0
             lim_c = limits
-            for _attempt in range(5):
+            for attempt in range(8):
                 leg = self._leg(prev, wp, i, vias, lim_c, liquid, alpha, substeps, s0, max_time,
                                 use_jerk, cone)
                 if robot is None:
                     break
                 r_v, r_a, q_end = _joint_ratios(robot, q, leg, self.dt)
-                c = min(1.0, fill / r_v if r_v > 0 else 1.0, np.sqrt(fill / r_a) if r_a > 0 else 1.0)
-                if c >= 0.999:
+                c_v = min(1.0, fill / r_v if r_v > 0 else 1.0)
+                c_a = min(1.0, fill / r_a if r_a > 0 else 1.0)
+                if c_v >= 0.999 and c_a >= 0.999:
                     break
-                # time-scale what the leg actually uses (a slosh-limited leg stays below the
-                # task limits, so scaling the limits alone would change nothing)
-                c *= 0.98
-                scale *= c
-                lim_c = _scaled_peaks(limits, leg, c, self.dt)
+                # lower what the leg actually uses (a slosh-limited leg stays below the task
+                # limits, so scaling the limits alone would change nothing): first only what
+                # binds (the peak velocity by c_v, the peak acceleration by c_a), then, if that
+                # does not converge, the whole leg as a time scaling (c, c^2, c^3)
+                if attempt < 4:
+                    c_v = 0.98 * c_v if c_v < 0.999 else 1.0
+                    c_a = 0.98 * c_a if c_a < 0.999 else 1.0
+                else:
+                    c_v = 0.98 * min(c_v, np.sqrt(c_a))
+                    c_a = c_v * c_v
+                scale *= min(c_v, np.sqrt(c_a))
+                lim_c = _scaled_peaks(limits, leg, c_v, c_a, self.dt)
             else:
                 raise InfeasibleError(f"the optimal reference to {waypoints[i].name} cannot be made "
                                       "to respect the joint limits")
@@ -232,15 +242,17 @@ class OptimalReference:
                          int(leg.target[k]), False)
 
 
-def _scaled_peaks(limits: TaskLimits, leg: Leg, c: float, dt: float) -> TaskLimits:
-    """Task limits c, c^2, c^3 times the leg's peak velocity, acceleration and jerk per DoF
-    (never above the given limits; a DoF the leg does not use keeps a small positive limit)."""
+def _scaled_peaks(limits: TaskLimits, leg: Leg, c_v: float, c_a: float, dt: float) -> TaskLimits:
+    """Task limits: ``c_v`` times the leg's peak velocity and ``c_a`` times its peak acceleration
+    per DoF, the peak jerk times ``c_a^1.5`` (the acceleration phases time-scaled by
+    sqrt(c_a)); never above the given limits; a DoF the leg does not use keeps a small
+    positive limit."""
     jerk = np.abs(np.diff(np.vstack([np.zeros(4), leg.acceleration]), axis=0)).max(axis=0) / dt
     out = []
-    for peak, lim, p in ((np.abs(leg.velocity).max(axis=0), limits.velocity, 1),
-                         (np.abs(leg.acceleration).max(axis=0), limits.acceleration, 2),
-                         (jerk, limits.jerk, 3)):
-        out.append(np.minimum(lim, np.maximum(peak * c**p, 1e-3 * lim)))
+    for peak, lim, c in ((np.abs(leg.velocity).max(axis=0), limits.velocity, c_v),
+                         (np.abs(leg.acceleration).max(axis=0), limits.acceleration, c_a),
+                         (jerk, limits.jerk, c_a**1.5)):
+        out.append(np.minimum(lim, np.maximum(peak * c, 1e-3 * lim)))
     return TaskLimits(*out)
 
 
