@@ -110,6 +110,8 @@ class OptimalReference:
             acceleration by fill / acceleration ratio, jerk with it), at most 4 times, then
             with the whole leg time-scaled (c, c^2, c^3), at most 4 more; ``scales`` lists
             per leg the product of min(c_v, sqrt(c_a)), the time scale of what bound).
+        start_limits: per leg, the task limits and scale to start from (``leg_limits`` of an
+            earlier build, e.g. for a smaller angle: the joint scaling found there carries over).
     """
 
     def __init__(self, waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
@@ -117,7 +119,8 @@ class OptimalReference:
                  use_jerk: bool = True, cone: str = "tight",
                  tol: ArrivalTolerance = ArrivalTolerance(), max_time: float = 60.0,
                  robot: RobotModel | None = None, q0: np.ndarray | None = None,
-                 fill: float = 0.97) -> None:
+                 fill: float = 0.97,
+                 start_limits: list[tuple[TaskLimits, float]] | None = None) -> None:
         if not waypoints or waypoints[-1].pass_through:
             raise ModelError("a path needs waypoints and its last one must be a stop")
         start = np.asarray(start, dtype=float)
@@ -126,6 +129,7 @@ class OptimalReference:
         self.dt = float(dt)
         self.legs: list[Leg] = []
         self.scales: list[float] = []
+        self.leg_limits: list[tuple[TaskLimits, float]] = []
         q = None if q0 is None else np.asarray(q0, dtype=float)
         if robot is not None and q is None:
             raise ModelError("a joint-consistent optimal reference needs q0 with the robot")
@@ -136,8 +140,7 @@ class OptimalReference:
             if waypoints[i].pass_through:
                 vias.append(i)
                 continue
-            scale = 1.0
-            lim_c = limits
+            lim_c, scale = (limits, 1.0) if start_limits is None else start_limits[len(self.legs)]
             for attempt in range(8):
                 leg = self._leg(prev, wp, i, vias, lim_c, liquid, alpha, substeps, s0, max_time,
                                 use_jerk, cone)
@@ -166,6 +169,7 @@ class OptimalReference:
             if robot is not None:
                 q = q_end
             self.scales.append(scale)
+            self.leg_limits.append((lim_c, scale))
             self.legs.append(leg)
             sol = leg.solution
             s0 = np.array([sol.tilt[-1], sol.tilt_rate[-1]])
@@ -319,8 +323,23 @@ def reference_trajectory(ref: OptimalReference) -> Trajectory:
                       acceleration=np.vstack(acc), acc_hold="zoh")
 
 
+def _next_angle(tried: list[tuple[float, float]], target: float) -> float:
+    """The next planning angle from the (planned, certified) pairs tried so far, all certified
+    above ``target``: the ratio rule after one try, then the secant through the last two (within
+    [0.8, 0.999] x the last planned angle; the ratio rule squared if the secant is not sane)."""
+    a1, c1 = tried[-1]
+    ratio = target / c1
+    if len(tried) == 1:
+        return 0.999 * a1 * ratio
+    a0, c0 = tried[-2]
+    nxt = a1 * ratio * ratio
+    if c1 != c0 and (c1 - c0) * (a1 - a0) > 0:  # certified grows with the planned angle
+        nxt = a1 + (target - c1) * (a1 - a0) / (c1 - c0)
+    return float(np.clip(0.999 * nxt, 0.8 * a1, 0.999 * a1))
+
+
 def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
-                      liquid: LiquidModel, opts, ref_margin: float = 0.005, attempts: int = 4,
+                      liquid: LiquidModel, opts, ref_margin: float = 0.005, attempts: int = 6,
                       **kwargs) -> OptimalReference:
     """The reference for ``plan(..., reference=...)``: start from the robot at ``q0``, the
     planner options' ``dt`` and arrival tolerance, joint-consistent legs, and a *certified*
@@ -331,7 +350,9 @@ def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: 
     The legs are first planned for ``target`` itself (the SOCP constrains the linear model with
     and without the vertical acceleration at the samples and half-way); if the certificate
     exceeds it (the nonlinear pendulum tilts a little more at large angles), the legs are
-    re-planned for ``alpha target / certified`` (at most ``attempts`` times). The QP's own
+    re-planned for a smaller angle (``alpha target / certified``, then the secant through the
+    last two tries; at most ``attempts`` builds), starting from the joint scaling the previous
+    build found. The QP's own
     cone, ``opts.alpha_plan``, is then above the reference, so the QP never has to clip it (a
     clipped reference near a stop cannot brake in time: the overshoot of issue 4).
     ``OptimalReference.certified`` holds the certified maximum (rad) and ``planned_alpha`` the
@@ -344,10 +365,12 @@ def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: 
     cone = "envelope" if opts.mode == "paper" else opts.cone
     target = opts.alpha_plan * (1.0 - ref_margin)
     alpha = target
+    start_limits = None
+    tried: list[tuple[float, float]] = []  # (planned, certified)
     for _ in range(attempts):
         ref = OptimalReference(waypoints, start, limits, liquid, opts.dt, alpha,
                                tol=opts.tol, max_time=opts.max_time, cone=cone, robot=robot,
-                               q0=q0, **kwargs)
+                               q0=q0, start_limits=start_limits, **kwargs)
         ref.planned_alpha = alpha
         if not np.isfinite(target):
             ref.certified = float("nan")
@@ -356,7 +379,9 @@ def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: 
         ref.certified = max(cert.linear.alpha_max, cert.nonlinear.alpha_max)
         if ref.certified <= target:
             return ref
-        alpha *= 0.999 * target / ref.certified
+        tried.append((alpha, ref.certified))
+        start_limits = ref.leg_limits  # the joint scaling found carries over (a smaller angle needs less)
+        alpha = _next_angle(tried, target)
     raise InfeasibleError(
         f"the optimal reference could not be made to certify below {np.degrees(target):.3f} deg "
         f"(last: {np.degrees(ref.certified):.3f} deg planned for {np.degrees(alpha):.3f} deg)")
