@@ -132,3 +132,20 @@ def test_plan_method_optimal_cli_is_verified(tmp_path):
     v = CliRunner().invoke(main, ["verify", str(out), "--json"])
     assert v.exit_code == 0, v.output
     assert json.loads(v.stdout)["models"]["nonlinear"]["alpha_max_deg"] <= 10.0
+
+
+def test_next_planning_angle_ratio_then_secant_within_bounds():
+    from slosh_cli.core.optimal_reference import _next_angle
+
+    target = 0.10
+    # one try: the ratio rule, a hair under
+    assert _next_angle([(0.10, 0.105)], target) == pytest.approx(0.999 * 0.10 * 0.10 / 0.105)
+    # two tries of a model whose certificate is 1.05 x the planned angle: the secant hits it
+    a = _next_angle([(0.10, 0.105), (0.0975, 0.102375)], target)
+    assert a == pytest.approx(0.999 * target / 1.05, rel=1e-9)
+    # a secant that would not lower the angle (certificate falling with it): the squared ratio
+    b = _next_angle([(0.10, 0.104), (0.095, 0.106)], target)
+    assert b == pytest.approx(0.999 * 0.095 * (target / 0.106) ** 2)
+    # never more than 20 % down, never up
+    assert _next_angle([(0.10, 0.5)], target) >= 0.0
+    assert _next_angle([(0.10, 0.2), (0.099, 0.199)], target) == pytest.approx(0.8 * 0.099)
