@@ -140,8 +140,10 @@ class OptimalReference:
             if waypoints[i].pass_through:
                 vias.append(i)
                 continue
-            lim_c, scale = (limits, 1.0) if start_limits is None else start_limits[len(self.legs)]
-            for attempt in range(8):
+            carried = start_limits is not None and start_limits[len(self.legs)][1] < 1.0
+            lim_c, scale = start_limits[len(self.legs)] if carried else (limits, 1.0)
+            attempt = 0
+            while attempt < 8:
                 leg = self._leg(prev, wp, i, vias, lim_c, liquid, alpha, substeps, s0, max_time,
                                 use_jerk, cone)
                 if robot is None:
@@ -150,6 +152,11 @@ class OptimalReference:
                 c_v = min(1.0, fill / r_v if r_v > 0 else 1.0)
                 c_a = min(1.0, fill / r_a if r_a > 0 else 1.0)
                 if c_v >= 0.999 and c_a >= 0.999:
+                    if carried and max(r_v, r_a) < 0.9 * fill:
+                        # the carried-over scaling is more than this build needs (another
+                        # residual swing, a smaller angle): start again from the task limits
+                        lim_c, scale, carried = limits, 1.0, False
+                        continue
                     break
                 # lower what the leg actually uses (a slosh-limited leg stays below the task
                 # limits, so scaling the limits alone would change nothing): first only what
@@ -163,6 +170,7 @@ class OptimalReference:
                     c_a = c_v * c_v
                 scale *= min(c_v, np.sqrt(c_a))
                 lim_c = _scaled_peaks(limits, leg, c_v, c_a, self.dt)
+                attempt += 1
             else:
                 raise InfeasibleError(f"the optimal reference to {waypoints[i].name} cannot be made "
                                       "to respect the joint limits")
