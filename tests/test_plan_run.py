@@ -105,3 +105,16 @@ def test_the_paper_scheme_circles_where_the_consistent_generator_arrives(planned
     dist = np.linalg.norm(res.trajectory.position - target, axis=1)
     assert dist[-1] > 1e-3  # still away from the stop after 4 s (the consistent plan needs 1.43 s)
     assert planned["straight"][1].motion_time < 1.5
+
+
+def test_joint_limited_leg_without_slosh_limit_arrives_without_overshoot():
+    """The diagonal benchmark path with no angle limit: the joints, not the liquid, limit the
+    move (joint 3 at 5 m/s^2). One joint dry run underestimated what the scaled leg needs and
+    joint 3 saturated while braking (1.45 mm overshoot); the dry run is repeated until the leg
+    fits. Overshoot <= 1 um, no joint acceleration above 95 % of its limit."""
+    spec = read_path(PATHS / "diagonal.yaml", alpha_lim_deg=float("inf"))
+    res = run_plan(spec, "consistent", "envelope")
+    assert res.arrived and res.fallbacks == 0
+    assert all(s["overshoot_m"] <= 1e-6 for s in res.stops)
+    acc = np.abs(np.diff(res.trajectory.qd, axis=0)) / spec.dt
+    assert np.max(acc / spec.robot.limits.a_max) <= 0.95

@@ -49,6 +49,8 @@ RAMP_PERIODS = {"half_period": 0.5, "period": 1.0, "1.5_periods": 1.5, "2_period
 RESYNC = (1e-4, 5e-3)
 """``consistent`` mode: deviation (m or rad, m/s or rad/s) below which the generator continues its
 own profile instead of restarting from the actual state (see OtgReference)."""
+KIN_PASSES = 3
+"""Joint dry runs per leg in ``consistent`` mode (each re-scales the leg if a joint would not fit)."""
 GEN_FILL = 0.98
 """Share of the task velocity/acceleration limits the generator uses in ``consistent`` mode."""
 
@@ -268,13 +270,22 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
             base, q_leg = [], np.asarray(q0, dtype=float)
             kin_info = []
             for first, last in leg_ranges(pass_through):
-                try:
-                    c, q_leg, ratios = kinematic_leg(
-                        robot, q_leg, targets[first:last + 1], pass_through[first:last + 1], gen,
-                        dt, opts.pass_radius, opts.pass_speed, int(opts.max_time / dt),
-                        yaw0=float(start[3] if first == 0 else targets[first - 1, 3]))
-                except KinematicsError as exc:
-                    raise KinematicsError(f"{waypoints[last].name}: {exc}") from exc
+                # dry-run again with the scaled limits until the joints fit (the c^2 rule for the
+                # accelerations is exact for a time-scaled profile, not for the upright
+                # correction; on the diagonal benchmark path one pass left joint 3 saturated)
+                c, q_start = 1.0, q_leg
+                for _ in range(KIN_PASSES):
+                    try:
+                        c_k, q_leg, ratios = kinematic_leg(
+                            robot, q_start, targets[first:last + 1], pass_through[first:last + 1],
+                            time_scaled(gen, c), dt, opts.pass_radius, opts.pass_speed,
+                            int(opts.max_time / dt),
+                            yaw0=float(start[3] if first == 0 else targets[first - 1, 3]))
+                    except KinematicsError as exc:
+                        raise KinematicsError(f"{waypoints[last].name}: {exc}") from exc
+                    if c_k >= 0.999:
+                        break
+                    c *= c_k
                 base.append(time_scaled(gen, c))
                 kin_info.append({"time_scale": float(c), "joint_velocity_ratio": ratios[0],
                                  "joint_acceleration_ratio": ratios[1]})
