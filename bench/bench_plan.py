@@ -34,7 +34,7 @@ from slosh_cli.core.verify import certify  # noqa: E402
 from slosh_cli.errors import InfeasibleError  # noqa: E402
 from slosh_cli.io.path_file import read_path  # noqa: E402
 
-PATHS = ["straight", "l_shape", "lift_move_lower", "arc"]
+PATHS = ["straight", "l_shape", "lift_move_lower", "arc", "diagonal"]
 ALPHAS = [math.inf, 15.0, 10.0, 5.0]
 XIS = [0.005, 0.02]
 VARIANTS = ["consistent/envelope", "consistent/tight", "paper/envelope"]
