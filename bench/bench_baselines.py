@@ -25,7 +25,7 @@ as CSV and certified with `slosh verify FILE --json` (motion time = its motion_e
 alpha_max = the nonlinear model's certified maximum, during the motion and for all time after).
 Overshoot: the largest excursion beyond each stop along its approach direction.
 
-    .venv/bin/python bench/bench_baselines.py            # everything (~30 min on 2 cores)
+    .venv/bin/python bench/bench_baselines.py            # everything (~1 h on 2 cores, 5 paths)
     .venv/bin/python bench/bench_baselines.py --paths bench/paths/straight.yaml --xis 0.02 --alphas 10
 
 Writes bench/results/baselines.json, bench/results/baselines.md (the table) and
