@@ -5,7 +5,8 @@ import pytest
 
 from slosh_cli.core.liquid import LiquidModel, simulate_linear
 from slosh_cli.core.min_time import min_time_segment, trapezoid_time
-from slosh_cli.core.optimal_reference import OptimalReference, optimal_reference, yaw_profile
+from slosh_cli.core.certified_reference import optimal_reference
+from slosh_cli.core.optimal_reference import OptimalReference, yaw_profile
 from slosh_cli.core.otg import TaskLimits
 from slosh_cli.core.planner import PlanOptions, Waypoint, plan
 from slosh_cli.core.robot import Tool
@@ -135,7 +136,7 @@ def test_plan_method_optimal_cli_is_verified(tmp_path):
 
 
 def test_next_planning_angle_ratio_then_secant_within_bounds():
-    from slosh_cli.core.optimal_reference import _next_angle
+    from slosh_cli.core.certified_reference import _next_angle
 
     target = 0.10
     # one try: the ratio rule, a hair under

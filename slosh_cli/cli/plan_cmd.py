@@ -31,7 +31,7 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
                        mode=mode, cone=cone, **settings)
     reference = None
     if method == "optimal":
-        from slosh_cli.core.optimal_reference import optimal_reference
+        from slosh_cli.core.certified_reference import optimal_reference
 
         reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
     res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
