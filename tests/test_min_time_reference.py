@@ -150,3 +150,27 @@ def test_next_planning_angle_ratio_then_secant_within_bounds():
     # never more than 20 % down, never up
     assert _next_angle([(0.10, 0.5)], target) >= 0.0
     assert _next_angle([(0.10, 0.2), (0.099, 0.199)], target) == pytest.approx(0.8 * 0.099)
+
+
+def test_plan_says_so_when_joint_limits_bind(tmp_path):
+    """The diagonal benchmark path at 10 deg: joint 3 cannot follow the min-time reference at
+    5 m/s^2, the leg is slowed, and the plan says so on stderr and in the JSON; it still
+    certifies and arrives without overshoot."""
+    import json
+    from pathlib import Path
+
+    from click.testing import CliRunner
+
+    from slosh_cli.cli.main import main
+
+    path = Path(__file__).resolve().parents[1] / "bench" / "paths" / "diagonal.yaml"
+    out = tmp_path / "traj.csv"
+    r = CliRunner().invoke(main, ["plan", str(path), "--alpha-lim", "10", "-o", str(out),
+                                  "--method", "optimal", "--json", "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert "warning: joint limits bind on the leg to waypoint 1" in r.stderr
+    leg, = json.loads(r.stdout)["reference"]["legs"]
+    assert leg["joint_limited"] and 0.5 < leg["joint_time_scale"] < 1.0
+    assert all(s["overshoot_m"] <= 1e-6 for s in json.loads(r.stdout)["stops"])
+    v = CliRunner().invoke(main, ["verify", str(out), "--json"])
+    assert v.exit_code == 0 and json.loads(v.stdout)["pass"] is True
