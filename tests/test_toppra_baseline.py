@@ -91,3 +91,11 @@ def test_passage_fractions_are_symmetric_increasing_and_help_the_socp():
                              via_fractions=fc).time
     t_len = min_time_segment(corner[0], corner[2], liquid, 1.0, 5.0, a, 0.01, via=corner[1:2]).time
     assert t_top < t_len
+
+
+def test_passage_fractions_give_up_quietly_on_a_degenerate_path():
+    from slosh_cli.core.toppra_baseline import passage_fractions
+
+    pts = np.array([[0.4, 0.2, 0.4], [0.4, 0.2, 0.4], [0.4, -0.2, 0.4]])  # a repeated point
+    assert passage_fractions(pts, 1.0, 5.0, np.radians(10)) is None
+    assert passage_fractions(pts[1:], 1.0, 5.0, np.radians(10)).shape == (0,)

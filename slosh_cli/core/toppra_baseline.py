@@ -148,14 +148,14 @@ def passage_fractions(points, velocity, acceleration, alpha_lim: float,
     to stay convex (``min_time_segment(via_fractions=...)``): this timing slows down where the
     path turns, unlike shares of the polyline's length (on the benchmark arc at 10 deg the
     SOCP's time drops from 2.18 s to 1.26 s). None if TOPP-RA fails or the shares are not
-    increasing (the caller keeps its default).
+    increasing, or the points do not make a spline (the caller keeps its default).
     """
     pts = np.asarray(points, dtype=float)
     if pts.shape[0] < 3:
         return np.zeros(0)
     try:
         res = toppra_segment(pts, velocity, acceleration, alpha_lim, dt=dt)
-    except InfeasibleError:
+    except (InfeasibleError, ModelError):  # e.g. two equal consecutive points: keep the default
         return None
     out, start = [], 0
     for v in pts[1:-1]:
