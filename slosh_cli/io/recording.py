@@ -166,10 +166,19 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
                          "--intrinsics FILE given", path=str(root))
     k = read_intrinsics(kpath)
     table_path = root / "frames.csv"
-    text = table_path.read_text(encoding="utf-8", errors="replace").splitlines()
-    t, files, lines = [], [], []
+    t_arr, files = _listed_frames(_frames_csv_rows(table_path), table_path, root, "t")
+    scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
+    if not isinstance(scale, (int, float)) or not scale > 0:
+        raise InputError(f"depth_scale must be > 0 units per metre, got {scale!r}", path=ypath,
+                         field="depth_scale")
+    return Recording("folder", str(root), k, float(scale), t_arr, files,
+                     _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
+
+
+def _frames_csv_rows(table_path: Path):
+    """(line, time cell, file cell) of a project folder's frames.csv (header ``t,file``)."""
     header = False
-    for lineno, raw in enumerate(text, start=1):
+    for lineno, raw in enumerate(table_path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
@@ -182,19 +191,34 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
             continue
         if len(cells) != 2:
             raise InputError("expected 2 values: t,file", path=str(table_path), line=lineno)
-        t.append(_timestamp(cells[0], table_path, lineno, "t"))
-        files.append(str(root / cells[1]))
+        yield lineno, cells[0], cells[1]
+
+
+def _depth_txt_rows(listing: Path):
+    """(line, time cell, file cell) of a TUM RGB-D depth.txt (``timestamp filename`` per line)."""
+    for lineno, raw in enumerate(listing.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = line.split()
+        if len(parts) < 2:
+            raise InputError("expected 'timestamp filename'", path=str(listing), line=lineno)
+        yield lineno, parts[0], parts[1]
+
+
+def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndarray, list[str]]:
+    """Timestamps (s) and frame paths from (line, time cell, file cell) rows; InputError naming
+    the line if a timestamp is bad, none is listed or they do not strictly increase."""
+    t, files, lines = [], [], []
+    for lineno, t_cell, f_cell in rows:
+        t.append(_timestamp(t_cell, listing, lineno, field))
+        files.append(str(root / f_cell))
         lines.append(lineno)
     if not t:
-        raise InputError("no frames listed", path=str(table_path))
+        raise InputError("no frames listed", path=str(listing))
     t_arr = np.array(t)
-    _check_increasing(t_arr, str(table_path), lines, "t")
-    scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
-    if not isinstance(scale, (int, float)) or not scale > 0:
-        raise InputError(f"depth_scale must be > 0 units per metre, got {scale!r}", path=ypath,
-                         field="depth_scale")
-    return Recording("folder", str(root), k, float(scale), t_arr, files,
-                     _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
+    _check_increasing(t_arr, str(listing), lines, field)
+    return t_arr, files
 
 
 def _timestamp(cell: str, path: Path, lineno: int, field: str) -> float:
@@ -218,21 +242,7 @@ def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> 
         intrinsics = str(root / "intrinsics.json")
     k = read_intrinsics(intrinsics)
     listing = root / "depth.txt"
-    t, files, lines = [], [], []
-    for lineno, raw in enumerate(listing.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        parts = line.split()
-        if len(parts) < 2:
-            raise InputError("expected 'timestamp filename'", path=str(listing), line=lineno)
-        t.append(_timestamp(parts[0], listing, lineno, "timestamp"))
-        files.append(str(root / parts[1]))
-        lines.append(lineno)
-    if not t:
-        raise InputError("no frames listed", path=str(listing))
-    t_arr = np.array(t)
-    _check_increasing(t_arr, str(listing), lines, "timestamp")
+    t_arr, files = _listed_frames(_depth_txt_rows(listing), listing, root, "timestamp")
     scale = 5000.0 if depth_scale is None else float(depth_scale)
     return Recording("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"})
 
