@@ -104,27 +104,16 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
                                           rotate_rest, tilt_components)
     from slosh_cli.core.roi import find_surface, reference_image
     from slosh_cli.io.frame_fit import fit_frames
-    from slosh_cli.io.recording import open_bag, iter_bag, open_recording, read_depth_png
+    from slosh_cli.io.recording import open_recording, read_bag, read_depth_png
 
     path = Path(recording)
     items: list
     if path.suffix.lower() == ".bag" and path.is_file():
-        rec, reader = open_bag(path, intrinsics_path, depth_scale)
-        stamps, items = [], []
-        for ts, img in iter_bag(reader):
-            stamps.append(ts)
-            items.append(img)
-        if not stamps:
-            raise InputError("the bag holds no depth frames", path=str(path))
-        t = np.array(stamps)
-        bad = np.nonzero(np.diff(t) <= 0)[0]
-        if bad.size:
-            raise InputError(f"timestamps must be strictly increasing (frame {bad[0] + 1})",
-                             path=str(path))
+        rec, items = read_bag(path, intrinsics_path, depth_scale)
     else:
         rec = open_recording(path, intrinsics_path, depth_scale)
-        t = rec.t
         items = list(rec.files)
+    t = rec.t
     n = len(items)
     if start is not None and start >= t[-1] - t[0]:
         raise InputError(f"--start {start:g} s is at or after the end of the record "

@@ -25,7 +25,7 @@ import math
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
@@ -149,12 +149,16 @@ def _container_from_yaml(doc: dict, path: str) -> dict[str, float] | None:
     return {"radius": float(cont["radius"]), "fill": float(cont["fill"])}
 
 
-def _check_increasing(t: np.ndarray, path: str, lines: Iterable[int], name: str) -> None:
+def _check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
+    """InputError at the first timestamp that does not increase (its line, or its frame number
+    if ``lines`` is None)."""
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         k = int(bad[0]) + 1
-        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}",
-                         path=path, line=list(lines)[k], field=name)
+        where = "" if lines is not None else f" (frame {k + 1})"
+        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}"
+                         + where, path=path, line=None if lines is None else list(lines)[k],
+                         field=name)
 
 
 def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
@@ -285,6 +289,23 @@ def iter_bag(reader) -> Iterator[tuple[float, np.ndarray]]:
     reader.close()
 
 
+def read_bag(path: Path, intrinsics: str | None, depth_scale: float | None
+             ) -> tuple[Recording, list[np.ndarray]]:
+    """Read every depth frame of a RealSense .bag into memory: the Recording (with its
+    timestamps) and the uint16 depth images; InputError if it holds none or the timestamps do
+    not strictly increase."""
+    rec, reader = open_bag(path, intrinsics, depth_scale)
+    stamps, images = [], []
+    for ts, img in iter_bag(reader):
+        stamps.append(ts)
+        images.append(img)
+    if not stamps:
+        raise InputError("the bag holds no depth frames", path=str(path))
+    t = np.array(stamps)
+    _check_increasing(t, str(path), None, "timestamp")
+    return replace(rec, t=t), images
+
+
 def open_recording(path: str | Path, intrinsics: str | None = None,
                    depth_scale: float | None = None) -> Recording:
     """Open a project folder or a TUM RGB-D folder (use :func:`open_bag` for a .bag)."""
@@ -345,5 +366,5 @@ def frames_table_path(rec: Recording) -> str:
     return str(Path(rec.path) / ("frames.csv" if rec.kind == "folder" else "depth.txt"))
 
 
-__all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_depth_png",
+__all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_bag", "read_depth_png",
            "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json"]
