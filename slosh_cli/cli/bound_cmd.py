@@ -42,9 +42,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     liquid at rest at the segment's start. A segment's yaw change needs at least the yaw
     trapezoid time. See docs/bound.md.
     """
-    from slosh_cli.core.min_time import min_time_segment, trapezoid_time
-    from slosh_cli.core.planner import task_targets
-    from slosh_cli.core.toppra_baseline import passage_fractions
+    from slosh_cli.core.path_bound import path_bounds
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):
@@ -54,58 +52,23 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     lim = spec.alpha_lim
     fs = spec.robot.frame_state(spec.q0)
-    start = np.array([*fs.position, fs.yaw])
-    targets = task_targets(spec.waypoints, start)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
     jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
-    rows = []
-    prev, prev_name, vias = start, "start", []
-    for i, (wp, tg) in enumerate(zip(spec.waypoints, targets)):
-        if wp.pass_through:
-            vias.append(tg[:3])
-            continue
-        d = tg[:3] - prev[:3]
-        t_kin = max(trapezoid_time(d[k], vel[k], acc[k]) for k in range(3))
-        t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
-        t_rest = None
-        kw = dict(terminal=terminal, max_time=max_time, jerk=jerk)
-        if np.any(d != 0):
-            res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
-                                   s0_free=bool(rows), **kw)
-            t_tr, n, a_max, a_after, a_cont, solve = (res.time, res.n, res.alpha.max(),
-                                                       res.alpha_free_max,
-                                                       res.alpha_max_continuous, res.solve_time)
-            if rows and math.isfinite(lim):
-                rest = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt, **kw)
-                t_rest, solve = rest.time, solve + rest.solve_time
-        else:
-            t_tr, n, a_max, a_after, a_cont, solve = 0.0, 0, 0.0, 0.0, 0.0, 0.0
-        t_rest = t_tr if t_rest is None else t_rest
-        t_via = None
-        if vias:  # through the pass-through waypoints at TOPP-RA's passage shares (achievable)
-            pts = np.vstack([prev[:3], *vias, tg[:3]])
-            via_res = min_time_segment(prev[:3], tg[:3], spec.liquid, vel[:3], acc[:3], lim, dt,
-                                       via=pts[1:-1], s0_free=bool(rows),
-                                       via_fractions=passage_fractions(pts, vel[:3], acc[:3], lim),
-                                       **kw)
-            t_via, solve = via_res.time, solve + via_res.solve_time
-        rows.append({
-            "from": prev_name, "to": wp.name, "waypoint": i,
-            "distance_m": float(np.linalg.norm(d)),
-            "time_s": max(t_tr, t_yaw),
-            "translation_time_s": t_tr, "samples": n,
-            "yaw_time_s": t_yaw, "kinematic_time_s": t_kin,
-            "alpha_max_deg": math.degrees(a_max),
-            "alpha_between_samples_deg": math.degrees(a_cont),
-            "alpha_after_arrival_deg": math.degrees(a_after),
-            "pass_through_ignored": len(vias), "solve_s": solve,
-            "through_waypoints_time_s": None if t_via is None else max(t_via, t_yaw),
-            "initial_slosh": "free" if rows else "rest",
-            "time_from_rest_s": max(t_rest, t_yaw),
-        })
-        info(f"segment {prev_name} -> {wp.name}: {max(t_tr, t_yaw):.3f} s "
-             f"({solve:.2f} s to solve)", quiet=as_json)
-        prev, prev_name, vias = tg, wp.name, []
+    segs = path_bounds(np.array([*fs.position, fs.yaw]), spec.waypoints, spec.liquid, spec.limits,
+                       lim, dt, terminal=terminal, use_jerk=use_jerk, max_time=max_time,
+                       on_segment=lambda g: info(f"segment {g.start} -> {g.end}: {g.time:.3f} s "
+                                                 f"({g.solve_time:.2f} s to solve)", quiet=as_json))
+    rows = [{
+        "from": g.start, "to": g.end, "waypoint": g.waypoint, "distance_m": g.distance,
+        "time_s": g.time, "translation_time_s": g.translation_time, "samples": g.samples,
+        "yaw_time_s": g.yaw_time, "kinematic_time_s": g.kinematic_time,
+        "alpha_max_deg": math.degrees(g.alpha_max),
+        "alpha_between_samples_deg": math.degrees(g.alpha_between),
+        "alpha_after_arrival_deg": math.degrees(g.alpha_after),
+        "pass_through_ignored": g.pass_through, "solve_s": g.solve_time,
+        "through_waypoints_time_s": g.through_waypoints_time,
+        "initial_slosh": g.initial, "time_from_rest_s": g.time_from_rest,
+    } for g in segs]
     total = float(sum(r["time_s"] for r in rows))
     total_rest = float(sum(r["time_from_rest_s"] for r in rows))
     total_via = float(sum(r["time_s"] if r["through_waypoints_time_s"] is None
