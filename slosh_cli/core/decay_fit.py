@@ -146,15 +146,6 @@ def detect_region(t: np.ndarray, y: np.ndarray, omega: float) -> tuple[float, fl
     return float(t_start), float(t_end)
 
 
-def _linear_solve(w: float, z: float, s: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    wd = w * np.sqrt(1 - z * z)
-    e = np.exp(-z * w * s)
-    basis = np.stack([np.ones_like(s), e * np.cos(wd * s), e * np.sin(wd * s)], axis=1)
-    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
-    res = y - basis @ coef
-    return coef, float(np.sum(res**2))
-
-
 def _grid_sse(w: float, zs: np.ndarray, s: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """SSE and linear coefficients of the model for one w and many z at once (batched normal
     equations of the basis [1, e cos, e sin])."""

@@ -48,8 +48,3 @@ def cylinder_damping(radius_m: float, fill_m: float, nu_m2ps: float, g: float = 
     return 4.98 / (2.0 * math.pi) * math.sqrt(nu_m2ps) * radius_m ** -0.75 * g ** -0.25 * corr
 
 
-def sloshing_mass_fraction(radius_m: float, fill_m: float) -> float:
-    """m1/m = 2 tanh(xi11 h/R) / (xi11 (xi11^2 - 1) h/R)."""
-    _check(radius_m, fill_m)
-    hr = fill_m / radius_m
-    return 2.0 * math.tanh(XI_11 * hr) / (XI_11 * (XI_11**2 - 1.0) * hr)

@@ -26,13 +26,11 @@ with its own profile; stream the full-rate trajectory with EGM where that matter
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError
-from slosh_cli.io.atomic import atomic_write_text
 
 DEFAULT_SPACING = 0.048
 """Default time between RAPID points, s."""
@@ -95,15 +93,6 @@ def rapid_module(traj: Trajectory, spacing: float = DEFAULT_SPACING, keep: list[
               "  ENDPROC",
               "ENDMODULE"]
     return "\n".join(lines) + "\n"
-
-
-def write_rapid(path: str | Path, traj: Trajectory, **kwargs) -> None:
-    """Write the RAPID module atomically; the module is named after the file (sanitised)."""
-    stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(path).stem) or "SloshTraj"
-    if not stem[0].isalpha():
-        stem = "M" + stem
-    kwargs.setdefault("name", stem[:32])
-    atomic_write_text(path, rapid_module(traj, **kwargs))
 
 
 def parse_rapid(text: str) -> tuple[np.ndarray, np.ndarray]:

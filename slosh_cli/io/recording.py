@@ -362,9 +362,5 @@ def write_recording(out_dir: str | Path, intrinsics: Intrinsics,
     return n
 
 
-def frames_table_path(rec: Recording) -> str:
-    return str(Path(rec.path) / ("frames.csv" if rec.kind == "folder" else "depth.txt"))
-
-
 __all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_bag", "read_depth_png",
            "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json"]
