@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time_socp import _Problem, _free_max, _rollout, vertical_model  # noqa: F401 (re-export)
+from slosh_cli.core.min_time_socp import _Problem, _free_max, _rollout
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, ModelError
 

@@ -39,7 +39,7 @@ from slosh_cli.core.robot import RobotModel
 from slosh_cli.core.slosh_cone import coefficient_map, envelope_bound, sigma_bound
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.core.kin_scale import kinematic_leg, time_scaled
-from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
+from slosh_cli.errors import KinematicsError, ModelError
 
 MODES = ("consistent", "paper")
 JERK_MODES = ("scaled", "half_period", "period")

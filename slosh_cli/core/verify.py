@@ -27,7 +27,7 @@ from slosh_cli.core.bounds import (between_samples_bound, linear_after_rest_boun
                                    nonlinear_after_rest_bound)
 from slosh_cli.core.liquid import LiquidModel, simulate_linear
 from slosh_cli.core.nonlinear import acceleration_rhs, simulate_nonlinear, sloshing_angle
-from slosh_cli.core.pivot import REST_SPEED, PivotMotion, acc_on_grid, evaluation_grid, pivot_motion
+from slosh_cli.core.pivot import PivotMotion, acc_on_grid, evaluation_grid, pivot_motion
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 

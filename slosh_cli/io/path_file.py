@@ -40,7 +40,7 @@ from slosh_cli.core.otg import TaskLimits
 from slosh_cli.core.planner import Waypoint
 from slosh_cli.core.reach import solve_upright_ik
 from slosh_cli.core.robot import RobotModel, Tool
-from slosh_cli.errors import InputError, KinematicsError, ModelError
+from slosh_cli.errors import InputError, KinematicsError
 from slosh_cli.io.yaml_doc import read_yaml
 from slosh_cli.io.model_file import model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
