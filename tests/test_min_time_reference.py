@@ -147,8 +147,8 @@ def test_next_planning_angle_ratio_then_secant_within_bounds():
     # a secant that would not lower the angle (certificate falling with it): the squared ratio
     b = _next_angle([(0.10, 0.104), (0.095, 0.106)], target)
     assert b == pytest.approx(0.999 * 0.095 * (target / 0.106) ** 2)
-    # never more than 20 % down, never up
-    assert _next_angle([(0.10, 0.5)], target) >= 0.0
+    # the ratio rule follows a large excess; the secant is clamped to at most 20 % down
+    assert _next_angle([(0.10, 0.5)], target) == pytest.approx(0.999 * 0.10 * 0.2)
     assert _next_angle([(0.10, 0.2), (0.099, 0.199)], target) == pytest.approx(0.8 * 0.099)
 
 
