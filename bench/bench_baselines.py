@@ -342,10 +342,51 @@ def target_summary(rows: list[dict]) -> str:
                 continue
             arr = np.array([v for v, _ in vals])
             worst = max(vals)
-            parts.append(f"{what}: median {np.median(arr):.3f}, max {worst[0]:.3f} ({worst[1]}), "
+            parts.append(f"{what}: min {arr.min():.3f}, median {np.median(arr):.3f}, max {worst[0]:.3f} ({worst[1]}), "
                          f"≤ 1.02 in {int(np.sum(arr <= 1.02))}/{len(arr)}")
         lines.append(f"* {names[key]}, {len(items)} segments — " + "; ".join(parts))
     return "\n".join(lines)
+
+
+def per_path_summary(rows: list[dict]) -> str:
+    """Per path, finite limits: the range of motion time / bound per method (toppra: and its
+    largest certified alpha / alpha_lim), and how much faster the optimal mode is than the
+    default reactive plan (the figures BENCHMARKS.md quotes)."""
+    meths = ["optimal", "reactive", "zv", "zvd", "toppra"]
+    out = ["| path | " + " | ".join(meths) + " |", "|---|" + "---|" * len(meths)]
+    for p in sorted({r["path"] for r in rows}):
+        cells = []
+        for m in meths:
+            sel = [r for r in rows if r["path"] == p and r["method"] == m and r["status"] == "ok"
+                   and r["alpha_lim_deg"] is not None and r.get("ratio") is not None]
+            if not sel:
+                cells.append("-")
+                continue
+            rat = [r["ratio"] for r in sel]
+            cell = f"{min(rat):.2f}-{max(rat):.2f}"
+            if m == "toppra":
+                cell += f" (α up to {max(r['alpha_max_deg'] / r['alpha_lim_deg'] for r in sel):.1f} x)"
+            cells.append(cell)
+        out.append(f"| {p} | " + " | ".join(cells) + " |")
+    gain = []
+    for o in rows:
+        if o["method"] != "optimal" or o["status"] != "ok" or o["alpha_lim_deg"] is None:
+            continue
+        re_ = [r for r in rows if r["method"] == "reactive" and r["status"] == "ok"
+               and (r["path"], r["xi"], r["alpha_lim_deg"]) == (o["path"], o["xi"], o["alpha_lim_deg"])]
+        if re_:
+            gain.append(1.0 - o["motion_time_s"] / re_[0]["motion_time_s"])
+    if gain:
+        out += ["", f"Optimal vs reactive, limited α: {100 * min(gain):.0f}-{100 * max(gain):.0f} % "
+                    f"faster (median {100 * float(np.median(gain)):.0f} %, {len(gain)} runs)."]
+    plans = [r for r in rows if r["method"] in ("reactive", "reactive_tight", "optimal")
+             and r["status"] == "ok"]
+    if plans:
+        over = max(r.get("overshoot_mm") or 0.0 for r in plans)
+        dev = max((r.get("reference_deviation_mm") or 0.0) for r in plans)
+        out.append(f"Largest overshoot of a reactive, reactive_tight or optimal run: {1000 * over:.2f} µm; "
+                   f"largest deviation of the optimal QP from its reference: {1000 * dev:.2f} µm.")
+    return "\n".join(out)
 
 
 def table(rows: list[dict]) -> str:
@@ -454,7 +495,8 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     if args.report_only:
         doc = json.loads((out / "baselines.json").read_text())
-        md = summary(doc["rows"]) + "\n\n" + target_summary(doc["rows"]) + "\n\n" + table(doc["rows"])
+        md = "\n\n".join([summary(doc["rows"]), target_summary(doc["rows"]),
+                           per_path_summary(doc["rows"]), table(doc["rows"])])
         (out / "baselines.md").write_text(md + "\n")
         plot(doc["rows"], out / "baselines.png")
         print(md)
@@ -482,7 +524,7 @@ def main() -> None:
     doc = {"machine": machine, "cpus": __import__("os").cpu_count(), "wall_s": wall, "rows": rows,
            "commands": commands}
     (out / "baselines.json").write_text(json.dumps(doc, indent=1, default=float))
-    md = summary(rows) + "\n\n" + target_summary(rows) + "\n\n" + table(rows)
+    md = "\n\n".join([summary(rows), target_summary(rows), per_path_summary(rows), table(rows)])
     (out / "baselines.md").write_text(md + "\n")
     plot(rows, out / "baselines.png")
     print(f"# machine: {machine}; total {doc['wall_s']:.0f} s")
