@@ -52,11 +52,11 @@ from click.testing import CliRunner
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from slosh_cli.cli.main import main as slosh  # noqa: E402
-from slosh_cli.core.liquid import simulate_linear  # noqa: E402
-from slosh_cli.core.planner import task_targets  # noqa: E402
-from slosh_cli.core.reference import ArrivalTolerance, OtgReference  # noqa: E402
-from slosh_cli.core.shaping import shape_trajectory, zv, zvd  # noqa: E402
-from slosh_cli.core.toppra_baseline import toppra_segment  # noqa: E402
+from slosh_cli.core.baselines.shaping import shape_trajectory, zv, zvd  # noqa: E402
+from slosh_cli.core.baselines.toppra import toppra_segment  # noqa: E402
+from slosh_cli.core.liquid.model import simulate_linear  # noqa: E402
+from slosh_cli.core.reactive.planner import task_targets  # noqa: E402
+from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference  # noqa: E402
 from slosh_cli.core.trajectory import Trajectory  # noqa: E402
 from slosh_cli.errors import SloshError  # noqa: E402
 from slosh_cli.io.path_file import read_path  # noqa: E402

@@ -1,4 +1,4 @@
-"""Speed and figures of the minimum-time bound (slosh_cli.core.min_time), no path file needed.
+"""Speed and figures of the minimum-time bound (slosh_cli.core.min_time.segment), no path file needed.
 
 Prints, for a few straight moves of the drinking-glass model (omega_n 22.7 rad/s, xi 0.008) and
 task limits v 1 m/s, a 5 m/s^2 per axis and the jerk limit 100 m/s^3 (as `slosh bound` by
@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time import min_time_segment
-from slosh_cli.core.toppra_baseline import toppra_segment
+from slosh_cli.core.baselines.toppra import toppra_segment
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.segment import min_time_segment
 
 MOVES = {
     "straight 0.5 m (y)": ([0.45, 0.25, 0.40], [0.45, -0.25, 0.40]),

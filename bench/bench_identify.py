@@ -137,7 +137,7 @@ def record_length() -> int:
     import numpy as np
 
     sys.path.insert(0, str(ROOT))
-    from slosh_cli.core.decay_fit import fit_decay
+    from slosh_cli.core.identify.decay_fit import fit_decay
 
     rng = np.random.default_rng(0)
     noise = math.radians(0.28)

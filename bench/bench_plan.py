@@ -28,9 +28,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from slosh_cli.core.liquid import LiquidModel  # noqa: E402
-from slosh_cli.core.planner import PlanOptions, plan  # noqa: E402
-from slosh_cli.core.verify import certify  # noqa: E402
+from slosh_cli.core.certify.verify import certify  # noqa: E402
+from slosh_cli.core.liquid.model import LiquidModel  # noqa: E402
+from slosh_cli.core.reactive.planner import PlanOptions, plan  # noqa: E402
 from slosh_cli.errors import InfeasibleError  # noqa: E402
 from slosh_cli.io.path_file import read_path  # noqa: E402
 

@@ -17,11 +17,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from slosh_cli.core.liquid import LiquidModel  # noqa: E402
-from slosh_cli.core.nonlinear import acceleration_rhs  # noqa: E402
-from slosh_cli.core.pivot import pivot_motion  # noqa: E402
+from slosh_cli.core.certify.pivot import pivot_motion  # noqa: E402
+from slosh_cli.core.certify.verify import certify  # noqa: E402
+from slosh_cli.core.liquid.model import LiquidModel  # noqa: E402
+from slosh_cli.core.liquid.nonlinear import acceleration_rhs  # noqa: E402
 from slosh_cli.core.trajectory import Trajectory  # noqa: E402
-from slosh_cli.core.verify import certify  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
 
@@ -58,6 +58,7 @@ def main() -> None:
         p = Path(d) / "t.csv"
         write_trajectory(p, traj60, {"omega_n": 22.7, "xi": 0.008, "alpha_lim_deg": 15})
         from click.testing import CliRunner
+
         from slosh_cli.cli.main import main as cli
         t_cli, res = best_of(lambda: CliRunner().invoke(cli, ["verify", str(p), "--json"]))
         print(f"slosh verify t.csv --json (read CSV + certify + print), same 60 s: {t_cli:.3f} s, exit {res.exit_code}")

@@ -8,7 +8,8 @@ Run: .venv/bin/python scripts/make_sample_traj.py
 from pathlib import Path
 
 import numpy as np
-from ruckig import InputParameter, Result, Ruckig, Trajectory as RTraj
+from ruckig import InputParameter, Result, Ruckig
+from ruckig import Trajectory as RTraj
 
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.io.model_file import read_model

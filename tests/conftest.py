@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel
 
 
 @pytest.fixture

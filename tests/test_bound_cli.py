@@ -7,8 +7,8 @@ import pytest
 from click.testing import CliRunner
 
 from slosh_cli.cli.main import main
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time import min_time_segment
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.segment import min_time_segment
 
 PATH = """robot: irb140
 tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}
@@ -119,7 +119,7 @@ def test_no_slosh_limit_with_jerk_is_ruckigs_time_optimal_profile(path_file):
 
 
 def _axis_deltas(path_file):
-    from slosh_cli.core.planner import task_targets
+    from slosh_cli.core.paths import task_targets
     from slosh_cli.io.path_file import read_path
 
     spec = read_path(path_file)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import invoke
+
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.io.robot_file import load_robot, parse_tool
 from slosh_cli.io.traj_csv import write_trajectory

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError
 from slosh_cli.io.alpha_csv import read_alpha_csv, write_alpha_csv

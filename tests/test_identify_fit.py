@@ -3,9 +3,15 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.decay_fit import fit_decay, spectrum_peak
-from slosh_cli.core.plane_fit import (PlaneFitParams, fit_points, rest_normal, rotate_rest,
-                                      tilt_components, tilt_basis)
+from slosh_cli.core.identify.decay_fit import fit_decay, spectrum_peak
+from slosh_cli.core.identify.plane_fit import (
+    PlaneFitParams,
+    fit_points,
+    rest_normal,
+    rotate_rest,
+    tilt_basis,
+    tilt_components,
+)
 from slosh_cli.errors import IdentificationError
 
 

@@ -5,9 +5,10 @@ disc."""
 import numpy as np
 import pytest
 
-from slosh_cli.core.plane_fit import Intrinsics, mask_rays, roi_rays
-from slosh_cli.core.roi import find_surface, reference_image
-from slosh_cli.core.synth import SynthConfig, prepare, render_clean, render_frame
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.core.identify.plane_fit import mask_rays, roi_rays
+from slosh_cli.core.identify.roi import find_surface, reference_image
+from slosh_cli.core.synth.render import SynthConfig, prepare, render_clean, render_frame
 from slosh_cli.errors import IdentificationError, ModelError
 
 

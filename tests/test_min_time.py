@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
-from slosh_cli.core.min_time import min_time_segment, trapezoid_time
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
 from slosh_cli.errors import InfeasibleError, ModelError
 
 GLASS = LiquidModel(22.7, 0.008)

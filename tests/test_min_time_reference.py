@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
-from slosh_cli.core.min_time import min_time_segment, trapezoid_time
-from slosh_cli.core.certified_reference import optimal_reference
-from slosh_cli.core.optimal_reference import OptimalReference, yaw_profile
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.planner import PlanOptions, Waypoint, plan
-from slosh_cli.core.robot import Tool
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.min_time.certified_reference import optimal_reference
+from slosh_cli.core.min_time.optimal_reference import OptimalReference, yaw_profile
+from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
+from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.reactive.planner import PlanOptions, plan
+from slosh_cli.core.robot.model import Tool
 from slosh_cli.io.robot_file import load_robot
 
 LIQUID = LiquidModel(22.7, 0.008)
@@ -89,7 +89,7 @@ def test_a_free_initial_state_is_a_lower_bound_for_a_following_segment():
     free = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0_free=True)
     assert free.time < rest.time  # a swing in the right phase helps
     s0 = np.array([free.tilt[0], free.tilt_rate[0]])
-    from slosh_cli.core.min_time_socp import _free_max
+    from slosh_cli.core.min_time.socp import _free_max
 
     assert _free_max(LIQUID, s0) <= a * (1 + 1e-6)
     given = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0=s0 * (1 - 1e-7))
@@ -136,7 +136,7 @@ def test_plan_method_optimal_cli_is_verified(tmp_path):
 
 
 def test_next_planning_angle_ratio_then_secant_within_bounds():
-    from slosh_cli.core.certified_reference import _next_angle
+    from slosh_cli.core.min_time.certified_reference import _next_angle
 
     target = 0.10
     # one try: the ratio rule, a hair under

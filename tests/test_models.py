@@ -4,10 +4,18 @@ import numpy as np
 import pytest
 from scipy.interpolate import PPoly
 
-from slosh_cli.core.bounds import (linear_after_rest_bound, linear_envelope_rss,
-                                   nonlinear_after_rest_bound)
-from slosh_cli.core.liquid import G, LiquidModel, discretise, simulate_linear
-from slosh_cli.core.nonlinear import acceleration_rhs, energy, simulate_nonlinear, sloshing_angle
+from slosh_cli.core.liquid.bounds import (
+    linear_after_rest_bound,
+    linear_envelope_rss,
+    nonlinear_after_rest_bound,
+)
+from slosh_cli.core.liquid.model import G, LiquidModel, discretise, simulate_linear
+from slosh_cli.core.liquid.nonlinear import (
+    acceleration_rhs,
+    energy,
+    simulate_nonlinear,
+    sloshing_angle,
+)
 from slosh_cli.errors import ModelError
 
 

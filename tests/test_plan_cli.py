@@ -56,8 +56,8 @@ def test_plan_csv_carries_the_simulated_container_motion(planned):
     between-samples margin (0.5 % here)."""
     import json
 
+    from slosh_cli.core.robot.model import Tool
     from slosh_cli.io.robot_file import load_robot
-    from slosh_cli.core.robot import Tool
 
     r, out, _, _ = planned
     tf = read_trajectory(out)
@@ -134,7 +134,7 @@ def test_unreachable_waypoint_names_it_and_why(tmp_path):
 
 
 def test_qp_infeasible_during_the_run_writes_nothing(tmp_path, monkeypatch):
-    from slosh_cli.core import controller
+    from slosh_cli.core.reactive import controller
 
     calls = {"n": 0}
     orig = controller.Controller._solve

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
-from slosh_cli.core.slosh_cone import SloshCone, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.cone import SloshCone, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 
 DT = 0.004
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.controller import Controller, ControllerConfig
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.robot import Tool
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.paths import TaskLimits
+from slosh_cli.core.reactive.controller import Controller, ControllerConfig
+from slosh_cli.core.robot.model import Tool
 from slosh_cli.errors import InfeasibleError
 from slosh_cli.io.robot_file import load_robot
 

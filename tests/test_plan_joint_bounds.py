@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from slosh_cli.core.joint_bounds import in_viable_set, joint_acc_bounds
+from slosh_cli.core.robot.joint_bounds import in_viable_set, joint_acc_bounds
 
 DT = 0.004
 Q_MIN, Q_MAX = np.array([-1.0, -2.0]), np.array([1.0, 0.5])

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from slosh_cli.cli.plan_cmd import run_plan
-from slosh_cli.core.planner import GEN_FILL
-from slosh_cli.core.otg import TaskLimits, TaskOtg
-from slosh_cli.core.verify import certify
+from slosh_cli.core.certify.verify import certify
+from slosh_cli.core.paths import TaskLimits
+from slosh_cli.core.reactive.otg import TaskOtg
+from slosh_cli.core.reactive.planner import GEN_FILL
 from slosh_cli.io.path_file import read_path
 
 PATHS = Path(__file__).resolve().parents[1] / "bench" / "paths"
@@ -95,7 +96,7 @@ def test_a_lower_limit_gives_a_longer_motion(planned):
 def test_the_paper_scheme_circles_where_the_consistent_generator_arrives(planned):
     """Issue item 4: with the published scheme (user task limits, one-sample cone) the container
     does not settle at the stop; the consistent generator arrives without overshoot (above)."""
-    from slosh_cli.core.planner import PlanOptions, plan
+    from slosh_cli.core.reactive.planner import PlanOptions, plan
 
     spec = read_path(PATHS / "straight.yaml", alpha_lim_deg=ALPHA)
     opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, mode="paper", max_time=4.0)

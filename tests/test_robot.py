@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.robot import RobotModel, Tool, rpy_matrix
+from slosh_cli.core.robot.model import RobotModel, Tool, rpy_matrix
 from slosh_cli.errors import InputError, KinematicsError
 from slosh_cli.io.robot_file import load_robot, parse_tool
 

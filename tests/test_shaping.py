@@ -3,8 +3,19 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel, free_response_coefficients, simulate_linear
-from slosh_cli.core.shaping import Shaper, residual_vibration, shape_signal, shape_trajectory, zv, zvd
+from slosh_cli.core.baselines.shaping import (
+    Shaper,
+    residual_vibration,
+    shape_signal,
+    shape_trajectory,
+    zv,
+    zvd,
+)
+from slosh_cli.core.liquid.model import (
+    LiquidModel,
+    free_response_coefficients,
+    simulate_linear,
+)
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 

@@ -7,7 +7,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from slosh_cli.core.synth import SynthConfig, prepare, render_clean, render_frame
+from slosh_cli.core.synth.render import SynthConfig, prepare, render_clean, render_frame
 from slosh_cli.errors import ModelError
 
 

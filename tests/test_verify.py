@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
+from slosh_cli.core.certify.verify import certify
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.trajectory import Trajectory
-from slosh_cli.core.verify import certify
 
 
 def smooth_move(dist=0.4, duration=1.2, dt=0.004, rest=0.5):
@@ -58,8 +58,8 @@ def test_nonlinear_after_rest_bound_is_tight_for_an_elliptic_swing(glass):
     simulation, and within 1 % of it."""
     from scipy.interpolate import PPoly
 
-    from slosh_cli.core.bounds import nonlinear_after_rest_bound
-    from slosh_cli.core.nonlinear import simulate_nonlinear
+    from slosh_cli.core.liquid.bounds import nonlinear_after_rest_bound
+    from slosh_cli.core.liquid.nonlinear import simulate_nonlinear
 
     dt, m = 0.004, 100  # 0.4 s; the motion ends at 0.148 s
     acc = np.zeros((m + 1, 3))

@@ -42,7 +42,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     liquid at rest at the segment's start. A segment's yaw change needs at least the yaw
     trapezoid time. See docs/bound.md.
     """
-    from slosh_cli.core.path_bound import path_bounds
+    from slosh_cli.core.min_time.path_bound import path_bounds
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):

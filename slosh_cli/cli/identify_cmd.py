@@ -99,10 +99,16 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
 
 def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start, end, radius, fill,
          min_cycles, output, alpha_out, plot_path, preview, as_json, quiet) -> int:
-    from slosh_cli.core.decay_fit import fit_decay
-    from slosh_cli.core.plane_fit import (PlaneFitParams, mask_rays, rest_normal, roi_rays,
-                                          rotate_rest, tilt_components)
-    from slosh_cli.core.roi import find_surface, reference_image
+    from slosh_cli.core.identify.decay_fit import fit_decay
+    from slosh_cli.core.identify.plane_fit import (
+        PlaneFitParams,
+        mask_rays,
+        rest_normal,
+        roi_rays,
+        rotate_rest,
+        tilt_components,
+    )
+    from slosh_cli.core.identify.roi import find_surface, reference_image
     from slosh_cli.io.frame_fit import fit_frames
     from slosh_cli.io.recording import open_recording, read_bag, read_depth_png
 
@@ -196,7 +202,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         container = {**container, "fill": fill}
     tank = None
     if "radius" in container and "fill" in container:
-        from slosh_cli.core.tank import cylinder_frequency
+        from slosh_cli.core.liquid.tank import cylinder_frequency
 
         tank = cylinder_frequency(container["radius"], container["fill"])
 
@@ -224,8 +230,8 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
 
     # outputs, all after the fit succeeded (nothing is written on an error)
     if output:
+        from slosh_cli.core.liquid.model import LiquidModel
         from slosh_cli.io.model_file import ModelFile, write_model
-        from slosh_cli.core.liquid import LiquidModel
 
         extra = {"identify": {"recording": str(path), "fit_region_s": [round(fit.t_start, 4),
                                                                        round(fit.t_end, 4)],

@@ -25,8 +25,12 @@ def model(radius, fill, liquid, nu, output, as_json):
     xi is the Mikishev-Dorozhkin clean-wall estimate, about +-30 %, marked as an estimate:
     identify it from a recording (slosh identify) when it matters.
     """
-    from slosh_cli.core.liquid import LiquidModel
-    from slosh_cli.core.tank import VISCOSITY_M2PS, cylinder_damping, cylinder_frequency
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.core.liquid.tank import (
+        VISCOSITY_M2PS,
+        cylinder_damping,
+        cylinder_frequency,
+    )
     from slosh_cli.errors import InputError, ModelError
     from slosh_cli.io.model_file import ModelFile, model_to_yaml, write_model
 

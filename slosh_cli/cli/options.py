@@ -29,7 +29,7 @@ def robot_options(f):
 
 def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where=""):
     """The liquid model from flags, else from metadata. Returns (ModelFile, description)."""
-    from slosh_cli.core.liquid import LiquidModel
+    from slosh_cli.core.liquid.model import LiquidModel
     from slosh_cli.errors import ModelError
     from slosh_cli.io.model_file import ModelFile, read_model
 

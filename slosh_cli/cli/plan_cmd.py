@@ -20,7 +20,7 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
     ``method="optimal"``: the QP tracks the min-time container trajectory
     (core.optimal_reference); ``res.reference_deviation`` is then the largest distance (m)
     between the container and that reference."""
-    from slosh_cli.core.planner import PlanOptions, plan
+    from slosh_cli.core.reactive.planner import PlanOptions, plan
 
     settings = dict(spec.settings)
     if method == "optimal":
@@ -31,7 +31,7 @@ def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method:
                        mode=mode, cone=cone, **settings)
     reference = None
     if method == "optimal":
-        from slosh_cli.core.certified_reference import optimal_reference
+        from slosh_cli.core.min_time.certified_reference import optimal_reference
 
         reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
     res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
@@ -108,10 +108,10 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     every sample and writes the joint trajectory; `slosh verify OUT.csv` re-checks it with the
     same models. Nothing is written if the run fails or breaks a limit (exit 2).
     """
+    from slosh_cli.io.atomic import atomic_write_text
     from slosh_cli.io.path_file import read_path
     from slosh_cli.io.rapid import DEFAULT_SPACING, rapid_module
     from slosh_cli.io.traj_csv import trajectory_to_csv
-    from slosh_cli.io.atomic import atomic_write_text
 
     if cone is None:
         cone = "tight" if method == "optimal" else "envelope"
@@ -125,7 +125,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
     res = run_plan(spec, mode, cone, method=method)
-    from slosh_cli.core.plan_checks import check_plan
+    from slosh_cli.core.reactive.checks import check_plan
 
     check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                [w.name for w in spec.waypoints])

@@ -62,8 +62,8 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
     project-layout recording (frames.csv, intrinsics.json, recording.yaml with `source:
     synthetic` and the true values) that `slosh identify` reads.
     """
-    from slosh_cli.core.synth import SynthConfig, prepare, render_frame
-    from slosh_cli.core.tank import cylinder_frequency
+    from slosh_cli.core.liquid.tank import cylinder_frequency
+    from slosh_cli.core.synth.render import SynthConfig, prepare, render_frame
     from slosh_cli.io.recording import write_recording
 
     window = _crop(crop)

@@ -36,7 +36,7 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     the trajectory, then bounded for all time after the container comes to rest. Exit code 1 if
     a model exceeds --alpha-lim.
     """
-    from slosh_cli.core.verify import certify
+    from slosh_cli.core.certify.verify import certify
     from slosh_cli.io.robot_file import load_robot, parse_tool
     from slosh_cli.io.traj_csv import read_trajectory
 

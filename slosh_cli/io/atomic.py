@@ -9,7 +9,7 @@ import contextlib
 import os
 import tempfile
 from pathlib import Path
-from typing import Iterator, IO
+from typing import IO, Iterator
 
 from slosh_cli.errors import InputError
 

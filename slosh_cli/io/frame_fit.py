@@ -2,7 +2,7 @@
 
 Frames are split into chunks handed to a process pool (``concurrent.futures`` with the
 ``forkserver`` start method, see :class:`FramePool`). Each worker decodes
-its PNGs with OpenCV and fits the planes (:mod:`slosh_cli.core.plane_fit`); only the small per-frame
+its PNGs with OpenCV and fits the planes (:mod:`slosh_cli.core.identify.plane_fit`); only the small per-frame
 results travel back. Unreadable/corrupt PNGs are skipped and counted; a PNG that is not 16-bit
 or not of the intrinsics' size is an input error.
 """
@@ -18,7 +18,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from slosh_cli.core.plane_fit import FrameFit, PlaneFitParams, RoiRays, fit_depth
+from slosh_cli.core.identify.plane_fit import (
+    FrameFit,
+    PlaneFitParams,
+    RoiRays,
+    fit_depth,
+)
 from slosh_cli.errors import InputError
 from slosh_cli.io.recording import read_depth_png
 

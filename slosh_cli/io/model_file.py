@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.errors import InputError, ModelError
 from slosh_cli.io.atomic import atomic_write_text
 from slosh_cli.io.yaml_doc import read_yaml

@@ -18,7 +18,7 @@ Schema (SI unless the key says ``_deg``)::
     # optional planner settings
     margin: 0.05                  # planning limit = alpha_lim (1 - margin)
     settle_time: 0.5              # s of hold simulated (and written) after the last stop
-    pass_radius: 0.005            # m, see slosh_cli.core.reference.OtgReference
+    pass_radius: 0.005            # m, see slosh_cli.core.reactive.reference.OtgReference
     pass_speed: 0.5               # share of the velocity limit at pass-through waypoints
 
 Errors name the file, the line and the key. The last waypoint must be a stop; every waypoint must
@@ -35,15 +35,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.planner import Waypoint
-from slosh_cli.core.reach import solve_upright_ik
-from slosh_cli.core.robot import RobotModel, Tool
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.robot.model import RobotModel, Tool
+from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.errors import InputError, KinematicsError
-from slosh_cli.io.yaml_doc import read_yaml
 from slosh_cli.io.model_file import model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
+from slosh_cli.io.yaml_doc import read_yaml
 
 START_TILT_TOL_DEG = 0.1
 """Largest container tilt accepted at the start configuration, deg."""

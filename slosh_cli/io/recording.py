@@ -32,9 +32,9 @@ from typing import Any, Iterable, Iterator
 import numpy as np
 import yaml
 
-from slosh_cli.core.plane_fit import Intrinsics
-from slosh_cli.io.yaml_doc import read_yaml
+from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
+from slosh_cli.io.yaml_doc import read_yaml
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slosh_cli.core.robot import RobotModel, Tool
+from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.errors import InputError, KinematicsError
 
 BUILTIN = {"irb140": ("irb140.urdf", "tool0")}

@@ -11,7 +11,7 @@ def plot_verify(cert, path, measured=None, title: str = "") -> None:
     """Write the verification plot as PNG.
 
     Args:
-        cert: a :class:`slosh_cli.core.verify.Certificate`.
+        cert: a :class:`slosh_cli.core.certify.verify.Certificate`.
         path: output PNG.
         measured: optional :class:`slosh_cli.io.alpha_csv.MeasuredAlpha` drawn on top.
     """

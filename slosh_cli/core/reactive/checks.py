@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from slosh_cli.core.robot import JointLimits
+from slosh_cli.core.robot.model import JointLimits
 from slosh_cli.errors import InfeasibleError
 
 TILT_LIMIT_DEG = 0.1

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel, free_response_coefficients
-from slosh_cli.core.nonlinear import energy
+from slosh_cli.core.liquid.model import LiquidModel, free_response_coefficients
+from slosh_cli.core.liquid.nonlinear import energy
 
 
 def linear_after_rest_bound(model: LiquidModel, tau: np.ndarray, tau_dot: np.ndarray) -> float:

@@ -1,7 +1,7 @@
 """The minimum-time bound of a whole path, segment by segment (``slosh bound``).
 
 A segment runs from one stop to the next (the first from the start pose). Its bound is
-:func:`slosh_cli.core.min_time.min_time_segment` on the straight move between the stops (the
+:func:`slosh_cli.core.min_time.segment.min_time_segment` on the straight move between the stops (the
 pass-through waypoints left out, so no path through them is faster), with the task velocity,
 acceleration and (optionally) jerk limits, and for a segment after the first the initial swing
 chosen freely inside the free-oscillation cone (what a previous segment may leave; a swing in
@@ -17,11 +17,10 @@ from typing import Callable
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time import min_time_segment, trapezoid_time
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.planner import Waypoint, task_targets
-from slosh_cli.core.toppra_baseline import passage_fractions
+from slosh_cli.core.baselines.toppra import passage_fractions
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
+from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 

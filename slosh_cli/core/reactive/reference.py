@@ -22,7 +22,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from slosh_cli.core.otg import TaskLimits, TaskOtg
+from slosh_cli.core.paths import TaskLimits
+from slosh_cli.core.reactive.otg import TaskOtg
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.robot import RobotModel
+from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import KinematicsError
 
 

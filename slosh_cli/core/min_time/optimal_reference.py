@@ -1,10 +1,10 @@
 """The time-optimal container trajectory as the reference the reactive QP tracks (``--method optimal``).
 
-This module plans the legs for one angle; :mod:`slosh_cli.core.certified_reference` picks the
+This module plans the legs for one angle; :mod:`slosh_cli.core.min_time.certified_reference` picks the
 angle so that the reference certifies below the limit (what ``slosh plan`` uses).
 
 Built before the run, one *leg* per stop (the motion from one stop to the next, through its
-pass-through waypoints): :func:`slosh_cli.core.min_time.min_time_segment` with the planner's
+pass-through waypoints): :func:`slosh_cli.core.min_time.segment.min_time_segment` with the planner's
 task limits (velocity, acceleration and jerk per axis, x y z) and the planning angle limit
 applied as the controller's own cone (the free-oscillation bound after every sample, which
 implies the bound at arrival), plus ``substeps`` tilt checks inside each sample, and lowered
@@ -13,7 +13,7 @@ smaller there and the nonlinear pendulum tilts more than the linear model says).
 leg's prediction leaves (so a stop that still oscillates is planned for, not assumed at rest).
 Pass-through waypoints are passed at a fixed share of the leg's time: the share at which the
 time-optimal TOPP-RA timing along the spline through them (quasi-static tilt limit) passes them
-(:func:`slosh_cli.core.toppra_baseline.passage_fractions`; shares of the polyline's length if
+(:func:`slosh_cli.core.baselines.toppra.passage_fractions`; shares of the polyline's length if
 TOPP-RA fails). With the shares fixed the leg is the minimum for that timing, not over all. Yaw does not slosh: each leg's yaw is a trapezoid from the
 leg's start heading to the stop's heading stretched to the leg's duration (the leg is made
 longer if the yaw limits need it); headings given at pass-through waypoints are not followed.
@@ -32,14 +32,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time import MinTimeResult, min_time_segment, trapezoid_time
-from slosh_cli.core.controller import DW, UP
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.planner import Waypoint, task_targets
-from slosh_cli.core.reference import ArrivalTolerance, Reference
-from slosh_cli.core.robot import RobotModel
-from slosh_cli.core.toppra_baseline import passage_fractions
+from slosh_cli.core.baselines.toppra import passage_fractions
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.segment import (
+    MinTimeResult,
+    min_time_segment,
+    trapezoid_time,
+)
+from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets, unwrap_near
+from slosh_cli.core.reactive.controller import DW, UP
+from slosh_cli.core.reactive.reference import ArrivalTolerance, Reference
+from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 
@@ -89,7 +92,7 @@ class Leg:
 
 
 class OptimalReference:
-    """A :class:`slosh_cli.core.reference.ReferenceSource` replaying the min-time legs.
+    """A :class:`slosh_cli.core.reactive.reference.ReferenceSource` replaying the min-time legs.
 
     Args:
         waypoints: the path (planner waypoints; the last one is a stop).
@@ -279,7 +282,7 @@ def _joint_ratios(robot: RobotModel, q0: np.ndarray, leg: Leg, dt: float,
     q = np.asarray(q0, dtype=float).copy()
     qd = np.zeros_like(q)
     fs = robot.frame_state(q, qd)
-    yaw = leg.position[0, 3] + ((fs.yaw - leg.position[0, 3] + np.pi) % (2 * np.pi) - np.pi)
+    yaw = unwrap_near(fs.yaw, leg.position[0, 3])
     x = np.array([*fs.position, yaw])
     r_v = r_a = 0.0
     for k in range(1, leg.n + 1):
@@ -300,7 +303,7 @@ def _joint_ratios(robot: RobotModel, q0: np.ndarray, leg: Leg, dt: float,
         qd = qd + dt * u
         r_v = max(r_v, float(np.max(np.abs(qd) / lim.v_max)))
         fs = robot.frame_state(q, qd)
-        yaw = yaw + ((fs.yaw - yaw + np.pi) % (2 * np.pi) - np.pi)
+        yaw = unwrap_near(fs.yaw, yaw)
         x = np.array([*fs.position, yaw])
     return r_v, r_a, q
 

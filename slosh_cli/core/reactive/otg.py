@@ -15,45 +15,6 @@ from slosh_cli.errors import InfeasibleError, ModelError
 
 
 @dataclass(frozen=True)
-class TaskLimits:
-    """Generator limits of the task (x, y, z, yaw), per degree of freedom.
-
-    Attributes:
-        velocity, acceleration, jerk: arrays (4,), all > 0 (SI; yaw in rad).
-    """
-
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    jerk: np.ndarray
-
-    def __post_init__(self) -> None:
-        for name in ("velocity", "acceleration", "jerk"):
-            val = np.asarray(getattr(self, name), dtype=float)
-            if val.shape != (4,) or not np.all(np.isfinite(val)) or np.any(val <= 0):
-                raise ModelError(f"task {name} limits must be 4 finite numbers > 0, got {val}")
-            val.setflags(write=False)
-            object.__setattr__(self, name, val)
-
-    @classmethod
-    def from_scalars(cls, velocity: float, acceleration: float, jerk: float,
-                     yaw_velocity: float, yaw_acceleration: float,
-                     yaw_jerk: float | None = None) -> "TaskLimits":
-        """The same translational limit on x, y, z; yaw jerk defaults to 10 x yaw acceleration / s."""
-        yj = 10.0 * yaw_acceleration if yaw_jerk is None else yaw_jerk
-        return cls(np.array([velocity] * 3 + [yaw_velocity]),
-                   np.array([acceleration] * 3 + [yaw_acceleration]),
-                   np.array([jerk] * 3 + [yj]))
-
-    def scaled(self, acc_scale: float, jerk_scale: float) -> "TaskLimits":
-        """Translational acceleration and jerk scaled (yaw untouched: it does not slosh)."""
-        a = self.acceleration.copy()
-        j = self.jerk.copy()
-        a[:3] *= acc_scale
-        j[:3] *= jerk_scale
-        return TaskLimits(self.velocity.copy(), a, j)
-
-
-@dataclass(frozen=True)
 class OtgSample:
     """Generator state one sample ahead: position, velocity, acceleration (4,) and whether the
     profile has reached its target (``finished``)."""

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import ode
 from scipy.interpolate import PPoly
 
-from slosh_cli.core.liquid import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.errors import ModelError
 
 

@@ -35,11 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from slosh_cli.core.joint_bounds import joint_acc_bounds
-from slosh_cli.core.liquid import LiquidModel, discretise
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.robot import RobotModel
-from slosh_cli.core.slosh_cone import SloshCone
+from slosh_cli.core.liquid.cone import SloshCone
+from slosh_cli.core.liquid.model import LiquidModel, discretise
+from slosh_cli.core.paths import TaskLimits, unwrap_near
+from slosh_cli.core.robot.joint_bounds import joint_acc_bounds
+from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import InfeasibleError, ModelError
 
 UP = [0, 1, 2, 5]
@@ -86,10 +86,6 @@ class StepInfo:
     solve_s: float
     fallback: bool
     bound: float
-
-
-def _wrap(a: float) -> float:
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 class Controller:
@@ -265,7 +261,7 @@ class Controller:
         self.q = self.q + dt * self.qd + 0.5 * dt * dt * u
         self.qd = self.qd + dt * u
         self.fs = self.robot.frame_state(self.q, self.qd)
-        self.yaw = self.yaw + _wrap(self.fs.yaw - self.yaw)
+        self.yaw = unwrap_near(self.fs.yaw, self.yaw)
         a_xy = (self.fs.velocity[:2] - fs0.velocity[:2]) / dt
         self.slosh = self.disc.phi @ self.slosh + np.outer(self.disc.gamma0, a_xy)
         return StepInfo(u=u, cone_active=active, solve_s=solve_s, fallback=fallback, bound=bound)

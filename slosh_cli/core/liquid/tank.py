@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from slosh_cli.core.liquid import G
+from slosh_cli.core.liquid.model import G
 from slosh_cli.errors import ModelError
 
 XI_11 = 1.841184

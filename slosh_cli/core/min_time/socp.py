@@ -1,6 +1,6 @@
 """The minimum-time SOCP for a fixed number of samples (clarabel) and the exact ZOH rollout.
 
-Internal to :mod:`slosh_cli.core.min_time` (see its docstring for the formulation): variables
+Internal to :mod:`slosh_cli.core.min_time.segment` (see its docstring for the formulation): variables
 are the held accelerations, velocities, positions and slosh states of every sample; equalities
 are the exact ZOH dynamics; cones are the tilt and free-oscillation bounds.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from slosh_cli.core.liquid import LiquidModel, discretise
+from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.errors import InfeasibleError, ModelError
 
 

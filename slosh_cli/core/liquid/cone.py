@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel, discretise
+from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.errors import ModelError
 
 CONE_KINDS = ("envelope", "tight")

@@ -31,14 +31,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slosh_cli.core.controller import Controller, ControllerConfig
-from slosh_cli.core.liquid import LiquidModel, discretise
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.reference import ArrivalTolerance, OtgReference, ReferenceSource
-from slosh_cli.core.robot import RobotModel
-from slosh_cli.core.slosh_cone import coefficient_map, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.cone import coefficient_map, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.model import LiquidModel, discretise
+from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
+from slosh_cli.core.reactive.controller import Controller, ControllerConfig
+from slosh_cli.core.reactive.kin_scale import kinematic_leg, time_scaled
+from slosh_cli.core.reactive.reference import (
+    ArrivalTolerance,
+    OtgReference,
+    ReferenceSource,
+)
+from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.trajectory import Trajectory
-from slosh_cli.core.kin_scale import kinematic_leg, time_scaled
 from slosh_cli.errors import KinematicsError, ModelError
 
 MODES = ("consistent", "paper")
@@ -53,16 +57,6 @@ KIN_PASSES = 3
 """Joint dry runs per leg in ``consistent`` mode (each re-scales the leg if a joint would not fit)."""
 GEN_FILL = 0.98
 """Share of the task velocity/acceleration limits the generator uses in ``consistent`` mode."""
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    """A container pose to reach: position (3,) m, yaw rad (None: keep), pass without stopping."""
-
-    position: np.ndarray
-    yaw: float | None = None
-    pass_through: bool = False
-    name: str = "waypoint"
 
 
 @dataclass(frozen=True)
@@ -124,17 +118,6 @@ class PlanResult:
     reference: np.ndarray | None = None
     restarts: int = 0
     cycle_cpu_times: np.ndarray | None = None
-
-
-def task_targets(waypoints: list[Waypoint], start: np.ndarray) -> np.ndarray:
-    """Waypoint task vectors (N, 4), each yaw unwrapped to the equivalent nearest the previous."""
-    out = []
-    yaw = float(start[3])
-    for wp in waypoints:
-        if wp.yaw is not None:
-            yaw = yaw + ((wp.yaw - yaw + np.pi) % (2 * np.pi) - np.pi)
-        out.append([*np.asarray(wp.position, dtype=float), yaw])
-    return np.array(out)
 
 
 def _bound_fn(cone: str):

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.plane_fit import Intrinsics
+from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import IdentificationError
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid import G
+from slosh_cli.core.liquid.model import G
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, ModelError
 

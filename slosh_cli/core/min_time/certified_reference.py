@@ -1,8 +1,8 @@
 """The certified optimal reference of ``slosh plan --method optimal``.
 
-:class:`slosh_cli.core.optimal_reference.OptimalReference` plans the minimum-time legs for one
+:class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` plans the minimum-time legs for one
 angle; this module picks that angle so that the reference's own container motion, run through
-the certificate ``slosh verify`` issues (:func:`slosh_cli.core.verify.certify`), stays below the
+the certificate ``slosh verify`` issues (:func:`slosh_cli.core.certify.verify.certify`), stays below the
 planning limit: the linear SOCP of the legs does not see the nonlinear pendulum's extra tilt at
 large angles, nor its amplitude-dependent period over chained legs.
 """
@@ -11,17 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.optimal_reference import OptimalReference
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.planner import Waypoint
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.optimal_reference import OptimalReference
+from slosh_cli.core.paths import TaskLimits, Waypoint
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError
 
 
 def reference_trajectory(ref: OptimalReference) -> Trajectory:
     """The reference's container motion, all legs back to back, as a ZOH :class:`Trajectory`
-    (what the QP is asked to track; certified by :func:`slosh_cli.core.verify.certify`)."""
+    (what the QP is asked to track; certified by :func:`slosh_cli.core.certify.verify.certify`)."""
     pos = [ref.legs[0].position[:1, :3]]
     vel = [ref.legs[0].velocity[:1, :3]]
     acc = []
@@ -56,7 +55,7 @@ def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: 
     """The reference for ``plan(..., reference=...)``: start from the robot at ``q0``, the
     planner options' ``dt`` and arrival tolerance, joint-consistent legs, and a *certified*
     angle: the reference's own container motion, run through the certificate ``slosh verify``
-    issues (:func:`slosh_cli.core.verify.certify`: linear and nonlinear model, between samples,
+    issues (:func:`slosh_cli.core.certify.verify.certify`: linear and nonlinear model, between samples,
     after arrival), stays at or below ``target = opts.alpha_plan (1 - ref_margin)``.
 
     The legs are first planned for ``target`` itself (the SOCP constrains the linear model with
@@ -70,7 +69,7 @@ def optimal_reference(robot, q0: np.ndarray, waypoints: list[Waypoint], limits: 
     ``OptimalReference.certified`` holds the certified maximum (rad) and ``planned_alpha`` the
     angle the legs were planned for.
     """
-    from slosh_cli.core.verify import certify
+    from slosh_cli.core.certify.verify import certify
 
     fs = robot.frame_state(np.asarray(q0, dtype=float))
     start = np.array([*fs.position, fs.yaw])

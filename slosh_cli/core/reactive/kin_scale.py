@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.controller import DW, UP
-from slosh_cli.core.otg import TaskLimits
-from slosh_cli.core.reference import ArrivalTolerance, OtgReference
-from slosh_cli.core.robot import RobotModel
+from slosh_cli.core.paths import TaskLimits, unwrap_near
+from slosh_cli.core.reactive.controller import DW, UP
+from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference
+from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import KinematicsError
 
 
@@ -49,7 +49,7 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
     q = np.asarray(q_start, dtype=float).copy()
     qd = np.zeros_like(q)
     fs = robot.frame_state(q, qd)
-    yaw = fs.yaw if yaw0 is None else yaw0 + ((fs.yaw - yaw0 + np.pi) % (2 * np.pi) - np.pi)
+    yaw = fs.yaw if yaw0 is None else unwrap_near(fs.yaw, yaw0)
     x = np.array([*fs.position, yaw])
     start = x.copy()
     src = OtgReference(targets, pass_through, [limits], dt, start, pass_radius, pass_speed,
@@ -89,7 +89,7 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
                 f"on the way joint {j + 1} leaves its range [{np.degrees(lim.q_min[j]):.0f}, "
                 f"{np.degrees(lim.q_max[j]):.0f}] deg")
         fs = robot.frame_state(q, qd)
-        yaw = yaw + ((fs.yaw - yaw + np.pi) % (2 * np.pi) - np.pi)
+        yaw = unwrap_near(fs.yaw, yaw)
         x = np.array([*fs.position, yaw])
         xdd = ref.acceleration
     else:

@@ -41,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel
-from slosh_cli.core.min_time_socp import _Problem, _free_max, _rollout
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.socp import _free_max, _Problem, _rollout
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, ModelError
 

@@ -1,13 +1,13 @@
 """The certificate: an upper bound of the sloshing angle over [t0, infinity) under both models.
 
-How the bound is obtained (for the interpolated input of :mod:`slosh_cli.core.pivot`):
+How the bound is obtained (for the interpolated input of :mod:`slosh_cli.core.certify.pivot`):
 
 1. The motion is evaluated on a grid that contains every sample and subdivides each interval
    so that no step exceeds ``T_n / points_per_period`` (default 50 points per natural period).
 2. Linear model: simulated exactly at the grid points (exact discretisation for the
    piecewise-linear / piecewise-constant input). Nonlinear model: DOP853 with rtol 1e-9.
 3. Between grid points the tilt vector is bounded by its chord plus ``h^2/8 * 2 max|s''|``
-   (:func:`slosh_cli.core.bounds.between_samples_bound`); the added margin is reported.
+   (:func:`slosh_cli.core.liquid.bounds.between_samples_bound`); the added margin is reported.
 4. After the container comes to rest (``motion_end``): the simulated bound up to the last
    sample, then, from the last sample's state on (zero input), the linear free oscillation
    bounded by the largest singular value of its coefficient matrix; the nonlinear one simulated
@@ -23,11 +23,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PPoly
 
-from slosh_cli.core.bounds import (between_samples_bound, linear_after_rest_bound,
-                                   nonlinear_after_rest_bound)
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
-from slosh_cli.core.nonlinear import acceleration_rhs, simulate_nonlinear, sloshing_angle
-from slosh_cli.core.pivot import PivotMotion, acc_on_grid, evaluation_grid, pivot_motion
+from slosh_cli.core.certify.pivot import (
+    PivotMotion,
+    acc_on_grid,
+    evaluation_grid,
+    pivot_motion,
+)
+from slosh_cli.core.liquid.bounds import (
+    between_samples_bound,
+    linear_after_rest_bound,
+    nonlinear_after_rest_bound,
+)
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.liquid.nonlinear import (
+    acceleration_rhs,
+    simulate_nonlinear,
+    sloshing_angle,
+)
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 

@@ -3,7 +3,7 @@
 Scene (world frame z up, metres): a table ``z = 0``; an upright glass (inner radius ``radius``,
 wall ``wall``, height ``height``) standing on it with its axis at ``(gx, gy)``; the liquid's free
 surface a plane through ``(gx, gy, fill)`` whose unit normal is ``n = (tau_x, tau_y, sqrt(1-|tau|^2))``
-(the slosh convention of :mod:`slosh_cli.core.liquid`). The surface is rendered as a plane: the
+(the slosh convention of :mod:`slosh_cli.core.liquid.model`). The surface is rendered as a plane: the
 real first mode is a Bessel shape, which changes the plane-fit gain (see the physics notes) but not
 omega_n or xi.
 
@@ -27,10 +27,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from slosh_cli.core.liquid import LiquidModel, simulate_linear
-from slosh_cli.core.plane_fit import Intrinsics
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.errors import ModelError
-
 
 KINECT_V2 = Intrinsics(512, 424, 365.0, 365.0, 255.5, 205.5)
 

@@ -1,0 +1,54 @@
+"""Identification of the liquid from a depth recording: a plane per frame, the surface's tilt,
+and the free decay's omega_n and xi with standard errors.
+
+Contract: depth frames in metres with the camera's :class:`Intrinsics` in; a fit with its errors
+out; frames that cannot be fitted are rejected with a reason, never silently fitted.
+"""
+
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.core.identify.decay_fit import (
+    MIN_CYCLES,
+    DecayFit,
+    detect_region,
+    envelope,
+    fit_decay,
+    spectrum_peak,
+)
+from slosh_cli.core.identify.plane_fit import (
+    FrameFit,
+    PlaneFitParams,
+    RoiRays,
+    fit_depth,
+    fit_points,
+    mask_rays,
+    rest_normal,
+    roi_rays,
+    rotate_rest,
+    tilt_basis,
+    tilt_components,
+)
+from slosh_cli.core.identify.roi import AutoRoi, find_surface, reference_image
+
+__all__ = [
+    "Intrinsics",
+    "DecayFit",
+    "spectrum_peak",
+    "envelope",
+    "detect_region",
+    "fit_decay",
+    "MIN_CYCLES",
+    "PlaneFitParams",
+    "FrameFit",
+    "RoiRays",
+    "roi_rays",
+    "mask_rays",
+    "fit_points",
+    "fit_depth",
+    "tilt_basis",
+    "tilt_components",
+    "rest_normal",
+    "rotate_rest",
+    "AutoRoi",
+    "reference_image",
+    "find_surface",
+]

@@ -1,0 +1,69 @@
+"""The liquid: its equivalent spherical pendulum and everything derived from it.
+
+Contract: the linear model (paper eq. 10) and its exact discretisation, the nonlinear pendulum on
+the unit sphere, tank theory for omega_n and xi, the free-oscillation cone (every bound of the
+oscillation that follows a state, in its scalar, QP and SOCP forms) and the bounds verify uses.
+Inputs are SI numpy arrays; angles in rad; the slosh state of one axis is (tau, tau').
+"""
+
+from slosh_cli.core.liquid.bounds import (
+    between_samples_bound,
+    linear_after_rest_bound,
+    linear_envelope_rss,
+    nonlinear_after_rest_bound,
+)
+from slosh_cli.core.liquid.cone import (
+    CONE_KINDS,
+    ConeRows,
+    SloshCone,
+    coefficient_map,
+    envelope_bound,
+    sigma_bound,
+)
+from slosh_cli.core.liquid.model import (
+    Discretisation,
+    G,
+    LiquidModel,
+    discretise,
+    free_response_coefficients,
+    simulate_linear,
+)
+from slosh_cli.core.liquid.nonlinear import (
+    acceleration_rhs,
+    energy,
+    simulate_nonlinear,
+    sloshing_angle,
+)
+from slosh_cli.core.liquid.tank import (
+    VISCOSITY_M2PS,
+    XI_11,
+    cylinder_damping,
+    cylinder_frequency,
+)
+
+__all__ = [
+    "linear_after_rest_bound",
+    "linear_envelope_rss",
+    "nonlinear_after_rest_bound",
+    "between_samples_bound",
+    "coefficient_map",
+    "envelope_bound",
+    "sigma_bound",
+    "ConeRows",
+    "SloshCone",
+    "CONE_KINDS",
+    "LiquidModel",
+    "Discretisation",
+    "discretise",
+    "simulate_linear",
+    "free_response_coefficients",
+    "G",
+    "acceleration_rhs",
+    "simulate_nonlinear",
+    "sloshing_angle",
+    "energy",
+    "cylinder_frequency",
+    "cylinder_damping",
+    "XI_11",
+    "VISCOSITY_M2PS",
+]

@@ -1,0 +1,83 @@
+"""Types every planner and bound shares: the waypoints of a path, the task limits, the yaw
+bookkeeping.
+
+The task is the container frame's (x, y, z, yaw) in the robot base frame: metres and radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.errors import ModelError
+
+
+def wrap_angle(a: float) -> float:
+    """An angle wrapped to [-pi, pi), rad."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def unwrap_near(angle: float, near: float) -> float:
+    """The equivalent of ``angle`` (rad) nearest to ``near``."""
+    return near + wrap_angle(angle - near)
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A container pose to reach: position (3,) m, yaw rad (None: keep), pass without stopping."""
+
+    position: np.ndarray
+    yaw: float | None = None
+    pass_through: bool = False
+    name: str = "waypoint"
+
+
+@dataclass(frozen=True)
+class TaskLimits:
+    """Generator limits of the task (x, y, z, yaw), per degree of freedom.
+
+    Attributes:
+        velocity, acceleration, jerk: arrays (4,), all > 0 (SI; yaw in rad).
+    """
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("velocity", "acceleration", "jerk"):
+            val = np.asarray(getattr(self, name), dtype=float)
+            if val.shape != (4,) or not np.all(np.isfinite(val)) or np.any(val <= 0):
+                raise ModelError(f"task {name} limits must be 4 finite numbers > 0, got {val}")
+            val.setflags(write=False)
+            object.__setattr__(self, name, val)
+
+    @classmethod
+    def from_scalars(cls, velocity: float, acceleration: float, jerk: float,
+                     yaw_velocity: float, yaw_acceleration: float,
+                     yaw_jerk: float | None = None) -> "TaskLimits":
+        """The same translational limit on x, y, z; yaw jerk defaults to 10 x yaw acceleration / s."""
+        yj = 10.0 * yaw_acceleration if yaw_jerk is None else yaw_jerk
+        return cls(np.array([velocity] * 3 + [yaw_velocity]),
+                   np.array([acceleration] * 3 + [yaw_acceleration]),
+                   np.array([jerk] * 3 + [yj]))
+
+    def scaled(self, acc_scale: float, jerk_scale: float) -> "TaskLimits":
+        """Translational acceleration and jerk scaled (yaw untouched: it does not slosh)."""
+        a = self.acceleration.copy()
+        j = self.jerk.copy()
+        a[:3] *= acc_scale
+        j[:3] *= jerk_scale
+        return TaskLimits(self.velocity.copy(), a, j)
+
+
+def task_targets(waypoints: list[Waypoint], start: np.ndarray) -> np.ndarray:
+    """Waypoint task vectors (N, 4), each yaw unwrapped to the equivalent nearest the previous."""
+    out = []
+    yaw = float(start[3])
+    for wp in waypoints:
+        if wp.yaw is not None:
+            yaw = unwrap_near(wp.yaw, yaw)
+        out.append([*np.asarray(wp.position, dtype=float), yaw])
+    return np.array(out)
