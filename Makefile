@@ -18,8 +18,12 @@ test: setup
 test-all: setup
 	.venv/bin/python -m pytest -q -n 2
 
+# the quick figures quoted in BENCHMARKS.md (bench_baselines.py, ~1 h, is run by hand)
 bench: setup
-	.venv/bin/python bench/run_all.py
+	.venv/bin/python bench/bench_verify.py
+	.venv/bin/python bench/bench_bound.py
+	.venv/bin/python bench/bench_plan.py --variants consistent/envelope
+	.venv/bin/python bench/bench_identify.py accuracy --quick
 
 clean:
 	rm -rf out .pytest_cache
