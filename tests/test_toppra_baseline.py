@@ -73,8 +73,8 @@ def test_bad_arguments(kwargs):
 def test_passage_fractions_are_symmetric_increasing_and_help_the_socp():
     """TOPP-RA's passage shares: increasing, symmetric on a symmetric arc, and on an L-shaped
     path a better timing for the min-time SOCP than shares of the length."""
-    from slosh_cli.core.baselines.toppra import passage_fractions
     from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.core.min_time.passage import passage_fractions
     from slosh_cli.core.min_time.segment import min_time_segment
 
     ang = np.radians(np.linspace(-60, 60, 7))
@@ -94,7 +94,7 @@ def test_passage_fractions_are_symmetric_increasing_and_help_the_socp():
 
 
 def test_passage_fractions_give_up_quietly_on_a_degenerate_path():
-    from slosh_cli.core.baselines.toppra import passage_fractions
+    from slosh_cli.core.min_time.passage import passage_fractions
 
     pts = np.array([[0.4, 0.2, 0.4], [0.4, 0.2, 0.4], [0.4, -0.2, 0.4]])  # a repeated point
     assert passage_fractions(pts, 1.0, 5.0, np.radians(10)) is None

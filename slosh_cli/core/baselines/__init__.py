@@ -13,11 +13,7 @@ from slosh_cli.core.baselines.shaping import (
     zv,
     zvd,
 )
-from slosh_cli.core.baselines.toppra import (
-    ToppraResult,
-    passage_fractions,
-    toppra_segment,
-)
+from slosh_cli.core.baselines.toppra import ToppraResult, toppra_segment
 
 __all__ = [
     "Shaper",
@@ -28,5 +24,4 @@ __all__ = [
     "shape_trajectory",
     "ToppraResult",
     "toppra_segment",
-    "passage_fractions",
 ]

@@ -136,33 +136,3 @@ def toppra_segment(waypoints, velocity, acceleration, alpha_lim: float, dt: floa
     return ToppraResult(time=total, t=t, coords=q, velocity=qd, acceleration=qdd,
                         gridpoints=int(gridpoints))
 
-
-def passage_fractions(points, velocity, acceleration, alpha_lim: float,
-                      dt: float = 0.001) -> np.ndarray | None:
-    """Shares of the motion time at which a good timing passes the interior points.
-
-    The time-optimal TOPP-RA timing along the spline through ``points`` (rest to rest, the
-    quasi-static tilt limit ``|a_xy| <= g tan(alpha_lim)``, see :func:`toppra_segment`) passes
-    each interior point at some time; these times over the total are returned, (M-2,), strictly
-    increasing in (0, 1). The minimum-time SOCP with pass-through points needs such shares fixed
-    to stay convex (``min_time_segment(via_fractions=...)``): this timing slows down where the
-    path turns, unlike shares of the polyline's length (on the benchmark arc at 10 deg the
-    SOCP's time drops from 2.18 s to 1.26 s). None if TOPP-RA fails or the shares are not
-    increasing, or the points do not make a spline (the caller keeps its default).
-    """
-    pts = np.asarray(points, dtype=float)
-    if pts.shape[0] < 3:
-        return np.zeros(0)
-    try:
-        res = toppra_segment(pts, velocity, acceleration, alpha_lim, dt=dt)
-    except (InfeasibleError, ModelError):  # e.g. two equal consecutive points: keep the default
-        return None
-    out, start = [], 0
-    for v in pts[1:-1]:
-        k = start + int(np.argmin(np.linalg.norm(res.coords[start:, :3] - v[:3], axis=1)))
-        out.append(res.t[k] / res.time)
-        start = k + 1
-    f = np.asarray(out)
-    if np.any(f <= 0) or np.any(f >= 1) or np.any(np.diff(f) <= 0):
-        return None
-    return f

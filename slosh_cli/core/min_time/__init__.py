@@ -1,5 +1,6 @@
 """Minimum-time motion under the slosh limit: the SOCP over a fixed number of samples, the
-search for the least feasible number, the path bound and the optimal (certified) reference.
+search for the least feasible number, the passage shares through pass-through waypoints, the
+path bound and the optimal (certified) reference.
 
 Contract: every time returned by :func:`min_time_segment` and :func:`path_bounds` is a lower bound
 for any planner within the same task limits (with the tolerance of the time grid); the optimal
@@ -11,6 +12,7 @@ from slosh_cli.core.min_time.certified_reference import (
     reference_trajectory,
 )
 from slosh_cli.core.min_time.optimal_reference import Leg, OptimalReference, yaw_profile
+from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.path_bound import SegmentBound, path_bounds
 from slosh_cli.core.min_time.segment import (
     LIMIT_MODES,
@@ -28,6 +30,7 @@ __all__ = [
     "yaw_profile",
     "Leg",
     "OptimalReference",
+    "passage_fractions",
     "SegmentBound",
     "path_bounds",
     "trapezoid_time",

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.baselines.toppra import passage_fractions
 from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.segment import (
     MinTimeResult,
     min_time_segment,

@@ -17,8 +17,8 @@ from typing import Callable
 
 import numpy as np
 
-from slosh_cli.core.baselines.toppra import passage_fractions
 from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 
