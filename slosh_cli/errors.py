@@ -1,7 +1,8 @@
 """The exception hierarchy: one base class, a few specific kinds.
 
 Every error the tool raises on purpose is a :class:`SloshError`; the CLI turns it into one line
-``error: ...`` and exit code 2. Library failures are wrapped (``raise ... from exc``).
+``error: ...`` and exit code 2, except :class:`InternalCheckError` (a bug: exit code 3). Library
+failures are wrapped (``raise ... from exc``).
 """
 
 from __future__ import annotations
@@ -54,3 +55,8 @@ class InfeasibleError(SloshError):
 
 class IdentificationError(SloshError):
     """A recording from which no model can be identified (too short, no oscillation...)."""
+
+
+class InternalCheckError(SloshError):
+    """A result that breaks what the code guarantees by construction (e.g. a planned trajectory
+    outside a joint limit the controller enforces): a bug, not bad input. The CLI exits with 3."""

@@ -11,7 +11,7 @@ import click
 
 from slosh_cli import __version__
 from slosh_cli.cli.common import EXIT_INPUT, EXIT_INTERNAL
-from slosh_cli.errors import SloshError
+from slosh_cli.errors import InternalCheckError, SloshError
 
 # name -> module:attribute. Modules are imported only when their command runs (or for --help),
 # so `slosh --help` and `slosh --version` stay fast and import no heavy library.
@@ -62,6 +62,12 @@ class SloshGroup(click.Group):
         except click.Abort:
             click.echo("error: aborted", err=True)
             sys.exit(130)
+        except InternalCheckError as exc:  # a bug found by a check of our own results
+            if debug:
+                traceback.print_exc()
+            click.echo(f"error: internal error: {exc} (a bug: please report it with the output "
+                       "of --debug)", err=True)
+            sys.exit(EXIT_INTERNAL)
         except SloshError as exc:
             if debug:
                 traceback.print_exc()

@@ -1,6 +1,9 @@
 """The last check of a planned trajectory before anything is written: arrival and every limit.
 
-A plan that fails it is refused (InfeasibleError), never written with a broken limit.
+A plan that fails it is refused, never written with a broken limit: InfeasibleError where the
+request cannot be met (no arrival, a tilt or sloshing limit exceeded), InternalCheckError where
+the controller broke a limit it enforces by construction (the joint limits are rows of its QP):
+that is a bug.
 """
 
 from __future__ import annotations
@@ -10,14 +13,15 @@ import math
 import numpy as np
 
 from slosh_cli.core.robot.model import JointLimits
-from slosh_cli.errors import InfeasibleError
+from slosh_cli.errors import InfeasibleError, InternalCheckError
 
 TILT_LIMIT_DEG = 0.1
 """Largest container tilt a planned trajectory may have, deg."""
 
 
 def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_names: list[str]) -> None:
-    """Raise InfeasibleError if ``res`` (a planner.PlanResult) did not arrive or breaks a limit.
+    """Raise if ``res`` (a planner.PlanResult) did not arrive or breaks a limit (see the module
+    docstring for which error).
 
     Args:
         limits: the robot's joint limits (rad, rad/s, rad/s^2).
@@ -33,11 +37,11 @@ def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_n
     traj = res.trajectory
     tol = 1e-9
     if np.any(traj.q < limits.q_min - tol) or np.any(traj.q > limits.q_max + tol):
-        raise InfeasibleError("the planned trajectory leaves a joint's range (internal check)")
+        raise InternalCheckError("the planned trajectory leaves a joint's range (internal check)")
     if np.any(np.abs(traj.qd) > limits.v_max * (1 + 1e-6)):
-        raise InfeasibleError("the planned trajectory exceeds a joint velocity limit (internal check)")
+        raise InternalCheckError("the planned trajectory exceeds a joint velocity limit (internal check)")
     if np.any(np.abs(np.diff(traj.qd, axis=0)) > limits.a_max * dt * (1 + 1e-6)):
-        raise InfeasibleError("the planned trajectory exceeds a joint acceleration limit (internal check)")
+        raise InternalCheckError("the planned trajectory exceeds a joint acceleration limit (internal check)")
     if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
         raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
                               f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")
