@@ -5,7 +5,7 @@ import pytest
 
 from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.min_time.certified_reference import optimal_reference
-from slosh_cli.core.min_time.optimal_reference import OptimalReference, yaw_profile
+from slosh_cli.core.min_time.optimal_legs import LegOptions, plan_legs, yaw_profile
 from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
 from slosh_cli.core.paths import TaskLimits, Waypoint
 from slosh_cli.core.reactive.planner import PlanOptions, plan
@@ -32,7 +32,7 @@ def test_yaw_profile_is_an_exact_rest_to_rest_trapezoid():
 
 def test_legs_are_chained_with_the_residual_oscillation():
     start = np.array([0.52, 0.0, 0.335, np.pi])
-    ref = OptimalReference(WPS, start, LIMITS, LIQUID, 0.004, np.radians(10.0))
+    ref = plan_legs(WPS, start, LIMITS, LIQUID, np.radians(10.0), LegOptions(dt=0.004))
     assert len(ref.legs) == 2
     first, second = ref.legs
     # leg 2 starts from leg 1's predicted slosh state; re-simulate both legs back to back

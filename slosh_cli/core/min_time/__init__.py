@@ -8,10 +8,20 @@ reference is an achievable, verified motion.
 """
 
 from slosh_cli.core.min_time.certified_reference import (
+    CertifyOptions,
+    certified_plan,
     optimal_reference,
     reference_trajectory,
 )
-from slosh_cli.core.min_time.optimal_reference import Leg, OptimalReference, yaw_profile
+from slosh_cli.core.min_time.optimal_legs import (
+    Leg,
+    LegLimits,
+    LegOptions,
+    OptimalPlan,
+    plan_legs,
+    yaw_profile,
+)
+from slosh_cli.core.min_time.optimal_reference import OptimalReference
 from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.path_bound import SegmentBound, path_bounds
 from slosh_cli.core.min_time.segment import (
@@ -25,10 +35,16 @@ from slosh_cli.core.min_time.segment import (
 from slosh_cli.core.min_time.socp import vertical_model
 
 __all__ = [
+    "CertifyOptions",
+    "certified_plan",
     "reference_trajectory",
     "optimal_reference",
     "yaw_profile",
     "Leg",
+    "LegLimits",
+    "LegOptions",
+    "OptimalPlan",
+    "plan_legs",
     "OptimalReference",
     "passage_fractions",
     "SegmentBound",

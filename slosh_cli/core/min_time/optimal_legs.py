@@ -1,0 +1,241 @@
+"""The minimum-time legs of the optimal reference (``slosh plan --method optimal``), for one angle.
+
+:func:`plan_legs` plans one *leg* per stop (the motion from one stop to the next, through its
+pass-through waypoints): :func:`slosh_cli.core.min_time.segment.min_time_segment` with the
+planner's task limits (velocity, acceleration and jerk per axis, x y z) and the planning angle
+limit applied as the controller's own cone (the free-oscillation bound after every sample, which
+implies the bound at arrival), plus ``substeps`` tilt checks inside each sample, and lowered
+where the container accelerates downwards (``vertical=True``: the effective gravity g + a_z is
+smaller there and the nonlinear pendulum tilts more than the linear model says). Each leg starts
+from the slosh state the previous leg's prediction leaves (so a stop that still oscillates is
+planned for, not assumed at rest). Pass-through waypoints are passed at a fixed share of the
+leg's time: the share at which the time-optimal TOPP-RA timing along the spline through them
+(quasi-static tilt limit) passes them (:func:`slosh_cli.core.min_time.passage.passage_fractions`;
+shares of the polyline's length if TOPP-RA fails). With the shares fixed the leg is the minimum
+for that timing, not over all. Yaw does not slosh: each leg's yaw is a trapezoid from the leg's
+start heading to the stop's heading stretched to the leg's duration (the leg is made longer if
+the yaw limits need it); headings given at pass-through waypoints are not followed.
+
+With the robot given, each leg is dry-run in joint space (the controller's unconstrained
+tracking, as :mod:`slosh_cli.core.reactive.kin_scale` does for the generator) and re-planned
+with lower limits while a joint would use more than ``fill`` of its velocity or acceleration
+limit (:mod:`slosh_cli.core.min_time.joint_fit`).
+
+:mod:`slosh_cli.core.min_time.certified_reference` picks the angle so that the legs certify below
+the limit; :class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` replays them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.joint_fit import JOINT_FILL, LegLimits, fit_leg
+from slosh_cli.core.min_time.passage import passage_fractions
+from slosh_cli.core.min_time.segment import (
+    MinTimeResult,
+    min_time_segment,
+    trapezoid_time,
+)
+from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
+from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.errors import ModelError
+
+
+@dataclass(frozen=True)
+class LegOptions:
+    """How the legs are planned (besides the angle).
+
+    Attributes:
+        dt: controller sample time, s.
+        substeps: tilt checks per sample in the SOCP (1 = samples only).
+        cone: the controller's cone kind (``tight`` or ``envelope``): the legs keep the same
+            free-oscillation bound after every sample, so the QP never has to clip them.
+        use_jerk: also respect the task jerk limits (on the held acceleration's steps), which
+            keeps the reference trackable within the joint acceleration limits.
+        max_time: give up planning a leg longer than this, s.
+        fill: share of the joint limits a leg may use (with the robot given).
+    """
+
+    dt: float
+    substeps: int = 2
+    cone: str = "tight"
+    use_jerk: bool = True
+    max_time: float = 60.0
+    fill: float = JOINT_FILL
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One precomputed leg: task samples (n+1, 4) of position, velocity, acceleration (ZOH),
+    the waypoint index each sample heads for, and the min-time solution behind it."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    target: np.ndarray
+    solution: MinTimeResult
+    stop: int
+
+    @property
+    def n(self) -> int:
+        return self.position.shape[0] - 1
+
+
+@dataclass(frozen=True)
+class OptimalPlan:
+    """The planned legs, back to back (SI; angles rad).
+
+    Attributes:
+        targets: the waypoints' task targets (N, 4), yaw unwrapped.
+        dt: sample time, s.
+        legs: one per stop.
+        leg_limits: per leg, the limits it was planned with (an earlier build's, passed as
+            ``start_limits``, lets a later one start from the joint scaling found).
+        planned_alpha: the angle the legs were planned for.
+        certified: the certified maximum of the legs' motion (nan: not certified).
+    """
+
+    targets: np.ndarray
+    dt: float
+    legs: tuple[Leg, ...]
+    leg_limits: tuple[LegLimits, ...]
+    planned_alpha: float
+    certified: float = float("nan")
+
+    @property
+    def scales(self) -> list[float]:
+        """Per leg, the time scale of what bound in joint space, min(c_v, sqrt(c_a)) (1: none)."""
+        return [ll.scale for ll in self.leg_limits]
+
+    @property
+    def planned_time(self) -> float:
+        """Sum of the legs' durations (the reference's motion time if tracked exactly), s."""
+        return float(sum(leg.n for leg in self.legs) * self.dt)
+
+
+def yaw_profile(y0: float, y1: float, duration: float, v_max: float, a_max: float,
+                t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest-to-rest trapezoid from ``y0`` to ``y1`` lasting exactly ``duration`` (>= the minimum).
+
+    Uses the full acceleration ``a_max`` and the cruise speed that makes it last ``duration``.
+    Returns position, velocity, acceleration at the times ``t`` (clipped to [0, duration]).
+    """
+    d = float(y1 - y0)
+    t = np.clip(np.asarray(t, dtype=float), 0.0, duration)
+    if d == 0.0 or duration <= 0:
+        z = np.zeros_like(t)
+        return z + y0, z, z
+    sgn, d = np.sign(d), abs(d)
+    disc = (a_max * duration) ** 2 - 4.0 * a_max * d
+    if disc < -1e-9 * (a_max * duration) ** 2:
+        raise ModelError("yaw profile shorter than the yaw limits allow")
+    v = 0.5 * (a_max * duration - np.sqrt(max(disc, 0.0)))
+    v = min(v, v_max)
+    ta = v / a_max
+    tc = duration - 2 * ta
+    pos = np.where(t < ta, 0.5 * a_max * t**2,
+                   np.where(t < ta + tc, 0.5 * a_max * ta**2 + v * (t - ta),
+                            d - 0.5 * a_max * (duration - t) ** 2))
+    vel = np.where(t < ta, a_max * t, np.where(t < ta + tc, v, a_max * (duration - t)))
+    acc = np.where(t < ta, a_max, np.where(t < ta + tc, 0.0, -a_max))
+    return y0 + sgn * pos, sgn * vel, sgn * acc
+
+
+def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
+              liquid: LiquidModel, alpha: float, opts: LegOptions, *,
+              robot: RobotModel | None = None, q0: np.ndarray | None = None,
+              start_limits: tuple[LegLimits, ...] | None = None) -> OptimalPlan:
+    """The legs along the waypoints for the planning angle ``alpha`` (rad, ``inf``: none).
+
+    Args:
+        waypoints: the path (planner waypoints; the last one is a stop).
+        start: task position (x, y, z, yaw) at the start, at rest.
+        limits: the planner's task limits.
+        liquid: the linear model the QP predicts with.
+        robot, q0: if given, every leg is made to respect the joint limits
+            (:func:`slosh_cli.core.min_time.joint_fit.fit_leg`).
+        start_limits: per leg, the limits to start from (``leg_limits`` of an earlier build,
+            e.g. for a larger angle: the joint scaling found there carries over).
+
+    Raises:
+        InfeasibleError: a leg cannot be made to respect the joint limits.
+    """
+    if not waypoints or waypoints[-1].pass_through:
+        raise ModelError("a path needs waypoints and its last one must be a stop")
+    if robot is not None and q0 is None:
+        raise ModelError("a joint-consistent optimal reference needs q0 with the robot")
+    start = np.asarray(start, dtype=float)
+    targets = task_targets(waypoints, start)
+    q = None if q0 is None else np.asarray(q0, dtype=float)
+    legs: list[Leg] = []
+    leg_limits: list[LegLimits] = []
+    s0 = np.zeros((2, 2))
+    prev = start
+    vias: list[int] = []
+    for i, wp in enumerate(targets):
+        if waypoints[i].pass_through:
+            vias.append(i)
+            continue
+        carried = None
+        if start_limits is not None and start_limits[len(legs)].scale < 1.0:
+            carried = start_limits[len(legs)]
+
+        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0) -> Leg:
+            return _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts)
+
+        leg, ll, q = fit_leg(plan_one, limits, carried, robot, q, opts.dt, opts.fill,
+                             waypoints[i].name)
+        legs.append(leg)
+        leg_limits.append(ll)
+        sol = leg.solution
+        s0 = np.array([sol.tilt[-1], sol.tilt_rate[-1]])
+        prev = wp
+        vias = []
+    return OptimalPlan(targets=targets, dt=float(opts.dt), legs=tuple(legs),
+                       leg_limits=tuple(leg_limits), planned_alpha=float(alpha))
+
+
+def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
+              limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
+              opts: LegOptions) -> Leg:
+    """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``."""
+    vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
+                      np.asarray(limits.jerk))
+    dt = opts.dt
+    t_yaw = trapezoid_time(wp[3] - prev[3], vel[3], acc[3])
+    fractions = None
+    if vias:
+        fractions = passage_fractions(np.vstack([prev[:3], targets[vias, :3], wp[:3]]),
+                                      vel[:3], acc[:3], alpha)
+    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,
+                           via_fractions=fractions,
+                           substeps=opts.substeps, via=targets[vias, :3] if vias else None,
+                           s0=s0, min_samples=int(np.ceil(t_yaw / dt - 1e-9)),
+                           max_time=opts.max_time, jerk=jerk[:3] if opts.use_jerk else None,
+                           sample_bound="frobenius" if opts.cone == "envelope" else "tight",
+                           vertical=True)
+    yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
+    # ZOH yaw acceleration of each sample interval: mean acceleration over it
+    ya_zoh = np.append(np.diff(yv) / dt, 0.0)
+    target = np.full(sol.n + 1, stop)  # a sample heads for the first waypoint not yet passed
+    for j, k in reversed(list(zip(vias, _via_samples(sol, targets[vias, :3])))):
+        target[: k + 1] = j
+    return Leg(position=np.column_stack([sol.position, yp]),
+               velocity=np.column_stack([sol.velocity, yv]),
+               acceleration=np.column_stack([sol.acceleration, ya_zoh]),
+               target=target, solution=sol, stop=stop)
+
+
+def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
+    """Sample index at which the solution passes each via point (the closest sample, in order)."""
+    out = []
+    start = 0
+    for v in vias:
+        d = np.linalg.norm(sol.position[start:] - v, axis=1)
+        k = start + int(np.argmin(d))
+        out.append(k)
+        start = k
+    return out
