@@ -61,8 +61,10 @@ def run_one(name: str, alpha_deg: float, xi: float, variant: str, max_time: floa
     return {
         "path": name, "alpha_lim_deg": alpha_deg if math.isfinite(alpha_deg) else None, "xi": xi,
         "variant": variant, "arrived": res.arrived, "motion_time_s": res.motion_time if res.arrived else None,
-        "overshoot_mm": 1e3 * max((s.get("overshoot_m", math.inf) for s in stops), default=math.inf),
-        "arrival_error_mm": 1e3 * max((s.get("error_m", math.inf) for s in stops), default=math.inf),
+        "overshoot_mm": 1e3 * max((math.inf if s.overshoot is None else s.overshoot for s in stops),
+                                  default=math.inf),
+        "arrival_error_mm": 1e3 * max((math.inf if s.error is None else s.error for s in stops),
+                                      default=math.inf),
         "alpha_pred_deg": deg(res.alpha_max),
         "alpha_verify_linear_deg": deg(cert.linear.alpha_max),
         "alpha_verify_nonlinear_deg": deg(cert.nonlinear.alpha_max),

@@ -69,7 +69,7 @@ def test_planner_tracks_the_optimal_reference(q0, wps, ratio):
     assert ref.certified <= opts.alpha_plan * (1 - 0.005) + 1e-12
     res = plan(robot, q0, wps, LIMITS, LIQUID, opts, reference=ref)
     assert res.arrived and res.fallbacks == 0
-    assert all(s["arrived"] and s["overshoot_m"] <= 1e-3 for s in res.stops)
+    assert all(s.arrived and s.overshoot <= 1e-3 for s in res.stops)
     assert res.alpha_max <= opts.alpha_plan * (1 + 1e-6)
     assert ref.max_deviation <= 1e-5  # the QP follows the reference
     assert res.motion_time <= ref.planned_time + 2 * opts.dt

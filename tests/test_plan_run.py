@@ -12,14 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slosh_cli.cli.plan_cmd import run_plan
 from slosh_cli.core.certify.verify import certify
 from slosh_cli.core.paths import TaskLimits
+from slosh_cli.core.plan_run import RunOptions, run_plan
 from slosh_cli.core.reactive.otg import TaskOtg
 from slosh_cli.core.reactive.planner import GEN_FILL
 from slosh_cli.io.path_file import read_path
 
 PATHS = Path(__file__).resolve().parents[1] / "bench" / "paths"
+CONSISTENT_ENVELOPE = RunOptions(mode="consistent", cone="envelope")
 ALPHA = 10.0
 VERIFY_TOL_DEG = 0.05
 
@@ -29,7 +30,7 @@ def planned():
     out = {}
     for name in ("straight", "arc"):
         spec = read_path(PATHS / f"{name}.yaml", alpha_lim_deg=ALPHA)
-        out[name] = (spec, run_plan(spec, "consistent", "envelope"))
+        out[name] = (spec, run_plan(spec, CONSISTENT_ENVELOPE).plan)
     return out
 
 
@@ -44,7 +45,7 @@ def test_limits_tilt_arrival_and_verify(planned, name):
     assert np.all(np.abs(acc) <= lim.a_max * (1 + 1e-6))
     assert math.degrees(np.max(tr.tilt)) <= 0.1
     for stop in res.stops:
-        assert stop["arrived"] and stop["error_m"] <= 1e-3 and stop["overshoot_m"] <= 1e-3
+        assert stop.arrived and stop.error <= 1e-3 and stop.overshoot <= 1e-3
     assert math.degrees(res.alpha_max) <= ALPHA
     cert = certify(tr, spec.liquid, math.radians(ALPHA))
     assert math.degrees(cert.nonlinear.alpha_max) <= ALPHA + VERIFY_TOL_DEG
@@ -61,9 +62,9 @@ def test_infinite_limit_reproduces_plain_generator_tracking():
     ruckig trajectory (at the generator's share GEN_FILL of the task limits) from start to stop."""
     spec = read_path(PATHS / "straight.yaml", alpha_lim_deg=math.inf)
     spec.limits = TaskLimits.from_scalars(1.0, 2.0, 30.0, math.radians(90), math.radians(360))
-    res = run_plan(spec, "consistent", "envelope")
+    res = run_plan(spec, CONSISTENT_ENVELOPE).plan
     assert res.arrived and res.restarts <= 1  # only the first call starts the generator
-    assert res.leg_scales[0]["time_scale"] == 1.0 and res.leg_scales[0]["acc_scale"] == 1.0
+    assert res.legs[0].time_scale == 1.0 and res.legs[0].shaping.acc_scale == 1.0
     gen = TaskLimits(spec.limits.velocity * GEN_FILL, spec.limits.acceleration * GEN_FILL, spec.limits.jerk)
     start = np.array([*res.trajectory.position[0], res.trajectory.yaw[0]])
     target = np.array([*spec.waypoints[0].position, res.targets[0, 3]])
@@ -86,10 +87,10 @@ def test_infinite_limit_reproduces_plain_generator_tracking():
 
 def test_a_lower_limit_gives_a_longer_motion(planned):
     spec15 = read_path(PATHS / "straight.yaml", alpha_lim_deg=15.0)
-    t15 = run_plan(spec15, "consistent", "envelope").motion_time
+    t15 = run_plan(spec15, CONSISTENT_ENVELOPE).plan.motion_time
     t10 = planned["straight"][1].motion_time
     spec_inf = read_path(PATHS / "straight.yaml", alpha_lim_deg=math.inf)
-    t_inf = run_plan(spec_inf, "consistent", "envelope").motion_time
+    t_inf = run_plan(spec_inf, CONSISTENT_ENVELOPE).plan.motion_time
     assert t_inf < t15 < t10
 
 
@@ -114,8 +115,8 @@ def test_joint_limited_leg_without_slosh_limit_arrives_without_overshoot():
     joint 3 saturated while braking (1.45 mm overshoot); the dry run is repeated until the leg
     fits. Overshoot <= 1 um, no joint acceleration above 95 % of its limit."""
     spec = read_path(PATHS / "diagonal.yaml", alpha_lim_deg=float("inf"))
-    res = run_plan(spec, "consistent", "envelope")
+    res = run_plan(spec, CONSISTENT_ENVELOPE).plan
     assert res.arrived and res.fallbacks == 0
-    assert all(s["overshoot_m"] <= 1e-6 for s in res.stops)
+    assert all(s.overshoot <= 1e-6 for s in res.stops)
     acc = np.abs(np.diff(res.trajectory.qd, axis=0)) / spec.dt
     assert np.max(acc / spec.robot.limits.a_max) <= 0.95

@@ -4,58 +4,61 @@ trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
 
-OPTIMAL_MARGIN = 0.005
-"""Planning margin of ``--method optimal`` (the QP's cone at alpha_lim (1 - 0.5 %)), unless the path sets one."""
+if TYPE_CHECKING:
+    from slosh_cli.core.plan_run import ReferenceReport
+    from slosh_cli.core.reactive.plan_result import LegRecord, PlanResult, StopRecord
 
 
-def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method: str = "reactive"):
-    """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's.
-
-    ``method="optimal"``: the QP tracks the min-time container trajectory
-    (core.optimal_reference); ``res.reference_deviation`` is then the largest distance (m)
-    between the container and that reference."""
-    from slosh_cli.core.reactive.planner import PlanOptions, plan
-
-    settings = dict(spec.settings)
-    if method == "optimal":
-        # the reference is certified below alpha_plan (1 - 0.5 %): the QP's cone only needs a
-        # small margin (the reactive generator's 5 % covers what it cannot predict)
-        settings.setdefault("margin", OPTIMAL_MARGIN)
-    opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim if alpha_lim is None else alpha_lim,
-                       mode=mode, cone=cone, **settings)
-    reference = None
-    if method == "optimal":
-        from slosh_cli.core.min_time.certified_reference import optimal_reference
-
-        reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
-    res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
-    res.reference_deviation = None if reference is None else reference.max_deviation
-    res.reference = None
-    if reference is not None:
-        deg = math.degrees
-        res.reference = {
-            "planned_alpha_deg": deg(reference.planned_alpha),
-            "certified_alpha_deg": deg(reference.certified) if math.isfinite(reference.certified) else None,
-            "time_s": reference.planned_time,
-            "legs": [{"to": spec.waypoints[leg.stop].name, "waypoint": leg.stop,
-                      "duration_s": leg.n * spec.dt, "joint_time_scale": float(c),
-                      "joint_limited": bool(c < 1.0)}
-                     for leg, c in zip(reference.legs, reference.scales)],
-        }
-    return res
+def _stop_dict(stop: StopRecord, names: list[str]) -> dict:
+    """A stop record as the JSON object of ``--json``."""
+    out = {"waypoint": stop.waypoint, "arrived": stop.arrived}
+    if stop.time is not None:
+        out.update(time_s=stop.time, error_m=stop.error, overshoot_m=stop.overshoot)
+    out["name"] = names[stop.waypoint]
+    return out
 
 
-def summary(res, spec, mode: str, cone: str) -> dict:
+def _leg_dict(leg: LegRecord) -> dict:
+    """A planner leg record (consistent mode) as the JSON object of ``--json``."""
+    sh = leg.shaping
+    out = {"leg": sh.leg, "acc_scale": sh.acc_scale}
+    if sh.jerk_mode is not None:
+        out.update(jerk_mode=sh.jerk_mode, acceleration=float(sh.limits.acceleration[0]),
+                   jerk=float(sh.limits.jerk[0]), dry_run_time_s=sh.dry_run_time,
+                   dry_run_bound_deg=float(np.degrees(sh.dry_run_bound)))
+    out.update(time_scale=leg.time_scale, joint_velocity_ratio=leg.joint_velocity_ratio,
+               joint_acceleration_ratio=leg.joint_acceleration_ratio)
+    return out
+
+
+def _reference_dict(ref: ReferenceReport, names: list[str]) -> dict:
+    """The optimal reference's report as the JSON object of ``--json``."""
     deg = math.degrees
+    return {
+        "planned_alpha_deg": deg(ref.planned_alpha),
+        "certified_alpha_deg": deg(ref.certified) if math.isfinite(ref.certified) else None,
+        "time_s": ref.time,
+        "legs": [{"to": names[leg.waypoint], "waypoint": leg.waypoint,
+                  "duration_s": leg.duration, "joint_time_scale": leg.joint_time_scale,
+                  "joint_limited": leg.joint_limited}
+                 for leg in ref.legs],
+    }
+
+
+def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
+    """The plan's figures as the JSON object of ``--json`` (without the method's parts)."""
+    deg = math.degrees
+    names = [w.name for w in spec.waypoints]
     ct = res.cycle_times * 1e3
     st = res.solve_times * 1e3
-    cpu = res.cycle_cpu_times * 1e3 if res.cycle_cpu_times is not None else ct
+    cpu = res.cycle_cpu_times * 1e3
     return {
         "path": spec.path, "mode": mode, "cone": cone,
         "alpha_lim_deg": float(f"{deg(spec.alpha_lim):.9g}") if math.isfinite(spec.alpha_lim) else None,
@@ -71,8 +74,9 @@ def summary(res, spec, mode: str, cone: str) -> dict:
                          "max": float(cpu.max())},
         "fallbacks": res.fallbacks, "generator_restarts": res.restarts,
         "tilt_max_deg": deg(res.tilt_max),
-        "stops": [{**s, "name": spec.waypoints[s["waypoint"]].name} for s in res.stops],
-        "legs": res.leg_scales, "samples": res.trajectory.n, "sample_time_s": spec.dt,
+        "stops": [_stop_dict(s, names) for s in res.stops],
+        "legs": [_leg_dict(leg) for leg in res.legs], "samples": res.trajectory.n,
+        "sample_time_s": spec.dt,
     }
 
 
@@ -124,9 +128,11 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
-    res = run_plan(spec, mode, cone, method=method)
+    from slosh_cli.core.plan_run import RunOptions, run_plan
     from slosh_cli.core.reactive.checks import check_plan
 
+    run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method))
+    res = run.plan
     check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                [w.name for w in spec.waypoints])
     meta = spec.meta()
@@ -136,7 +142,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     rapid_text = None
     if rapid_path is not None:
         k_end = int(round(res.motion_time / spec.dt))
-        keep = [int(round(s["time_s"] / spec.dt)) for s in res.stops if "time_s" in s]
+        keep = [int(round(s.time / spec.dt)) for s in res.stops if s.time is not None]
         rapid_text = rapid_module(res.trajectory, spacing=spacing, keep=keep, end=k_end, name="SloshTraj",
                                   comments=[f"generated by slosh plan from {path_file}",
                                             f"robot {spec.robot_label}, tool {meta['tool']}",
@@ -146,7 +152,9 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if plot_path is not None:
         from slosh_cli.plots.plan_plot import plan_figure_png
 
-        ref = res if not math.isfinite(spec.alpha_lim) else run_plan(spec, mode, cone, alpha_lim=math.inf)
+        # the unconstrained comparison: the reactive method without an angle limit
+        ref = res if not math.isfinite(spec.alpha_lim) else run_plan(
+            spec, RunOptions(mode=mode, cone=cone, alpha_lim=math.inf)).plan
         png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
     # every output is rendered before the first is written: a failure leaves no partial set
     atomic_write_text(out, csv_text)
@@ -158,16 +166,15 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         atomic_write_bytes(plot_path, png)
     result = summary(res, spec, mode, cone)
     result["method"] = method
-    if res.reference is not None:
-        result["reference"] = res.reference
-        slow = [leg for leg in res.reference["legs"] if leg["joint_limited"]]
-        for leg in slow:
-            warn(f"joint limits bind on the leg to {leg['to']}: the optimal reference is slowed to "
-                 f"{leg['joint_time_scale']:.3f} of its speed there")
-    if res.reference_deviation is not None:
-        result["reference_deviation_m"] = res.reference_deviation
-        if res.reference_deviation > 1e-3:
-            warn(f"the QP deviated up to {1000 * res.reference_deviation:.1f} mm from the optimal "
+    if run.reference is not None:
+        result["reference"] = _reference_dict(run.reference, [w.name for w in spec.waypoints])
+        for leg in run.reference.legs:
+            if leg.joint_limited:
+                warn(f"joint limits bind on the leg to {spec.waypoints[leg.waypoint].name}: the "
+                     f"optimal reference is slowed to {leg.joint_time_scale:.3f} of its speed there")
+        result["reference_deviation_m"] = run.reference.deviation
+        if run.reference.deviation > 1e-3:
+            warn(f"the QP deviated up to {1000 * run.reference.deviation:.1f} mm from the optimal "
                  "reference (joint limits or the cone bind)")
     result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
     if as_json:

@@ -15,21 +15,22 @@ from slosh_cli.core.reactive.controller import (
     ControllerConfig,
     StepInfo,
 )
-from slosh_cli.core.reactive.kin_scale import kinematic_leg, time_scaled
+from slosh_cli.core.reactive.kin_scale import JointFit, kinematic_leg, time_scaled
 from slosh_cli.core.reactive.otg import OtgSample, TaskOtg
+from slosh_cli.core.reactive.plan_result import (
+    LegRecord,
+    PlanResult,
+    StopRecord,
+    stop_report,
+)
 from slosh_cli.core.reactive.planner import (
     GEN_FILL,
-    JERK_MODES,
+    KIN_FITS,
     KIN_PASSES,
     MODES,
-    RAMP_PERIODS,
     RESYNC,
     PlanOptions,
-    PlanResult,
-    leg_ranges,
     plan,
-    shape_limits,
-    stop_report,
 )
 from slosh_cli.core.reactive.reference import (
     ArrivalTolerance,
@@ -37,6 +38,15 @@ from slosh_cli.core.reactive.reference import (
     Reference,
     ReferenceSource,
     pass_speed_for_distance,
+)
+from slosh_cli.core.reactive.slosh_scale import (
+    JERK_MODES,
+    RAMP_PERIODS,
+    DryRun,
+    LegShaping,
+    dry_run,
+    leg_ranges,
+    shape_limits,
 )
 
 __all__ = [
@@ -49,19 +59,26 @@ __all__ = [
     "DW",
     "time_scaled",
     "kinematic_leg",
+    "JointFit",
     "OtgSample",
     "TaskOtg",
     "PlanOptions",
     "PlanResult",
+    "LegRecord",
+    "plan",
+    "DryRun",
+    "LegShaping",
+    "dry_run",
     "leg_ranges",
     "shape_limits",
-    "plan",
+    "StopRecord",
     "stop_report",
     "MODES",
     "JERK_MODES",
     "RAMP_PERIODS",
     "RESYNC",
     "KIN_PASSES",
+    "KIN_FITS",
     "GEN_FILL",
     "Reference",
     "ReferenceSource",

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from slosh_cli.core.reactive.planner import PlanResult
 from slosh_cli.core.robot.model import JointLimits
 from slosh_cli.errors import InfeasibleError, InternalCheckError
 
@@ -19,9 +20,9 @@ TILT_LIMIT_DEG = 0.1
 """Largest container tilt a planned trajectory may have, deg."""
 
 
-def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_names: list[str]) -> None:
-    """Raise if ``res`` (a planner.PlanResult) did not arrive or breaks a limit (see the module
-    docstring for which error).
+def check_plan(res: PlanResult, limits: JointLimits, dt: float, alpha_lim: float,
+               waypoint_names: list[str]) -> None:
+    """Raise if ``res`` did not arrive or breaks a limit (which error: see the module docstring).
 
     Args:
         limits: the robot's joint limits (rad, rad/s, rad/s^2).
@@ -30,8 +31,8 @@ def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_n
         waypoint_names: names of the path's waypoints, for the message.
     """
     if not res.arrived:
-        missing = [s for s in res.stops if not s.get("arrived")]
-        which = waypoint_names[missing[0]["waypoint"]] if missing else "the last stop"
+        missing = [s for s in res.stops if not s.arrived]
+        which = waypoint_names[missing[0].waypoint] if missing else "the last stop"
         raise InfeasibleError(f"the controller did not reach {which} within the simulated time "
                               f"({res.trajectory.duration:.1f} s); try --mode consistent or lower limits")
     traj = res.trajectory
@@ -39,9 +40,11 @@ def check_plan(res, limits: JointLimits, dt: float, alpha_lim: float, waypoint_n
     if np.any(traj.q < limits.q_min - tol) or np.any(traj.q > limits.q_max + tol):
         raise InternalCheckError("the planned trajectory leaves a joint's range (internal check)")
     if np.any(np.abs(traj.qd) > limits.v_max * (1 + 1e-6)):
-        raise InternalCheckError("the planned trajectory exceeds a joint velocity limit (internal check)")
+        raise InternalCheckError("the planned trajectory exceeds a joint velocity limit "
+                                 "(internal check)")
     if np.any(np.abs(np.diff(traj.qd, axis=0)) > limits.a_max * dt * (1 + 1e-6)):
-        raise InternalCheckError("the planned trajectory exceeds a joint acceleration limit (internal check)")
+        raise InternalCheckError("the planned trajectory exceeds a joint acceleration limit "
+                                 "(internal check)")
     if math.degrees(res.tilt_max) > TILT_LIMIT_DEG:
         raise InfeasibleError(f"the container tilts {math.degrees(res.tilt_max):.3f} deg "
                               f"(> {TILT_LIMIT_DEG} deg) on the planned trajectory")

@@ -15,6 +15,8 @@ the leg's waypoint.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from slosh_cli.core.paths import TaskLimits, unwrap_near
@@ -24,6 +26,23 @@ from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import KinematicsError
 
 
+@dataclass(frozen=True)
+class JointFit:
+    """A leg's joint dry run.
+
+    Attributes:
+        time_scale: c in (0, 1] that makes the leg trackable (1: it already is).
+        q_end: the joints at the leg's end (rad).
+        velocity_ratio, acceleration_ratio: the largest joint velocity and acceleration over
+            their limits (r_v, r_a) at the limits dry-run.
+    """
+
+    time_scale: float
+    q_end: np.ndarray
+    velocity_ratio: float
+    acceleration_ratio: float
+
+
 def time_scaled(limits: TaskLimits, c: float) -> TaskLimits:
     return TaskLimits(limits.velocity * c, limits.acceleration * c * c, limits.jerk * c ** 3)
 
@@ -31,15 +50,14 @@ def time_scaled(limits: TaskLimits, c: float) -> TaskLimits:
 def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, pass_through: list[bool],
                   limits: TaskLimits, dt: float, pass_radius: float, pass_speed: float,
                   max_steps: int, fill: float = 0.9, tilt_time_constant: float = 0.08,
-                  yaw0: float | None = None):
+                  yaw0: float | None = None) -> JointFit:
     """Dry-run one leg in joint space.
 
     ``yaw0`` is the continuous (unwrapped) heading at the start, so that the targets' unwrapped
     yaw is approached the short way.
 
     Returns:
-        (c, q_end, ratios) with the time scale c in (0, 1], the joints at the leg's end and the
-        measured (r_v, r_a) at the given limits.
+        the time scale c, the joints at the leg's end and the measured ratios (r_v, r_a).
 
     Raises:
         KinematicsError: a joint leaves its range or the pose is singular (message without the
@@ -99,4 +117,4 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
         c = min(c, fill / r_v)
     if r_a > fill:
         c = min(c, np.sqrt(fill / r_a))
-    return c, q, (r_v, r_a)
+    return JointFit(c, q, r_v, r_a)

@@ -1,0 +1,161 @@
+"""Plan a path with either method of ``slosh plan``: the reactive controller on its own generator
+(``reactive``), or tracking the certified minimum-time reference (``optimal``).
+
+:func:`run_plan` takes the path problem (what ``slosh_cli.io.path_file.read_path`` returns: the
+robot and its start, the waypoints, the task limits, the liquid, the sample time, the angle
+limit and the path's planner settings), builds the planner options, plans the optimal reference
+if asked to (:func:`slosh_cli.core.min_time.certified_reference.certified_plan`), runs
+:func:`slosh_cli.core.reactive.planner.plan` and returns the plan with a report of the reference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.reactive.planner import PlanOptions, PlanResult, plan
+from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.errors import ModelError
+
+METHODS = ("reactive", "optimal")
+OPTIMAL_MARGIN = 0.005
+"""Planning margin of the ``optimal`` method (the QP's cone at alpha_lim (1 - 0.5 %)), unless the
+path sets one: the reference is itself certified below the QP's angle, so the QP's cone only
+needs a small margin (the reactive generator's 5 % covers what it cannot predict)."""
+
+
+class PlanProblem(Protocol):
+    """A path to plan (SI; angles rad): what ``slosh_cli.io.path_file.PathSpec`` holds."""
+
+    @property
+    def robot(self) -> RobotModel: ...
+
+    @property
+    def q0(self) -> np.ndarray: ...
+
+    @property
+    def waypoints(self) -> list[Waypoint]: ...
+
+    @property
+    def limits(self) -> TaskLimits: ...
+
+    @property
+    def liquid(self) -> LiquidModel: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def alpha_lim(self) -> float: ...
+
+    @property
+    def settings(self) -> Mapping[str, float]: ...
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to plan.
+
+    Attributes:
+        mode: the planner's mode (``consistent`` or ``paper``).
+        cone: the QP's cone (``envelope`` or ``tight``).
+        method: ``reactive`` or ``optimal``.
+        alpha_lim: overrides the problem's angle limit, rad (None: keep it).
+    """
+
+    mode: str = "consistent"
+    cone: str = "envelope"
+    method: str = "reactive"
+    alpha_lim: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ModelError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
+
+
+@dataclass(frozen=True)
+class ReferenceLegRecord:
+    """One leg of the optimal reference.
+
+    Attributes:
+        waypoint: the index of the stop it ends at.
+        duration: its duration, s.
+        joint_time_scale: the time scale of what bound in joint space (1: the joints did not).
+    """
+
+    waypoint: int
+    duration: float
+    joint_time_scale: float
+
+    @property
+    def joint_limited(self) -> bool:
+        return bool(self.joint_time_scale < 1.0)
+
+
+@dataclass(frozen=True)
+class ReferenceReport:
+    """What the optimal reference was and how closely the QP followed it (SI; angles rad).
+
+    Attributes:
+        planned_alpha: the angle its legs were planned for.
+        certified: its certified maximum (nan: not certified, no angle limit).
+        time: its motion time if tracked exactly, s.
+        legs: one record per leg.
+        deviation: the largest distance between the container and the reference, m.
+    """
+
+    planned_alpha: float
+    certified: float
+    time: float
+    legs: tuple[ReferenceLegRecord, ...]
+    deviation: float
+
+
+@dataclass(frozen=True)
+class PlanRun:
+    """A plan and, with the ``optimal`` method, the report of its reference."""
+
+    plan: PlanResult
+    reference: ReferenceReport | None = None
+
+
+def planner_options(problem: PlanProblem, opts: RunOptions) -> PlanOptions:
+    """The planner options of a run: the problem's sample time, angle limit (unless overridden)
+    and settings; the ``optimal`` method's margin unless the path sets one."""
+    settings = dict(problem.settings)
+    if opts.method == "optimal":
+        settings.setdefault("margin", OPTIMAL_MARGIN)
+    alpha_lim = problem.alpha_lim if opts.alpha_lim is None else opts.alpha_lim
+    return PlanOptions(dt=problem.dt, alpha_lim=alpha_lim, mode=opts.mode, cone=opts.cone,
+                       **settings)
+
+
+def run_plan(problem: PlanProblem, opts: RunOptions = RunOptions()) -> PlanRun:
+    """Plan ``problem`` (see the module docstring).
+
+    With ``method="optimal"`` the QP tracks the minimum-time container trajectory
+    (:mod:`slosh_cli.core.min_time.optimal_reference`) and the run carries its report, whose
+    ``deviation`` is the largest distance (m) between the container and that reference.
+    """
+    popts = planner_options(problem, opts)
+    if opts.method != "optimal":
+        res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
+                   popts)
+        return PlanRun(res)
+    from slosh_cli.core.min_time.certified_reference import optimal_reference
+
+    reference = optimal_reference(problem.robot, problem.q0, problem.waypoints, problem.limits,
+                                  problem.liquid, popts)
+    res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
+               popts, reference=reference)
+    legs = tuple(ReferenceLegRecord(leg.stop, leg.n * problem.dt, float(c))
+                 for leg, c in zip(reference.legs, reference.scales))
+    report = ReferenceReport(planned_alpha=reference.planned_alpha,
+                             certified=reference.certified, time=reference.planned_time,
+                             legs=legs, deviation=reference.max_deviation)
+    return PlanRun(res, report)
