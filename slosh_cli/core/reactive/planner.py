@@ -136,7 +136,25 @@ def _consistent_legs(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint
         fits.append((c, fit))
     shaped = shape_limits(targets, pass_through, start, base, liquid, opts)
     return tuple(LegRecord(sh, float(c), fit.velocity_ratio, fit.acceleration_ratio)
-                 for sh, (c, fit) in zip(shaped, fits))
+                 for sh, (c, fit) in zip(shaped, fits, strict=True))
+
+
+def _generator(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], targets: np.ndarray,
+               start: np.ndarray, limits: TaskLimits, liquid: LiquidModel,
+               opts: PlanOptions) -> tuple[OtgReference, tuple[LegRecord, ...]]:
+    """The default reference, the ruckig generator of ``opts.mode``, and its leg records."""
+    pass_through = [w.pass_through for w in waypoints]
+    legs: tuple[LegRecord, ...] = ()
+    if opts.mode == "consistent":
+        legs = _consistent_legs(robot, q0, waypoints, targets, start, limits, liquid, opts)
+        leg_limits = [leg.shaping.limits for leg in legs]
+    else:
+        leg_limits = [limits] * sum(1 for p in pass_through if not p)
+    # paper: the generator restarts from the actual state every cycle, as published
+    resync = (0.0, 0.0) if opts.mode == "paper" else RESYNC
+    reference = OtgReference(targets, pass_through, leg_limits, opts.dt, start, opts.pass_radius,
+                             opts.pass_speed, opts.tol, resync=resync)
+    return reference, legs
 
 
 class _Recorder:
@@ -217,16 +235,8 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
     pass_through = [w.pass_through for w in waypoints]
     legs: tuple[LegRecord, ...] = ()
     if reference is None:
-        if opts.mode == "consistent":
-            legs = _consistent_legs(robot, q0, waypoints, targets, start, limits, liquid,
-                                    dataclasses.replace(opts, cone=cone))
-            leg_limits = [leg.shaping.limits for leg in legs]
-        else:
-            leg_limits = [limits] * sum(1 for p in pass_through if not p)
-        # paper: the generator restarts from the actual state every cycle, as published
-        resync = (0.0, 0.0) if opts.mode == "paper" else RESYNC
-        reference = OtgReference(targets, pass_through, leg_limits, dt, start, opts.pass_radius,
-                                 opts.pass_speed, opts.tol, resync=resync)
+        reference, legs = _generator(robot, q0, waypoints, targets, start, limits, liquid,
+                                     dataclasses.replace(opts, cone=cone))
     rec = _simulate(ctrl, reference, opts)
     n = len(rec.q)
     t = np.arange(n) * dt
