@@ -5,7 +5,7 @@ import pytest
 
 from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.min_time.certified_reference import optimal_reference
-from slosh_cli.core.min_time.optimal_reference import OptimalReference, yaw_profile
+from slosh_cli.core.min_time.optimal_legs import LegOptions, plan_legs, yaw_profile
 from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
 from slosh_cli.core.paths import TaskLimits, Waypoint
 from slosh_cli.core.reactive.planner import PlanOptions, plan
@@ -32,7 +32,7 @@ def test_yaw_profile_is_an_exact_rest_to_rest_trapezoid():
 
 def test_legs_are_chained_with_the_residual_oscillation():
     start = np.array([0.52, 0.0, 0.335, np.pi])
-    ref = OptimalReference(WPS, start, LIMITS, LIQUID, 0.004, np.radians(10.0))
+    ref = plan_legs(WPS, start, LIMITS, LIQUID, np.radians(10.0), LegOptions(dt=0.004))
     assert len(ref.legs) == 2
     first, second = ref.legs
     # leg 2 starts from leg 1's predicted slosh state; re-simulate both legs back to back
@@ -69,7 +69,7 @@ def test_planner_tracks_the_optimal_reference(q0, wps, ratio):
     assert ref.certified <= opts.alpha_plan * (1 - 0.005) + 1e-12
     res = plan(robot, q0, wps, LIMITS, LIQUID, opts, reference=ref)
     assert res.arrived and res.fallbacks == 0
-    assert all(s["arrived"] and s["overshoot_m"] <= 1e-3 for s in res.stops)
+    assert all(s.arrived and s.overshoot <= 1e-3 for s in res.stops)
     assert res.alpha_max <= opts.alpha_plan * (1 + 1e-6)
     assert ref.max_deviation <= 1e-5  # the QP follows the reference
     assert res.motion_time <= ref.planned_time + 2 * opts.dt
