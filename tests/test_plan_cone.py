@@ -69,13 +69,17 @@ def test_cone_rows_are_the_affine_coefficients(kind):
 
 
 @pytest.mark.parametrize("kind", ["envelope", "tight"])
-def test_in_place_fill_equals_rows(kind):
+def test_rows_stay_inside_the_fixed_pattern(kind):
+    """The controller builds its sparsity once from ``pattern``: rows of any state must fit it,
+    and the pattern must not hold entries that are zero for every state."""
     cone = SloshCone(LiquidModel(22.7, 0.008), DT, 0.2, kind)
     rng = np.random.default_rng(3)
-    ja, a0 = rng.normal(size=(2, 6)), rng.normal(size=2)
-    s0 = rng.normal(size=(2, 2))
-    rows = cone.rows(s0, a0, ja)
-    a = np.full(rows.a.shape, 7.0)
-    b = np.full(rows.b.shape, 7.0)
-    cone.fill(a, b, s0, a0, ja)
-    assert np.allclose(a, rows.a, atol=1e-15) and np.allclose(b, rows.b, atol=1e-15)
+    pat = cone.pattern(6)
+    seen = np.zeros_like(pat)
+    for _ in range(5):
+        ja, a0 = rng.normal(size=(2, 6)), rng.normal(size=2)
+        rows = cone.rows(rng.normal(size=(2, 2)), a0, ja)
+        assert rows.a.shape == pat.shape == (sum(n for _, n in rows.cones), 6 + cone.n_aux)
+        assert not np.any(rows.a[~pat])
+        seen |= rows.a != 0
+    assert np.array_equal(seen, pat)

@@ -11,11 +11,8 @@ from slosh_cli.core.baselines.shaping import (
     zv,
     zvd,
 )
-from slosh_cli.core.liquid.model import (
-    LiquidModel,
-    free_response_coefficients,
-    simulate_linear,
-)
+from slosh_cli.core.liquid.cone import free_response_coefficients
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 

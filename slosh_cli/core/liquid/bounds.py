@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.liquid.model import LiquidModel, free_response_coefficients
+from slosh_cli.core.liquid.cone import ConeKind, free_response_coefficients
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.liquid.nonlinear import energy
 
 
@@ -15,16 +16,15 @@ def linear_after_rest_bound(model: LiquidModel, tau: np.ndarray, tau_dot: np.nda
 
     tau(t) = exp(-xi w t) C [cos w_d t, sin w_d t]^T with both tilt axes: the curve traces a
     (shrinking) ellipse whose largest radius is the largest singular value of the 2x2 matrix C —
-    not the root-sum-square of the entries (that is the paper's looser envelope).
+    not the root-sum-square of the entries (that is the paper's looser envelope). The ``tight``
+    cone of :mod:`slosh_cli.core.liquid.cone`.
     """
-    c = free_response_coefficients(model, np.asarray(tau, float), np.asarray(tau_dot, float))
-    return float(np.linalg.svd(c, compute_uv=False)[0])
+    return float(ConeKind.TIGHT.bound(free_response_coefficients(model, tau, tau_dot)))
 
 
 def linear_envelope_rss(model: LiquidModel, tau: np.ndarray, tau_dot: np.ndarray) -> float:
     """The paper's envelope: sqrt of the sum of squares of the coefficients (>= the SVD bound)."""
-    c = free_response_coefficients(model, np.asarray(tau, float), np.asarray(tau_dot, float))
-    return float(np.sqrt(np.sum(c * c)))
+    return float(ConeKind.ENVELOPE.bound(free_response_coefficients(model, tau, tau_dot)))
 
 
 def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarray) -> float:

@@ -1,72 +1,187 @@
-"""The anti-spilling constraint as second-order cones in the joint accelerations (paper (13)-(14),
-ERRATA point 6).
+"""The free-oscillation cone: every bound of the oscillation that follows a slosh state, in its
+scalar, QP and SOCP forms (the one home of the anti-spilling constraint, paper (13)-(14)).
 
-With the exact zero-order-hold discretisation of the linear model, the slosh state after one sample
-is affine in the commanded horizontal acceleration ``a`` of the container (one axis, s = (tau, tau')):
+If the horizontal acceleration is zero from some instant on, each tilt axis oscillates freely as
+``tau(t) = exp(-xi w t) C [cos w_d t, sin w_d t]`` with the coefficient matrix (axes x cos/sin)
 
-    s1 = Phi s0 + Gamma0 a,       a = a0 + Ja u    (a0 = (J-dot q-dot)_xy, Ja = J_xy).
+    C[i] = M s_i,      M = [[1, 0], [xi w / w_d, 1 / w_d]],      s_i = (tau_i, tau_i'),
 
-If the acceleration went back to zero after this sample the liquid would oscillate freely as
-``tau(t) = exp(-xi w t) C [cos w_d t, sin w_d t]``, with the coefficient matrix (axes x cos/sin)
+linear in the state. A cone *kind* is a bound of the largest tilt ``max_t |tau(t)|`` written as
+conic rows on ``vec C = (C00, C01, C10, C11)`` and auxiliaries ``t``::
 
-    C[i] = M s1_i,      M = [[1, 0], [xi w / w_d, 1 / w_d]],
+    P vec(C) + T t + alpha e  in  K,
 
-which is affine in u. Two bounds of the free oscillation's largest tilt ``max_t |tau(t)|``:
+(``alpha`` the limit), feasible for some ``t`` exactly when the kind's scalar bound is <= alpha.
+The kinds (:class:`ConeKind`):
 
-* ``envelope`` (the paper's): the Frobenius norm ||C||_F (the sum of the per-axis envelopes
-  squared); ``||vec C|| <= alpha`` is one 5-D cone.
+* ``envelope`` (the paper's; spelled ``frobenius`` in the minimum-time vocabulary): the
+  Frobenius norm ||C||_F, the sum of the per-axis envelopes squared; one 5-D cone.
 * ``tight``: the exact maximum of the undamped free oscillation, the largest singular value
-  sigma_max(C) = ||(a+d, c-b)||/2 + ||(a-d, b+c)||/2 with C = [[a, b], [c, d]];
-  ``sigma_max <= alpha`` is two 3-D cones and one linear row with two auxiliary variables
-  t1, t2: ||(a+d, c-b)|| <= 2 t1, ||(a-d, b+c)|| <= 2 t2, t1 + t2 <= alpha.
+  sigma_max(C) = ||(a+d, c-b)||/2 + ||(a-d, b+c)||/2 with C = [[a, b], [c, d]]: two 3-D cones
+  ||(a+d, c-b)|| <= 2 t1, ||(a-d, b+c)|| <= 2 t2 and one linear row t1 + t2 <= alpha.
 
-Both are exact (not approximations) as bounds of the free response for xi >= 0; sigma_max <= ||C||_F
-with equality when the oscillation is planar (straight-line motion).
+Both bound the free response for xi >= 0 (the decay only helps); sigma_max <= ||C||_F with
+equality when the oscillation is planar (straight-line motion). The same rows serve
+
+* the reactive QP (:class:`SloshCone`): C after one zero-order-hold sample is affine in the joint
+  accelerations u, ``s1 = Phi s0 + Gamma0 (a0 + Ja u)`` (``a0 = (J-dot q-dot)_xy``, ``Ja = J_xy``);
+* the minimum-time SOCP (:func:`socp_rows`): C is linear in the SOCP's state variables.
+
+Adding a kind: a member of :class:`ConeKind`, its rows and bound in ``_FORMS``, its spellings in
+``_SPELLINGS``/``CONE_KINDS``/``MIN_TIME_KINDS``, and the CLI choice lists.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
+import scipy.sparse as sp
 
+from slosh_cli.core.conic import Block, ConeSpec
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.errors import ModelError
 
+
+class ConeKind(Enum):
+    """A bound of the free oscillation's largest tilt (see the module docstring)."""
+
+    ENVELOPE = "envelope"
+    TIGHT = "tight"
+
+    @property
+    def n_aux(self) -> int:
+        """Auxiliary variables of one cone of this kind."""
+        return _FORMS[self].t.shape[1]
+
+    @property
+    def n_rows(self) -> int:
+        return _FORMS[self].p.shape[0]
+
+    @property
+    def cones(self) -> ConeSpec:
+        return _FORMS[self].cones
+
+    def bound(self, c: np.ndarray):
+        """The scalar bound (rad) of coefficients ``c`` (..., 2, 2): a float for one matrix."""
+        return _FORMS[self].bound(np.asarray(c, dtype=float))
+
+    def aux(self, c: np.ndarray) -> np.ndarray:
+        """The auxiliaries (..., n_aux) with which the rows hold with alpha = the bound."""
+        return _FORMS[self].aux(np.asarray(c, dtype=float))
+
+    def slack(self, c: np.ndarray, t: np.ndarray, alpha: float) -> np.ndarray:
+        """The rows' slack ``P vec(c) + T t + alpha e`` for one coefficient matrix (2, 2)."""
+        f = _FORMS[self]
+        return f.p @ np.asarray(c, dtype=float).reshape(4) + f.t @ np.asarray(t, float) + alpha * f.e
+
+
 CONE_KINDS = ("envelope", "tight")
+"""Spellings of the reactive planner (``slosh plan --cone``, ControllerConfig, PlanOptions)."""
+MIN_TIME_KINDS = ("tight", "frobenius")
+"""Spellings of the minimum-time SOCP (``slosh bound --terminal``, ``min_time_segment``)."""
+_SPELLINGS = {"envelope": ConeKind.ENVELOPE, "frobenius": ConeKind.ENVELOPE,
+              "tight": ConeKind.TIGHT}
 
 
+def cone_kind(name: str | ConeKind, allowed: tuple[str, ...] = CONE_KINDS,
+              what: str = "cone kind") -> ConeKind:
+    """The kind a spelling names; ModelError if ``name`` is not one of ``allowed``."""
+    if isinstance(name, ConeKind):
+        return name
+    if name not in allowed:
+        raise ModelError(f"{what} must be one of {', '.join(allowed)}, got {name!r}")
+    return _SPELLINGS[name]
+
+
+# -- the free-oscillation coefficients -------------------------------------------------------------
 def coefficient_map(model: LiquidModel) -> np.ndarray:
     """M (2x2): free-oscillation (cos, sin) coefficients of one axis from its state (tau, tau')."""
     w, z, wd = model.omega_n, model.xi, model.omega_d
     return np.array([[1.0, 0.0], [z * w / wd, 1.0 / wd]])
 
 
-def envelope_bound(c: np.ndarray) -> float:
-    """The paper's bound ||C||_F of the free oscillation (rad)."""
-    return float(np.linalg.norm(c))
+def free_response_coefficients(model: LiquidModel, tau: np.ndarray,
+                               tau_dot: np.ndarray) -> np.ndarray:
+    """Coefficients of the free oscillation from a state, input zero from then on.
+
+    ``tau(t) = exp(-xi w t) (C[..., 0] cos(w_d t) + C[..., 1] sin(w_d t))``.
+
+    Args:
+        tau, tau_dot: tilt and its rate, shape (..., k) (k axes).
+
+    Returns:
+        C, shape (..., k, 2): rows = axes, columns = (cos, sin) coefficients.
+    """
+    s = np.stack([np.asarray(tau, dtype=float), np.asarray(tau_dot, dtype=float)], axis=-1)
+    return s @ coefficient_map(model).T
 
 
-def sigma_bound(c: np.ndarray) -> float:
-    """The tight bound sigma_max(C) in closed form (rad)."""
-    (a, b), (cc, d) = c
-    return 0.5 * float(np.hypot(a + d, cc - b) + np.hypot(a - d, b + cc))
+def state_coefficients(model: LiquidModel, s: np.ndarray) -> np.ndarray:
+    """C (..., 2, 2) of slosh states ``s`` (..., 2, 2) = [[tau_x, tau_y], [tau_x', tau_y']]."""
+    s = np.asarray(s, dtype=float)
+    return free_response_coefficients(model, s[..., 0, :], s[..., 1, :])
+
+
+# -- the kinds' rows and bounds ------------------------------------------------------------------
+def envelope_bound(c: np.ndarray):
+    """The paper's bound ||C||_F of the free oscillation (rad); C (..., 2, 2)."""
+    c = np.asarray(c, dtype=float)
+    return np.sqrt(np.sum(c * c, axis=(-2, -1)))
+
+
+def _sigma_vectors(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a, b, cc, d = c[..., 0, 0], c[..., 0, 1], c[..., 1, 0], c[..., 1, 1]
+    return np.hypot(a + d, cc - b), np.hypot(a - d, b + cc)
+
+
+def sigma_bound(c: np.ndarray):
+    """The tight bound sigma_max(C) in closed form (rad); C (..., 2, 2)."""
+    n1, n2 = _sigma_vectors(np.asarray(c, dtype=float))
+    return 0.5 * (n1 + n2)
 
 
 @dataclass(frozen=True)
-class ConeRows:
-    """Rows in clarabel's form ``A x + s = b``: the cone part of the QP.
+class _Form:
+    """One kind's rows ``P vec(C) + T t + alpha e in cones`` and its scalar bound."""
 
-    ``a`` has ``n_u + n_aux`` columns (joint accelerations first, then auxiliaries); ``cones`` is a
-    list of ("soc", size) / ("nonneg", size) in row order.
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    cones: tuple[tuple[str, int], ...]
-    n_aux: int
+    p: np.ndarray
+    t: np.ndarray
+    e: np.ndarray
+    cones: ConeSpec
+    bound: Callable[[np.ndarray], np.ndarray]
+    aux: Callable[[np.ndarray], np.ndarray]
 
 
+def _envelope_form() -> _Form:
+    p = np.vstack([np.zeros((1, 4)), np.eye(4)])            # (alpha, vec C)
+    e = np.array([1.0, 0, 0, 0, 0])
+    return _Form(p, np.zeros((5, 0)), e, (("soc", 5),), envelope_bound,
+                 lambda c: np.zeros(c.shape[:-2] + (0,)))
+
+
+def _tight_form() -> _Form:
+    p = np.zeros((7, 4))
+    t = np.zeros((7, 2))
+    t[0, 0] = 2.0                                          # (2 t1, a + d, c - b)
+    p[1] = (1, 0, 0, 1)
+    p[2] = (0, -1, 1, 0)
+    t[3, 1] = 2.0                                          # (2 t2, a - d, b + c)
+    p[4] = (1, 0, 0, -1)
+    p[5] = (0, 1, 1, 0)
+    t[6] = (-1.0, -1.0)                                    # alpha - t1 - t2 >= 0
+    e = np.zeros(7)
+    e[6] = 1.0
+    return _Form(p, t, e, (("soc", 3), ("soc", 3), ("nonneg", 1)), sigma_bound,
+                 lambda c: 0.5 * np.stack(_sigma_vectors(c), axis=-1))
+
+
+_FORMS = {ConeKind.ENVELOPE: _envelope_form(), ConeKind.TIGHT: _tight_form()}
+
+
+# -- the QP form: affine in the joint accelerations ----------------------------------------------
 class SloshCone:
     """The anti-spill constraint of one controller: liquid model, sample time, kind and limit.
 
@@ -74,90 +189,77 @@ class SloshCone:
         model: the liquid.
         dt: controller sample time (s).
         alpha: the bound the free oscillation must respect (rad), > 0.
-        kind: ``envelope`` (paper) or ``tight`` (sigma_max).
+        kind: ``envelope`` (paper) or ``tight`` (sigma_max), or a :class:`ConeKind`.
     """
 
-    def __init__(self, model: LiquidModel, dt: float, alpha: float, kind: str = "envelope") -> None:
-        if kind not in CONE_KINDS:
-            raise ModelError(f"cone kind must be one of {', '.join(CONE_KINDS)}, got {kind!r}")
+    def __init__(self, model: LiquidModel, dt: float, alpha: float,
+                 kind: str | ConeKind = "envelope") -> None:
+        self.kind = cone_kind(kind)
         if not alpha > 0:
             raise ModelError(f"the cone's alpha must be > 0 rad, got {alpha}")
         self.model = model
-        self.kind = kind
         self.alpha = float(alpha)
         self.disc = discretise(model, dt)
         self.m = coefficient_map(model)
         self.mg = self.m @ self.disc.gamma0   # (2,) coefficients per unit acceleration
         self.mphi = self.m @ self.disc.phi
-        self.n_aux = 0 if kind == "envelope" else 2
+        f = _FORMS[self.kind]
+        # vec C = c0 + kron(I2, mg) Ja u: the rows' matrix on u is -(P kron(I2, mg)) Ja
+        self._p = f.p
+        self._pg = -(f.p @ np.kron(np.eye(2), self.mg[:, None]))
+        self._neg_t = -f.t
+        self._b0 = self.alpha * f.e
+        self.n_aux = f.t.shape[1]
 
     def bound(self, c: np.ndarray) -> float:
-        return envelope_bound(c) if self.kind == "envelope" else sigma_bound(c)
+        return float(self.kind.bound(c))
 
     def coefficients(self, s0: np.ndarray, a: np.ndarray) -> np.ndarray:
         """C after one sample from slosh state s0 (2x2, [[tau], [tau']] x axes) with acceleration a (2,)."""
         return (self.mphi @ s0).T + np.outer(a, self.mg)
 
-    def affine(self, s0: np.ndarray, a0: np.ndarray, ja: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """vec(C) = c0 + L u, entries ordered (C00, C01, C10, C11); L is (4, n_u)."""
+    def rows(self, s0: np.ndarray, a0: np.ndarray, ja: np.ndarray) -> Block:
+        """The cone rows for the QP over x = [u, aux] (``ja`` is (2, n_u))."""
         c0 = self.coefficients(s0, a0).reshape(4)
-        lin = np.empty((4, ja.shape[1]))
-        lin[0] = self.mg[0] * ja[0]
-        lin[1] = self.mg[1] * ja[0]
-        lin[2] = self.mg[0] * ja[1]
-        lin[3] = self.mg[1] * ja[1]
-        return c0, lin
+        # (pg @ ja) written as its two products per entry: no fused multiply-add, so the rows do
+        # not depend on the BLAS build
+        a_u = self._pg[:, :1] * ja[0] + self._pg[:, 1:] * ja[1]
+        return Block(np.hstack([a_u, self._neg_t]), self._p @ c0 + self._b0, self.kind.cones)
 
-    def rows(self, s0: np.ndarray, a0: np.ndarray, ja: np.ndarray) -> ConeRows:
-        """The cone rows for the QP over x = [u, aux]."""
-        c0, lin = self.affine(s0, a0, ja)
-        nu = ja.shape[1]
-        if self.kind == "envelope":
-            a = np.zeros((5, nu))
-            a[1:] = -lin
-            b = np.concatenate([[self.alpha], c0])
-            return ConeRows(a, b, (("soc", 5),), 0)
-        # tight: v1 = (a+d, c-b), v2 = (a-d, b+c)
-        p1 = np.array([[1, 0, 0, 1], [0, -1, 1, 0]], dtype=float)
-        p2 = np.array([[1, 0, 0, -1], [0, 1, 1, 0]], dtype=float)
-        a = np.zeros((7, nu + 2))
-        b = np.zeros(7)
-        a[0, nu] = -2.0
-        a[1:3, :nu] = -(p1 @ lin)
-        b[1:3] = p1 @ c0
-        a[3, nu + 1] = -2.0
-        a[4:6, :nu] = -(p2 @ lin)
-        b[4:6] = p2 @ c0
-        a[6, nu:] = 1.0
-        b[6] = self.alpha
-        return ConeRows(a, b, (("soc", 3), ("soc", 3), ("nonneg", 1)), 2)
-
-    def fill(self, a: np.ndarray, b: np.ndarray, s0: np.ndarray, a0: np.ndarray, ja: np.ndarray) -> None:
-        """Write the cone rows in place into ``a`` (rows x (n_u + n_aux)) and ``b`` (the controller's
-        preallocated blocks); the same rows as :meth:`rows`, without allocating them."""
-        c0 = ((self.mphi @ s0).T + np.outer(a0, self.mg)).reshape(4)
-        nu = ja.shape[1]
-        mg0, mg1 = self.mg
-        if self.kind == "envelope":
-            a[0, :nu] = 0.0
-            a[1, :nu] = -mg0 * ja[0]
-            a[2, :nu] = -mg1 * ja[0]
-            a[3, :nu] = -mg0 * ja[1]
-            a[4, :nu] = -mg1 * ja[1]
-            b[0] = self.alpha
-            b[1:5] = c0
-            return
-        # tight: v1 = (a+d, c-b) = (C00 + C11, C10 - C01), v2 = (C00 - C11, C01 + C10)
-        a[:] = 0.0
-        a[1, :nu] = -(mg0 * ja[0] + mg1 * ja[1])
-        a[2, :nu] = -(mg0 * ja[1] - mg1 * ja[0])
-        a[4, :nu] = -(mg0 * ja[0] - mg1 * ja[1])
-        a[5, :nu] = -(mg1 * ja[0] + mg0 * ja[1])
-        a[0, nu:] = (-2.0, 0.0)
-        a[3, nu:] = (0.0, -2.0)
-        a[6, nu:] = (1.0, 1.0)
-        b[:] = (0.0, c0[0] + c0[3], c0[2] - c0[1], 0.0, c0[0] - c0[3], c0[1] + c0[2], self.alpha)
+    def pattern(self, nu: int) -> np.ndarray:
+        """Where :meth:`rows` may be nonzero (bool, rows x (n_u + n_aux)), whatever the state."""
+        dense_u = np.any(self._pg != 0, axis=1)
+        return np.hstack([np.repeat(dense_u[:, None], nu, axis=1), self._neg_t != 0])
 
     def step(self, s0: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The slosh state after one ZOH sample with horizontal acceleration a (2,)."""
         return self.disc.phi @ s0 + np.outer(self.disc.gamma0, a)
+
+
+# -- the SOCP form: linear in the state variables ------------------------------------------------
+def socp_rows(kind: ConeKind, model: LiquidModel, alpha: float, state_cols: np.ndarray,
+              aux_cols: np.ndarray, n_cols: int) -> Block:
+    """K cones of one kind on the free oscillation of K slosh states that are SOCP variables.
+
+    Args:
+        kind: the bound.
+        model: the liquid whose free oscillation is bounded.
+        alpha: the limit, rad.
+        state_cols: (K, 4) column indices of each state (tau_x, tau_x', tau_y, tau_y').
+        aux_cols: (K, n_aux) column indices of each cone's auxiliaries.
+        n_cols: number of SOCP variables.
+
+    Returns:
+        A block of ``K * kind.n_rows`` rows with a sparse matrix (cones in the order of K).
+    """
+    f = _FORMS[kind]
+    state_cols = np.asarray(state_cols, dtype=int).reshape(-1, 4)
+    aux_cols = np.asarray(aux_cols, dtype=int).reshape(state_cols.shape[0], f.t.shape[1])
+    k, m = state_cols.shape[0], f.p.shape[0]
+    # vec C = kron(I2, M) s: the rows' matrix on a state is -(P kron(I2, M)), on t it is -T
+    tmpl = np.hstack([-(f.p @ np.kron(np.eye(2), coefficient_map(model))), -f.t])
+    r, c = np.nonzero(tmpl)
+    cols = np.hstack([state_cols, aux_cols])[:, c]           # (K, nnz)
+    rows = r[None, :] + m * np.arange(k)[:, None]
+    a = sp.csc_matrix((np.tile(tmpl[r, c], k), (rows.ravel(), cols.ravel())), shape=(k * m, n_cols))
+    return Block(a, np.tile(alpha * f.e, k), f.cones * k)

@@ -186,21 +186,3 @@ def _simulate_uniform(d: Discretisation, acc: np.ndarray, hold: str) -> np.ndarr
     a0 = acc[:1]
     return run(d.gamma1, acc - a0) + run(np.zeros(2), np.broadcast_to(a0, acc.shape))
 
-
-def free_response_coefficients(model: LiquidModel, tau: np.ndarray,
-                               tau_dot: np.ndarray) -> np.ndarray:
-    """Coefficients of the free oscillation from a state, input zero from then on.
-
-    ``tau(t) = exp(-xi w t) (C[:, 0] cos(w_d t) + C[:, 1] sin(w_d t))``.
-
-    Args:
-        tau, tau_dot: tilt and its rate, shape (k,) (k axes).
-
-    Returns:
-        C, shape (k, 2): rows = axes, columns = (cos, sin) coefficients.
-    """
-    tau = np.asarray(tau, dtype=float)
-    tau_dot = np.asarray(tau_dot, dtype=float)
-    a = tau
-    b = (tau_dot + model.xi * model.omega_n * tau) / model.omega_d
-    return np.stack([a, b], axis=-1)

@@ -15,7 +15,7 @@ accelerations u is::
     u_inf <= u <= u_sup                        joint invariant-set bounds (ERRATA 7)
     +-J_up u <= (x-dot_max -+ (J_up + T J-dot_up) q-dot) / T     task velocity (ERRATA 5)
     +-J_up u <= x-dd_max -+ (J-dot q-dot)_up                      task acceleration (ERRATA 5)
-    anti-spill cone(s) on the free oscillation after one sample   (ERRATA 6, slosh_cone.py)
+    anti-spill cone(s) on the free oscillation after one sample   (ERRATA 6, core/liquid/cone.py)
 
 solved with clarabel; then q, q-dot are integrated with (3) and S is propagated with the exact ZOH
 model using the container's actual horizontal acceleration over the step,
@@ -31,10 +31,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
+from slosh_cli.core.conic import Block, clarabel_cones, solved, stack
 from slosh_cli.core.liquid.cone import SloshCone
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.core.paths import TaskLimits, unwrap_near
@@ -53,7 +55,7 @@ class ControllerConfig:
     Attributes:
         dt: sample time, s.
         alpha: bound of the anti-spill cone, rad (``inf``: no cone).
-        cone: ``envelope`` (paper) or ``tight``.
+        cone: ``envelope`` (paper) or ``tight`` (core/liquid/cone.py).
         w_pos, w_vel: weights Q_p = w_pos / dt^2 I and Q_v = w_vel I (position error is compared
             with the velocity error times dt).
         yaw_weight: weight of the yaw rows relative to the position rows (rad vs m).
@@ -86,6 +88,54 @@ class StepInfo:
     solve_s: float
     fallback: bool
     bound: float
+
+
+class QpData(NamedTuple):
+    """One cycle's QP in clarabel's form: cost ``1/2 x' P x + q' x`` (``p`` dense, its upper
+    triangle used), the stacked constraint rows, and the joint bounds the rows enforce."""
+
+    p: np.ndarray
+    q: np.ndarray
+    rows: Block
+    u_inf: np.ndarray
+    u_sup: np.ndarray
+
+
+def _padded(a: np.ndarray, nx: int) -> np.ndarray:
+    """Rows on the joint accelerations, with zero columns for the cone's auxiliaries."""
+    out = np.zeros((a.shape[0], nx))
+    out[:, :a.shape[1]] = a
+    return out
+
+
+def upright_rows(fs, qd: np.ndarray, dt: float, tilt_time_constant: float, nx: int) -> Block:
+    """The upright equality: the world x/y angular velocity after the step is w_des, a small
+    correction that rotates the container axis back to vertical."""
+    jdw = fs.jacobian[DW]
+    zc = fs.rotation[:, 2]
+    w_des = np.array([zc[1], -zc[0]]) / tilt_time_constant  # (z x e_z)_xy
+    return Block(_padded(jdw, nx), (w_des - jdw @ qd) / dt - fs.jdot_qdot[DW], (("zero", 2),))
+
+
+def joint_rows(u_inf: np.ndarray, u_sup: np.ndarray, nx: int) -> Block:
+    """The joint invariant-set bounds ``u_inf <= u <= u_sup`` (core/robot/joint_bounds.py)."""
+    n = u_inf.shape[0]
+    eye = np.eye(n)
+    return Block(_padded(np.vstack([eye, -eye]), nx), np.concatenate([u_sup, -u_inf]),
+                 (("nonneg", 2 * n),))
+
+
+def task_rows(ju: np.ndarray, v_pred: np.ndarray, jdqu: np.ndarray, limits: TaskLimits | None,
+              dt: float, nx: int) -> Block:
+    """Task velocity and acceleration: ``+-J_up u <= (x-dot_max -+ v_pred) / T`` with
+    ``v_pred = (J_up + T J-dot_up) q-dot``, and ``+-J_up u <= x-dd_max -+ (J-dot q-dot)_up``.
+    ``limits=None``: the same rows relaxed (the fallback), so the sparsity stays."""
+    a = _padded(np.vstack([ju, -ju, ju, -ju]), nx)
+    if limits is None:
+        return Block(a, np.full(16, 1e6), (("nonneg", 16),))
+    vmax, amax = limits.velocity, limits.acceleration
+    b = np.concatenate([(vmax - v_pred) / dt, (vmax + v_pred) / dt, amax - jdqu, amax + jdqu])
+    return Block(a, b, (("nonneg", 16),))
 
 
 class Controller:
@@ -133,54 +183,37 @@ class Controller:
 
     # -- one cycle -----------------------------------------------------------------------------
     def _layout(self) -> None:
-        """Fixed sparsity (dense blocks) so every cycle only updates the data vectors."""
+        """The fixed sparsity of A and P (the union of the blocks' patterns), so that every cycle
+        only updates the data vectors of one clarabel solver."""
         n = self.robot.nq
-        n_aux = 0 if self.cone is None else self.cone.n_aux
-        self._nx = nx = n + n_aux
-        cone_rows = 0 if self.cone is None else (5 if self.cone.kind == "envelope" else 7)
-        self._m = m = 2 + 2 * n + 16 + cone_rows
-        self._a = np.zeros((m, nx))
-        self._a[2:2 + n, :n] = np.eye(n)
-        self._a[2 + n:2 + 2 * n, :n] = -np.eye(n)
-        self._b = np.zeros(m)
-        cl = self._cl
-        self._cones = [cl.ZeroConeT(2), cl.NonnegativeConeT(2 * n + 16)]
+        self._nx = nx = n + (0 if self.cone is None else self.cone.n_aux)
+        u_cols = np.zeros((1, nx), dtype=bool)
+        u_cols[0, :n] = True
+        joints = np.zeros((2 * n, nx), dtype=bool)
+        joints[:, :n] = np.vstack([np.eye(n, dtype=bool)] * 2)
+        patterns = [np.repeat(u_cols, 2, axis=0),     # upright: J_dw
+                    joints,                            # joints: +-I
+                    np.repeat(u_cols, 16, axis=0)]     # task velocity and acceleration: +-J_up
         if self.cone is not None:
-            if self.cone.kind == "envelope":
-                self._cones.append(cl.SecondOrderConeT(5))
-            else:
-                self._cones += [cl.SecondOrderConeT(3), cl.SecondOrderConeT(3), cl.NonnegativeConeT(1)]
-        self._p = np.zeros((nx, nx))
+            patterns.append(self.cone.pattern(n))
+        a_mask = np.vstack(patterns)
         p_mask = np.zeros((nx, nx), dtype=bool)
         p_mask[:n, :n] = np.triu(np.ones((n, n), dtype=bool))
-        # structural pattern of A: Jacobian rows dense, identity blocks diagonal, cone rows as built
-        a_mask = np.zeros((m, nx), dtype=bool)
-        a_mask[0:2, :n] = True
-        a_mask[2:2 + 2 * n, :n] = np.vstack([np.eye(n, dtype=bool)] * 2)
-        a_mask[2 + 2 * n:2 + 2 * n + 16, :n] = True
-        if self.cone is not None:
-            c0 = 2 + 2 * n + 16
-            if self.cone.kind == "envelope":
-                a_mask[c0 + 1:c0 + 5, :n] = True
-            else:
-                a_mask[c0 + 1:c0 + 3, :n] = True
-                a_mask[c0 + 4:c0 + 6, :n] = True
-                a_mask[c0, n] = a_mask[c0 + 3, n + 1] = True
-                a_mask[c0 + 6, n:] = True
         # indices in CSC order (by column, then row)
         pc, pr = np.nonzero(p_mask.T)
         self._p_rows, self._p_cols = pr, pc
         ac, ar = np.nonzero(a_mask.T)
         self._a_rows, self._a_cols = ar, ac
+        self._a_mask = a_mask
         self._p_csc = sp.csc_matrix(p_mask.astype(float))
         self._a_csc = sp.csc_matrix(a_mask.astype(float))
         assert self._p_csc.nnz == pr.size and self._a_csc.nnz == ar.size
-        self._q = np.zeros(nx)
         self._eye = np.eye(n)
         self._solver = None
 
-    def _solve(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool):
-        cfg, dt, fs, n = self.cfg, self.dt, self.fs, self.robot.nq
+    def build(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool = True) -> QpData:
+        """This cycle's QP (see the module docstring), without solving it."""
+        cfg, dt, fs, n, nx = self.cfg, self.dt, self.fs, self.robot.nq, self._nx
         jac, jdq = fs.jacobian, fs.jdot_qdot
         ju, jdqu = jac[UP], jdq[UP]
         vu = ju @ self.qd
@@ -190,53 +223,40 @@ class Controller:
         hq = 0.25 * dt * dt * self._qp + self._qv
         h = ju.T @ (hq[:, None] * ju)
         h += (cfg.reg * max(h.trace(), 1e-12)) * self._eye
-        a, b = self._a, self._b
-        self._p[:n, :n] = h
-        self._q[:n] = ju.T @ (-0.5 * self._qp * r_p - (1.0 / dt) * self._qv * r_v)
-        # upright equality (ERRATA 4): world x/y angular velocity after the step = w_des
-        zc = fs.rotation[:, 2]
-        w_des = np.array([zc[1], -zc[0]]) / cfg.tilt_time_constant  # (z x e_z)_xy
-        jdw = jac[DW]
-        a[0:2, :n] = jdw
-        b[0:2] = (w_des - jdw @ self.qd) / dt - jdq[DW]
-        # joint bounds (ERRATA 7)
+        p = np.zeros((nx, nx))
+        p[:n, :n] = h
+        q = np.zeros(nx)
+        q[:n] = ju.T @ (-0.5 * self._qp * r_p - (1.0 / dt) * self._qv * r_v)
         lim = self.robot.limits
         u_inf, u_sup = joint_acc_bounds(self.q, self.qd, lim.q_min, lim.q_max, lim.v_max,
                                         lim.a_max, dt)
-        b[2:2 + n] = u_sup
-        b[2 + n:2 + 2 * n] = -u_inf
-        # task velocity and acceleration rows (ERRATA 5); relaxed (huge b) in the fallback
-        r0 = 2 + 2 * n
-        a[r0:r0 + 4, :n] = ju
-        a[r0 + 4:r0 + 8, :n] = -ju
-        a[r0 + 8:r0 + 12, :n] = ju
-        a[r0 + 12:r0 + 16, :n] = -ju
-        if with_task_rows:
-            vmax, amax = self.limits.velocity, self.limits.acceleration
-            pv = vu + dt * jdqu
-            b[r0:r0 + 4] = (vmax - pv) / dt
-            b[r0 + 4:r0 + 8] = (vmax + pv) / dt
-            b[r0 + 8:r0 + 12] = amax - jdqu
-            b[r0 + 12:r0 + 16] = amax + jdqu
-        else:
-            b[r0:r0 + 16] = 1e6
+        blocks = [upright_rows(fs, self.qd, dt, cfg.tilt_time_constant, nx),
+                  joint_rows(u_inf, u_sup, nx),
+                  task_rows(ju, vu + dt * jdqu, jdqu, self.limits if with_task_rows else None,
+                            dt, nx)]
         if self.cone is not None:
-            self.cone.fill(a[r0 + 16:], b[r0 + 16:], self.slosh, jdq[:2], jac[:2])
-        p_data = self._p[self._p_rows, self._p_cols]
-        a_data = a[self._a_rows, self._a_cols]
+            blocks.append(self.cone.rows(self.slosh, jdq[:2], jac[:2]))
+        return QpData(p=p, q=q, rows=stack(blocks), u_inf=u_inf, u_sup=u_sup)
+
+    def _solve(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool):
+        qp = self.build(ref_pos, ref_vel, with_task_rows)
+        p_data = qp.p[self._p_rows, self._p_cols]
+        a_data = qp.rows.a[self._a_rows, self._a_cols]
+        b = qp.rows.b
         t_qp = time.perf_counter()
         if self._solver is None:  # set up once (symbolic factorisation); then only data updates
+            if np.any(qp.rows.a[~self._a_mask]):
+                raise AssertionError("a constraint block left the controller's fixed sparsity")
             self._p_csc.data[:] = p_data
             self._a_csc.data[:] = a_data
-            self._solver = self._cl.DefaultSolver(self._p_csc, self._q, self._a_csc, b,
-                                                  self._cones, self._settings)
+            self._solver = self._cl.DefaultSolver(self._p_csc, qp.q, self._a_csc, b,
+                                                  clarabel_cones(qp.rows.cones), self._settings)
         else:
-            self._solver.update(P=p_data, q=self._q, A=a_data, b=b)
+            self._solver.update(P=p_data, q=qp.q, A=a_data, b=b)
         sol = self._solver.solve()
         self.last_qp_s = time.perf_counter() - t_qp
-        status = str(sol.status)
-        ok = status in ("Solved", "AlmostSolved")
-        return ok, np.array(sol.x[:n]) if ok else None, (u_inf, u_sup), status
+        ok = solved(sol.status)
+        return ok, np.array(sol.x[:self.robot.nq]) if ok else None, (qp.u_inf, qp.u_sup), sol.status
 
     def step(self, ref_pos: np.ndarray, ref_vel: np.ndarray) -> StepInfo:
         """Solve the QP for the reference one sample ahead, integrate, propagate the slosh."""

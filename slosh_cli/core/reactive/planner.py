@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slosh_cli.core.liquid.cone import coefficient_map, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.cone import coefficient_map, cone_kind
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.reactive.controller import Controller, ControllerConfig
@@ -121,7 +121,8 @@ class PlanResult:
 
 
 def _bound_fn(cone: str):
-    return envelope_bound if cone == "envelope" else sigma_bound
+    """The cone kind's scalar bound of the free-oscillation coefficients C (2, 2)."""
+    return cone_kind(cone).bound
 
 
 def _dry_run(src: OtgReference, x0: np.ndarray, s0: np.ndarray, liquid: LiquidModel, dt: float,
