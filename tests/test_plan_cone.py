@@ -60,12 +60,13 @@ def test_cone_rows_are_the_affine_coefficients(kind):
             assert s[0] == alpha
             assert np.linalg.norm(s[1:]) == pytest.approx(envelope_bound(c), rel=1e-12)
         else:
-            # with zero auxiliaries the two cone vectors are (a+d, c-b) and (a-d, b+c)
+            # with zero auxiliaries: the linear row alpha - t1 - t2, then the two cone vectors
+            # (a+d, c-b) and (a-d, b+c)
             x = np.concatenate([u, [0.0, 0.0]])
             s = rows.b - rows.a @ x
-            half = 0.5 * (np.linalg.norm(s[1:3]) + np.linalg.norm(s[4:6]))
+            half = 0.5 * (np.linalg.norm(s[2:4]) + np.linalg.norm(s[5:7]))
             assert half == pytest.approx(sigma_bound(c), rel=1e-12)
-            assert s[6] == alpha
+            assert s[0] == alpha
 
 
 @pytest.mark.parametrize("kind", ["envelope", "tight"])

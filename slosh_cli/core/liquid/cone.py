@@ -17,8 +17,8 @@ The kinds (:class:`ConeKind`):
 * ``envelope`` (the paper's; spelled ``frobenius`` in the minimum-time vocabulary): the
   Frobenius norm ||C||_F, the sum of the per-axis envelopes squared; one 5-D cone.
 * ``tight``: the exact maximum of the undamped free oscillation, the largest singular value
-  sigma_max(C) = ||(a+d, c-b)||/2 + ||(a-d, b+c)||/2 with C = [[a, b], [c, d]]: two 3-D cones
-  ||(a+d, c-b)|| <= 2 t1, ||(a-d, b+c)|| <= 2 t2 and one linear row t1 + t2 <= alpha.
+  sigma_max(C) = ||(a+d, c-b)||/2 + ||(a-d, b+c)||/2 with C = [[a, b], [c, d]]: one linear row
+  t1 + t2 <= alpha and two 3-D cones ||(a+d, c-b)|| <= 2 t1, ||(a-d, b+c)|| <= 2 t2.
 
 Both bound the free response for xi >= 0 (the decay only helps); sigma_max <= ||C||_F with
 equality when the oscillation is planar (straight-line motion). The same rows serve
@@ -165,16 +165,16 @@ def _envelope_form() -> _Form:
 def _tight_form() -> _Form:
     p = np.zeros((7, 4))
     t = np.zeros((7, 2))
-    t[0, 0] = 2.0                                          # (2 t1, a + d, c - b)
-    p[1] = (1, 0, 0, 1)
-    p[2] = (0, -1, 1, 0)
-    t[3, 1] = 2.0                                          # (2 t2, a - d, b + c)
-    p[4] = (1, 0, 0, -1)
-    p[5] = (0, 1, 1, 0)
-    t[6] = (-1.0, -1.0)                                    # alpha - t1 - t2 >= 0
+    t[0] = (-1.0, -1.0)                                    # alpha - t1 - t2 >= 0
+    t[1, 0] = 2.0                                          # (2 t1, a + d, c - b)
+    p[2] = (1, 0, 0, 1)
+    p[3] = (0, -1, 1, 0)
+    t[4, 1] = 2.0                                          # (2 t2, a - d, b + c)
+    p[5] = (1, 0, 0, -1)
+    p[6] = (0, 1, 1, 0)
     e = np.zeros(7)
-    e[6] = 1.0
-    return _Form(p, t, e, (("soc", 3), ("soc", 3), ("nonneg", 1)), sigma_bound,
+    e[0] = 1.0
+    return _Form(p, t, e, (("nonneg", 1), ("soc", 3), ("soc", 3)), sigma_bound,
                  lambda c: 0.5 * np.stack(_sigma_vectors(c), axis=-1))
 
 

@@ -17,6 +17,7 @@ from slosh_cli.core.min_time.segment import (
     SAMPLE_BOUNDS,
     TERMINAL_MODES,
     MinTimeResult,
+    SegmentOptions,
     min_time_segment,
     trapezoid_time,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "path_bounds",
     "trapezoid_time",
     "MinTimeResult",
+    "SegmentOptions",
     "min_time_segment",
     "LIMIT_MODES",
     "TERMINAL_MODES",

@@ -33,9 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from slosh_cli.core.baselines.toppra import passage_fractions
+from slosh_cli.core.liquid.cone import cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.segment import (
     MinTimeResult,
+    SegmentOptions,
     min_time_segment,
     trapezoid_time,
 )
@@ -204,13 +206,12 @@ class OptimalReference:
         if vias:
             fractions = passage_fractions(np.vstack([prev[:3], self.targets[vias, :3], wp[:3]]),
                                           vel[:3], acc[:3], alpha)
-        sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt,
-                               via_fractions=fractions,
-                               substeps=substeps, via=self.targets[vias, :3] if vias else None,
-                               s0=s0, min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
-                               max_time=max_time, jerk=jerk[:3] if use_jerk else None,
-                               sample_bound="frobenius" if cone == "envelope" else "tight",
-                               vertical=True)
+        opts = SegmentOptions(via=self.targets[vias, :3] if vias else None,
+                              via_fractions=fractions, substeps=substeps, s0=s0,
+                              min_samples=int(np.ceil(t_yaw / self.dt - 1e-9)),
+                              max_time=max_time, jerk=jerk[:3] if use_jerk else None,
+                              sample_bound=cone_kind(cone), vertical=True)
+        sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, self.dt, opts)
         yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
         # ZOH yaw acceleration of each sample interval: mean acceleration over it
         ya_zoh = np.append(np.diff(yv) / self.dt, 0.0)

@@ -12,14 +12,14 @@ lower bound). A heading change needs at least its yaw trapezoid time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 
 from slosh_cli.core.baselines.toppra import passage_fractions
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
+from slosh_cli.core.min_time.segment import SegmentOptions, min_time_segment, trapezoid_time
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 
 
@@ -71,11 +71,12 @@ def path_bounds(start: np.ndarray, waypoints: list[Waypoint], liquid: LiquidMode
     """
     targets = task_targets(waypoints, np.asarray(start, dtype=float))
     vel, acc = np.asarray(limits.velocity), np.asarray(limits.acceleration)
-    kw = dict(terminal=terminal, max_time=max_time,
-              jerk=np.asarray(limits.jerk)[:3] if use_jerk else None)
+    base = SegmentOptions(terminal=terminal, max_time=max_time,
+                          jerk=np.asarray(limits.jerk)[:3] if use_jerk else None)
 
-    def solve(p0, p1, **extra):
-        return min_time_segment(p0, p1, liquid, vel[:3], acc[:3], alpha_lim, dt, **kw, **extra)
+    def solve(p0, p1, **changes):
+        return min_time_segment(p0, p1, liquid, vel[:3], acc[:3], alpha_lim, dt,
+                                replace(base, **changes))
 
     out: list[SegmentBound] = []
     prev, prev_name, vias = np.asarray(start, dtype=float), "start", []

@@ -37,19 +37,20 @@ acceleration in a second slosh model, pass-through points, and an initial oscill
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from slosh_cli.core.liquid.cone import MIN_TIME_KINDS, ConeKind, cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.socp import _free_max, _Problem, _rollout
+from slosh_cli.core.min_time.rollout import feasible, free_max, rollout
+from slosh_cli.core.min_time.socp import Segment, SegmentSocp
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, ModelError
 
 LIMIT_MODES = ("axis", "norm")
-TERMINAL_MODES = ("tight", "frobenius")
-SAMPLE_BOUNDS = ("tilt", "tight", "frobenius")
-_FEAS_TOL = 1e-6  # relative tolerance of the own feasibility check of a solver answer
+TERMINAL_MODES = MIN_TIME_KINDS
+SAMPLE_BOUNDS = ("tilt", *MIN_TIME_KINDS)
 
 
 def trapezoid_time(distance: float, v_max: float, a_max: float) -> float:
@@ -125,30 +126,15 @@ class MinTimeResult:
                           acceleration=self.acceleration, alpha=self.alpha, acc_hold="zoh")
 
 
-def _as3(value, name: str) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ModelError(f"{name} limits must be finite and > 0, got {value}")
-    return arr
+@dataclass(frozen=True, eq=False)
+class SegmentOptions:
+    """How one segment is searched and what it must respect besides the task limits.
 
-
-def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
-                     dt: float = 0.01, *, limit_mode: str = "axis", terminal: str = "tight",
-                     substeps: int = 1, max_time: float = 60.0, via=None,
-                     via_fractions=None, s0=None, min_samples: int = 1,
-                     jerk=None, sample_bound: str = "tilt",
-                     vertical: bool = False, s0_free: bool = False) -> MinTimeResult:
-    """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
-
-    Args:
-        p0, p1: container start and goal positions, (3,), m.
-        model: the liquid's linear model.
-        velocity, acceleration: task limits, m/s and m/s^2: a scalar or one per axis
-            (``limit_mode="axis"``), a scalar bound on the norm (``"norm"``).
-        alpha_lim: sloshing-angle limit, rad (``inf``: no slosh constraint).
-        dt: sample time, s.
+    Attributes:
         limit_mode: ``"axis"`` (box, default) or ``"norm"``.
-        terminal: ``"tight"`` (largest singular value, default) or ``"frobenius"`` (paper).
+        terminal: the arrival condition, a cone kind in the minimum-time spelling
+            (:data:`slosh_cli.core.liquid.cone.MIN_TIME_KINDS`): ``"tight"`` (largest singular
+            value, default) or ``"frobenius"`` (the paper's envelope).
         substeps: also constrain the tilt at ``substeps - 1`` instants inside each sample.
         max_time: give up (InfeasibleError) if no motion of at most this duration exists, s.
         via: optional pass-through points (K, 3), m, passed (not stopped at) in this order.
@@ -160,20 +146,15 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         s0: initial slosh state (2, 2) ``[[tau_x, tau_y], [tau_x', tau_y']]`` (default: rest),
             e.g. the residual oscillation of the previous segment. Feasibility stays monotone
             in N (a zero-acceleration sample appended after arrival keeps every constraint).
-        s0_free: the initial slosh state is a variable, any state whose free oscillation stays
-            <= alpha_lim (the arrival condition of a previous segment): the best state a
-            previous segment could leave, so the time is a lower bound for a segment that
-            follows another without waiting (``slosh bound``); ``s0`` is then ignored and the
-            result's ``tilt[0]``, ``tilt_rate[0]`` are the chosen state. Not with ``vertical``.
         min_samples: the motion lasts at least this many samples (e.g. for a slower yaw).
         jerk: optional per-axis jerk limit, m/s^3, on the steps of the held acceleration
             (``|a_k - a_(k-1)| <= jerk dt``, from and back to zero); makes the trajectory
-            trackable by a robot. The bound (``slosh bound``) leaves it out.
+            trackable by a robot (``slosh bound`` applies the path's unless ``--no-jerk``).
         sample_bound: what is bounded at every sample: ``"tilt"`` (``|tau_k| <= alpha_lim``, the
-            bound's definition) or the free-oscillation bound after every sample, as the
-            reactive QP's cone does (``"tight"``: sigma_max, ``"frobenius"``: the paper's
-            envelope); the latter makes a reference the controller's cone never has to clip,
-            and implies the terminal condition.
+            bound's definition) or a cone kind (``"tight"``, ``"frobenius"`` or a
+            :class:`slosh_cli.core.liquid.cone.ConeKind`): the free-oscillation bound after
+            every sample, as the reactive QP's cone does; that makes a reference the
+            controller's cone never has to clip, and implies the terminal condition.
         vertical: also constrain the model with the vertical acceleration, which the paper's
             linear model drops: ``tau'' + 2 xi w tau' + (w^2 + a_z / L) tau = a_xy / L`` (the
             effective gravity is ``g + a_z``, as in the nonlinear pendulum). Both models' tilt
@@ -182,138 +163,153 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             rest-to-rest profile within the limits, a small QP) and fixed; the horizontal SOCP
             has exact time-varying ZOH dynamics for it. Off for the bound (paper model, z free).
             The result's ``tilt``/``alpha`` are the paper model's (what the planner's QP uses).
-
-    Raises:
-        ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
+        s0_free: the initial slosh state is a variable, any state whose free oscillation stays
+            <= alpha_lim (the arrival condition of a previous segment): the best state a
+            previous segment could leave, so the time is a lower bound for a segment that
+            follows another without waiting (``slosh bound``); ``s0`` is then ignored and the
+            result's ``tilt[0]``, ``tilt_rate[0]`` are the chosen state. Not with ``vertical``.
     """
+
+    limit_mode: str = "axis"
+    terminal: str = "tight"
+    substeps: int = 1
+    max_time: float = 60.0
+    via: np.ndarray | None = None
+    via_fractions: np.ndarray | None = None
+    s0: np.ndarray | None = None
+    min_samples: int = 1
+    jerk: float | np.ndarray | None = None
+    sample_bound: str | ConeKind = "tilt"
+    vertical: bool = False
+    s0_free: bool = False
+
+    def __post_init__(self) -> None:
+        if self.limit_mode not in LIMIT_MODES:
+            raise ModelError(f"limit_mode must be one of {LIMIT_MODES}, got {self.limit_mode!r}")
+        if not isinstance(self.sample_bound, ConeKind) and self.sample_bound not in SAMPLE_BOUNDS:
+            raise ModelError(f"sample_bound must be one of {SAMPLE_BOUNDS}, "
+                             f"got {self.sample_bound!r}")
+        if self.terminal not in TERMINAL_MODES:
+            raise ModelError(f"terminal must be one of {TERMINAL_MODES}, got {self.terminal!r}")
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ModelError(f"substeps must be an integer >= 1, got {self.substeps}")
+        if self.s0_free and self.vertical:
+            raise ModelError("s0_free is not supported with vertical=True")
+
+
+def _as3(value, name: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ModelError(f"{name} limits must be finite and > 0, got {value}")
+    return arr
+
+
+def _segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float, dt: float,
+             opts: SegmentOptions) -> Segment:
+    """The move validated and in arrays (ModelError naming what is wrong)."""
     p0 = np.asarray(p0, dtype=float).reshape(-1)
     p1 = np.asarray(p1, dtype=float).reshape(-1)
     if p0.shape != (3,) or p1.shape != (3,) or not (np.all(np.isfinite(p0)) and np.all(np.isfinite(p1))):
         raise ModelError("p0 and p1 must be 3 finite coordinates (m)")
-    if limit_mode not in LIMIT_MODES:
-        raise ModelError(f"limit_mode must be one of {LIMIT_MODES}, got {limit_mode!r}")
-    if sample_bound not in SAMPLE_BOUNDS:
-        raise ModelError(f"sample_bound must be one of {SAMPLE_BOUNDS}, got {sample_bound!r}")
-    if terminal not in TERMINAL_MODES:
-        raise ModelError(f"terminal must be one of {TERMINAL_MODES}, got {terminal!r}")
     if not (np.isfinite(dt) and dt > 0):
         raise ModelError(f"dt must be > 0 s, got {dt}")
     if np.isnan(alpha_lim) or alpha_lim < 0:
         raise ModelError(f"alpha_lim must be >= 0 rad (inf for no limit), got {alpha_lim}")
-    if int(substeps) != substeps or substeps < 1:
-        raise ModelError(f"substeps must be an integer >= 1, got {substeps}")
     v_max, a_max = _as3(velocity, "velocity"), _as3(acceleration, "acceleration")
-    j_max = None if jerk is None else _as3(jerk, "jerk")
-    if limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
+    j_max = None if opts.jerk is None else _as3(opts.jerk, "jerk")
+    if opts.limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
         raise ModelError("limit_mode='norm' takes one scalar velocity and acceleration limit")
-    alpha_lim = float(alpha_lim)
-    via = np.zeros((0, 3)) if via is None else np.asarray(via, dtype=float).reshape(-1, 3)
+    via = np.zeros((0, 3)) if opts.via is None else np.asarray(opts.via, dtype=float).reshape(-1, 3)
     if not np.all(np.isfinite(via)):
         raise ModelError("via points must be finite (m)")
-    if via_fractions is None:
+    fractions = opts.via_fractions
+    if fractions is None:
         chord = np.linalg.norm(np.diff(np.vstack([p0, via, p1]), axis=0), axis=1)
         total = float(chord.sum())
-        via_fractions = (np.cumsum(chord)[:-1] / total if total > 0
-                         else np.linspace(0, 1, len(via) + 2)[1:-1])
-    via_fractions = np.asarray(via_fractions, dtype=float).reshape(-1)
-    if via_fractions.shape[0] != via.shape[0] or np.any(via_fractions <= 0) or \
-            np.any(via_fractions >= 1) or np.any(np.diff(via_fractions) <= 0):
+        fractions = (np.cumsum(chord)[:-1] / total if total > 0
+                     else np.linspace(0, 1, len(via) + 2)[1:-1])
+    fractions = np.asarray(fractions, dtype=float).reshape(-1)
+    if fractions.shape[0] != via.shape[0] or np.any(fractions <= 0) or \
+            np.any(fractions >= 1) or np.any(np.diff(fractions) <= 0):
         raise ModelError("via_fractions must be one increasing number in (0, 1) per via point")
-
-    s0 = np.zeros((2, 2)) if s0 is None else np.asarray(s0, dtype=float)
+    s0 = np.zeros((2, 2)) if opts.s0 is None else np.asarray(opts.s0, dtype=float)
     if s0.shape != (2, 2) or not np.all(np.isfinite(s0)):
         raise ModelError("s0 must be a finite (2, 2) slosh state [[tau_x, tau_y], [tau_x', tau_y']]")
+    sample = None if opts.sample_bound == "tilt" else cone_kind(opts.sample_bound, MIN_TIME_KINDS)
+    return Segment(p0=p0, p1=p1, model=model, v_max=v_max, a_max=a_max, j_max=j_max,
+                   alpha_lim=float(alpha_lim), dt=float(dt), limit_mode=opts.limit_mode,
+                   terminal=cone_kind(opts.terminal, MIN_TIME_KINDS), sample_bound=sample,
+                   substeps=int(opts.substeps), via=via, via_fractions=fractions, s0=s0,
+                   vertical=bool(opts.vertical), s0_free=bool(opts.s0_free))
 
-    delta = p1 - p0
-    if limit_mode == "axis":
+
+def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
+                     dt: float = 0.01, options: SegmentOptions | None = None,
+                     **changes) -> MinTimeResult:
+    """Minimum rest-to-rest time from ``p0`` to ``p1`` (see the module docstring).
+
+    Args:
+        p0, p1: container start and goal positions, (3,), m.
+        model: the liquid's linear model.
+        velocity, acceleration: task limits, m/s and m/s^2: a scalar or one per axis
+            (``limit_mode="axis"``), a scalar bound on the norm (``"norm"``).
+        alpha_lim: sloshing-angle limit, rad (``inf``: no slosh constraint).
+        dt: sample time, s.
+        options: the search's options (default :class:`SegmentOptions`).
+        changes: fields of ``options`` to change for this call, e.g. ``terminal="frobenius"``.
+
+    Raises:
+        ModelError: invalid parameters. InfeasibleError: no feasible motion within max_time.
+    """
+    opts = options if options is not None else SegmentOptions()
+    if changes:
+        opts = replace(opts, **changes)
+    seg = _segment(p0, p1, model, velocity, acceleration, alpha_lim, dt, opts)
+    delta = seg.p1 - seg.p0
+    v_max, a_max = seg.v_max, seg.a_max
+    if seg.limit_mode == "axis":
         t_lo = max(trapezoid_time(delta[i], v_max[i], a_max[i]) for i in range(3))
     else:
         t_lo = trapezoid_time(float(np.linalg.norm(delta)), v_max[0], a_max[0])
-    n_lo = max(1 + len(via), int(min_samples), int(np.ceil(t_lo / dt - 1e-9)))
-    n_cap = int(np.floor(max_time / dt + 1e-9))
+    n_lo = max(1 + len(seg.via), int(opts.min_samples), int(np.ceil(t_lo / seg.dt - 1e-9)))
+    n_cap = int(np.floor(opts.max_time / seg.dt + 1e-9))
     if n_lo > n_cap:
         raise InfeasibleError(f"the move needs at least {t_lo:.3f} s with the task limits alone, "
-                              f"more than max_time = {max_time} s")
-    if s0_free and vertical:
-        raise ModelError("s0_free is not supported with vertical=True")
-    prob = _Problem(p0, p1, model, v_max, a_max, alpha_lim, float(dt), limit_mode, terminal,
-                    int(substeps), via, via_fractions, s0, j_max, sample_bound, vertical, s0_free)
+                              f"more than max_time = {opts.max_time} s")
+    socp = SegmentSocp(seg)
     t_start = _time.perf_counter()
-    n_solves = 0
     cache: dict[int, tuple | None] = {}
 
-    def feasible(n: int):
-        nonlocal n_solves
+    def solution(n: int):
         if n not in cache:
-            n_solves += 1
-            sol = prob.solve(n)
-            cache[n] = sol if sol is not None and _check(*sol, n) else None
+            sol = socp.solve(n)
+            cache[n] = sol if sol is not None and feasible(seg, *sol, n) else None
         return cache[n]
-
-    def _check(acc, s0, n) -> bool:
-        if s0_free and np.isfinite(alpha_lim) and _free_max(model, s0) > alpha_lim * (1 + _FEAS_TOL):
-            return False
-        pos, vel, tilt, rate, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0)
-        tol = _FEAS_TOL
-        scale = max(1.0, float(np.max(np.abs(delta))))
-        if np.any(np.abs(acc) > a_max * (1 + tol)) if limit_mode == "axis" else \
-                np.any(np.linalg.norm(acc, axis=1) > a_max[0] * (1 + tol)):
-            return False
-        if j_max is not None:
-            steps = np.diff(np.vstack([np.zeros(3), acc, np.zeros(3)]), axis=0)
-            if np.any(np.abs(steps) > j_max * dt * (1 + tol) + tol * a_max):
-                return False
-        vnorm = np.abs(vel) / v_max if limit_mode == "axis" else np.linalg.norm(vel, axis=1)[:, None] / v_max[0]
-        if np.any(vnorm > 1 + tol):
-            return False
-        for k, w in zip(prob.via_indices(n), via):
-            if np.max(np.abs(pos[k] - w)) > tol * scale:
-                return False
-        if np.max(np.abs(pos[-1] - p1)) > tol * scale or np.max(np.abs(vel[-1])) > tol * float(np.max(v_max)):
-            return False
-        if not np.isfinite(alpha_lim):
-            return True
-        atol = tol * max(alpha_lim, 1e-3)
-        for vert in (False, True) if vertical else (False,):
-            if vert:
-                _, _, tilt, rate, s, _ = _rollout(model, p0, acc, dt, substeps=1, s0=s0,
-                                                  vertical=True)
-            if np.max(np.linalg.norm(tilt[1:], axis=1)) > alpha_lim + atol:
-                return False
-            if _free_max(model, s) > alpha_lim + atol:
-                return False
-            if sample_bound != "tilt":
-                c = np.stack([tilt, (rate + model.xi * model.omega_n * tilt) / model.omega_d],
-                             axis=-1)
-                b = (np.linalg.svd(c[1:], compute_uv=False)[:, 0] if sample_bound == "tight"
-                     else np.linalg.norm(c[1:], axis=(1, 2)))
-                if np.max(b) > alpha_lim + atol:
-                    return False
-        return True
 
     # grow an upper bracket, then bisect
     lo, hi = n_lo - 1, n_lo          # lo: known infeasible (or 0), hi: candidate
-    while feasible(hi) is None:
+    while solution(hi) is None:
         lo = hi
         if hi >= n_cap:
             raise InfeasibleError(
-                f"no rest-to-rest motion of at most {max_time} s from {np.round(p0, 4).tolist()} to "
-                f"{np.round(p1, 4).tolist()} keeps alpha <= {np.degrees(alpha_lim):.3g} deg with these limits")
+                f"no rest-to-rest motion of at most {opts.max_time} s from "
+                f"{np.round(seg.p0, 4).tolist()} to {np.round(seg.p1, 4).tolist()} keeps "
+                f"alpha <= {np.degrees(seg.alpha_lim):.3g} deg with these limits")
         hi = min(n_cap, max(hi + 1, int(np.ceil(hi * 1.5))))
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if feasible(mid) is None:
+        if solution(mid) is None:
             lo = mid
         else:
             hi = mid
     acc, s0 = cache[hi]
     solve_time = _time.perf_counter() - t_start
-    pos, vel, tilt, rate, s, amax_c = _rollout(model, p0, acc, dt, s0=s0)
-    free = _free_max(model, s)
+    pos, vel, tilt, rate, s, amax_c = rollout(model, seg.p0, acc, seg.dt, s0=s0)
+    free = free_max(model, s)
     alpha = np.linalg.norm(tilt, axis=1)
     acc_full = np.vstack([acc, np.zeros((1, 3))])
-    return MinTimeResult(time=hi * dt, n=hi, dt=float(dt), t=np.arange(hi + 1) * dt,
+    return MinTimeResult(time=hi * seg.dt, n=hi, dt=seg.dt, t=np.arange(hi + 1) * seg.dt,
                          position=pos, velocity=vel, acceleration=acc_full, tilt=tilt,
                          alpha=alpha, tilt_rate=rate, alpha_free_max=free,
                          alpha_max_continuous=max(amax_c, float(alpha.max()), free),
-                         lower_bound_time=t_lo, solve_time=solve_time, n_solves=n_solves)
+                         lower_bound_time=t_lo, solve_time=solve_time, n_solves=len(cache))

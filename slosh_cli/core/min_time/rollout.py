@@ -1,0 +1,91 @@
+"""The exact ZOH rollout of a minimum-time solution, and the check of a solver's answer.
+
+A solver's tolerance is not a certificate: :func:`feasible` rolls the held accelerations out
+exactly (:func:`rollout`) and checks every constraint of the segment again, with a relative
+tolerance ``FEAS_TOL``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slosh_cli.core.liquid.cone import ConeKind, free_response_coefficients, state_coefficients
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.socp import Segment, _Discs
+
+FEAS_TOL = 1e-6
+"""Relative tolerance of the check of a solver answer."""
+
+
+def rollout(model, p0, acc, dt, substeps=20, s0=None, vertical=False):
+    """Exact ZOH rollout of position, velocity and tilt; also the fine-grid max of |tau|
+    (``vertical``: with the vertical acceleration in the slosh model)."""
+    n = acc.shape[0]
+    vel = np.zeros((n + 1, 3))
+    pos = np.zeros((n + 1, 3))
+    pos[0] = p0
+    vel[1:] = np.cumsum(acc * dt, axis=0)
+    for k in range(n):
+        pos[k + 1] = pos[k] + vel[k] * dt + 0.5 * acc[k] * dt * dt
+    discs = _Discs(model, dt, substeps)
+    s = np.zeros((2, 2)) if s0 is None else np.array(s0, dtype=float)  # [tau; tau'] x axes
+    tilt = np.zeros((n + 1, 2))
+    rate = np.zeros((n + 1, 2))
+    tilt[0], rate[0] = s[0], s[1]
+    amax_c = 0.0
+    for k in range(n):
+        a = acc[k, :2]
+        d, fine = discs(acc[k, 2] if vertical else 0.0)
+        for f in fine:
+            amax_c = max(amax_c, float(np.linalg.norm(f.phi[0] @ s + f.gamma0[0] * a)))
+        s = d.phi @ s + np.outer(d.gamma0, a)
+        tilt[k + 1], rate[k + 1] = s[0], s[1]
+    return pos, vel, tilt, rate, s, amax_c
+
+
+def free_max(model: LiquidModel, s: np.ndarray) -> float:
+    """The largest tilt of the free oscillation from slosh state s (2, 2) (the tight bound)."""
+    return float(ConeKind.TIGHT.bound(state_coefficients(model, s)))
+
+
+def feasible(seg: Segment, acc: np.ndarray, s0: np.ndarray, n: int) -> bool:
+    """The solver's answer checked by an exact rollout (a solver tolerance is not a certificate)."""
+    model, dt, tol = seg.model, seg.dt, FEAS_TOL
+    if seg.free_start and free_max(model, s0) > seg.alpha_lim * (1 + tol):
+        return False
+    pos, vel, tilt, rate, s, _ = rollout(model, seg.p0, acc, dt, substeps=1, s0=s0)
+    scale = max(1.0, float(np.max(np.abs(seg.p1 - seg.p0))))
+    if np.any(np.abs(acc) > seg.a_max * (1 + tol)) if seg.limit_mode == "axis" else \
+            np.any(np.linalg.norm(acc, axis=1) > seg.a_max[0] * (1 + tol)):
+        return False
+    if seg.j_max is not None:
+        steps = np.diff(np.vstack([np.zeros(3), acc, np.zeros(3)]), axis=0)
+        if np.any(np.abs(steps) > seg.j_max * dt * (1 + tol) + tol * seg.a_max):
+            return False
+    vnorm = (np.abs(vel) / seg.v_max if seg.limit_mode == "axis"
+             else np.linalg.norm(vel, axis=1)[:, None] / seg.v_max[0])
+    if np.any(vnorm > 1 + tol):
+        return False
+    for k, w in zip(seg.via_indices(n), seg.via):
+        if np.max(np.abs(pos[k] - w)) > tol * scale:
+            return False
+    if np.max(np.abs(pos[-1] - seg.p1)) > tol * scale or \
+            np.max(np.abs(vel[-1])) > tol * float(np.max(seg.v_max)):
+        return False
+    if not seg.slosh:
+        return True
+    lim = seg.alpha_lim
+    atol = tol * max(lim, 1e-3)
+    for vert in (False, True) if seg.vertical else (False,):
+        if vert:
+            _, _, tilt, rate, s, _ = rollout(model, seg.p0, acc, dt, substeps=1, s0=s0,
+                                             vertical=True)
+        if np.max(np.linalg.norm(tilt[1:], axis=1)) > lim + atol:
+            return False
+        if free_max(model, s) > lim + atol:
+            return False
+        if seg.sample_bound is not None:
+            c = free_response_coefficients(model, tilt[1:], rate[1:])
+            if np.max(seg.sample_bound.bound(c)) > lim + atol:
+                return False
+    return True
