@@ -54,6 +54,7 @@ sys.path.insert(0, str(ROOT))
 from slosh_cli.cli.main import main as slosh  # noqa: E402
 from slosh_cli.core.baselines.shaping import shape_trajectory, zv, zvd  # noqa: E402
 from slosh_cli.core.baselines.toppra import toppra_segment  # noqa: E402
+from slosh_cli.core.liquid.bounds import linear_after_rest_bound  # noqa: E402
 from slosh_cli.core.liquid.model import simulate_linear  # noqa: E402
 from slosh_cli.core.reactive.planner import task_targets  # noqa: E402
 from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference  # noqa: E402
@@ -119,9 +120,8 @@ def predicted_alpha(model, traj: Trajectory) -> float:
     """Linear-model maximum over the motion and the free oscillation after it (tight bound)."""
     st = simulate_linear(model, traj.t, traj.acceleration[:, :2], hold="linear")
     s = st[-1]
-    c = np.stack([s[0], (s[1] + model.xi * model.omega_n * s[0]) / model.omega_d], axis=-1)
     return max(float(np.linalg.norm(st[:, 0, :], axis=1).max()),
-               float(np.linalg.svd(c, compute_uv=False)[0]))
+               linear_after_rest_bound(model, s[0], s[1]))
 
 
 def shaped(spec, make, alpha: float):

@@ -19,7 +19,7 @@ import numpy as np
 
 from slosh_cli.core.baselines.toppra import toppra_segment
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.segment import min_time_segment
+from slosh_cli.core.min_time.segment import SegmentOptions, min_time_segment
 
 MOVES = {
     "straight 0.5 m (y)": ([0.45, 0.25, 0.40], [0.45, -0.25, 0.40]),
@@ -46,7 +46,7 @@ def main() -> None:
         for a_deg in (np.inf, 15.0, 10.0, 5.0):
             lim = np.radians(a_deg)
             t0 = time.perf_counter()
-            r = min_time_segment(p0, p1, model, vel, acc, lim, args.dt, jerk=jerk)
+            r = min_time_segment(p0, p1, model, vel, acc, lim, args.dt, SegmentOptions(jerk=jerk))
             wall = time.perf_counter() - t0
             tp = toppra_segment([p0, p1], vel, acc, lim).time
             print(f"| {name} | {a_deg:g} | {r.time:.3f} | {r.n_solves} | {wall:.2f} | "
