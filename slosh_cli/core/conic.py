@@ -16,6 +16,7 @@ or ``"soc"`` (second-order cone ``s[0] >= ||s[1:]||``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -33,8 +34,10 @@ class Block(NamedTuple):
     cones: ConeSpec
 
 
-def _merge(cones: Sequence[tuple[str, int]]) -> ConeSpec:
-    """Adjacent zero or nonnegative cones as one (the same set; fewer cone objects)."""
+@lru_cache(maxsize=64)
+def _merge(cones: ConeSpec) -> ConeSpec:
+    """Adjacent zero or nonnegative cones as one (the same set; fewer cone objects). Cached: a
+    controller stacks the same spec every cycle."""
     out: list[tuple[str, int]] = []
     for kind, size in cones:
         if size == 0:
@@ -48,13 +51,13 @@ def _merge(cones: Sequence[tuple[str, int]]) -> ConeSpec:
 
 def stack(blocks: Sequence[Block]) -> Block:
     """The blocks one under the other (sparse if any block is), cones merged where adjacent."""
-    blocks = [blk for blk in blocks if blk.b.shape[0] > 0]
-    if any(sp.issparse(blk.a) for blk in blocks):
-        a = sp.vstack([sp.csc_matrix(blk.a) for blk in blocks], format="csc")
+    mats = [blk.a for blk in blocks]
+    if any(map(sp.issparse, mats)):
+        a = sp.vstack([sp.csc_matrix(m) for m in mats], format="csc")
     else:
-        a = np.vstack([blk.a for blk in blocks])
+        a = np.vstack(mats)
     b = np.concatenate([blk.b for blk in blocks])
-    return Block(a, b, _merge([c for blk in blocks for c in blk.cones]))
+    return Block(a, b, _merge(sum([blk.cones for blk in blocks], ())))
 
 
 def margins(s: np.ndarray, cones: ConeSpec) -> np.ndarray:

@@ -207,6 +207,7 @@ class SloshCone:
         # vec C = c0 + kron(I2, mg) Ja u: the rows' matrix on u is -(P kron(I2, mg)) Ja
         self._p = f.p
         self._pg = -(f.p @ np.kron(np.eye(2), self.mg[:, None]))
+        self._pg0, self._pg1 = self._pg[:, :1].copy(), self._pg[:, 1:].copy()
         self._neg_t = -f.t
         self._b0 = self.alpha * f.e
         self.n_aux = f.t.shape[1]
@@ -223,8 +224,10 @@ class SloshCone:
         c0 = self.coefficients(s0, a0).reshape(4)
         # (pg @ ja) written as its two products per entry: no fused multiply-add, so the rows do
         # not depend on the BLAS build
-        a_u = self._pg[:, :1] * ja[0] + self._pg[:, 1:] * ja[1]
-        return Block(np.hstack([a_u, self._neg_t]), self._p @ c0 + self._b0, self.kind.cones)
+        a = self._pg0 * ja[0] + self._pg1 * ja[1]
+        if self.n_aux:
+            a = np.hstack([a, self._neg_t])
+        return Block(a, self._p @ c0 + self._b0, self.kind.cones)
 
     def pattern(self, nu: int) -> np.ndarray:
         """Where :meth:`rows` may be nonzero (bool, rows x (n_u + n_aux)), whatever the state."""

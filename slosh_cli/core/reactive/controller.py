@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -103,9 +104,22 @@ class QpData(NamedTuple):
 
 def _padded(a: np.ndarray, nx: int) -> np.ndarray:
     """Rows on the joint accelerations, with zero columns for the cone's auxiliaries."""
+    if a.shape[1] == nx:
+        return a
     out = np.zeros((a.shape[0], nx))
     out[:, :a.shape[1]] = a
     return out
+
+
+@lru_cache(maxsize=8)
+def _joint_matrix(n: int, nx: int) -> np.ndarray:
+    a = _padded(np.vstack([np.eye(n), -np.eye(n)]), nx)
+    a.setflags(write=False)
+    return a
+
+
+_TASK_ROWS = np.tile(np.arange(4), 4)
+_TASK_SIGN = np.repeat([1.0, -1.0, 1.0, -1.0], 4)[:, None]
 
 
 def upright_rows(fs, qd: np.ndarray, dt: float, tilt_time_constant: float, nx: int) -> Block:
@@ -120,9 +134,7 @@ def upright_rows(fs, qd: np.ndarray, dt: float, tilt_time_constant: float, nx: i
 def joint_rows(u_inf: np.ndarray, u_sup: np.ndarray, nx: int) -> Block:
     """The joint invariant-set bounds ``u_inf <= u <= u_sup`` (core/robot/joint_bounds.py)."""
     n = u_inf.shape[0]
-    eye = np.eye(n)
-    return Block(_padded(np.vstack([eye, -eye]), nx), np.concatenate([u_sup, -u_inf]),
-                 (("nonneg", 2 * n),))
+    return Block(_joint_matrix(n, nx), np.concatenate([u_sup, -u_inf]), (("nonneg", 2 * n),))
 
 
 def task_rows(ju: np.ndarray, v_pred: np.ndarray, jdqu: np.ndarray, limits: TaskLimits | None,
@@ -130,7 +142,7 @@ def task_rows(ju: np.ndarray, v_pred: np.ndarray, jdqu: np.ndarray, limits: Task
     """Task velocity and acceleration: ``+-J_up u <= (x-dot_max -+ v_pred) / T`` with
     ``v_pred = (J_up + T J-dot_up) q-dot``, and ``+-J_up u <= x-dd_max -+ (J-dot q-dot)_up``.
     ``limits=None``: the same rows relaxed (the fallback), so the sparsity stays."""
-    a = _padded(np.vstack([ju, -ju, ju, -ju]), nx)
+    a = _padded(ju[_TASK_ROWS] * _TASK_SIGN, nx)                  # (J, -J, J, -J)
     if limits is None:
         return Block(a, np.full(16, 1e6), (("nonneg", 16),))
     vmax, amax = limits.velocity, limits.acceleration
