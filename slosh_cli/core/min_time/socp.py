@@ -199,31 +199,41 @@ class SegmentSocp:
         return _z_profile(seg.p0[2], seg.p1[2], n, seg.dt, seg.v_max[2], seg.a_max[2],
                           None if seg.j_max is None else seg.j_max[2])
 
-    def build(self, n: int) -> Socp | None:
-        """The SOCP for n samples, or None if the vertical motion alone is infeasible."""
+    def families(self, n: int) -> tuple[Layout, dict[str, Block]] | None:
+        """The constraint families for n samples by name, in row order (None if the vertical
+        motion alone is infeasible)."""
         seg, lay = self.seg, Layout.of(self.seg, n)
         az = self._az(n)
         if az is None:
             return None
-        nvar, lim = lay.nvar, seg.alpha_lim
-        blocks = [fam.boundary(lay, seg.p0, seg.p1), fam.via(lay, seg.via_indices(n), seg.via)]
+        lim = seg.alpha_lim
+        out = {"boundary": fam.boundary(lay, seg.p0, seg.p1),
+               "via": fam.via(lay, seg.via_indices(n), seg.via)}
         if not seg.free_start:
-            blocks.append(fam.initial_slosh(lay, seg.s0))
+            out["initial slosh"] = fam.initial_slosh(lay, seg.s0)
         if seg.vertical and seg.slosh:  # the vertical motion is fixed (planned first)
-            blocks.append(fam.vertical_motion(lay, az))
+            out["vertical motion"] = fam.vertical_motion(lay, az)
         # per slosh model the discretisation of every sample (the second sees a_z)
         steps = [[self.discs(az[k] if b else 0.0) for k in range(n)] for b in range(len(lay.slosh))]
-        blocks.append(fam.dynamics(lay, seg.dt, [[d for d, _ in st] for st in steps]))
+        out["dynamics"] = fam.dynamics(lay, seg.dt, [[d for d, _ in st] for st in steps])
         if seg.limit_mode == "axis":
-            blocks.append(fam.box_limits(lay, seg.v_max, seg.a_max))
+            out["box limits"] = fam.box_limits(lay, seg.v_max, seg.a_max)
         if seg.j_max is not None:
-            blocks.append(fam.jerk_limits(lay, seg.j_max, seg.dt))
+            out["jerk"] = fam.jerk_limits(lay, seg.j_max, seg.dt)
         if seg.limit_mode == "norm":
-            blocks.append(fam.norm_limits(lay, seg.v_max[0], seg.a_max[0]))
+            out["norm limits"] = fam.norm_limits(lay, seg.v_max[0], seg.a_max[0])
         for b, st in enumerate(steps):
-            blocks.append(fam.tilt_cones(lay, b, lim, [inner for _, inner in st]))
-            blocks += self._free_cones(lay, b)
-        return Socp(_smoothness(n, seg.a_max, nvar), stack(blocks), lay)
+            out[f"tilt cones {b}"] = fam.tilt_cones(lay, b, lim, [inner for _, inner in st])
+            out[f"free cones {b}"] = stack(self._free_cones(lay, b))
+        return lay, out
+
+    def build(self, n: int) -> Socp | None:
+        """The SOCP for n samples: the families stacked, and the objective."""
+        got = self.families(n)
+        if got is None:
+            return None
+        lay, fams = got
+        return Socp(_smoothness(n, self.seg.a_max, lay.nvar), stack(list(fams.values())), lay)
 
     def _free_cones(self, lay: Layout, b: int) -> list[Block]:
         """Free-oscillation cones of slosh model b (the paper model's free response: a_z is zero
