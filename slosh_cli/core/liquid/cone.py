@@ -75,7 +75,8 @@ class ConeKind(Enum):
     def slack(self, c: np.ndarray, t: np.ndarray, alpha: float) -> np.ndarray:
         """The rows' slack ``P vec(c) + T t + alpha e`` for one coefficient matrix (2, 2)."""
         f = _FORMS[self]
-        return f.p @ np.asarray(c, dtype=float).reshape(4) + f.t @ np.asarray(t, float) + alpha * f.e
+        vec_c = np.asarray(c, dtype=float).reshape(4)
+        return f.p @ vec_c + f.t @ np.asarray(t, dtype=float) + alpha * f.e
 
 
 CONE_KINDS = ("envelope", "tight")

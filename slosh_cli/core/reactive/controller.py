@@ -223,7 +223,8 @@ class Controller:
         self._eye = np.eye(n)
         self._solver = None
 
-    def build(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool = True) -> QpData:
+    def build(self, ref_pos: np.ndarray, ref_vel: np.ndarray,
+              with_task_rows: bool = True) -> QpData:
         """This cycle's QP (see the module docstring), without solving it."""
         cfg, dt, fs, n, nx = self.cfg, self.dt, self.fs, self.robot.nq, self._nx
         jac, jdq = fs.jacobian, fs.jdot_qdot
