@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from slosh_cli.core.certify.verify import certify
-from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.liquid.model import simulate_linear
 from slosh_cli.core.trajectory import Trajectory
 
 

@@ -31,11 +31,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slosh_cli.core.liquid.cone import cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.joint_fit import JOINT_FILL, LegLimits, fit_leg
 from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.segment import (
     MinTimeResult,
+    SegmentOptions,
     min_time_segment,
     trapezoid_time,
 )
@@ -210,13 +212,12 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
     if vias:
         fractions = passage_fractions(np.vstack([prev[:3], targets[vias, :3], wp[:3]]),
                                       vel[:3], acc[:3], alpha)
-    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,
-                           via_fractions=fractions,
-                           substeps=opts.substeps, via=targets[vias, :3] if vias else None,
-                           s0=s0, min_samples=int(np.ceil(t_yaw / dt - 1e-9)),
-                           max_time=opts.max_time, jerk=jerk[:3] if opts.use_jerk else None,
-                           sample_bound="frobenius" if opts.cone == "envelope" else "tight",
-                           vertical=True)
+    seg = SegmentOptions(via=targets[vias, :3] if vias else None, via_fractions=fractions,
+                         substeps=opts.substeps, s0=s0,
+                         min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
+                         jerk=jerk[:3] if opts.use_jerk else None,
+                         sample_bound=cone_kind(opts.cone), vertical=True)
+    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
     yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
     # ZOH yaw acceleration of each sample interval: mean acceleration over it
     ya_zoh = np.append(np.diff(yv) / dt, 0.0)

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.errors import InfeasibleError, ModelError
+from slosh_cli.core.paths import TaskLimits
+from slosh_cli.errors import InfeasibleError
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.liquid.cone import coefficient_map, envelope_bound, sigma_bound
+from slosh_cli.core.liquid.cone import coefficient_map, cone_kind
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.core.paths import TaskLimits
 from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference
@@ -78,7 +78,7 @@ class LegShaping:
 
 def bound_function(cone: str) -> Callable[[np.ndarray], float]:
     """The cone's scalar bound of the free-oscillation coefficients (``envelope`` or ``tight``)."""
-    return envelope_bound if cone == "envelope" else sigma_bound
+    return cone_kind(cone).bound
 
 
 def dry_run(src: OtgReference, x0: np.ndarray, s0: np.ndarray, liquid: LiquidModel, dt: float,

@@ -32,11 +32,9 @@ def solve_upright_ik(robot: RobotModel, q_seed: np.ndarray, position: np.ndarray
     q = np.clip(np.asarray(q_seed, dtype=float), lim.q_min, lim.q_max)
     r_t = _rz(yaw)
     lam = 1e-4
-    err_n = np.inf
     for _ in range(iters):
         fs = robot.frame_state(q)
         e = np.concatenate([np.asarray(position) - fs.position, _rot_error(r_t, fs.rotation)])
-        err_n = float(np.linalg.norm(e[:3]) + 0.1 * np.linalg.norm(e[3:]))
         if np.linalg.norm(e[:3]) < tol and np.linalg.norm(e[3:]) < tol:
             return q
         jac = fs.jacobian
