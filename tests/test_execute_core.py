@@ -1,0 +1,181 @@
+"""core/execute: the streamed reference, the session's rules, the joint-mode model, the comparison."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from slosh_cli.core.execute import (
+    HOLDING,
+    STOPPED,
+    STREAMING,
+    WAITING,
+    JointModeParams,
+    JointModeState,
+    JointPlan,
+    SessionState,
+    StreamOptions,
+    deviation,
+    joint_mode_step,
+    on_feedback,
+    on_silence,
+    stop,
+)
+
+DT = 0.004
+
+
+def _plan(duration=1.0, nq=6):
+    """A rest-to-rest move: q = A (1 - cos(pi t / T)) / 2 per joint."""
+    t = np.arange(0.0, duration + DT / 2, DT)
+    amp = np.radians(np.linspace(5, 30, nq))
+    s = (1 - np.cos(np.pi * t / duration)) / 2
+    sd = np.pi / (2 * duration) * np.sin(np.pi * t / duration)
+    return JointPlan(t=t, q=np.outer(s, amp) + 0.1, qd=np.outer(sd, amp))
+
+
+def test_reference_is_exact_at_samples_c1_and_held_at_the_ends():
+    p = _plan()
+    for k in (0, 17, 125, len(p.t) - 1):
+        np.testing.assert_allclose(p.at(p.t[k] + 1e-12).q, p.q[k], atol=1e-9)
+    # derivative of the interpolated position = the interpolated velocity (finite differences)
+    for tau in (0.1013, 0.5007, 0.8889):
+        h = 1e-6
+        fd = (p.at(tau + h).q - p.at(tau - h).q) / (2 * h)
+        np.testing.assert_allclose(fd, p.at(tau).qd, rtol=1e-6, atol=1e-9)
+    before, after = p.at(-0.3), p.at(p.duration + 0.3)
+    np.testing.assert_array_equal(before.q, p.q[0])
+    np.testing.assert_array_equal(after.q, p.q[-1])
+    assert not before.qd.any() and not after.qd.any()
+
+
+def _run(p, opts, feedback):
+    """Feed (t, q) pairs; return the states and references."""
+    s, out = SessionState(), []
+    for t, q in feedback:
+        s, ref = on_feedback(s, p, opts, t, q)
+        out.append((s, ref))
+    return out
+
+
+def test_waiting_holds_where_the_robot_is_and_never_pulls_it_to_the_start():
+    p = _plan()
+    opts = StreamOptions(wait_start=0.2, stop_hold=0.0)
+    far = p.q[0] + np.radians([0, 0.5, 0, 0, 0, 0])
+    out = _run(p, opts, [(k * DT, far) for k in range(60)])
+    for s, ref in out[:-11]:
+        assert s.phase == WAITING
+        np.testing.assert_array_equal(ref.q, far)
+        assert not ref.qd.any()
+    s, _ = out[-1]
+    assert s.phase == STOPPED and "joint 2 is 0.500 deg" in s.reason
+    assert s.finished and not s.ok
+
+
+def test_streaming_starts_within_tolerance_holds_the_first_sample_then_follows_the_plan():
+    p = _plan()
+    opts = StreamOptions(start_hold=0.1, end_hold=0.05)
+    q0 = p.q[0] + np.radians(0.05)
+    t0 = 12.345  # the robot's clock, not the plan's
+    out = _run(p, opts, [(t0 + k * DT, q0 if k < 3 else p.at(k * DT - 0.1 - t0 + t0).q) for k in range(400)])
+    s, ref = out[0]
+    assert s.phase == STREAMING and s.t_zero == pytest.approx(t0 + 0.1)
+    np.testing.assert_array_equal(ref.q, p.q[0])
+    for k in (40, 100, 200):
+        s, ref = out[k]
+        tau = k * DT - 0.1
+        assert ref.tau == pytest.approx(tau)
+        np.testing.assert_allclose(ref.q, p.at(tau).q, atol=1e-12)
+        np.testing.assert_allclose(ref.qd, p.at(tau).qd, atol=1e-12)
+    phases = [s.phase for s, _ in out]
+    k_hold = phases.index(HOLDING)
+    assert (k_hold - 1) * DT - 0.1 < p.duration <= k_hold * DT - 0.1 + 1e-9
+    done = [k for k, (s, _) in enumerate(out) if s.finished]
+    assert done and out[done[0]][0].ok and (done[0] - k_hold) * DT >= 0.05 - 1e-9
+    assert all(not ref.qd.any() and np.array_equal(ref.q, p.q[-1]) for _, ref in out[k_hold:])
+
+
+def test_a_robot_that_does_not_follow_is_stopped_at_the_last_reference():
+    p = _plan()
+    opts = StreamOptions(start_hold=0.0, max_deviation=math.radians(1.0))
+    out = _run(p, opts, [(k * DT, p.q[0]) for k in range(200)])  # the robot never moves
+    k = next(i for i, (s, _) in enumerate(out) if s.phase == STOPPED)
+    s, ref = out[k]
+    assert "deviates" in s.reason
+    np.testing.assert_array_equal(ref.q, out[k - 1][1].q)  # the last reference: no jump
+    assert not ref.qd.any()
+    assert math.radians(1.0) < s.max_deviation < math.radians(1.0) + np.max(np.abs(p.qd)) * DT
+
+
+def test_silence_fails_during_the_motion_and_ends_normally_after_it():
+    p = _plan()
+    opts = StreamOptions(start_hold=0.0)
+    s = _run(p, opts, [(k * DT, p.at(k * DT).q) for k in range(100)])[-1][0]
+    s2 = on_silence(s, 99 * DT, 0.2)
+    assert s2.finished and not s2.ok and "stopped answering" in s2.reason and "0.396 s" in s2.reason
+    assert not s2.last.qd.any()
+    s = _run(p, opts, [(k * DT, p.at(k * DT).q) for k in range(300)])[-1][0]
+    assert s.phase == HOLDING
+    assert on_silence(s, 299 * DT, 0.2).ok
+
+
+@settings(max_examples=60, deadline=None)
+@given(gaps=st.lists(st.integers(1, 6), min_size=20, max_size=200),
+       stop_at=st.integers(0, 199))
+def test_property_every_answer_is_the_hold_or_the_plan_and_a_stop_never_jumps(gaps, stop_at):
+    """Lost messages (gaps of several cycles) and an interrupt anywhere: each answer is the
+    initial hold or the plan at the message's own time; after the stop, the last answer at zero speed."""
+    p = _plan(0.5)
+    opts = StreamOptions(start_hold=0.02, end_hold=10)
+    s, t, last, stopped_q = SessionState(), 0.0, None, None
+    for i, g in enumerate(gaps):
+        t += g * DT
+        q_fb = last.q if last is not None else p.q[0]
+        if i == stop_at:
+            s, ref = stop(s, t, "interrupted", q_fb)
+            if last is not None:
+                np.testing.assert_array_equal(ref.q, last.q)
+            stopped_q = ref.q
+        else:
+            s, ref = on_feedback(s, p, opts, t, q_fb)
+        if s.phase == STREAMING:
+            np.testing.assert_allclose(ref.q, p.at(t - s.t_zero).q, atol=1e-12)
+        else:
+            assert not ref.qd.any()
+        if s.phase == STOPPED:
+            np.testing.assert_array_equal(ref.q, stopped_q)
+        last = ref
+
+
+def test_joint_mode_lag_without_feedforward_and_tracking_with_it():
+    v = math.radians(20.0)
+    p = JointModeParams(v_max=(10.0,), kp=20.0, lp_hz=1e6, cycle=0.001)
+    for ff in (0.0, 1.0):
+        s = JointModeState(q=np.zeros(1), v=np.zeros(1))
+        for k in range(3000):
+            t = k * p.cycle
+            s = joint_mode_step(p, s, np.array([v * t]), np.array([ff * v]))
+        # after 60 time constants the error of a ramp is v/kp (first-order lag), 0 with
+        # feed-forward; q is read one cycle after the reference it answered (- v dt)
+        assert v * t - s.q[0] == pytest.approx(v * (1 - ff) / 20.0 - v * p.cycle, abs=1e-9)
+
+
+def test_joint_mode_respects_the_speed_limit():
+    p = JointModeParams(v_max=(1.0, 2.0), kp=20.0)
+    s = JointModeState(q=np.zeros(2), v=np.zeros(2))
+    for _ in range(100):
+        s = joint_mode_step(p, s, np.array([5.0, -5.0]), np.zeros(2))
+        assert abs(s.v[0]) <= 1.0 + 1e-12 and abs(s.v[1]) <= 2.0 + 1e-12
+    assert s.q[0] == pytest.approx(100 * 0.004 * 1.0, rel=0.05)
+
+
+def test_deviation_finds_a_pure_delay():
+    p = _plan()
+    t = np.arange(-0.1, 1.2, DT)
+    q = p.positions(t - 0.012)
+    d = deviation(p, t, q)
+    assert d.delay == pytest.approx(0.012, abs=1e-9) and d.shifted < 1e-9
+    assert d.max_abs == pytest.approx(np.max(np.abs(q - p.positions(t))))
+    assert d.joint == 5
