@@ -36,8 +36,6 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     the trajectory, then bounded for all time after the container comes to rest. Exit code 1 if
     a model exceeds --alpha-lim.
     """
-    from slosh_cli.core.certify.verify import certify
-    from slosh_cli.io.robot_file import load_robot, parse_tool
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
@@ -54,6 +52,28 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     if measured_path is not None:
         from slosh_cli.io.alpha_csv import read_alpha_csv
         measured = read_alpha_csv(measured_path)
+    lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
+    cert = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period)
+    for w in cert.warnings:
+        warn(f"{traj}: {w}")
+    if plot_path is not None:
+        from slosh_cli.plots.verify_plot import plot_verify
+        plot_verify(cert, plot_path, measured=measured, title=str(traj))
+    result = _result_dict(cert, traj, mf, model_source, alpha_lim)
+    if as_json:
+        emit_json(result)
+    else:
+        _print_table(result, lim_source)
+    return EXIT_FAILED if cert.passed is False else EXIT_OK
+
+
+def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_per_period=50):
+    """The certificate of a read trajectory file (``io.traj_csv.TrajectoryFile``): joint-only
+    files go through the robot's forward kinematics (flags, else the file's metadata)."""
+    from slosh_cli.core.certify.verify import certify
+    from slosh_cli.io.robot_file import load_robot, parse_tool
+
+    traj = tf.path
     t = tf.traj
     positions = t.position
     rotations = None
@@ -75,20 +95,8 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     elif positions is None:
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=traj, field="robot")
-    lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
-    cert = certify(t, mf.model, lim_rad, positions=positions, rotations=rotations,
+    return certify(t, model, lim_rad, positions=positions, rotations=rotations,
                    points_per_period=points_per_period)
-    for w in cert.warnings:
-        warn(f"{traj}: {w}")
-    if plot_path is not None:
-        from slosh_cli.plots.verify_plot import plot_verify
-        plot_verify(cert, plot_path, measured=measured, title=str(traj))
-    result = _result_dict(cert, traj, mf, model_source, alpha_lim)
-    if as_json:
-        emit_json(result)
-    else:
-        _print_table(result, lim_source)
-    return EXIT_FAILED if cert.passed is False else EXIT_OK
 
 
 def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
