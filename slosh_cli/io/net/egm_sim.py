@@ -7,7 +7,12 @@ running) to the PC's port on 127.0.0.1, takes the newest ``EgmSensor`` answer as
 joints toward it with :func:`slosh_cli.core.execute.joint_mode.joint_mode_step` (first-order
 position loop, speed feed-forward, low-pass filter, speed limits). It can lose a share of the
 messages each way (seeded, reproducible) and stop answering at a given time. It stops by itself
-after ``max_time`` seconds or ``max_messages`` messages.
+after ``max_time`` seconds of its clock or ``max_messages`` messages.
+
+An answer that misses its cycle matters: the controller then keeps the previous reference for a
+cycle, and its position loop pulls the joints back by k_p dt of a cycle's motion, a glitch of a
+fraction of a millimetre that a 3-4 Hz sloshing mode picks up (``reply_wait`` isolates the
+effect of deliberate drops from the scheduling of the machine the simulation runs on).
 
 Its socket is bound to 127.0.0.1 and it sends to 127.0.0.1 only: there is no option for any
 other address.
@@ -16,6 +21,7 @@ other address.
 from __future__ import annotations
 
 import math
+import select
 import socket
 import threading
 import time
@@ -37,7 +43,12 @@ IRB140_SPEED_DEG = (200.0, 200.0, 260.0, 360.0, 360.0, 450.0)
 
 @dataclass(frozen=True)
 class SimOptions:
-    """The simulated controller. Joints in deg, speeds in deg/s, times in s, drop a share in [0, 1)."""
+    """The simulated controller. Joints in deg, speeds in deg/s, times in s, drop a share in [0, 1).
+
+    ``reply_wait`` > 0: after each message, wait up to that long for the answer before the next
+    cycle (an ideal link: no answer misses its cycle unless dropped; the simulated clock then runs
+    behind the wall clock). 0: real time, as the controller, which never waits.
+    """
 
     q0_deg: tuple[float, ...]
     v_max_deg: tuple[float, ...] = IRB140_SPEED_DEG
@@ -49,6 +60,7 @@ class SimOptions:
     silent_after: float | None = None
     max_time: float = 60.0
     max_messages: int | None = None
+    reply_wait: float = 0.0
 
     def __post_init__(self) -> None:
         if len(self.q0_deg) != len(self.v_max_deg):
@@ -155,13 +167,15 @@ class SimulatedIrc5:
         n_max = int(o.max_time / o.cycle)
         if o.max_messages is not None:
             n_max = min(n_max, o.max_messages)
-        t_start = time.monotonic()
+        next_wall = time.monotonic()
         for k in range(n_max):
             if self._stop.is_set():
                 return
-            delay = t_start + k * o.cycle - time.monotonic()
+            delay = next_wall - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+            # one message per cycle of the simulated clock, never a burst to catch up
+            next_wall = max(next_wall + o.cycle, time.monotonic())
             t = k * o.cycle
             q_ref, qd_ref = self._latest_reference(q_ref, qd_ref)
             s = joint_mode_step(self.params, s, q_ref, qd_ref)
@@ -176,4 +190,6 @@ class SimulatedIrc5:
                 self._sock.sendto(self._message(k, t, s.q, q_ref), self.target)
                 self.sent += 1
             except OSError:
-                pass
+                continue
+            if o.reply_wait > 0:
+                select.select([self._sock], [], [], o.reply_wait)

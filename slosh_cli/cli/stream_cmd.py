@@ -1,0 +1,187 @@
+"""``slosh stream``: execute a certified joint trajectory on an IRC5 over EGM, and log what it did."""
+
+from __future__ import annotations
+
+import math
+import signal
+from pathlib import Path
+
+import click
+
+from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, info, warn
+from slosh_cli.errors import InputError
+
+EXIT_INTERRUPTED = 130
+"""Ctrl-C (128 + SIGINT), as the command group uses for an abort."""
+
+_KEEP_META = ("robot", "flange", "tool", "tool_mass_kg", "tool_cog_m", "omega_n", "xi", "alpha_lim_deg")
+
+
+@click.command()
+@click.argument("traj", type=click.Path(dir_okay=False))
+@click.option("--port", default=6510, show_default=True, type=click.IntRange(0, 65535),
+              help="UDP port the robot's EGM transmission protocol sends to.")
+@click.option("--bind", "host", default="0.0.0.0", show_default=True,
+              help="Local address to listen on: the PC's address on the robot's network "
+                   "(127.0.0.1 for a simulated controller on this machine).")
+@click.option("--start-tol", "start_tol_deg", default=0.1, show_default=True, type=float,
+              help="deg: start only when every fed-back joint is this close to the first sample.")
+@click.option("--start-hold", default=0.1, show_default=True, type=float,
+              help="s the first sample is held once the robot matches it (covers EGMRunJoint \\RampInTime).")
+@click.option("--end-hold", default=2.0, show_default=True, type=float,
+              help="s the last sample is held after the motion, or until the robot ends the session.")
+@click.option("--max-deviation", "max_dev_deg", default=3.0, show_default=True, type=float,
+              help="deg: stop (and hold) if a fed-back joint is farther than this from the reference.")
+@click.option("--silence-ms", default=200.0, show_default=True, type=float,
+              help="ms without a message after which the robot counts as having stopped answering.")
+@click.option("--wait-robot", default=30.0, show_default=True, type=float,
+              help="s to wait for the robot's first message.")
+@click.option("--wait-start", default=10.0, show_default=True, type=float,
+              help="s to wait for the robot to be at the first sample.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
+              help="Trajectory CSV of the fed-back joints (plan time t_s, q1_deg..): 'slosh verify' it.")
+@click.option("--uncertified", is_flag=True,
+              help="Stream even without a passing certificate (no model, no limit, or a failed verify).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
+def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, silence_ms, wait_robot,
+           wait_start, log_path, uncertified, as_json, quiet):
+    """Stream the joint trajectory TRAJ (CSV) to an ABB IRC5 over EGM, at the controller's cycle.
+
+    Answers each EgmRobot message with the planned joints and speeds at the message's time; starts
+    when the fed-back joints match the first sample; holds the last sample at the end. The robot
+    side is the module of 'slosh rapid TRAJ.csv --egm'. Exit 0: streamed to the end; 1: not
+    (the robot stopped answering, was not at the start, deviated, or the file fails verify);
+    2: bad input; 130: Ctrl-C (the last reference is held at zero speed).
+    """
+    from slosh_cli.core.execute.reference import JointPlan
+    from slosh_cli.core.execute.session import StreamOptions
+    from slosh_cli.errors import ModelError
+    from slosh_cli.io.traj_csv import read_trajectory
+
+    tf = read_trajectory(traj)
+    if tf.traj.q is None:
+        raise InputError("streaming needs joint columns (q1_deg ... q6_deg)", path=traj, field="q1_deg")
+    try:
+        opts = StreamOptions(start_tol=math.radians(start_tol_deg), start_hold=start_hold, end_hold=end_hold,
+                             max_deviation=math.radians(max_dev_deg), wait_start=wait_start)
+    except ModelError as exc:
+        raise click.UsageError(str(exc)) from exc
+    if not (silence_ms > 0 and wait_robot > 0):
+        raise click.UsageError("--silence-ms and --wait-robot must be > 0")
+    if log_path is not None and not (Path(log_path).parent if str(Path(log_path).parent) else Path(".")).is_dir():
+        raise InputError(f"output folder '{Path(log_path).parent}' does not exist", path=log_path)
+    cert = _certificate(tf, traj, uncertified, quiet)
+    plan = JointPlan.from_trajectory(tf.traj)
+    result = _run(plan, opts, host, port, silence_ms / 1000.0, wait_robot, quiet)
+    report = _report(result, plan, traj, cert)
+    report["log"] = _write_log(result, tf, traj, log_path) if log_path else None
+    if as_json:
+        emit_json(report)
+    else:
+        _print(report)
+    if result.state.ok:
+        return EXIT_OK
+    click.echo(f"error: {result.state.reason}", err=True)
+    return EXIT_INTERRUPTED if result.state.reason.startswith("interrupted") else EXIT_FAILED
+
+
+def _certificate(tf, traj, uncertified: bool, quiet: bool):
+    """The file's certificate (as 'slosh verify' gives it); refuses an uncertified file."""
+    from slosh_cli.cli.options import resolve_liquid
+    from slosh_cli.cli.verify_cmd import certify_file
+
+    try:
+        mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=traj)
+        lim = tf.meta_float("alpha_lim_deg")
+        cert = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+    except InputError:
+        if uncertified:
+            warn(f"{traj}: streaming without a certificate (no model or robot in the metadata)")
+            return None
+        raise
+    if cert.passed is not True and not uncertified:
+        why = "has no alpha_lim_deg" if cert.passed is None else "fails 'slosh verify'"
+        raise _Refused(f"{traj} {why}: nothing certified to execute (--uncertified streams it anyway)")
+    info(f"{traj}: certified alpha_max {math.degrees(cert.models['nonlinear'].alpha_max):.3f} deg "
+         f"(nonlinear), limit {tf.meta.get('alpha_lim_deg', 'none')} deg", quiet)
+    return cert
+
+
+class _Refused(click.ClickException):
+    exit_code = EXIT_FAILED
+
+
+def _run(plan, opts, host, port, silence, wait_robot, quiet):
+    from slosh_cli.io.net.egm_endpoint import EgmEndpoint
+    from slosh_cli.io.net.egm_stream import LinkOptions, interrupt_flag, run_stream
+
+    is_set, handler = interrupt_flag()
+    with EgmEndpoint(host, port) as ep:
+        info(f"listening on UDP {ep.address[0]}:{ep.address[1]}; waiting for the robot's EGM messages "
+             f"({plan.duration:.3f} s of motion to stream)", quiet)
+        previous = signal.signal(signal.SIGINT, handler)
+        try:
+            return run_stream(ep, plan, opts, LinkOptions(silence=silence, wait_robot=wait_robot), is_set)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _report(res, plan, traj, cert) -> dict:
+    from slosh_cli.core.execute.compare import deviation
+
+    s, st = res.state, res.stats
+    out = {"file": str(traj), "ok": s.ok, "reason": s.reason or None, "started": s.started,
+           "motion_time_s": plan.duration,
+           "executed_until_s": float(res.t[-1]) if res.t.size else None,
+           "robot": None if res.peer is None else f"{res.peer[0]}:{res.peer[1]}",
+           "messages": {"received": st.received, "answered": st.answered, "lost": st.lost,
+                        "skipped": st.skipped, "late": st.late, "malformed": st.malformed,
+                        "max_gap_ms": 1000 * st.max_gap, "max_answer_ms": 1000 * st.max_answer},
+           "max_tracking_deviation_deg": math.degrees(s.max_deviation),
+           "certified_alpha_max_deg": None if cert is None else math.degrees(cert.models["nonlinear"].alpha_max)}
+    if res.t.size >= 2:
+        d = deviation(plan, res.t, res.q)
+        out["deviation_from_plan"] = {"max_deg": math.degrees(d.max_abs), "joint": d.joint + 1, "t_s": d.t,
+                                      "best_delay_ms": 1000 * d.delay, "after_delay_deg": math.degrees(d.shifted)}
+    return out
+
+
+def _write_log(res, tf, traj, log_path) -> str | None:
+    """The fed-back joints as a trajectory CSV; a failed run writes NAME.partial.csv beside it."""
+    from slosh_cli.core.trajectory import Trajectory
+    from slosh_cli.io.traj_csv import write_trajectory
+
+    if res.t.size < 2:
+        warn("nothing to log: the motion did not start")
+        return None
+    meta = {k: tf.meta[k] for k in _KEEP_META if k in tf.meta}
+    peer = "unknown" if res.peer is None else f"{res.peer[0]}:{res.peer[1]}"
+    meta["source"] = f"slosh stream {traj}: joints fed back over EGM by {peer}, at the controller's time stamps"
+    meta["planned"] = str(traj)
+    path = Path(log_path)
+    if not res.state.ok:
+        path = path.with_name(f"{path.stem}.partial{path.suffix}")
+        warn(f"the motion was not completed: its log is in {path} ({path.name}, not {Path(log_path).name})")
+    write_trajectory(path, Trajectory(t=res.t, q=res.q), meta)
+    return str(path)
+
+
+def _print(r: dict) -> None:
+    m = r["messages"]
+    click.echo(f"{r['file']} -> robot {r['robot'] or '-'}")
+    state = "streamed to the end" if r["ok"] else f"NOT completed: {r['reason']}"
+    click.echo(f"  motion      {r['motion_time_s']:.3f} s, {state}")
+    click.echo(f"  messages    {m['received']} received, {m['answered']} answered, {m['lost']} lost, "
+               f"{m['late']} late, {m['skipped']} skipped; longest gap {m['max_gap_ms']:.1f} ms, "
+               f"slowest answer {m['max_answer_ms']:.2f} ms")
+    click.echo(f"  tracking    fed-back joints within {r['max_tracking_deviation_deg']:.3f} deg of the previous reference")
+    d = r.get("deviation_from_plan")
+    if d is not None:
+        click.echo(f"  vs plan     largest joint deviation {d['max_deg']:.3f} deg (joint {d['joint']} at "
+                   f"{d['t_s']:.3f} s); {d['after_delay_deg']:.3f} deg after a {d['best_delay_ms']:.1f} ms delay")
+    if r["log"]:
+        click.echo(f"  log         {r['log']} (check it: slosh verify {r['log']})")
+
+
+__all__ = ["stream"]

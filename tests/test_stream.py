@@ -1,0 +1,201 @@
+"""`slosh stream` against the SIMULATED IRC5 EGM peer, on 127.0.0.1 only.
+
+Every run is bounded: the simulated controller stops by itself (max_time), the stream by its
+own time bound and --wait-robot; the longest run is the sample plan's 4.2 s.
+"""
+
+import json
+import math
+import signal
+import socket
+import threading
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.execute import JointModeParams, JointModeState, JointPlan, joint_mode_step
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.io.net.egm_sim import IRB140_SPEED_DEG, LOOPBACK, SimOptions, SimulatedIrc5
+from slosh_cli.io.traj_csv import read_trajectory, trajectory_to_csv
+from tests.conftest import invoke
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+START = (0.0, 20.0, 10.0, 0.0, 60.0, 0.0)
+META = {"robot": "irb140", "tool": "0,0,0.1,180,0,0", "omega_n": "22.7", "xi": "0.008", "alpha_lim_deg": "15"}
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind((LOOPBACK, 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def short_traj(tmp_path_factory):
+    """A certified 1 s rest-to-rest turn of joint 1 by 10 deg (cosine profile), sampled at 4 ms."""
+    t = np.arange(0.0, 1.0 + 1e-9, 0.004)
+    s = (1 - np.cos(np.pi * t)) / 2
+    sd = np.pi / 2 * np.sin(np.pi * t)
+    q = np.tile(np.radians(START), (t.size, 1))
+    qd = np.zeros_like(q)
+    q[:, 0] += np.radians(10) * s
+    qd[:, 0] = np.radians(10) * sd
+    path = tmp_path_factory.mktemp("short") / "short.csv"
+    path.write_text(trajectory_to_csv(Trajectory(t=t, q=q, qd=qd), META))
+    return path
+
+
+@pytest.fixture(scope="module")
+def sample_plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "traj.csv"
+    r = invoke("plan", ROOT / "data" / "sample_path.yaml", "-o", out, "--quiet")
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def _stream(traj, port, *extra):
+    return invoke("stream", traj, "--bind", LOOPBACK, "--port", port, "--end-hold", "0.2",
+                  "--wait-robot", "5", "--quiet", *extra)
+
+
+def _sim(port, traj, **kw):
+    q0 = tuple(np.degrees(read_trajectory(traj).traj.q[0]))
+    kw.setdefault("max_time", 15.0)
+    return SimulatedIrc5(port, SimOptions(q0_deg=q0, **kw))
+
+
+def _offline(plan: JointPlan, n: int, start_hold_cycles: int) -> np.ndarray:
+    """The same joint-mode model fed without a network: each cycle uses the answer to the
+    previous message (the plan at the previous time stamp). Independent of the UDP code."""
+    p = JointModeParams(v_max=tuple(np.radians(IRB140_SPEED_DEG)))
+    s = JointModeState(q=plan.q[0].copy(), v=np.zeros(6))
+    out = []
+    for k in range(n):
+        tau = (k - 1 - start_hold_cycles) * 0.004
+        ref = plan.at(tau)
+        s = joint_mode_step(p, s, ref.q, ref.qd)
+        out.append(s.q.copy())
+    return np.array(out)
+
+
+def test_sample_plan_end_to_end_executed_motion_is_certified(sample_plan, tmp_path):
+    """Stream the sample plan to the simulated controller (ideal link), log, verify the log."""
+    port, log = free_port(), tmp_path / "executed.csv"
+    with _sim(port, sample_plan, reply_wait=0.5) as sim:
+        r = _stream(sample_plan, port, "--log", log, "--json")
+    assert sim.error is None
+    assert r.exit_code == 0, r.output
+    rep = json.loads(r.stdout)
+    assert rep["ok"] and rep["messages"]["lost"] == 0 and rep["messages"]["answered"] > 1000
+    planned = json.loads(invoke("verify", sample_plan, "--json").stdout)
+    v = invoke("verify", log, "--json")
+    assert v.exit_code == 0, v.output
+    executed = json.loads(v.stdout)
+    a_plan = planned["models"]["nonlinear"]["alpha_max_deg"]
+    a_exec = executed["models"]["nonlinear"]["alpha_max_deg"]
+    # the simulated lag and filter change the certified angle by about 1 % (measured 14.09 -> 14.24)
+    assert executed["pass"] and abs(a_exec - a_plan) < 0.03 * a_plan
+    assert rep["deviation_from_plan"]["max_deg"] < 0.1
+    # the log is the joint-mode model fed the plan one cycle late, to the last digit written
+    tf = read_trajectory(log)
+    plan = JointPlan.from_trajectory(read_trajectory(sample_plan).traj)
+    k0 = int(round(-tf.traj.t[0] / 0.004))
+    expected = _offline(plan, tf.traj.n, k0)
+    np.testing.assert_allclose(np.degrees(tf.traj.q), np.degrees(expected), atol=2e-9)
+
+
+def test_lost_messages_are_counted_and_the_stream_completes(short_traj, tmp_path):
+    port = free_port()
+    with _sim(port, short_traj, drop=0.05, seed=3, reply_wait=0.5) as sim:
+        r = _stream(short_traj, port, "--json", "--log", tmp_path / "x.csv")
+    assert r.exit_code == 0, r.output
+    m = json.loads(r.stdout)["messages"]
+    assert 0 < m["lost"] <= sim.dropped_out and sim.dropped_in > 0
+    assert m["answered"] == m["received"] - m["skipped"]
+    assert invoke("verify", tmp_path / "x.csv").exit_code == 0
+
+
+def test_a_robot_that_stops_answering_stops_the_stream_with_a_partial_log(short_traj, tmp_path):
+    port, log = free_port(), tmp_path / "executed.csv"
+    log.write_text("an existing log\n")
+    with _sim(port, short_traj, silent_after=0.5, reply_wait=0.5) as sim:
+        r = _stream(short_traj, port, "--log", log, "--silence-ms", "100")
+        sim.join(0.3)  # the simulated robot runs on after the stream gave up
+    assert r.exit_code == 1
+    assert "stopped answering" in r.stderr and "plan time" in r.stderr
+    assert log.read_text() == "an existing log\n"
+    partial = read_trajectory(tmp_path / "executed.partial.csv")
+    assert 0.2 < partial.traj.t[-1] < 0.5
+    # after going quiet the simulated robot got only zero-speed holds of the last reference
+    refs = np.array([h[2] for h in sim.history if h[0] > 0.5 + 0.1 + 0.03])
+    assert len(refs) > 20 and np.ptp(refs, axis=0).max() == 0.0
+
+
+def test_no_start_unless_the_robot_is_at_the_first_sample(short_traj):
+    port = free_port()
+    q0 = tuple(np.degrees(read_trajectory(short_traj).traj.q[0]) + np.array([0, 0, 0.5, 0, 0, 0]))
+    with SimulatedIrc5(port, SimOptions(q0_deg=q0, max_time=10.0, reply_wait=0.5)) as sim:
+        r = _stream(short_traj, port, "--wait-start", "0.3", "--start-tol", "0.1")
+    assert r.exit_code == 1
+    assert "joint 3 is 0.500 deg" in r.stderr and "tolerance 0.1 deg" in r.stderr
+    refs = np.degrees(np.array([h[2] for h in sim.history]))
+    np.testing.assert_allclose(refs, np.tile(q0, (len(refs), 1)), atol=1e-9)  # held where it was
+
+
+def test_ctrl_c_holds_the_last_reference(short_traj):
+    port = free_port()
+    q_start = read_trajectory(short_traj).traj.q[0]
+    done = threading.Event()
+
+    def interrupt_mid_motion():
+        """Ctrl-C 0.3 s after the simulated robot's reference starts to move (bounded wait)."""
+        for _ in range(1000):
+            if done.wait(0.01):
+                return
+            if sim.history and np.any(np.abs(sim.history[-1][2] - q_start) > 1e-6):
+                done.wait(0.3)
+                signal.raise_signal(signal.SIGINT)
+                return
+
+    with _sim(port, short_traj, reply_wait=0.5) as sim:
+        watcher = threading.Thread(target=interrupt_mid_motion, daemon=True)
+        watcher.start()
+        try:
+            r = _stream(short_traj, port)
+            sim.join(0.2)
+        finally:
+            done.set()
+            watcher.join(5)
+    assert r.exit_code == 130 and "interrupted" in r.stderr
+    refs = np.array([h[2] for h in sim.history])
+    moving = np.flatnonzero(np.any(np.diff(refs, axis=0) != 0, axis=1))
+    last_change = moving[-1] + 1
+    held = refs[last_change:]
+    assert len(held) > 50 and np.ptp(held, axis=0).max() == 0.0
+    # the held reference is where the plan was at the interrupt: a step of one cycle, no jump
+    assert np.max(np.abs(refs[last_change] - refs[last_change - 1])) < np.radians(10) * np.pi / 2 * 0.004 * 1.01
+
+
+def test_port_in_use_and_no_robot_and_uncertified_file(short_traj, tmp_path):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind((LOOPBACK, 0))
+        r = _stream(short_traj, s.getsockname()[1])
+    assert r.exit_code == 2 and "cannot listen on UDP" in r.stderr
+    r = invoke("stream", short_traj, "--bind", LOOPBACK, "--port", free_port(), "--wait-robot", "0.3", "--quiet")
+    assert r.exit_code == 1 and "no EGM message" in r.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text(short_traj.read_text().replace("# alpha_lim_deg: 15", "# alpha_lim_deg: 1"))
+    r = invoke("stream", bad, "--bind", LOOPBACK, "--port", free_port(), "--wait-robot", "0.3")
+    assert r.exit_code == 1 and "fails 'slosh verify'" in r.stderr
+
+
+def test_the_simulated_controller_talks_to_loopback_only():
+    sim = SimulatedIrc5(free_port(), SimOptions(q0_deg=START, max_time=0.1))
+    try:
+        assert sim._sock.getsockname()[0] == LOOPBACK and sim.target[0] == LOOPBACK == "127.0.0.1"
+    finally:
+        sim.stop()
+    with pytest.raises(Exception, match="finite"):
+        SimOptions(q0_deg=START, max_time=math.inf)
