@@ -10,7 +10,7 @@ import yaml
 from click.testing import CliRunner
 
 from slosh_cli.cli.main import main
-from slosh_cli.io.rapid import parse_rapid
+from slosh_cli.io.rapid import parse_replay
 from slosh_cli.io.traj_csv import read_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,18 +75,18 @@ def test_plan_csv_carries_the_simulated_container_motion(planned):
 
 
 def test_rapid_module_matches_the_csv(planned):
+    """plan --rapid: the replay's points are samples of the CSV, its times add up to theirs
+    (the module's own structure is tested in test_rapid.py)."""
     _, out, mod, _ = planned
     text = mod.read_text()
     lines = [ln.strip() for ln in text.strip().splitlines()]
-    assert lines[0].startswith("MODULE ") and lines[-1] == "ENDMODULE"
-    moves = [ln for ln in lines if ln.startswith("MoveAbsJ")]
-    assert moves[0].endswith("fine, tool0;") and moves[-1].endswith("fine, tool0;")
-    assert "\\T:=" in moves[1] and "\\T:=" in moves[-1]
-    q, dur = parse_rapid(text)
-    assert len(q) == len(dur) and int(re.search(r"n_points := (\d+);", text).group(1)) == len(q)
+    assert lines[0] == "MODULE slosh_traj_mod" and lines[-1] == "ENDMODULE"
+    d = parse_replay(text)
+    q, dur, dwell = d["jt"], d["dur"], d["dwell"]
+    assert len(q) == len(dur) == len(dwell) and int(re.search(r"n_points := (\d+);", text).group(1)) == len(q)
     tf = read_trajectory(out)
-    t = np.cumsum(dur)
-    assert np.all(dur[1:] > 0) and np.max(dur) <= 0.048 + 1e-9
+    t = np.cumsum(dur) + np.concatenate([[0.0], np.cumsum(dwell)[:-1]])
+    assert np.all(dur[1:] > 0) and np.max(dur) <= 0.048 + 0.024 + 1e-9
     k = np.round(t / float(tf.meta["sample_time"])).astype(int)
     assert np.allclose(tf.traj.t[k], t, atol=1e-6)
     assert np.allclose(np.degrees(tf.traj.q[k]), q, atol=1e-4)

@@ -22,6 +22,7 @@ _COMMANDS = {
     "plan": ("slosh_cli.cli.plan_cmd", "plan", "Plan an anti-spilling joint trajectory along a path."),
     "bound": ("slosh_cli.cli.bound_cmd", "bound", "Minimum rest-to-rest time of each path segment."),
     "verify": ("slosh_cli.cli.verify_cmd", "verify", "Certify the maximum sloshing angle of a trajectory."),
+    "rapid": ("slosh_cli.cli.rapid_cmd", "rapid", "Write a RAPID module: a cell-ready replay, or the EGM side."),
     "stream": ("slosh_cli.cli.stream_cmd", "stream", "Execute a trajectory on an IRC5 over EGM (4 ms), log it."),
     "egm-sim": ("slosh_cli.cli.egm_sim_cmd", "egm_sim", "A SIMULATED IRC5 EGM peer on 127.0.0.1 (tests, demos)."),
 }

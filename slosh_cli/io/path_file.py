@@ -4,6 +4,10 @@ Schema (SI unless the key says ``_deg``)::
 
     robot: irb140                 # or {urdf: robot.urdf, flange: tool0}  (path relative to this file)
     tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}   # container frame w.r.t. the flange; z must point up
+                                  # optional payload for the RAPID tooldata: mass_kg: 0.6 (kg),
+                                  # cog_m: [0, 0, 0.08] (centre of gravity on the flange, m;
+                                  # default the container frame origin); without mass_kg the
+                                  # module assumes 1 kg and says so
     start_deg: [0, 20, 10, 0, 60, 0]                   # joints at rest; the container must be upright
     waypoints:                    # container frame origin in the base frame (m), heading (deg)
       - {xyz: [0.45, 0.25, 0.40], yaw_deg: 0}          # yaw_deg optional: keep the previous heading
@@ -68,6 +72,8 @@ class PathSpec:
     alpha_lim: float
     settings: dict[str, float] = field(default_factory=dict)
     path: str = ""
+    tool_mass: float | None = None
+    tool_cog: tuple[float, float, float] | None = None
 
     def meta(self) -> dict[str, str]:
         """Trajectory CSV metadata so that ``slosh verify`` re-checks with the same models."""
@@ -75,6 +81,10 @@ class PathSpec:
         if self.flange:
             out["flange"] = self.flange
         out["tool"] = format_tool(self.tool)
+        if self.tool_mass is not None:
+            out["tool_mass_kg"] = f"{self.tool_mass:g}"
+        if self.tool_cog is not None:
+            out["tool_cog_m"] = ",".join(f"{v:g}" for v in self.tool_cog)
         out["omega_n"] = f"{self.liquid.omega_n:.9g}"
         out["xi"] = f"{self.liquid.xi:.9g}"
         if math.isfinite(self.alpha_lim):
@@ -167,8 +177,14 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     else:
         raise err_for("robot")("robot must be 'irb140' or {urdf: FILE, flange: FRAME}")
     tdoc = doc.get("tool", {}) or {}
-    if not isinstance(tdoc, dict) or set(tdoc) - {"xyz", "rpy_deg"}:
-        raise err_for("tool")("tool must be {xyz: [x, y, z] (m), rpy_deg: [roll, pitch, yaw] (deg)}")
+    if not isinstance(tdoc, dict) or set(tdoc) - {"xyz", "rpy_deg", "mass_kg", "cog_m"}:
+        raise err_for("tool")("tool must be {xyz: [x, y, z] (m), rpy_deg: [roll, pitch, yaw] (deg)}, "
+                              "optionally mass_kg (kg) and cog_m: [x, y, z] (m)")
+    tool_mass = tool_cog = None
+    if tdoc.get("mass_kg") is not None:
+        tool_mass = _num(tdoc["mass_kg"], "tool mass_kg", err_for("tool", "mass_kg"), positive=True)
+    if tdoc.get("cog_m") is not None:
+        tool_cog = tuple(float(v) for v in _vec(tdoc["cog_m"], 3, "tool cog_m", err_for("tool", "cog_m")))
     tool = Tool(tuple(_vec(tdoc.get("xyz", [0, 0, 0]), 3, "tool xyz", err_for("tool", "xyz"))),
                 tuple(_vec(tdoc.get("rpy_deg", [0, 0, 0]), 3, "tool rpy_deg", err_for("tool", "rpy_deg"))))
     acc_deg = None
@@ -302,4 +318,4 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
                          line=lines.item("waypoints", len(wdoc) - 1), field=f"waypoints[{len(wdoc)}]")
     return PathSpec(robot=robot, robot_label=rlabel, flange=flange, tool=tool, q0=q0, waypoints=waypoints,
                     limits=limits, dt=dt, liquid=liquid, alpha_lim=math.radians(a_deg), settings=settings,
-                    path=path)
+                    path=path, tool_mass=tool_mass, tool_cog=tool_cog)

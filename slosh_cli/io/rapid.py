@@ -1,104 +1,185 @@
-"""A RAPID module (ABB IRC5) that replays a planned joint trajectory with ``MoveAbsJ ... \\T:=``.
+"""RAPID modules (ABB IRC5) for a planned joint trajectory: a ``MoveAbsJ ... \\T:=`` replay that
+fits into a cell, and the robot side of EGM streaming (:mod:`slosh_cli.io.rapid_egm`).
 
-Layout (see ``docs/plan.md``)::
+The replay module (points chosen by :mod:`slosh_cli.core.execute.replay_points`)::
 
-    MODULE SloshTraj
-      ! header comments: source, robot, tool, sample spacing, motion time
-      CONST num n_points := N;
-      CONST jointtarget jt{N} := [[[j1,...,j6],[9E9,9E9,9E9,9E9,9E9,9E9]], ...];   ! deg
-      CONST num dur{N} := [0, 0.048, ...];     ! s, time of the move *to* point i
-      PROC main()
-        MoveAbsJ jt{1}, v100, fine, tool0;                     ! go to the start and stop there
-        FOR i FROM 2 TO n_points - 1 DO
-          MoveAbsJ jt{i}, v1000 \\T:=dur{i}, z1, tool0;        ! blended, timed
+    MODULE <name>_mod
+      ! what was certified (model, alpha_max, limit), the points, what was merged or dropped
+      LOCAL CONST num n_points := N;
+      LOCAL CONST jointtarget jt{N} := [[[j1,...,j6],[9E9,9E9,9E9,9E9,9E9,9E9]], ...];   ! deg
+      LOCAL CONST num dur{N} := [0, 0.048, ...];    ! s, time of the move *to* point i
+      LOCAL CONST bool stop{N} := [TRUE, FALSE, ...];   ! a planned stop: fine
+      LOCAL CONST num dwell{N} := [0, ...];         ! s waited after arriving at point i
+      LOCAL CONST num start_tol := 0.1;             ! deg
+      LOCAL PERS tooldata <name>_tool := [TRUE,[[x,y,z],[q1,q2,q3,q4]],[mass,[cx,cy,cz],[1,0,0,0],0,0,0]];
+      PROC <name>()
+        ! start guard: CJointT() against jt{1}; a message and Stop instead of a joint move
+        FOR i FROM 2 TO n_points DO
+          IF stop{i} THEN
+            MoveAbsJ jt{i}, v1000 \\T:=dur{i}, fine, <name>_tool;
+            IF dwell{i} > 0 WaitTime dwell{i};
+          ELSE
+            MoveAbsJ jt{i}, v1000 \\T:=dur{i}, z1, <name>_tool;
+          ENDIF
         ENDFOR
-        MoveAbsJ jt{n_points}, v1000 \\T:=dur{n_points}, fine, tool0;
       ENDPROC
     ENDMODULE
 
-Decimation: the 4 ms controller samples are far too dense for RAPID (controller error 50078), so
-one point is kept every ``spacing`` seconds (default 0.048 s = 12 samples at 4 ms), plus every
-stop's arrival sample and the last sample of the motion. ``\\T`` is the time between consecutive
-kept points, so the total time is the planned motion time. RAPID interpolates between the points
-with its own profile; stream the full-rate trajectory with EGM where that matters.
+Every datum is ``LOCAL``: only the procedure is global, under a name of the caller's choice, so
+the module loads beside a cell's own main module. The controller's path planner still chooses
+the speed profile inside each move and blends inside the zones: the certificate is for the
+sampled trajectory, which EGM (``slosh stream``) executes as it is.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.core.execute.replay_points import ReplayPoints
+from slosh_cli.core.robot.model import Tool
 from slosh_cli.errors import InputError
 
-DEFAULT_SPACING = 0.048
-"""Default time between RAPID points, s."""
+DEFAULT_TOOL_MASS_KG = 1.0
+"""Payload assumed when the path file gives no ``tool.mass_kg`` (with a warning): 1 kg."""
+
+ZONE = "z1"
+"""Zone of the moving points (1 mm): blends the replay's corners, never at a stop."""
+
+START_TOL_DEG = 0.1
+"""Largest joint offset from the first point at which the procedure starts, deg."""
+
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,27}")
 
 
-def decimate(t: np.ndarray, spacing: float, keep: list[int] | None = None, end: int | None = None) -> np.ndarray:
-    """Indices of the samples kept: one every ``spacing`` s, plus ``keep`` and the last (``end``)."""
-    if not spacing > 0:
-        raise InputError(f"RAPID point spacing must be > 0 s, got {spacing}", field="--rapid-spacing")
-    end = len(t) - 1 if end is None else int(end)
-    idx = [0]
-    for i in range(1, end + 1):
-        if t[i] - t[idx[-1]] >= spacing - 1e-9:
-            idx.append(i)
-    idx = set(idx) | {end} | {k for k in (keep or []) if 0 <= k <= end}
-    return np.array(sorted(idx))
+@dataclass(frozen=True)
+class ToolData:
+    """The RAPID ``tooldata``: TCP offset on tool0 (m, rotation as URDF rpy deg), payload mass
+    (kg) and centre of gravity on tool0 (m); ``assumed`` if the mass was not given."""
+
+    tool: Tool
+    mass: float = DEFAULT_TOOL_MASS_KG
+    cog: tuple[float, float, float] | None = None
+    assumed: bool = True
+
+    def rapid(self) -> str:
+        from scipy.spatial.transform import Rotation
+
+        x, y, z = (1000 * v for v in self.tool.xyz)
+        qx, qy, qz, qw = Rotation.from_matrix(self.tool.rotation).as_quat()
+        if qw < 0:
+            qx, qy, qz, qw = -qx, -qy, -qz, -qw
+        cx, cy, cz = (1000 * v for v in (self.cog if self.cog is not None else self.tool.xyz))
+        return (f"[TRUE,[[{_n(x)},{_n(y)},{_n(z)}],[{_q(qw)},{_q(qx)},{_q(qy)},{_q(qz)}]],"
+                f"[{_n(self.mass)},[{_n(cx)},{_n(cy)},{_n(cz)}],[1,0,0,0],0,0,0]]")
 
 
-def rapid_module(traj: Trajectory, spacing: float = DEFAULT_SPACING, keep: list[int] | None = None,
-                 end: int | None = None, name: str = "SloshTraj", comments: list[str] | None = None) -> str:
-    """The text of the RAPID module (see the module docstring)."""
-    if traj.q is None:
-        raise InputError("a RAPID module needs joint positions in the trajectory")
-    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,31}", name):
-        raise InputError(f"RAPID module name must be an identifier (letter, then letters/digits/_), got '{name}'")
-    idx = decimate(traj.t, spacing, keep, end)
-    if idx.size < 2:
+def _n(v: float) -> str:
+    return f"{round(v, 4) + 0.0:g}"
+
+
+def _q(v: float) -> str:
+    return f"{round(v, 9) + 0.0:.9g}"
+
+
+def check_name(name: str) -> str:
+    """A RAPID identifier for the procedure (the module adds ``_mod`` and the tool ``_tool``)."""
+    if not _NAME.fullmatch(name):
+        raise InputError(f"the procedure name must be a RAPID identifier of at most 28 characters "
+                         f"(a letter, then letters, digits or _), got '{name}'", field="--name")
+    return name
+
+
+def name_from_file(path: str) -> str:
+    """``out/traj.mod`` -> ``slosh_traj`` (the default procedure name)."""
+    from pathlib import Path
+
+    stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(path).stem)
+    return ("slosh_" + stem)[:28].rstrip("_") or "slosh_traj"
+
+
+def jointtarget(q_deg: np.ndarray) -> str:
+    if len(q_deg) > 6:
+        raise InputError(f"RAPID jointtargets hold 6 robot axes, the trajectory has {len(q_deg)}")
+    q6 = np.zeros(6)
+    q6[:len(q_deg)] = np.round(q_deg, 4) + 0.0  # no "-0.0000"
+    return f"[[{','.join(f'{v:.4f}' for v in q6)}],[9E9,9E9,9E9,9E9,9E9,9E9]]"
+
+
+def _array(values: list[str], per_line: int, indent: str = "    ") -> list[str]:
+    lines = []
+    for k in range(0, len(values), per_line):
+        chunk = ",".join(values[k:k + per_line])
+        lines.append(f"{indent}{chunk}{',' if k + per_line < len(values) else ''}")
+    return lines
+
+
+def start_guard(name: str, first: str) -> list[str]:
+    """Lines of a procedure body: stop with a message unless CJointT() is at ``first`` (a
+    jointtarget datum) within start_tol on every axis."""
+    lines = ["    now := CJointT();"]
+    for ax in range(1, 7):
+        d = f"Abs(now.robax.rax_{ax} - {first}.robax.rax_{ax})"
+        lines.append(f"    IF {d} > off off := {d};")
+    lines += ["    IF off > start_tol THEN",
+              f'      TPWrite "{name}: not at the first point; largest joint offset (deg)"\\Num:=off;',
+              f'      TPWrite "{name}: move there with the container upright, then start again";',
+              "      Stop;",
+              "      RETURN;",
+              "    ENDIF"]
+    return lines
+
+
+def replay_module(q_deg: np.ndarray, pts: ReplayPoints, name: str, tool: ToolData,
+                  header: list[str]) -> str:
+    """The replay module's text: joints ``q_deg`` (N, nq) of the samples, the chosen points."""
+    check_name(name)
+    n = pts.n
+    if n < 2:
         raise InputError("the trajectory is too short for a RAPID module (needs 2 points)")
-    q = np.degrees(traj.q[idx])
-    nq = q.shape[1]
-    if nq > 6:
-        raise InputError(f"RAPID jointtargets hold 6 robot axes, the robot has {nq}")
-    q6 = np.zeros((len(idx), 6))
-    q6[:, :nq] = np.round(q, 4) + 0.0  # no "-0.0000"
-    dur = np.concatenate([[0.0], np.diff(traj.t[idx])])
-    n = len(idx)
-    lines = [f"MODULE {name}"]
-    for c in comments or []:
-        lines.append(f"  ! {c}")
-    lines += [f"  ! {n} points, one every {spacing:g} s (plus stops), motion time {traj.t[idx[-1]] - traj.t[idx[0]]:.3f} s",
-              "  ! joint values in deg; dur{i} = time of the move to point i in s",
-              f"  CONST num n_points := {n};",
-              f"  CONST jointtarget jt{{{n}}} := ["]
-    for k in range(n):
-        vals = ",".join(f"{v:.4f}" for v in q6[k])
-        sep = "," if k < n - 1 else ""
-        lines.append(f"    [[{vals}],[9E9,9E9,9E9,9E9,9E9,9E9]]{sep}")
-    lines.append("  ];")
-    lines.append(f"  CONST num dur{{{n}}} := [")
-    for k0 in range(0, n, 10):
-        chunk = ",".join(f"{d:.4f}" for d in dur[k0:k0 + 10])
-        lines.append(f"    {chunk}{',' if k0 + 10 < n else ''}")
-    lines.append("  ];")
-    lines += ["  PROC main()",
-              "    MoveAbsJ jt{1}, v100, fine, tool0;",
-              "    FOR i FROM 2 TO n_points - 1 DO",
-              "      MoveAbsJ jt{i}, v1000 \\T:=dur{i}, z1, tool0;",
+    lines = [f"MODULE {name}_mod"]
+    lines += [f"  ! {c}" for c in header]
+    lines += [f"  ! {n} points ({int(pts.fine.sum())} stops: fine; the others {ZONE}), motion time "
+              f"{float(np.sum(pts.dur) + np.sum(pts.dwell[:-1])):.3f} s",
+              "  ! jt: joints in deg; dur{i}: s, time of the move to point i; dwell{i}: s waited there"]
+    lines += [f"  ! {note}" for note in pts.notes]
+    lines += [f"  LOCAL CONST num n_points := {n};", f"  LOCAL CONST jointtarget jt{{{n}}} := ["]
+    lines += _array([jointtarget(q_deg[k]) for k in pts.index], 1)
+    lines += ["  ];", f"  LOCAL CONST num dur{{{n}}} := ["]
+    lines += _array([f"{d:.4f}" for d in pts.dur], 10)
+    lines += ["  ];", f"  LOCAL CONST bool stop{{{n}}} := ["]
+    lines += _array(["TRUE" if f else "FALSE" for f in pts.fine], 10)
+    lines += ["  ];", f"  LOCAL CONST num dwell{{{n}}} := ["]
+    lines += _array([f"{d:.4f}" for d in pts.dwell], 10)
+    lines += ["  ];", f"  LOCAL CONST num start_tol := {START_TOL_DEG:g};",
+              f"  LOCAL PERS tooldata {name}_tool := {tool.rapid()};",
+              f"  PROC {name}()", "    VAR jointtarget now;", "    VAR num off := 0;"]
+    lines += start_guard(name, "jt{1}")
+    lines += ["    IF dwell{1} > 0 WaitTime dwell{1};",
+              "    FOR i FROM 2 TO n_points DO",
+              "      IF stop{i} THEN",
+              f"        MoveAbsJ jt{{i}}, v1000 \\T:=dur{{i}}, fine, {name}_tool;",
+              "        IF dwell{i} > 0 WaitTime dwell{i};",
+              "      ELSE",
+              f"        MoveAbsJ jt{{i}}, v1000 \\T:=dur{{i}}, {ZONE}, {name}_tool;",
+              "      ENDIF",
               "    ENDFOR",
-              "    MoveAbsJ jt{n_points}, v1000 \\T:=dur{n_points}, fine, tool0;",
               "  ENDPROC",
               "ENDMODULE"]
     return "\n".join(lines) + "\n"
 
 
-def parse_rapid(text: str) -> tuple[np.ndarray, np.ndarray]:
-    """Joint targets (N, 6) deg and durations (N,) s of a module written by :func:`rapid_module`."""
+def parse_replay(text: str) -> dict[str, np.ndarray]:
+    """The data arrays of a module written by :func:`replay_module`: jt (N, 6) deg, dur, stop, dwell."""
     jt = re.findall(r"\[\[([-0-9.,eE]+)\],\[9E9", text)
-    q = np.array([[float(v) for v in row.split(",")] for row in jt])
-    m = re.search(r"CONST num dur\{\d+\} := \[(.*?)\];", text, re.S)
-    dur = np.array([float(v) for v in m.group(1).replace("\n", "").split(",")]) if m else np.array([])
-    return q, dur
+    out = {"jt": np.array([[float(v) for v in row.split(",")] for row in jt])}
+    for key, conv in (("dur", float), ("dwell", float), ("stop", lambda v: v == "TRUE")):
+        m = re.search(rf"CONST (?:num|bool) {key}\{{\d+\}} := \[(.*?)\];", text, re.S)
+        out[key] = np.array([conv(v.strip()) for v in m.group(1).replace("\n", "").split(",")]) if m else np.array([])
+    return out
+
+
+__all__ = ["ToolData", "replay_module", "parse_replay", "jointtarget", "start_guard", "check_name",
+           "name_from_file", "DEFAULT_TOOL_MASS_KG", "START_TOL_DEG", "ZONE"]

@@ -1,0 +1,211 @@
+"""RAPID modules: every generated module passes a RAPID grammar checker (rapidchecker); the
+replay's timing, zones, stops, guard, LOCAL data and tooldata; the EGM module."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rapidchecker.check import check_format
+from rapidchecker.whitespace_checks import check_whitespace
+
+from slosh_cli.core.execute.replay_points import ReplayOptions, replay_points
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.io.rapid import parse_replay
+from slosh_cli.io.traj_csv import read_trajectory, trajectory_to_csv
+from tests.conftest import invoke
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "data" / "sample_path.yaml"
+META = {"robot": "irb140", "tool": "0,0,0.1,180,0,0", "omega_n": "22.7", "xi": "0.008", "alpha_lim_deg": "15"}
+START = np.radians([0.0, 20.0, 10.0, 0.0, 60.0, 0.0])
+
+
+def assert_rapid_ok(text: str) -> None:
+    errors = check_format(text) + check_whitespace(text)
+    assert not errors, "\n".join(str(e) for e in errors)
+
+
+def _move(t, t0, t1, amp):
+    """A cosine rest-to-rest move of joint 1 from t0 to t1 by amp (rad): (q, qd) at times t."""
+    s = np.clip((t - t0) / (t1 - t0), 0, 1)
+    return amp * (1 - np.cos(np.pi * s)) / 2, np.where((t > t0) & (t < t1), amp * np.pi / (2 * (t1 - t0)) * np.sin(np.pi * s), 0.0)
+
+
+@pytest.fixture(scope="module")
+def sample(tmp_path_factory):
+    """The sample path with a payload, planned (CSV + module from plan --rapid)."""
+    d = tmp_path_factory.mktemp("rapid")
+    doc = yaml.safe_load(SAMPLE.read_text())
+    doc["tool"]["mass_kg"] = 0.6
+    doc["tool"]["cog_m"] = [0, 0, 0.08]
+    path = d / "glass.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    out, mod = d / "traj.csv", d / "glass_move.mod"
+    r = invoke("plan", path, "-o", out, "--rapid", mod, "--json", "--quiet")
+    assert r.exit_code == 0, r.output
+    return out, mod, json.loads(r.stdout), r.stderr
+
+
+@pytest.fixture(scope="module")
+def dwell_traj(tmp_path_factory):
+    """Two moves with a 0.3 s rest between them, then a 0.2 s settling hold; no mass given."""
+    t = np.arange(0, 2.0 + 1e-9, 0.004)
+    q = np.tile(START, (t.size, 1))
+    qd = np.zeros_like(q)
+    for t0, t1, a in ((0.1, 0.8, np.radians(10)), (1.1, 1.8, np.radians(-6))):
+        dq, dqd = _move(t, t0, t1, a)
+        q[:, 0] += dq
+        qd[:, 0] += dqd
+    p = tmp_path_factory.mktemp("dwell") / "dwell.csv"
+    p.write_text(trajectory_to_csv(Trajectory(t=t, q=q, qd=qd), {**META, "motion_end_s": "1.8"}))
+    return p
+
+
+def _proc_body(text: str) -> list[str]:
+    m = re.search(r"^  PROC (\w+)\(\)\n(.*?)^  ENDPROC", text, re.S | re.M)
+    return [ln.strip() for ln in m.group(2).splitlines()]
+
+
+def _check_timing_and_zones(text: str, tf, stops_s: list[float], min_segment: float) -> dict:
+    d = parse_replay(text)
+    t = tf.traj.t
+    # cumulative move times + waits land on the samples whose joints the points are
+    arrive = np.cumsum(d["dur"]) + np.concatenate([[0.0], np.cumsum(d["dwell"])[:-1]])
+    k = np.round(arrive / 0.004).astype(int)
+    np.testing.assert_allclose(t[k], arrive, atol=1e-6)
+    np.testing.assert_allclose(np.degrees(tf.traj.q[k]), d["jt"], atol=1e-4)
+    assert np.all(d["dur"][1:] >= min_segment - 1e-9)
+    # fine exactly at the planned stops (and the start), a zone everywhere else
+    np.testing.assert_allclose(t[k][d["stop"]], [0.0] + stops_s, atol=0.0041)
+    speed = np.degrees(np.max(np.abs(tf.traj.qd[k]), axis=1))
+    assert np.all(speed[~d["stop"]] > 0.1) and np.all(speed[d["stop"]] < 0.1)
+    body = _proc_body(text)
+    assert "MoveAbsJ jt{i}, v1000 \\T:=dur{i}, fine, " in "\n".join(body)
+    i_if = body.index("IF stop{i} THEN")
+    assert "fine" in body[i_if + 1] and body[i_if + 3] == "ELSE" and "z1" in body[i_if + 4]
+    return d
+
+
+def _check_guard_and_local(text: str, name: str, first: str = "jt{1}") -> None:
+    body = _proc_body(text)
+    assert body[2] == "now := CJointT();"
+    for ax in range(1, 7):
+        assert f"IF Abs(now.robax.rax_{ax} - {first}.robax.rax_{ax}) > off" in body[2 + ax]
+    i_stop = body.index("Stop;")
+    assert body[i_stop + 1] == "RETURN;" and "TPWrite" in body[i_stop - 1]
+    first_move = min(i for i, ln in enumerate(body) if ln.startswith(("MoveAbsJ", "EGM")))
+    assert i_stop < first_move
+    assert "MoveAbsJ jt{1}" not in text  # never a joint move to the start
+    decls = [ln.strip() for ln in text.splitlines() if re.match(r"\s*(LOCAL |TASK )?(CONST|VAR|PERS) ", ln)
+             and not ln.startswith("    ")]
+    assert decls and all(ln.startswith("LOCAL ") for ln in decls)
+    assert re.findall(r"^  PROC (\w+)\(\)", text, re.M) == [name]
+    assert text.startswith(f"MODULE {name}_mod\n")
+
+
+def test_plan_rapid_module_fits_a_cell(sample):
+    out, mod, summary, stderr = sample
+    text = mod.read_text()
+    assert_rapid_ok(text)
+    stops = [s["time_s"] for s in summary["stops"]]
+    _check_timing_and_zones(text, read_trajectory(out), stops, 0.024)
+    _check_guard_and_local(text, "slosh_glass_move")
+    # tooldata: TCP 100 mm along tool0 z, container z up (rpy 180,0,0), mass and cog from the path file
+    assert "LOCAL PERS tooldata slosh_glass_move_tool := [TRUE,[[0,0,100],[0,1,0,0]],[0.6,[0,0,80],[1,0,0,0],0,0,0]];" in text
+    assert "no tool mass" not in stderr and "ASSUMED" not in text
+    assert "alpha_max 14.255 deg (linear)" in text and "limit 15 deg: PASS" in text
+    assert "NOT the certified motion" in text
+
+
+@pytest.mark.parametrize("spacing", [0.032, 0.048, 0.1])
+def test_every_spacing_keeps_the_stops_and_no_short_move(sample, tmp_path, spacing):
+    out, _, summary, _ = sample
+    mod = tmp_path / "m.mod"
+    r = invoke("rapid", out, "-o", mod, "--spacing", spacing, "--name", "carry_glass", "--json", "--quiet")
+    assert r.exit_code == 0, r.output
+    text = mod.read_text()
+    assert_rapid_ok(text)
+    d = _check_timing_and_zones(text, read_trajectory(out), [s["time_s"] for s in summary["stops"]], 0.024)
+    assert np.max(d["dur"]) <= spacing + 0.024 + 1e-9
+    _check_guard_and_local(text, "carry_glass")
+
+
+def test_a_rest_is_a_fine_point_with_a_wait_and_the_default_mass_warns(dwell_traj, tmp_path):
+    mod = tmp_path / "dwell.mod"
+    r = invoke("rapid", dwell_traj, "-o", mod, "--json")
+    assert r.exit_code == 0, r.output
+    assert "no tool mass" in r.stderr and "assumes 1 kg" in r.stderr
+    text = mod.read_text()
+    assert_rapid_ok(text)
+    assert "mass 1 kg (ASSUMED" in text
+    d = _check_timing_and_zones(text, read_trajectory(dwell_traj), [0.8, 1.8], 0.024)
+    assert d["dwell"][0] == pytest.approx(0.1, abs=0.0041)       # the plan starts after 0.1 s at rest
+    mid = np.flatnonzero(d["dwell"] > 0.2)
+    assert mid.size == 1 and d["dwell"][mid[0]] == pytest.approx(0.3, abs=0.0081) and d["stop"][mid[0]]
+    assert d["dwell"][-1] == 0.0                                    # the settling hold is not replayed
+    _check_guard_and_local(text, "slosh_dwell")
+
+
+def test_a_point_too_close_before_a_stop_is_merged_and_said():
+    """Regular points every 48 ms from the start put one 8 ms before a stop at 0.728 s."""
+    t = np.arange(0, 1.2 + 1e-9, 0.004)
+    dq, dqd = _move(t, 0.0, 0.728, 0.2)
+    q = np.tile(START, (t.size, 1))
+    qd = np.zeros_like(q)
+    q[:, 0] += dq
+    qd[:, 0] += dqd
+    p = replay_points(t, q, qd, ReplayOptions())
+    assert np.all(p.dur[1:] >= 0.024 - 1e-9)
+    assert any("dropped: 8 ms before the stop at 0.728 s" in n for n in p.notes)
+    assert p.index[p.fine].tolist() == [0, 182] and p.dur[-1] == pytest.approx(0.056)
+    # without the merge the move would have been 8 ms
+    p0 = replay_points(t, q, qd, ReplayOptions(min_segment=0.0))
+    assert np.min(p0.dur[1:]) == pytest.approx(0.008, abs=1e-9)
+
+
+def test_egm_module(sample, tmp_path):
+    out, _, _, _ = sample
+    mod = tmp_path / "egm.mod"
+    r = invoke("rapid", out, "--egm", "-o", mod, "--name", "glass_egm", "--quiet")
+    assert r.exit_code == 0, r.output
+    text = mod.read_text()
+    assert_rapid_ok(text)
+    _check_guard_and_local(text, "glass_egm", first="jt_start")
+    body = "\n".join(_proc_body(text))
+    assert "EGMGetId egm_id;" in body
+    assert re.search(r'EGMSetupUC ROB_1, egm_id, "default", "UCdevice" \\Joint', body)
+    act = re.search(r"EGMActJoint egm_id (.*);", body).group(1)
+    assert all(f"\\J{j}:=conv" in act for j in range(1, 7)) and "\\LpFilter:=100" in act and "\\SampleRate:=4" in act
+    assert "LOCAL CONST egm_minmax conv := [-0.1,0.1];" in text
+    assert re.search(r"EGMRunJoint egm_id, EGM_STOP_HOLD \\J1 \\J2 \\J3 \\J4 \\J5 \\J6 \\CondTime:=run_time", body)
+    run_time = float(re.search(r"LOCAL CONST num run_time := ([0-9.]+);", text).group(1))
+    tf = read_trajectory(out)
+    assert run_time >= tf.traj.t[-1] + 2.1 + 1.0 - 0.1
+    assert "689-1 Externally Guided Motion" in text and "ERR_UDPUC_COMM" in text
+    jt = re.search(r"jt_start := \[\[([-0-9.,]+)\]", text).group(1)
+    np.testing.assert_allclose([float(v) for v in jt.split(",")], np.degrees(tf.traj.q[0]), atol=1e-4)
+
+
+def test_bad_name_and_missing_joints(sample, tmp_path):
+    out, _, _, _ = sample
+    r = invoke("rapid", out, "-o", tmp_path / "x.mod", "--name", "9lives")
+    assert r.exit_code == 2 and "RAPID identifier" in r.stderr and not (tmp_path / "x.mod").exists()
+    r = invoke("rapid", ROOT / "data" / "sample_traj.csv", "-o", tmp_path / "y.mod")
+    assert r.exit_code == 2 and "joint positions" in r.stderr
+
+
+def test_path_file_payload_keys_are_validated(tmp_path):
+    doc = yaml.safe_load(SAMPLE.read_text())
+    doc["tool"]["mass_kg"] = -0.5
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    r = invoke("plan", p, "-o", tmp_path / "t.csv")
+    assert r.exit_code == 2 and "tool.mass_kg" in r.stderr and "> 0" in r.stderr
+    doc["tool"]["mass_kg"] = 0.5
+    doc["tool"]["cog_m"] = [0, 0]
+    p.write_text(yaml.safe_dump(doc))
+    r = invoke("plan", p, "-o", tmp_path / "t.csv")
+    assert r.exit_code == 2 and "tool.cog_m" in r.stderr and not (tmp_path / "t.csv").exists()
