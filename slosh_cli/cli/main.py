@@ -23,6 +23,7 @@ _COMMANDS = {
     "bound": ("slosh_cli.cli.bound_cmd", "bound", "Minimum rest-to-rest time of each path segment."),
     "verify": ("slosh_cli.cli.verify_cmd", "verify", "Certify the maximum sloshing angle of a trajectory."),
     "rapid": ("slosh_cli.cli.rapid_cmd", "rapid", "Write a RAPID module: a cell-ready replay, or the EGM side."),
+    "ros": ("slosh_cli.cli.ros_cmd", "ros", "Export a joint trajectory as ROS JointTrajectory (YAML, MCAP)."),
     "stream": ("slosh_cli.cli.stream_cmd", "stream", "Execute a trajectory on an IRC5 over EGM (4 ms), log it."),
     "egm-sim": ("slosh_cli.cli.egm_sim_cmd", "egm_sim", "A SIMULATED IRC5 EGM peer on 127.0.0.1 (tests, demos)."),
 }
