@@ -75,7 +75,8 @@ class SimulatedIrc5:
     """The SIMULATED controller, run in a thread: ``with SimulatedIrc5(port, opts) as sim: ...``.
 
     After it stops, ``history`` holds per cycle (robot time s, joints rad, reference rad);
-    ``sent``, ``received``, ``dropped_out``, ``dropped_in`` count the messages.
+    ``sent``, ``received``, ``dropped_out``, ``dropped_in`` count the messages, ``missed`` the
+    cycles that began without a new answer once answers had started to come.
     """
 
     def __init__(self, pc_port: int, opts: SimOptions) -> None:
@@ -91,7 +92,7 @@ class SimulatedIrc5:
         self._thread = threading.Thread(target=self._run, name="simulated-irc5", daemon=True)
         self._rng = np.random.default_rng(opts.seed)
         self.history: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self.sent = self.received = self.dropped_out = self.dropped_in = 0
+        self.sent = self.received = self.dropped_out = self.dropped_in = self.missed = 0
         self.error: BaseException | None = None
 
     def __enter__(self) -> "SimulatedIrc5":
@@ -177,7 +178,10 @@ class SimulatedIrc5:
             # one message per cycle of the simulated clock, never a burst to catch up
             next_wall = max(next_wall + o.cycle, time.monotonic())
             t = k * o.cycle
+            before = self.received - self.dropped_in
             q_ref, qd_ref = self._latest_reference(q_ref, qd_ref)
+            if before > 0 and self.received - self.dropped_in == before and not self._silent.is_set():
+                self.missed += 1
             s = joint_mode_step(self.params, s, q_ref, qd_ref)
             self.history.append((t, s.q.copy(), q_ref.copy()))
             silent = self._silent.is_set() or (o.silent_after is not None and t >= o.silent_after)
