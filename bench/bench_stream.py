@@ -23,14 +23,14 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from slosh_cli.cli.verify_cmd import certify_file  # noqa: E402
-from slosh_cli.core.execute import JointPlan, StreamOptions, deviation  # noqa: E402
-from slosh_cli.core.liquid.model import LiquidModel  # noqa: E402
-from slosh_cli.core.trajectory import Trajectory  # noqa: E402
-from slosh_cli.io.net.egm_endpoint import EgmEndpoint  # noqa: E402
-from slosh_cli.io.net.egm_sim import LOOPBACK, SimOptions, SimulatedIrc5  # noqa: E402
-from slosh_cli.io.net.egm_stream import LinkOptions, run_stream  # noqa: E402
-from slosh_cli.io.traj_csv import TrajectoryFile, read_trajectory  # noqa: E402
+from slosh_cli.cli.verify_cmd import certify_file
+from slosh_cli.core.execute import JointPlan, StreamOptions, deviation
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.io.net.egm_endpoint import EgmEndpoint
+from slosh_cli.io.net.egm_sim import LOOPBACK, SimOptions, SimulatedIrc5
+from slosh_cli.io.net.egm_stream import LinkOptions, run_stream
+from slosh_cli.io.traj_csv import TrajectoryFile, read_trajectory
 
 CONDITIONS = [("ideal link", 0.0, 0.5), ("ideal link, 1 % lost", 0.01, 0.5), ("ideal link, 2 % lost", 0.02, 0.5),
               ("ideal link, 5 % lost", 0.05, 0.5), ("real time, this machine", 0.0, 0.0)]

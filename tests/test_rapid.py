@@ -65,7 +65,7 @@ def dwell_traj(tmp_path_factory):
 
 
 def _proc_body(text: str) -> list[str]:
-    m = re.search(r"^  PROC (\w+)\(\)\n(.*?)^  ENDPROC", text, re.S | re.M)
+    m = re.search(r"^  PROC (\w+)\(\)\n(.*?)^  ENDPROC", text, re.DOTALL | re.MULTILINE)
     return [ln.strip() for ln in m.group(2).splitlines()]
 
 
@@ -102,7 +102,7 @@ def _check_guard_and_local(text: str, name: str, first: str = "jt{1}") -> None:
     decls = [ln.strip() for ln in text.splitlines() if re.match(r"\s*(LOCAL |TASK )?(CONST|VAR|PERS) ", ln)
              and not ln.startswith("    ")]
     assert decls and all(ln.startswith("LOCAL ") for ln in decls)
-    assert re.findall(r"^  PROC (\w+)\(\)", text, re.M) == [name]
+    assert re.findall(r"^  PROC (\w+)\(\)", text, re.MULTILINE) == [name]
     assert text.startswith(f"MODULE {name}_mod\n")
 
 

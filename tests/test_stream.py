@@ -9,6 +9,7 @@ import math
 import signal
 import socket
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +19,6 @@ from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.io.net.egm_sim import IRB140_SPEED_DEG, LOOPBACK, SimOptions, SimulatedIrc5
 from slosh_cli.io.traj_csv import read_trajectory, trajectory_to_csv
 from tests.conftest import invoke
-
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 START = (0.0, 20.0, 10.0, 0.0, 60.0, 0.0)

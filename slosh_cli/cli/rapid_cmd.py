@@ -76,7 +76,12 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
     """The module for a read trajectory file, and a summary of it."""
     import numpy as np
 
-    from slosh_cli.core.execute.replay_points import DEFAULT_SPACING, MIN_SEGMENT, ReplayOptions, replay_points
+    from slosh_cli.core.execute.replay_points import (
+        DEFAULT_SPACING,
+        MIN_SEGMENT,
+        ReplayOptions,
+        replay_points,
+    )
     from slosh_cli.errors import ModelError
     from slosh_cli.io.rapid import check_name, name_from_file, replay_module
     from slosh_cli.io.rapid_egm import egm_module

@@ -176,10 +176,20 @@ def parse_replay(text: str) -> dict[str, np.ndarray]:
     jt = re.findall(r"\[\[([-0-9.,eE]+)\],\[9E9", text)
     out = {"jt": np.array([[float(v) for v in row.split(",")] for row in jt])}
     for key, conv in (("dur", float), ("dwell", float), ("stop", lambda v: v == "TRUE")):
-        m = re.search(rf"CONST (?:num|bool) {key}\{{\d+\}} := \[(.*?)\];", text, re.S)
+        m = re.search(rf"CONST (?:num|bool) {key}\{{\d+\}} := \[(.*?)\];", text, re.DOTALL)
         out[key] = np.array([conv(v.strip()) for v in m.group(1).replace("\n", "").split(",")]) if m else np.array([])
     return out
 
 
-__all__ = ["ToolData", "replay_module", "parse_replay", "jointtarget", "start_guard", "check_name",
-           "name_from_file", "DEFAULT_TOOL_MASS_KG", "START_TOL_DEG", "ZONE"]
+__all__ = [
+    "DEFAULT_TOOL_MASS_KG",
+    "START_TOL_DEG",
+    "ZONE",
+    "ToolData",
+    "check_name",
+    "jointtarget",
+    "name_from_file",
+    "parse_replay",
+    "replay_module",
+    "start_guard",
+]

@@ -24,7 +24,21 @@ from slosh_cli.core.execute.session import (
 )
 
 __all__ = [
-    "JointPlan", "JointReference", "StreamOptions", "SessionState", "on_feedback", "on_silence",
-    "stop", "start_error", "WAITING", "STREAMING", "HOLDING", "STOPPED", "JointModeParams",
-    "JointModeState", "joint_mode_step", "Deviation", "deviation",
+    "HOLDING",
+    "STOPPED",
+    "STREAMING",
+    "WAITING",
+    "Deviation",
+    "JointModeParams",
+    "JointModeState",
+    "JointPlan",
+    "JointReference",
+    "SessionState",
+    "StreamOptions",
+    "deviation",
+    "joint_mode_step",
+    "on_feedback",
+    "on_silence",
+    "start_error",
+    "stop",
 ]

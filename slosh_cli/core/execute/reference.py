@@ -48,7 +48,7 @@ class JointPlan:
         object.__setattr__(self, "_spline", CubicHermiteSpline(t, q, qd, axis=0))
 
     @classmethod
-    def from_trajectory(cls, traj: Trajectory) -> "JointPlan":
+    def from_trajectory(cls, traj: Trajectory) -> JointPlan:
         """The joint part of a trajectory, its time shifted to start at 0.
 
         Without velocities, they are the finite-difference derivative of the positions."""

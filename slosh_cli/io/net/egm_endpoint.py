@@ -57,7 +57,7 @@ def _robot_time(msg) -> float | None:
 class EgmEndpoint(EGM):
     """A bound EGM endpoint. ``receive`` returns the newest robot state, ``send`` answers it."""
 
-    def __init__(self, host: str = "0.0.0.0", port: int = DEFAULT_PORT) -> None:  # noqa: S104 (the robot's network)
+    def __init__(self, host: str = "0.0.0.0", port: int = DEFAULT_PORT) -> None:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((host, port))
@@ -78,7 +78,7 @@ class EgmEndpoint(EGM):
     def address(self) -> tuple[str, int]:
         return self.socket.getsockname()
 
-    def __enter__(self) -> "EgmEndpoint":
+    def __enter__(self) -> EgmEndpoint:
         return self
 
     def __exit__(self, *exc) -> None:

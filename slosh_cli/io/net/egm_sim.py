@@ -95,7 +95,7 @@ class SimulatedIrc5:
         self.sent = self.received = self.dropped_out = self.dropped_in = self.missed = 0
         self.error: BaseException | None = None
 
-    def __enter__(self) -> "SimulatedIrc5":
+    def __enter__(self) -> SimulatedIrc5:
         self.start()
         return self
 

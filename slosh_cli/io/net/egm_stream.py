@@ -150,4 +150,4 @@ def interrupt_flag() -> tuple[Callable[[], bool], Callable[..., None]]:
     return (lambda: state["set"]), handler
 
 
-__all__ = ["LinkOptions", "LinkStats", "StreamResult", "run_stream", "interrupt_flag"]
+__all__ = ["LinkOptions", "LinkStats", "StreamResult", "interrupt_flag", "run_stream"]
