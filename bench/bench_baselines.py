@@ -1,4 +1,4 @@
-"""The benchmark suite against baselines (issue 5): every row is a real run, certified by `slosh verify`.
+"""The benchmark suite against baselines: every row is a real run, certified by `slosh verify`.
 
 For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit alpha_lim:
 

@@ -1,4 +1,4 @@
-"""Benchmark of `slosh plan` (issue 4 item 6): paths x alpha_lim x xi x planner variant.
+"""Benchmark of `slosh plan`: paths x alpha_lim x xi x planner variant.
 
 For every run: motion time, arrival error and overshoot at the stops, predicted alpha_max (the
 planner's linear ZOH model), verified alpha_max (`slosh verify`'s linear and nonlinear models,

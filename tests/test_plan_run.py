@@ -1,4 +1,4 @@
-"""Issue 4 item 8: planned trajectories on a straight and a curved path.
+"""Planned trajectories on a straight and a curved path.
 
 Tolerances: joint limits exactly (1e-9 relative for rounding); container tilt <= 0.1 deg;
 alpha_max of `slosh verify`'s nonlinear model <= alpha_lim + 0.05 deg (the planner plans to

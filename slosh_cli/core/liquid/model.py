@@ -11,7 +11,7 @@ Conventions (used throughout slosh)
 * The sloshing angle is ``alpha = arccos(n_z)``; in the linear model ``alpha = |tau|``
   (paper eq. 8).
 
-Linear model, per horizontal axis (paper eq. 10 with mu = 1/g, ERRATA point 2)::
+Linear model, per horizontal axis (paper eq. 10 with mu = 1/g; docs/physics-notes.md, section 2)::
 
     tau'' + 2 xi omega_n tau' + omega_n^2 tau = (omega_n^2 / g) a = a / L,   L = g / omega_n^2
 

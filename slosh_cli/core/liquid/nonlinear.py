@@ -1,7 +1,7 @@
 """The nonlinear sloshing model: a damped spherical pendulum driven by its pivot's acceleration.
 
 Vector form on the unit sphere (no angle singularity anywhere, in particular not at the upright
-rest state; ERRATA point 1). With ``n`` the liquid surface normal (= minus the rod direction,
+rest state; why not the paper's eq. 9: docs/physics-notes.md, section 1). With ``n`` the liquid surface normal (= minus the rod direction,
 pivot -> bob), pivot acceleration ``a`` (3-D, vertical included) and per unit bob mass::
 
     n'' = P_n (g e_z + a) / L  -  2 xi omega_n n'  -  |n'|^2 n,      P_n = I - n n^T

@@ -1,6 +1,6 @@
 """Tank theory for an upright cylinder: first antisymmetric sloshing mode and a damping estimate.
 
-Sources (see ``shared/reference/sloshing-physics.md``): Faltinsen & Timokha 2009; Abramson,
+Sources: Faltinsen & Timokha, *Sloshing*, Cambridge 2009; Abramson (ed.),
 NASA SP-106 (Mikishev-Dorozhkin damping, quoted scatter about +-30 %).
 """
 

@@ -1,4 +1,4 @@
-"""One cycle of the reactive anti-spilling controller (paper Section II, with the ERRATA fixes).
+"""One cycle of the reactive anti-spilling controller (paper Section II, with the corrections of docs/physics-notes.md).
 
 State: joints (q, q-dot) and the linear model's slosh state S (2x2: [[tau_x, tau_y], [tau_x',
 tau_y']]). Task x = (x, y, z, yaw) of the container frame; J_up = rows (vx, vy, vz, wz) of the
@@ -8,14 +8,14 @@ Each cycle, given the generator's next reference (x_ref, x-dot_ref), the QP over
 accelerations u is::
 
     min 1/2 u' H u + g' u                      cost (5), H and g as printed (cost / T^2)
-    J_dw u = (w_des - J_dw q-dot) / T - (J-dot q-dot)_dw     upright (ERRATA 4): the world x/y
+    J_dw u = (w_des - J_dw q-dot) / T - (J-dot q-dot)_dw     upright (physics notes 4): the world x/y
                                                angular velocity after the step is w_des, a small
                                                correction that rotates the container axis back to
                                                vertical (time constant ``tilt_time_constant``)
-    u_inf <= u <= u_sup                        joint invariant-set bounds (ERRATA 7)
-    +-J_up u <= (x-dot_max -+ (J_up + T J-dot_up) q-dot) / T     task velocity (ERRATA 5)
-    +-J_up u <= x-dd_max -+ (J-dot q-dot)_up                      task acceleration (ERRATA 5)
-    anti-spill cone(s) on the free oscillation after one sample   (ERRATA 6, core/liquid/cone.py)
+    u_inf <= u <= u_sup                        joint invariant-set bounds (notes 7)
+    +-J_up u <= (x-dot_max -+ (J_up + T J-dot_up) q-dot) / T     task velocity (notes 5)
+    +-J_up u <= x-dd_max -+ (J-dot q-dot)_up                      task acceleration (notes 5)
+    anti-spill cone(s) on the free oscillation after one sample   (notes 6, core/liquid/cone.py)
 
 solved with clarabel; then q, q-dot are integrated with (3) and S is propagated with the exact ZOH
 model using the container's actual horizontal acceleration over the step,

@@ -1,5 +1,5 @@
-"""Joint acceleration bounds that keep each joint in its maximum invariant set (paper (4c), ref. [11],
-ERRATA point 7).
+"""Joint acceleration bounds that keep each joint in its maximum invariant set (paper (4c), ref. [11];
+docs/physics-notes.md, section 7).
 
 For one joint with state (q, v), sample time T and limits q_min..q_max, |v| <= v_max,
 |u| <= a_max, a constant acceleration u over the step gives::
