@@ -1,10 +1,12 @@
 """Decode the depth frames of a recording and fit the surface plane of each, in parallel.
 
 Frames are split into chunks handed to a process pool (``concurrent.futures`` with the
-``forkserver`` start method, see :class:`FramePool`). Each worker decodes
-its PNGs with OpenCV and fits the planes (:mod:`slosh_cli.core.identify.plane_fit`); only the small per-frame
-results travel back. Unreadable/corrupt PNGs are skipped and counted; a PNG that is not 16-bit
-or not of the intrinsics' size is an input error.
+``forkserver`` start method, see :class:`FramePool`): each worker gets its piece of the frame
+source (:meth:`~slosh_cli.io.frame_source.FrameSource.part`), reads its frames and fits the
+planes (:mod:`slosh_cli.core.identify.plane_fit`); only the small per-frame results travel back.
+Frames that cannot be decoded are skipped and counted; a frame that is not a 16-bit depth image
+of the intrinsics' size is an input error. :func:`pipeline_frames` hands all this to the
+identification pipeline as its :class:`~slosh_cli.core.identify.pipeline.Frames`.
 """
 
 from __future__ import annotations
@@ -13,44 +15,22 @@ import multiprocessing as mp
 import os
 import threading
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
-from typing import Callable, Sequence
+from functools import partial
+from typing import Callable
 
 import numpy as np
 
+from slosh_cli.core.identify.pipeline import Frames
 from slosh_cli.core.identify.plane_fit import (
     FrameFit,
+    FrameResults,
     PlaneFitParams,
     RoiRays,
     fit_depth,
 )
+from slosh_cli.core.identify.roi import find_surface
 from slosh_cli.errors import InputError
-from slosh_cli.io.recording import read_depth_png
-
-UNREADABLE = "unreadable or corrupt PNG"
-
-
-@dataclass(frozen=True)
-class FrameResults:
-    normals: np.ndarray        # (N, 3), NaN where no plane
-    rms: np.ndarray            # (N,) m
-    n_points: np.ndarray       # (N,)
-    reasons: list[str]         # "" where ok
-
-    @property
-    def ok(self) -> np.ndarray:
-        return np.all(np.isfinite(self.normals), axis=1)
-
-    def counts(self) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for r in self.reasons:
-            if r:
-                key = r.split(" (")[0].split(":")[0]
-                out[key] = out.get(key, 0) + 1
-        return out
-
-
-_STATE: dict = {}
+from slosh_cli.io.frame_source import FrameSource
 
 
 def _worker_init() -> None:
@@ -125,43 +105,37 @@ class FramePool:
         return self._ex.map(fn, args)
 
 
-def _fit_one(item, rays, scale, params, shape) -> tuple:
-    if isinstance(item, str):
-        try:
-            img = read_depth_png(item)
-        except InputError as exc:
-            return ("error", str(exc))
-        if img is None:
-            return ("skip", UNREADABLE)
-        if img.shape != shape:
-            return ("error", f"{item}: image is {img.shape[1]}x{img.shape[0]} pixels, the "
-                             f"intrinsics say {shape[1]}x{shape[0]}")
-    else:
-        img = item
-    f: FrameFit = fit_depth(img, rays, scale, params)
+def _fit_one(source: FrameSource, i: int, rays: RoiRays, params: PlaneFitParams) -> tuple:
+    try:
+        img = source.read(i)
+    except InputError as exc:
+        return ("error", str(exc))
+    if img is None:
+        return ("unreadable", source.unreadable_reason)
+    f: FrameFit = fit_depth(img, rays, source.depth_scale, params)
     if f.ok:
         return ("ok", f.normal, f.rms, f.n_points)
     return ("skip", f.reason, f.rms, f.n_points)
 
 
 def _fit_chunk(task) -> list[tuple]:
-    first, items, rays, scale, params, shape = task
+    first, part, rays, params = task
     try:  # RANSAC's random stream depends on the chunk, not on which worker runs it
         import open3d as o3d
 
         o3d.utility.random.seed(int(first))
     except Exception:  # pragma: no cover
         pass
-    return [_fit_one(it, rays, scale, params, shape) for it in items]
+    return [_fit_one(part, i, rays, params) for i in range(len(part))]
 
 
-def fit_frames(items: Sequence, rays: RoiRays, scale: float, shape: tuple[int, int],
-               params: PlaneFitParams = PlaneFitParams(), pool: FramePool | None = None,
-               on_progress: Callable[[int], None] | None = None, chunk: int = 24) -> FrameResults:
-    """Fit every frame (a PNG path or a uint16 array), in ``pool`` if given. Raises InputError
-    on a non-16-bit or wrongly sized image (naming the file)."""
-    n = len(items)
-    tasks = [(i, items[i:i + chunk], rays, scale, params, shape) for i in range(0, n, chunk)]
+def fit_frames(source: FrameSource, rays: RoiRays, params: PlaneFitParams = PlaneFitParams(),
+               pool: FramePool | None = None, on_progress: Callable[[int], None] | None = None,
+               chunk: int = 24) -> FrameResults:
+    """Fit every frame of ``source``, in ``pool`` if given. Raises InputError on a frame that
+    is not a depth image of the intrinsics' size (naming the file)."""
+    n = len(source)
+    tasks = [(i, source.part(i, min(i + chunk, n)), rays, params) for i in range(0, n, chunk)]
     results: list[tuple] = []
     runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
     for task, res in zip(tasks, runner(_fit_chunk, tasks)):
@@ -172,13 +146,35 @@ def fit_frames(items: Sequence, rays: RoiRays, scale: float, shape: tuple[int, i
     rms = np.full(n, np.nan)
     npts = np.zeros(n, dtype=int)
     reasons = [""] * n
+    unreadable = np.zeros(n, dtype=bool)
     for i, r in enumerate(results):
         if r[0] == "error":
             raise InputError(r[1])
         if r[0] == "ok":
             normals[i], rms[i], npts[i] = r[1], r[2], r[3]
-        else:
-            reasons[i] = r[1]
-            if len(r) > 2:
-                rms[i], npts[i] = r[2], r[3]
-    return FrameResults(normals, rms, npts, reasons)
+            continue
+        reasons[i] = r[1]
+        unreadable[i] = r[0] == "unreadable"
+        if len(r) > 2:
+            rms[i], npts[i] = r[2], r[3]
+    return FrameResults(normals, rms, npts, reasons, unreadable)
+
+
+def read_reference(source: FrameSource, indices: list[int]) -> list[np.ndarray]:
+    """The readable frames among ``indices``; InputError if none is."""
+    images = [img for img in (source.read(i) for i in indices) if img is not None]
+    if not images:
+        raise InputError("none of the reference frames near the end of the record could be read "
+                         "(corrupt PNGs?)", path=source.path)
+    return images
+
+
+def pipeline_frames(source: FrameSource, pool: FramePool | None = None) -> Frames:
+    """The identification pipeline's view of ``source``: reference frames read here, the planes
+    and the automatic ROI computed in ``pool``'s workers."""
+    find = find_surface if pool is None else partial(pool.call, find_surface)
+    return Frames(source.t, source.intrinsics, source.depth_scale,
+                  reference=partial(read_reference, source),
+                  fit_planes=lambda rays, params, progress: fit_frames(
+                      source, rays, params, pool=pool, on_progress=progress),
+                  find_surface=find)

@@ -11,101 +11,34 @@
 2. TUM RGB-D folder: ``depth.txt`` with "timestamp filename" lines (``#`` comments), 16-bit PNGs,
    depth scale 5000; intrinsics from ``--intrinsics FILE`` or an ``intrinsics.json`` in the folder.
 
-3. RealSense ``.bag`` read with ``open3d.t.io.RSBagReader`` (its own intrinsics, depth scale and
-   timestamps).
+3. RealSense ``.bag`` (:mod:`slosh_cli.io.realsense`).
 
-Depth PNGs are decoded with ``cv2.imread(..., cv2.IMREAD_UNCHANGED)``; an image that is not
-16-bit single-channel is an error; an unreadable one is reported as ``None`` (skipped and counted).
+Each opens as a frame source (:mod:`slosh_cli.io.frame_source`); which one is decided here, by
+:func:`open_recording`, and nowhere else. Depth PNGs are decoded with
+``cv2.imread(..., cv2.IMREAD_UNCHANGED)``; an image that is not 16-bit single-channel is an
+error; an unreadable one is reported as ``None`` (skipped and counted).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterable
 
 import numpy as np
 import yaml
 
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
+from slosh_cli.io.frame_source import FrameSource, PngFrames, check_increasing, read_depth_png
+from slosh_cli.io.intrinsics_file import intrinsics_json, read_intrinsics
 from slosh_cli.io.yaml_doc import read_yaml
 
 
-@dataclass(frozen=True)
-class Recording:
-    """An opened recording (nothing decoded yet except for a .bag, which is read sequentially)."""
-
-    kind: str                          # "folder", "tum" or "bag"
-    path: str
-    intrinsics: Intrinsics
-    depth_scale: float                 # depth units per metre
-    t: np.ndarray                      # (N,) timestamps, s (as recorded)
-    files: list[str] = field(default_factory=list)   # absolute PNG paths (folder, tum)
-    roi: tuple[float, float, float] | None = None
-    container: dict[str, float] | None = None
-    meta: dict[str, Any] = field(default_factory=dict)
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
-
-
-# ----------------------------------------------------------------------------- intrinsics
-def read_intrinsics(path: str | Path) -> Intrinsics:
-    """Read an Open3D PinholeCameraIntrinsic JSON file."""
-    path = str(path)
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise InputError("intrinsics file not found (Open3D PinholeCameraIntrinsic JSON: width, "
-                         "height, intrinsic_matrix)", path=path) from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not a readable JSON file: {exc}", path=path) from exc
-    if not isinstance(doc, dict):
-        raise InputError("expected a JSON object with width, height, intrinsic_matrix", path=path)
-    for key in ("width", "height", "intrinsic_matrix"):
-        if key not in doc:
-            raise InputError(f"missing key '{key}'", path=path, field=key)
-    m = doc["intrinsic_matrix"]
-    if (not isinstance(m, list) or len(m) != 9
-            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in m)):
-        raise InputError("intrinsic_matrix must be 9 numbers, column-major "
-                         "[fx,0,0, 0,fy,0, cx,cy,1]", path=path, field="intrinsic_matrix")
-    w, h = doc["width"], doc["height"]
-    if not (isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0):
-        raise InputError("width and height must be positive integers", path=path, field="width")
-    try:
-        return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
-    except Exception as exc:  # ModelError from validation
-        raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
-
-
-def intrinsics_json(k: Intrinsics) -> str:
-    doc = {"width": k.width, "height": k.height,
-           "intrinsic_matrix": [k.fx, 0.0, 0.0, 0.0, k.fy, 0.0, k.cx, k.cy, 1.0]}
-    return json.dumps(doc, indent=2) + "\n"
-
-
 # ----------------------------------------------------------------------------- PNG frames
-def read_depth_png(path: str) -> np.ndarray | None:
-    """Decode a 16-bit depth PNG. ``None`` if unreadable/corrupt; InputError if not 16-bit."""
-    import cv2
-
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if img is None:
-        return None
-    if img.dtype != np.uint16 or img.ndim != 2:
-        chans = 1 if img.ndim == 2 else img.shape[2]
-        raise InputError(f"not a 16-bit single-channel depth image (got {img.dtype}, {chans} "
-                         "channel(s)); depth PNGs must be 16-bit grey", path=path)
-    return img
-
-
 def encode_depth_png(img: np.ndarray) -> bytes:
     import cv2
 
@@ -149,19 +82,7 @@ def _container_from_yaml(doc: dict, path: str) -> dict[str, float] | None:
     return {"radius": float(cont["radius"]), "fill": float(cont["fill"])}
 
 
-def _check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
-    """InputError at the first timestamp that does not increase (its line, or its frame number
-    if ``lines`` is None)."""
-    bad = np.nonzero(np.diff(t) <= 0)[0]
-    if bad.size:
-        k = int(bad[0]) + 1
-        where = "" if lines is not None else f" (frame {k + 1})"
-        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}"
-                         + where, path=path, line=None if lines is None else list(lines)[k],
-                         field=name)
-
-
-def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
+def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) -> PngFrames:
     meta = _yaml(root / "recording.yaml") if (root / "recording.yaml").is_file() else {}
     ypath = str(root / "recording.yaml")
     kpath = intrinsics or str(root / "intrinsics.json")
@@ -175,7 +96,7 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
     if not isinstance(scale, (int, float)) or not scale > 0:
         raise InputError(f"depth_scale must be > 0 units per metre, got {scale!r}", path=ypath,
                          field="depth_scale")
-    return Recording("folder", str(root), k, float(scale), t_arr, files,
+    return PngFrames("folder", str(root), k, float(scale), t_arr, files,
                      _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
 
 
@@ -221,7 +142,7 @@ def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndar
     if not t:
         raise InputError("no frames listed", path=str(listing))
     t_arr = np.array(t)
-    _check_increasing(t_arr, str(listing), lines, field)
+    check_increasing(t_arr, str(listing), lines, field)
     return t_arr, files
 
 
@@ -237,7 +158,7 @@ def _timestamp(cell: str, path: Path, lineno: int, field: str) -> float:
     return tv
 
 
-def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> Recording:
+def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> PngFrames:
     if intrinsics is None:
         if not (root / "intrinsics.json").is_file():
             raise InputError("missing intrinsics: a TUM RGB-D folder needs --intrinsics FILE (Open3D "
@@ -248,73 +169,24 @@ def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> 
     listing = root / "depth.txt"
     t_arr, files = _listed_frames(_depth_txt_rows(listing), listing, root, "timestamp")
     scale = 5000.0 if depth_scale is None else float(depth_scale)
-    return Recording("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"})
-
-
-def open_bag(path: Path, intrinsics: str | None, depth_scale: float | None):
-    """Open a RealSense .bag; returns (Recording without frames, reader)."""
-    import open3d as o3d
-
-    reader = o3d.t.io.RSBagReader()
-    try:
-        with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-            ok = reader.open(str(path))
-    except Exception as exc:
-        raise InputError(f"cannot open RealSense bag: {exc}", path=str(path)) from exc
-    if not ok:
-        raise InputError("cannot open RealSense bag (not a valid .bag file?)", path=str(path))
-    md = reader.metadata
-    if intrinsics is not None:
-        k = read_intrinsics(intrinsics)
-    else:
-        m = np.asarray(md.intrinsics.intrinsic_matrix)
-        k = Intrinsics(int(md.width), int(md.height), float(m[0, 0]), float(m[1, 1]),
-                       float(m[0, 2]), float(m[1, 2]))
-    scale = float(depth_scale) if depth_scale is not None else float(md.depth_scale)
-    rec = Recording("bag", str(path), k, scale, np.zeros(0), meta={"source": "RealSense bag"})
-    return rec, reader
-
-
-def iter_bag(reader) -> Iterator[tuple[float, np.ndarray]]:
-    """(timestamp s, uint16 depth) for each frame of an opened bag."""
-    while not reader.is_eof():
-        frame = reader.next_frame()
-        ts = reader.get_timestamp() * 1e-6
-        depth = np.asarray(frame.depth.to_legacy() if hasattr(frame.depth, "to_legacy")
-                           else frame.depth)
-        if depth.ndim == 3:
-            depth = depth[..., 0]
-        if depth.size:
-            yield ts, depth.astype(np.uint16, copy=False)
-    reader.close()
-
-
-def read_bag(path: Path, intrinsics: str | None, depth_scale: float | None
-             ) -> tuple[Recording, list[np.ndarray]]:
-    """Read every depth frame of a RealSense .bag into memory: the Recording (with its
-    timestamps) and the uint16 depth images; InputError if it holds none or the timestamps do
-    not strictly increase."""
-    rec, reader = open_bag(path, intrinsics, depth_scale)
-    stamps, images = [], []
-    for ts, img in iter_bag(reader):
-        stamps.append(ts)
-        images.append(img)
-    if not stamps:
-        raise InputError("the bag holds no depth frames", path=str(path))
-    t = np.array(stamps)
-    _check_increasing(t, str(path), None, "timestamp")
-    return replace(rec, t=t), images
+    return PngFrames("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"})
 
 
 def open_recording(path: str | Path, intrinsics: str | None = None,
-                   depth_scale: float | None = None) -> Recording:
-    """Open a project folder or a TUM RGB-D folder (use :func:`open_bag` for a .bag)."""
+                   depth_scale: float | None = None) -> FrameSource:
+    """Open a recording in any of the supported formats as a frame source. ``intrinsics`` (an
+    Open3D PinholeCameraIntrinsic JSON file) and ``depth_scale`` (units per metre) override the
+    recording's own."""
     root = Path(path)
     if depth_scale is not None and not depth_scale > 0:
         raise InputError(f"depth scale must be > 0 units per metre, got {depth_scale}",
                          field="--depth-scale")
     if not root.exists():
         raise InputError("recording not found", path=str(root))
+    if root.is_file() and root.suffix.lower() == ".bag":
+        from slosh_cli.io.realsense import read_bag
+
+        return read_bag(root, intrinsics, depth_scale)
     if root.is_dir():
         if (root / "frames.csv").is_file():
             return _open_folder(root, intrinsics, depth_scale)
@@ -362,5 +234,5 @@ def write_recording(out_dir: str | Path, intrinsics: Intrinsics,
     return n
 
 
-__all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_bag", "read_depth_png",
-           "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json"]
+__all__ = ["open_recording", "read_depth_png", "read_intrinsics", "write_recording",
+           "encode_depth_png", "intrinsics_json"]

@@ -1,8 +1,9 @@
 """Identification of the liquid from a depth recording: a plane per frame, the surface's tilt,
 and the free decay's omega_n and xi with standard errors.
 
-Contract: depth frames in metres with the camera's :class:`Intrinsics` in; a fit with its errors
-out; frames that cannot be fitted are rejected with a reason, never silently fitted.
+Contract: depth frames with the camera's :class:`Intrinsics` in, reached through
+:class:`Frames` (callables that ``slosh_cli.io`` builds: nothing here reads a file); a fit with
+its errors out; frames that cannot be fitted are rejected with a reason, never silently fitted.
 """
 
 from slosh_cli.core.identify.camera import Intrinsics
@@ -14,8 +15,18 @@ from slosh_cli.core.identify.decay_fit import (
     fit_decay,
     spectrum_peak,
 )
+from slosh_cli.core.identify.pipeline import (
+    Frames,
+    Identification,
+    IdentifyOptions,
+    Located,
+    Roi,
+    identify,
+    locate,
+)
 from slosh_cli.core.identify.plane_fit import (
     FrameFit,
+    FrameResults,
     PlaneFitParams,
     RoiRays,
     fit_depth,
@@ -51,4 +62,12 @@ __all__ = [
     "AutoRoi",
     "reference_image",
     "find_surface",
+    "FrameResults",
+    "IdentifyOptions",
+    "Frames",
+    "Roi",
+    "Located",
+    "Identification",
+    "locate",
+    "identify",
 ]

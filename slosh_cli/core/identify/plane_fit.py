@@ -134,6 +134,30 @@ def fit_points(points: np.ndarray, roi_size: int, params: PlaneFitParams = Plane
     return FrameFit(True, n, c, rms, m, ni)
 
 
+@dataclass(frozen=True)
+class FrameResults:
+    """The planes of every frame of a recording (NaN normal where a frame gave none)."""
+
+    normals: np.ndarray        # (N, 3), NaN where no plane
+    rms: np.ndarray            # (N,) m
+    n_points: np.ndarray       # (N,)
+    reasons: list[str]         # "" where ok
+    unreadable: np.ndarray     # (N,) bool: the frame could not be decoded
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.all(np.isfinite(self.normals), axis=1)
+
+    def counts(self) -> dict[str, int]:
+        """Rejected frames per reason (the reason's text up to its details)."""
+        out: dict[str, int] = {}
+        for r in self.reasons:
+            if r:
+                key = r.split(" (")[0].split(":")[0]
+                out[key] = out.get(key, 0) + 1
+        return out
+
+
 def fit_depth(depth: np.ndarray, rays: RoiRays, depth_scale: float,
               params: PlaneFitParams = PlaneFitParams()) -> FrameFit:
     """Back-project the ROI of a raw depth image (units ``1/depth_scale`` m, 0 = none) and fit."""

@@ -1,0 +1,233 @@
+"""The identification pipeline: ROI, a plane per frame, the tilt components, the decay fit.
+
+It reaches the recording only through :class:`Frames` (timestamps, intrinsics, depth scale and
+three callables that ``slosh_cli.io`` builds from a frame source: read a few reference frames,
+fit the plane of every frame, find the liquid surface), so it never reads a file and never asks
+which format a recording is in.
+
+Steps: (1) the ROI: a disc given, else found on the reference image (the per-pixel median of a
+few frames from the last 20 % of the record, where the liquid is nearest to rest;
+:mod:`~slosh_cli.core.identify.roi`); (2) the plane of every frame
+(:mod:`~slosh_cli.core.identify.plane_fit`), frames without one rejected with a reason;
+(3) the tilt components about a first rest normal (the median normal); (4) the decay fit
+(:mod:`~slosh_cli.core.identify.decay_fit`), whose offsets refine the rest normal; (5) the
+components about the refined rest normal, as reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.core.identify.decay_fit import MIN_CYCLES, DecayFit, fit_decay
+from slosh_cli.core.identify.plane_fit import (
+    FrameResults,
+    PlaneFitParams,
+    RoiRays,
+    mask_rays,
+    rest_normal,
+    roi_rays,
+    rotate_rest,
+    tilt_components,
+)
+from slosh_cli.core.identify.roi import AutoRoi, find_surface, reference_image
+from slosh_cli.errors import IdentificationError, ModelError
+
+Progress = Callable[[int], None]
+
+
+@dataclass(frozen=True)
+class IdentifyOptions:
+    """What the caller chooses (times in s after the first frame; the ROI disc in pixels)."""
+
+    roi_circle: tuple[float, float, float] | None = None   # None: found automatically
+    roi_source: str = "automatic"                         # where the disc came from (reported)
+    start: float | None = None                            # free decay start; None: detected
+    end: float | None = None                              # free decay end; None: detected
+    min_cycles: float = MIN_CYCLES
+    plane: PlaneFitParams = field(default_factory=PlaneFitParams)
+    min_usable_fraction: float = 0.5                      # of the frames must give a plane
+    reference_frames: int = 11                            # for the automatic ROI
+
+    def __post_init__(self) -> None:
+        if self.roi_circle is not None and not self.roi_circle[2] > 0:
+            raise ModelError(f"ROI radius must be > 0 pixels, got {self.roi_circle[2]:g}")
+        if self.start is not None and self.end is not None and self.end <= self.start:
+            raise ModelError(f"the free decay must end after it starts ({self.start:g} s, "
+                             f"{self.end:g} s)")
+
+
+@dataclass(frozen=True)
+class Frames:
+    """The pipeline's view of a recording (built in ``slosh_cli.io.frame_fit``)."""
+
+    t: np.ndarray                                           # (N,) capture timestamps, s
+    intrinsics: Intrinsics
+    depth_scale: float                                      # depth units per metre
+    reference: Callable[[list[int]], list[np.ndarray]]      # raw depth of the readable ones
+    fit_planes: Callable[[RoiRays, PlaneFitParams, Progress | None], FrameResults]
+    find_surface: Callable[[np.ndarray, Intrinsics], AutoRoi] = find_surface
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+@dataclass(frozen=True)
+class Roi:
+    """The pixels fitted in every frame: a disc given, or the region found automatically."""
+
+    rays: RoiRays
+    source: str
+    circle: tuple[float, float, float] | None = None
+    auto: AutoRoi | None = None
+
+    def info(self) -> dict:
+        """Its shape, as the JSON summary and the model file report it."""
+        if self.auto is None:
+            return {"shape": "circle", "cx": self.circle[0], "cy": self.circle[1],
+                    "r": self.circle[2]}
+        a = self.auto
+        return {"shape": "region", "cx": a.cx, "cy": a.cy,
+                "ellipse": [round(v, 2) for v in a.ellipse], "margin_px": a.margin_px,
+                "liquid_region_pixels": a.region_pixels}
+
+    def describe(self) -> str:
+        if self.auto is None:
+            cx, cy, r = self.circle
+            return f"disc ({cx:.1f}, {cy:.1f}) r={r:.1f} px"
+        a, ell = self.auto, [round(v, 2) for v in self.auto.ellipse]
+        return (f"region at ({a.cx:.1f}, {a.cy:.1f}), ~ellipse semi-axes {ell[2]:.1f} x "
+                f"{ell[3]:.1f} px at {ell[4]:.0f} deg, {a.margin_px:.1f} px inside the liquid "
+                "region")
+
+    def short(self) -> str:
+        if self.auto is None:
+            return ",".join(f"{v:.1f}" for v in self.circle) + " px"
+        return f"region centred {self.auto.cx:.1f},{self.auto.cy:.1f}, {self.rays.size} px"
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Everything the pipeline found; times relative to the first frame."""
+
+    roi: Roi
+    reference_m: np.ndarray      # (H, W) the reference depth image, m (0: no data)
+    planes: FrameResults         # every frame
+    t_rel: np.ndarray            # (N,) s after the first frame
+    fit: DecayFit                # on the frames with a plane
+    rest: np.ndarray             # (3,) rest normal, camera frame
+    tilt: np.ndarray             # (n_ok, 2) rad, tilt components of the frames with a plane
+    stamps: dict[str, float]     # time.perf_counter() at the end of "roi", "planes", "fit"
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.t_rel.size)
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.planes.ok
+
+    @property
+    def n_ok(self) -> int:
+        return int(self.ok.sum())
+
+    @property
+    def frames_used(self) -> int:
+        return int(self.fit.used.sum())
+
+    @property
+    def n_unreadable(self) -> int:
+        return int(self.planes.unreadable.sum())
+
+    def fitted_curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fitted model over the free decay, about the rest normal: (t s, tilt (M, 2) rad)."""
+        f = self.fit
+        t = np.linspace(f.t_start, f.t_end, max(200, int((f.t_end - f.t_start) * 200)))
+        return t, f.predict(t) - f.offset
+
+
+def reference_indices(n: int, count: int) -> list[int]:
+    """Frames for the reference image: spread over the last 20 % of the record."""
+    if n <= 1:
+        return [0]
+    lo = int(0.8 * n)
+    idx = np.unique(np.linspace(lo, n - 1, min(count, n - lo)).astype(int))
+    return [int(i) for i in idx]
+
+
+def disc_roi(k: Intrinsics, circle: tuple[float, float, float], source: str) -> Roi:
+    """The pixels of a disc (cx, cy, r) given in pixels; may be empty (the caller checks)."""
+    return Roi(roi_rays(k, *circle), source, circle=tuple(circle))
+
+
+def choose_roi(frames: Frames, ref_m: np.ndarray, opts: IdentifyOptions) -> Roi:
+    """The disc of ``opts``, or the liquid surface found on the reference image."""
+    k = frames.intrinsics
+    if opts.roi_circle is not None:
+        return disc_roi(k, opts.roi_circle, opts.roi_source)
+    auto = frames.find_surface(ref_m, k)
+    return Roi(mask_rays(k, auto.mask), opts.roi_source, auto=auto)
+
+
+@dataclass(frozen=True)
+class Located:
+    """The first stage: the reference image and the ROI chosen on it."""
+
+    roi: Roi
+    reference_m: np.ndarray      # (H, W) m (0: no data)
+    stamp: float                 # time.perf_counter() when it was done
+
+
+def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located:
+    """The reference image and the ROI (the disc of ``opts``, else found on the image)."""
+    ref = reference_image(frames.reference(reference_indices(len(frames), opts.reference_frames)))
+    ref_m = ref / frames.depth_scale
+    return Located(choose_roi(frames, ref_m, opts), ref_m, time.perf_counter())
+
+
+def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
+             located: Located | None = None, on_progress: Progress | None = None
+             ) -> Identification:
+    """Run the pipeline on ``frames`` (from :func:`locate` on if ``located`` is not given);
+    ``on_progress`` is told the number of frames fitted as they complete.
+
+    Raises:
+        IdentificationError: an empty ROI, too few frames with a plane, or a failed decay fit
+            (the message names the ROI).
+    """
+    n = len(frames)
+    k = frames.intrinsics
+    loc = locate(frames, opts) if located is None else located
+    roi = loc.roi
+    if roi.rays.size < 3:
+        raise IdentificationError(f"empty ROI: the {roi.describe()} holds {roi.rays.size} pixels "
+                                  f"of the {k.width}x{k.height} image")
+    planes = frames.fit_planes(roi.rays, opts.plane, on_progress)
+    stamps = {"roi": loc.stamp, "planes": time.perf_counter()}
+    ok = planes.ok
+    n_ok = int(ok.sum())
+    need = max(12, opts.min_usable_fraction * n)
+    if n_ok < need:
+        detail = ", ".join(f"{v} {k_}" for k_, v in planes.counts().items()) or "none"
+        raise IdentificationError(f"too few usable frames: {n_ok} of {n} gave a surface plane "
+                                  f"(rejected: {detail}); need at least {math.ceil(need)}")
+    t_rel = frames.t - frames.t[0]
+    n0 = rest_normal(planes.normals[ok])
+    try:
+        fit = fit_decay(t_rel[ok], tilt_components(planes.normals[ok], n0), start=opts.start,
+                        end=opts.end, min_cycles=opts.min_cycles)
+    except IdentificationError as exc:
+        raise IdentificationError(f"{exc} [ROI ({roi.source}) {roi.short()}]") from exc
+    rest = rotate_rest(n0, fit.offset)
+    tilt = tilt_components(planes.normals[ok], rest)
+    stamps["fit"] = time.perf_counter()
+    return Identification(roi, loc.reference_m, planes, t_rel, fit, rest, tilt, stamps)
+
+
+__all__ = ["IdentifyOptions", "Frames", "Roi", "Located", "Identification", "reference_indices",
+           "disc_roi", "choose_roi", "locate", "identify"]

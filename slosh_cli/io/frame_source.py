@@ -1,0 +1,136 @@
+"""The frame-source protocol: what every recording format gives the identification.
+
+A frame source is an opened recording: its capture timestamps, the camera's intrinsics, the
+depth scale and ``read(i)``, the raw depth image of frame ``i``. The pipeline
+(:mod:`slosh_cli.core.identify.pipeline`) only ever sees this; which format a recording is in
+matters to the code that opens it (:func:`slosh_cli.io.recording.open_recording`) and nowhere
+else. ``part(a, b)`` is the piece of the recording a worker process gets (small to pickle: a
+list of file names, or the few images of that piece).
+
+Two implementations cover the formats: :class:`PngFrames` (one 16-bit PNG per frame, decoded
+when read: the project folder and TUM RGB-D) and :class:`ArrayFrames` (frames already decoded
+into memory, as a sequentially read container such as a RealSense recording is).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Iterable, Protocol, runtime_checkable
+
+import numpy as np
+
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.errors import InputError
+
+
+@runtime_checkable
+class FrameSource(Protocol):
+    """An opened depth recording (see the module docstring)."""
+
+    kind: str                                  # format name, as reported ("folder", "tum", "bag")
+    path: str                                  # what the user named: for messages
+    intrinsics: Intrinsics
+    depth_scale: float                         # depth units per metre
+    t: np.ndarray                              # (N,) capture timestamps, s, strictly increasing
+    roi: tuple[float, float, float] | None     # a disc of liquid surface the recording names, px
+    container: dict[str, float] | None         # {radius, fill} in m, if the recording says
+    unreadable_reason: str                     # how a frame that ``read`` returns None is counted
+
+    def __len__(self) -> int: ...
+
+    def read(self, i: int) -> np.ndarray | None:
+        """Raw depth of frame ``i``, (height, width) uint16 in units of 1/depth_scale m (0: no
+        data); None if the frame cannot be decoded (it is skipped and counted); InputError if it
+        is not a depth image of the intrinsics' size."""
+
+    def part(self, start: int, stop: int) -> "FrameSource":
+        """Frames ``start`` to ``stop - 1`` as a source of their own."""
+
+
+def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
+    """``img`` if it has the intrinsics' size; InputError naming ``path`` otherwise."""
+    if img.shape != (k.height, k.width):
+        raise InputError(f"image is {img.shape[1]}x{img.shape[0]} pixels, the intrinsics say "
+                         f"{k.width}x{k.height}", path=path)
+    return img
+
+
+def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
+    """InputError at the first timestamp that does not increase (its line, or its frame number
+    if ``lines`` is None)."""
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        k = int(bad[0]) + 1
+        where = "" if lines is not None else f" (frame {k + 1})"
+        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}"
+                         + where, path=path, line=None if lines is None else list(lines)[k],
+                         field=name)
+
+
+def read_depth_png(path: str) -> np.ndarray | None:
+    """Decode a 16-bit depth PNG. ``None`` if unreadable/corrupt; InputError if not 16-bit."""
+    import cv2
+
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        return None
+    if img.dtype != np.uint16 or img.ndim != 2:
+        chans = 1 if img.ndim == 2 else img.shape[2]
+        raise InputError(f"not a 16-bit single-channel depth image (got {img.dtype}, {chans} "
+                         "channel(s)); depth PNGs must be 16-bit grey", path=path)
+    return img
+
+
+@dataclass(frozen=True)
+class PngFrames:
+    """A recording of one 16-bit PNG per frame (decoded with OpenCV when read)."""
+
+    kind: str
+    path: str
+    intrinsics: Intrinsics
+    depth_scale: float
+    t: np.ndarray
+    files: list[str]                                   # absolute PNG paths, one per timestamp
+    roi: tuple[float, float, float] | None = None
+    container: dict[str, float] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    unreadable_reason: str = "unreadable or corrupt PNG"
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def read(self, i: int) -> np.ndarray | None:
+        img = read_depth_png(self.files[i])
+        return None if img is None else check_shape(img, self.intrinsics, self.files[i])
+
+    def part(self, start: int, stop: int) -> "PngFrames":
+        return replace(self, t=self.t[start:stop], files=self.files[start:stop], meta={})
+
+
+@dataclass(frozen=True)
+class ArrayFrames:
+    """A recording whose frames are already decoded (uint16 arrays, one per timestamp)."""
+
+    kind: str
+    path: str
+    intrinsics: Intrinsics
+    depth_scale: float
+    t: np.ndarray
+    images: list[np.ndarray]
+    roi: tuple[float, float, float] | None = None
+    container: dict[str, float] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    unreadable_reason: str = "unreadable frame"
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def read(self, i: int) -> np.ndarray | None:
+        return check_shape(self.images[i], self.intrinsics, None)
+
+    def part(self, start: int, stop: int) -> "ArrayFrames":
+        return replace(self, t=self.t[start:stop], images=self.images[start:stop], meta={})
+
+
+__all__ = ["FrameSource", "PngFrames", "ArrayFrames", "read_depth_png", "check_shape",
+           "check_increasing"]

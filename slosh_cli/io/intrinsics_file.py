@@ -1,0 +1,49 @@
+"""Camera intrinsics files: Open3D's PinholeCameraIntrinsic JSON (``width``, ``height``,
+``intrinsic_matrix``: 9 numbers, column-major ``[fx,0,0, 0,fy,0, cx,cy,1]``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from slosh_cli.core.identify.camera import Intrinsics
+from slosh_cli.errors import InputError
+
+
+def read_intrinsics(path: str | Path) -> Intrinsics:
+    """Read an Open3D PinholeCameraIntrinsic JSON file."""
+    path = str(path)
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise InputError("intrinsics file not found (Open3D PinholeCameraIntrinsic JSON: width, "
+                         "height, intrinsic_matrix)", path=path) from exc
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"not a readable JSON file: {exc}", path=path) from exc
+    if not isinstance(doc, dict):
+        raise InputError("expected a JSON object with width, height, intrinsic_matrix", path=path)
+    for key in ("width", "height", "intrinsic_matrix"):
+        if key not in doc:
+            raise InputError(f"missing key '{key}'", path=path, field=key)
+    m = doc["intrinsic_matrix"]
+    if (not isinstance(m, list) or len(m) != 9
+            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in m)):
+        raise InputError("intrinsic_matrix must be 9 numbers, column-major "
+                         "[fx,0,0, 0,fy,0, cx,cy,1]", path=path, field="intrinsic_matrix")
+    w, h = doc["width"], doc["height"]
+    if not (isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0):
+        raise InputError("width and height must be positive integers", path=path, field="width")
+    try:
+        return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
+    except Exception as exc:  # ModelError from validation
+        raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
+
+
+def intrinsics_json(k: Intrinsics) -> str:
+    doc = {"width": k.width, "height": k.height,
+           "intrinsic_matrix": [k.fx, 0.0, 0.0, 0.0, k.fy, 0.0, k.cx, k.cy, 1.0]}
+    return json.dumps(doc, indent=2) + "\n"
+
+
+__all__ = ["read_intrinsics", "intrinsics_json"]
