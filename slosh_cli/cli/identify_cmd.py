@@ -54,15 +54,18 @@ def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
 @click.option("--alpha-out", default=None, metavar="CSV", help="Per-frame tilt components (deg).")
 @click.option("--plot", "plot_path", default=None, metavar="PNG", help="Measured vs fitted plot.")
 @click.option("--preview", default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
+@click.option("--stream-index", type=int, default=None,
+              help="Which depth stream of a RealSense recording (if it has several).")
 @click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress bar or status lines.")
 def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radius, fill,
-             min_cycles, output, alpha_out, plot_path, preview, jobs, as_json, quiet) -> int:
+             min_cycles, output, alpha_out, plot_path, preview, stream_index, jobs, as_json,
+             quiet) -> int:
     """Identify the natural frequency omega_n and damping ratio xi of a liquid.
 
     RECORDING is a project folder (frames.csv, intrinsics.json, optional recording.yaml), a TUM
-    RGB-D folder (depth.txt) or a RealSense .bag. The liquid must be opaque to the depth camera
+    RGB-D folder (depth.txt) or a RealSense recording (.bag, .db3). The liquid must be opaque to the depth camera
     (milk, dyed water; clear water is invisible to IR sensors). The camera needs no extrinsic
     calibration: the rest normal is estimated from the data.
     """
@@ -85,7 +88,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
 
     started = time.perf_counter()
     with FramePool(jobs) as pool:   # started first: see FramePool
-        source = open_recording(recording, intrinsics_path, depth_scale)
+        source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
         opts = _options(source, roi_given, start, end, min_cycles)
         frames = pipeline_frames(source, pool)
         located = locate(frames, opts)

@@ -23,7 +23,7 @@ def _crop(text: str | None):
 
 
 @click.command("synth")
-@click.argument("out_dir", type=click.Path(file_okay=False))
+@click.argument("out_dir", metavar="OUT", type=click.Path())
 @click.option("--omega-n", type=float, required=True, help="Natural frequency, rad/s.")
 @click.option("--xi", type=float, required=True, help="Damping ratio.")
 @click.option("--duration", type=float, default=10.0, show_default=True, help="Record length, s.")
@@ -49,23 +49,34 @@ def _crop(text: str | None):
               help="Probability of a dropped frame.")
 @click.option("--crop", default=None, metavar="X,Y,W,H", help="Keep only this pixel window.")
 @click.option("--with-roi", is_flag=True, help="Write the true ROI into recording.yaml.")
+@click.option("--with-colour", is_flag=True,
+              help="RealSense output: record a colour stream beside the depth stream.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill, glass_height,
-          amplitude_deg, still, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi, seed,
-          as_json, quiet) -> int:
-    """Render a synthetic depth recording of a glass of opaque liquid into OUT_DIR.
+          amplitude_deg, still, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi,
+          with_colour, seed, as_json, quiet) -> int:
+    """Render a synthetic depth recording of a glass of opaque liquid into OUT.
 
     A Kinect-v2-like depth camera looks down at an upright glass on a table; the glass is shaken
     (two periods at omega_n) and the surface then decays freely (linear model). The result is a
     project-layout recording (frames.csv, intrinsics.json, recording.yaml with `source:
-    synthetic` and the true values) that `slosh identify` reads.
+    synthetic` and the true values) that `slosh identify` reads; or, if OUT ends in .db3 (or
+    .bag, with pyrealsense2 2.57 or older), a RealSense recording written by librealsense's own
+    recorder from a software device (depth in 1 mm units; the truth only in the JSON summary).
     """
     from slosh_cli.core.liquid.tank import cylinder_frequency
     from slosh_cli.core.synth.render import SynthConfig, prepare, render_frame
     from slosh_cli.io.recording import write_recording
 
+    realsense = str(out_dir).lower().endswith((".bag", ".db3"))
+    if realsense and with_roi:
+        raise InputError("--with-roi needs a folder recording (a RealSense file has no place for "
+                         "it)", field="--with-roi")
+    if with_colour and not realsense:
+        raise InputError("--with-colour applies to RealSense output (.db3, .bag) only",
+                         field="--with-colour")
     window = _crop(crop)
     try:
         cfg = SynthConfig(omega_n=omega_n, xi=xi, duration=duration, fps=fps, distance=distance,
@@ -104,7 +115,12 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
                     img = img[window[1]:window[1] + window[3], window[0]:window[0] + window[2]]
                 yield float(scene.t[i]), img
 
-    n = write_recording(out_dir, k, frames(), meta)
+    if realsense:
+        from slosh_cli.io.realsense import write_realsense
+
+        n = write_realsense(out_dir, k, frames(), meta["depth_scale"], fps, colour=with_colour)
+    else:
+        n = write_recording(out_dir, k, frames(), meta)
     summary = {"out_dir": out_dir, "frames": n, "width": k.width, "height": k.height,
                "omega_n": omega_n, "xi": xi, "tank_theory_omega_n": cylinder_frequency(radius, fill),
                "excitation_end_s": scene.excite_end, "roi_circle": list(roi)}

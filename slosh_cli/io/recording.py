@@ -11,7 +11,8 @@
 2. TUM RGB-D folder: ``depth.txt`` with "timestamp filename" lines (``#`` comments), 16-bit PNGs,
    depth scale 5000; intrinsics from ``--intrinsics FILE`` or an ``intrinsics.json`` in the folder.
 
-3. RealSense ``.bag`` (:mod:`slosh_cli.io.realsense`).
+3. RealSense ``.bag`` (ROS 1) or ``.db3`` (ROS 2, rosbag2), read with librealsense's playback
+   (:mod:`slosh_cli.io.realsense`).
 
 Each opens as a frame source (:mod:`slosh_cli.io.frame_source`); which one is decided here, by
 :func:`open_recording`, and nowhere else. Depth PNGs are decoded with
@@ -173,29 +174,34 @@ def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> 
 
 
 def open_recording(path: str | Path, intrinsics: str | None = None,
-                   depth_scale: float | None = None) -> FrameSource:
+                   depth_scale: float | None = None, stream_index: int | None = None
+                   ) -> FrameSource:
     """Open a recording in any of the supported formats as a frame source. ``intrinsics`` (an
     Open3D PinholeCameraIntrinsic JSON file) and ``depth_scale`` (units per metre) override the
-    recording's own."""
+    recording's own; ``stream_index`` chooses among a RealSense recording's depth streams."""
     root = Path(path)
     if depth_scale is not None and not depth_scale > 0:
         raise InputError(f"depth scale must be > 0 units per metre, got {depth_scale}",
                          field="--depth-scale")
     if not root.exists():
         raise InputError("recording not found", path=str(root))
-    if root.is_file() and root.suffix.lower() == ".bag":
-        from slosh_cli.io.realsense import read_bag
+    if root.is_file() and root.suffix.lower() in (".bag", ".db3"):
+        from slosh_cli.io.realsense import read_realsense
 
-        return read_bag(root, intrinsics, depth_scale)
+        return read_realsense(root, intrinsics, depth_scale, stream_index)
+    if stream_index is not None:
+        raise InputError("--stream-index applies to RealSense recordings (.bag, .db3) only",
+                         path=str(root), field="--stream-index")
     if root.is_dir():
         if (root / "frames.csv").is_file():
             return _open_folder(root, intrinsics, depth_scale)
         if (root / "depth.txt").is_file():
             return _open_tum(root, intrinsics, depth_scale)
         raise InputError("not a recording: expected frames.csv (project layout) or depth.txt "
-                         "(TUM RGB-D) in the folder, or a RealSense .bag file", path=str(root))
-    raise InputError("not a recording: expected a folder (frames.csv or depth.txt) or a .bag file",
-                     path=str(root))
+                         "(TUM RGB-D) in the folder, or a RealSense .bag or .db3 file",
+                         path=str(root))
+    raise InputError("not a recording: expected a folder (frames.csv or depth.txt) or a "
+                     "RealSense .bag or .db3 file", path=str(root))
 
 
 # ----------------------------------------------------------------------------- writing

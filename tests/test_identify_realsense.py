@@ -1,0 +1,165 @@
+"""slosh identify on RealSense recordings written by librealsense's own recorder from a software
+device: ROS 1 .bag (fixtures written once by pyrealsense2 2.57, scripts/make_realsense_fixtures.sh)
+and rosbag2 .db3 (written here by the installed pyrealsense2), depth only or with colour; the
+frames' capture timestamps, intrinsics and depth scale; bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.synth.render import SynthConfig, prepare
+from slosh_cli.io.alpha_csv import read_alpha_csv
+
+rs = pytest.importorskip("pyrealsense2")
+
+W, XI = 22.7, 0.02
+DATA = Path(__file__).parent / "data" / "realsense"
+# the fixtures' render (scripts/make_realsense_fixtures.sh)
+FIXTURE = SynthConfig(omega_n=W, xi=XI, duration=3.5, distance=0.9, seed=5)
+CROP = ["--crop", "234,178,44,56"]
+
+
+def run(*args):
+    from click.testing import CliRunner
+
+    from slosh_cli.cli.main import main
+
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def identify(path, *extra):
+    r = run("identify", path, "--json", "--quiet", "--jobs", 1, *extra)
+    assert r.exit_code == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+@pytest.fixture(scope="module")
+def db3(tmp_path_factory):
+    """The fixtures' render as a .db3 (depth only), and the same render as a folder."""
+    d = tmp_path_factory.mktemp("rs")
+    common = ["--omega-n", W, "--xi", XI, "--duration", 3.5, "--distance", 0.9, *CROP,
+              "--seed", 5, "--quiet"]
+    r = run("synth", d / "rec.db3", *common)
+    assert r.exit_code == 0, r.stderr
+    r = run("synth", d / "folder", *common)
+    assert r.exit_code == 0, r.stderr
+    return d / "rec.db3", d / "folder"
+
+
+@pytest.mark.parametrize("name", ["synth_depth.bag", "synth_depth_colour.bag"])
+def test_bag_from_librealsense_recorder(name, tmp_path):
+    """A legacy .bag, depth only (which Open3D's reader refuses) or with a colour stream: the
+    truth within 0.5 % (omega_n) and 15 % (xi) on 3.5 s, the frames' own timestamps."""
+    alpha = tmp_path / "a.csv"
+    s = identify(DATA / name, "--alpha-out", alpha)
+    assert s["format"] == "bag"
+    assert s["omega_n"] == pytest.approx(W, rel=0.005)
+    assert s["xi"] == pytest.approx(XI, rel=0.15)
+    scene = prepare(FIXTURE)
+    assert s["frames_total"] == s["frames_with_plane"] == len(scene.t)
+    # the capture times of the render (jittered, frames dropped), not a playback clock
+    t = read_alpha_csv(alpha).t
+    assert np.abs(t - (scene.t - scene.t[0])).max() < 2e-6
+
+
+def test_db3_matches_the_folder(db3):
+    """The same frames as a .db3 written by librealsense and as a folder of PNGs identify the
+    same (timestamps to 1 us, depth scale from the sensor's depth units)."""
+    rec, folder = db3
+    a, b = identify(rec), identify(folder)
+    assert a["format"] == "db3" and b["format"] == "folder"
+    assert a["omega_n"] == pytest.approx(b["omega_n"], rel=1e-5)
+    assert a["xi"] == pytest.approx(b["xi"], rel=1e-4)
+    assert a["frames_total"] == b["frames_total"] and a["roi"] == b["roi"]
+    assert a["omega_n"] == pytest.approx(W, rel=0.005) and a["xi"] == pytest.approx(XI, rel=0.15)
+
+
+def test_db3_with_colour(tmp_path):
+    out = tmp_path / "c.db3"
+    r = run("synth", out, "--omega-n", W, "--xi", XI, "--duration", 3.5, "--distance", 0.9, *CROP,
+            "--seed", 5, "--with-colour", "--quiet")
+    assert r.exit_code == 0, r.stderr
+    s = identify(out)
+    assert s["omega_n"] == pytest.approx(W, rel=0.005)
+
+
+def test_json_stdout_is_one_object(db3):
+    """Nothing from librealsense on stdout (checked at the file-descriptor level)."""
+    p = subprocess.run([sys.executable, "-m", "slosh_cli", "identify", str(db3[0]), "--json",
+                        "--quiet", "--jobs", "1"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["format"] == "db3"
+    assert p.stderr == ""
+
+
+def _two_depth_streams(path: Path, frames: list[np.ndarray], t: np.ndarray) -> None:
+    """A .db3 with two depth streams: index 0 a flat, still surface, index 1 ``frames``."""
+    h, w = frames[0].shape
+    dev = rs.software_device()
+    sensor = dev.add_sensor("Stereo Module")
+    sensor.add_read_only_option(rs.option.depth_units, 0.001)
+    profiles = []
+    for index in (0, 1):
+        k = rs.intrinsics()
+        k.width, k.height, k.fx, k.fy = w, h, 365.0, 365.0
+        k.ppx, k.ppy, k.model, k.coeffs = 21.5, 27.5, rs.distortion.none, [0.0] * 5
+        vs = rs.video_stream()
+        vs.type, vs.fmt, vs.index, vs.uid = rs.stream.depth, rs.format.z16, index, index
+        vs.width, vs.height, vs.fps, vs.bpp, vs.intrinsics = w, h, 30, 2, k
+        profiles.append(sensor.add_video_stream(vs).as_video_stream_profile())
+    recorder = rs.recorder(str(path), dev)
+    sensor.open(profiles)
+    sensor.start(rs.frame_queue(4))
+    for i, img in enumerate(frames):
+        for p, data in zip(profiles, (np.full_like(img, 900), img)):
+            f = rs.software_video_frame()
+            f.pixels, f.bpp, f.stride = data, 2, w * 2
+            f.timestamp, f.domain = 1e3 * t[i], rs.timestamp_domain.global_time
+            f.frame_number, f.profile = i, p
+            sensor.on_video_frame(f)
+    sensor.stop()
+    sensor.close()
+    del recorder
+
+
+@pytest.mark.skipif(not hasattr(rs, "software_device"), reason="needs a software device")
+def test_stream_index(db3, tmp_path):
+    from slosh_cli.io.recording import open_recording
+
+    src = open_recording(db3[1])
+    out = tmp_path / "two.db3"
+    try:
+        _two_depth_streams(out, [src.read(i) for i in range(len(src))], src.t)
+    except RuntimeError as exc:   # pragma: no cover - a recorder that writes .bag only
+        pytest.skip(f"this pyrealsense2 cannot record .db3: {exc}")
+    r = run("identify", out, "--json")
+    assert r.exit_code == 2 and "2 depth streams" in r.stderr and "--stream-index" in r.stderr
+    s = identify(out, "--stream-index", 1)
+    assert s["omega_n"] == pytest.approx(W, rel=0.005)
+    r = run("identify", out, "--stream-index", 7)
+    assert r.exit_code == 2 and "no depth stream with index 7" in r.stderr
+
+
+def test_bad_realsense_files(tmp_path):
+    bad = tmp_path / "x.db3"
+    bad.write_bytes(b"not a database")
+    r = run("identify", bad, "--json")
+    assert r.exit_code == 2 and "cannot open RealSense .db3" in r.stderr and r.stdout == ""
+    r = run("identify", DATA / "synth_depth.bag", "--depth-scale", -1)
+    assert r.exit_code == 2 and "depth scale must be > 0" in r.stderr
+
+
+def test_stream_index_on_a_folder(db3):
+    r = run("identify", db3[1], "--stream-index", 0)
+    assert r.exit_code == 2 and "RealSense recordings" in r.stderr
+
+
+def test_without_pyrealsense2(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyrealsense2", None)
+    r = run("identify", DATA / "synth_depth.bag", "--json")
+    assert r.exit_code == 2 and "needs pyrealsense2" in r.stderr
+    assert "pip install pyrealsense2" in r.stderr and r.stdout == ""
