@@ -129,7 +129,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
                      f"{name}: ROI ({res.roi.source}) {res.roi.short()}",
                      mask=None if auto is None else auto.mask,
                      ellipse=None if auto is None else auto.ellipse)
-    for w in fit.warnings:
+    for w in res.warnings:
         warn(w)
     if as_json:
         emit_json(summary)
@@ -174,14 +174,16 @@ def _summary(source, res, container: dict, tank: float | None, started: float) -
         "frequency_hz": fit.omega_n / (2 * math.pi),
         "frames_total": n, "frames_used": res.frames_used, "frames_rejected": n - res.n_ok,
         "frames_unreadable": res.n_unreadable, "frames_with_plane": res.n_ok,
-        "reject_reasons": res.planes.counts(),
+        "reject_reasons": res.counts(),
+        "frames_moving": res.n_moving, "still_window_s": None if res.window is None else
+        list(res.window),
         "fit_outliers": int(fit.in_region[:].sum() - res.frames_used),
         "fit_region_s": [fit.t_start, fit.t_end], "cycles": fit.cycles,
         "decay_ratio": fit.decay_ratio, "rms_deg": math.degrees(fit.rms),
         "roi": {**res.roi.info(), "pixels": res.roi.rays.size, "source": res.roi.source},
         "rest_normal_camera": res.rest.tolist(),
         "tank_theory_omega_n": tank, "container": container or None,
-        "warnings": list(fit.warnings),
+        "warnings": list(res.warnings),
         "timing_s": {"open_and_roi": st["roi"] - started,
                      "decode_and_planes": st["planes"] - st["roi"],
                      "decay_fit": st["fit"] - st["planes"],

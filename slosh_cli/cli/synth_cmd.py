@@ -39,6 +39,10 @@ def _crop(text: str | None):
 @click.option("--amplitude-deg", type=float, default=4.0, show_default=True,
               help="Surface tilt amplitude when the shake ends, deg.")
 @click.option("--still", type=float, default=0.5, show_default=True, help="Rest before the shake, s.")
+@click.option("--shake-cycles", type=int, default=2, show_default=True,
+              help="Length of the shake, periods of omega_n.")
+@click.option("--shake-move", type=float, default=0.0, show_default=True,
+              help="A hand shake: the glass moved to and fro by up to this much, m.")
 @click.option("--noise-scale", type=float, default=1.0, show_default=True,
               help="Multiplies the Kinect-v2 depth noise model.")
 @click.option("--dropout", type=float, default=0.005, show_default=True,
@@ -55,12 +59,13 @@ def _crop(text: str | None):
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill, glass_height,
-          amplitude_deg, still, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi,
+          amplitude_deg, still, shake_cycles, shake_move, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi,
           with_colour, seed, as_json, quiet) -> int:
     """Render a synthetic depth recording of a glass of opaque liquid into OUT.
 
     A Kinect-v2-like depth camera looks down at an upright glass on a table; the glass is shaken
-    (two periods at omega_n) and the surface then decays freely (linear model). The result is a
+    (--shake-cycles periods at omega_n; by hand, moving it across the image, with --shake-move)
+    and the surface then decays freely (linear model). The result is a
     project-layout recording (frames.csv, intrinsics.json, recording.yaml with `source:
     synthetic` and the true values) that `slosh identify` reads; or, if OUT ends in .db3 (or
     .bag, with pyrealsense2 2.57 or older), a RealSense recording written by librealsense's own
@@ -82,6 +87,7 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
         cfg = SynthConfig(omega_n=omega_n, xi=xi, duration=duration, fps=fps, distance=distance,
                           camera_tilt_deg=camera_tilt_deg, radius=radius, fill=fill,
                           height=glass_height, amplitude_deg=amplitude_deg, still_s=still,
+                          excite_cycles=shake_cycles, shake_move=shake_move,
                           noise_scale=noise_scale, dropout=dropout, jitter_s=jitter_ms * 1e-3,
                           drop_frames=drop_frames, seed=seed)
     except ModelError as exc:
@@ -102,7 +108,7 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
         "container": {"radius": radius, "fill": fill},
         "truth": {"omega_n": omega_n, "xi": xi, "excitation_end_s": round(scene.excite_end, 6),
                   "roi_circle": [round(v, 3) for v in roi], "camera_tilt_deg": camera_tilt_deg,
-                  "distance_m": distance, "seed": seed},
+                  "distance_m": distance, "shake_move_m": shake_move, "seed": seed},
     }
     if with_roi:
         meta["roi"] = {"circle": [round(v, 3) for v in roi]}

@@ -21,13 +21,7 @@ from typing import Callable
 import numpy as np
 
 from slosh_cli.core.identify.pipeline import Frames
-from slosh_cli.core.identify.plane_fit import (
-    FrameFit,
-    FrameResults,
-    PlaneFitParams,
-    RoiRays,
-    fit_depth,
-)
+from slosh_cli.core.identify.plane_fit import FrameResults, FrameTask, measure_frame
 from slosh_cli.core.identify.roi import find_surface
 from slosh_cli.errors import InputError
 from slosh_cli.io.frame_source import FrameSource
@@ -105,59 +99,66 @@ class FramePool:
         return self._ex.map(fn, args)
 
 
-def _fit_one(source: FrameSource, i: int, rays: RoiRays, params: PlaneFitParams) -> tuple:
+def _fit_one(source: FrameSource, i: int, task: FrameTask) -> tuple:
     try:
         img = source.read(i)
     except InputError as exc:
         return ("error", str(exc))
     if img is None:
         return ("unreadable", source.unreadable_reason)
-    f: FrameFit = fit_depth(img, rays, source.depth_scale, params)
-    if f.ok:
-        return ("ok", f.normal, f.rms, f.n_points)
-    return ("skip", f.reason, f.rms, f.n_points)
+    f, ring = measure_frame(img, source.depth_scale, task)
+    return ("ok" if f.ok else "skip", f, ring)
 
 
-def _fit_chunk(task) -> list[tuple]:
-    first, part, rays, params = task
+def _fit_chunk(job) -> list[tuple]:
+    first, part, task = job
     try:  # RANSAC's random stream depends on the chunk, not on which worker runs it
         import open3d as o3d
 
         o3d.utility.random.seed(int(first))
     except Exception:  # pragma: no cover
         pass
-    return [_fit_one(part, i, rays, params) for i in range(len(part))]
+    return [_fit_one(part, i, task) for i in range(len(part))]
 
 
-def fit_frames(source: FrameSource, rays: RoiRays, params: PlaneFitParams = PlaneFitParams(),
-               pool: FramePool | None = None, on_progress: Callable[[int], None] | None = None,
-               chunk: int = 24) -> FrameResults:
-    """Fit every frame of ``source``, in ``pool`` if given. Raises InputError on a frame that
-    is not a depth image of the intrinsics' size (naming the file)."""
+def fit_frames(source: FrameSource, task: FrameTask, pool: FramePool | None = None,
+               on_progress: Callable[[int], None] | None = None, chunk: int = 24
+               ) -> FrameResults:
+    """Measure every frame of ``source`` (:func:`~slosh_cli.core.identify.plane_fit.measure_frame`),
+    in ``pool`` if given. Raises InputError on a frame that is not a depth image of the
+    intrinsics' size (naming the file)."""
     n = len(source)
-    tasks = [(i, source.part(i, min(i + chunk, n)), rays, params) for i in range(0, n, chunk)]
+    jobs = [(i, source.part(i, min(i + chunk, n)), task) for i in range(0, n, chunk)]
     results: list[tuple] = []
     runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
-    for task, res in zip(tasks, runner(_fit_chunk, tasks)):
+    for job, res in zip(jobs, runner(_fit_chunk, jobs)):
         results.extend(res)
         if on_progress:
-            on_progress(len(task[1]))
+            on_progress(len(job[1]))
     normals = np.full((n, 3), np.nan)
+    centroids = np.full((n, 3), np.nan)
     rms = np.full(n, np.nan)
     npts = np.zeros(n, dtype=int)
+    ninl = np.zeros(n, dtype=int)
+    ring = None if task.ring is None else np.zeros((n, task.ring.size), dtype=np.uint16)
     reasons = [""] * n
     unreadable = np.zeros(n, dtype=bool)
     for i, r in enumerate(results):
         if r[0] == "error":
             raise InputError(r[1])
-        if r[0] == "ok":
-            normals[i], rms[i], npts[i] = r[1], r[2], r[3]
+        if r[0] == "unreadable":
+            reasons[i] = r[1]
+            unreadable[i] = True
             continue
-        reasons[i] = r[1]
-        unreadable[i] = r[0] == "unreadable"
-        if len(r) > 2:
-            rms[i], npts[i] = r[2], r[3]
-    return FrameResults(normals, rms, npts, reasons, unreadable)
+        f, ring_i = r[1], r[2]
+        rms[i], npts[i], ninl[i] = f.rms, f.n_points, f.n_inliers
+        if ring is not None:
+            ring[i] = ring_i
+        if f.ok:
+            normals[i], centroids[i] = f.normal, f.centroid
+        else:
+            reasons[i] = f.reason
+    return FrameResults(normals, rms, npts, reasons, unreadable, centroids, ninl, ring)
 
 
 def read_reference(source: FrameSource, indices: list[int]) -> list[np.ndarray]:
@@ -175,6 +176,6 @@ def pipeline_frames(source: FrameSource, pool: FramePool | None = None) -> Frame
     find = find_surface if pool is None else partial(pool.call, find_surface)
     return Frames(source.t, source.intrinsics, source.depth_scale,
                   reference=partial(read_reference, source),
-                  fit_planes=lambda rays, params, progress: fit_frames(
-                      source, rays, params, pool=pool, on_progress=progress),
+                  fit_planes=lambda task, progress: fit_frames(source, task, pool=pool,
+                                                               on_progress=progress),
                   find_surface=find)

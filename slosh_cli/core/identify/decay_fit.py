@@ -183,10 +183,14 @@ def _robust_sigma(r: np.ndarray) -> float:
 
 
 def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: float | None = None,
-              min_cycles: float = MIN_CYCLES, min_peak_ratio: float = 8.0) -> DecayFit:
+              min_cycles: float = MIN_CYCLES, min_peak_ratio: float = 8.0,
+              window: tuple[float, float] | None = None) -> DecayFit:
     """Identify omega_n and xi from tilt components ``y`` (N, 2) rad at times ``t`` (N,) s.
 
-    ``start``/``end`` (same clock as ``t``) fix the free-decay region; otherwise it is detected.
+    ``start``/``end`` (same clock as ``t``) fix the free-decay region; otherwise it is detected
+    inside ``window`` (default: the whole record), or inside ``[start, end]`` for the side not
+    given. Every estimate (the spectrum, the envelope, the fit) uses the samples of that span
+    only.
 
     Raises:
         IdentificationError: no oscillation, a region too short, or a failed fit.
@@ -197,6 +201,18 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
         raise ModelError("t must be (N,) and y (N, 2)")
     if t.size < 12:
         raise IdentificationError(f"only {t.size} usable frames: need at least 12 for a fit")
+    lo = t[0] if start is None else max(start, t[0])
+    hi = t[-1] if end is None else min(end, t[-1])
+    if window is not None:
+        lo = max(lo, window[0]) if start is None else lo
+        hi = min(hi, window[1]) if end is None else hi
+    span = (t >= lo) & (t <= hi)
+    if span.sum() < 12:
+        raise IdentificationError(
+            f"only {int(span.sum())} usable frames between {lo - t[0]:.2f} and {hi - t[0]:.2f} s "
+            "after the first frame: need at least 12 for a fit")
+    origin, n_all, idx = t[0], t.size, np.nonzero(span)[0]
+    t, y = t[span], y[span]
     w_all, ratio_all = spectrum_peak(t, y)
     if ratio_all < min_peak_ratio:
         raise IdentificationError(
@@ -204,15 +220,15 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
             f"only {ratio_all:.1f}x the median spectrum (need {min_peak_ratio:g}x); "
             "is the liquid opaque and the ROI on its surface?")
     auto0, auto1 = detect_region(t, y, w_all)
-    t0 = auto0 if start is None else max(start, t[0])
-    t1 = auto1 if end is None else min(end, t[-1])
+    t0 = auto0 if start is None else lo
+    t1 = auto1 if end is None else hi
     region = (t >= t0) & (t <= t1)
     n_reg = int(region.sum())
     period = 2 * np.pi / w_all
     cycles = (t1 - t0) / period if t1 > t0 else 0.0
     if cycles < min_cycles or n_reg < 12:
         raise IdentificationError(
-            f"record too short to fit: the free decay ({t0 - t[0]:.2f}-{t1 - t[0]:.2f} s after the "
+            f"record too short to fit: the free decay ({t0 - origin:.2f}-{t1 - origin:.2f} s after the "
             f"first frame) covers {max(cycles, 0):.1f} cycles of {w_all / (2 * np.pi):.2f} Hz; "
             f"need at least {min_cycles:g} cycles ({min_cycles * period:.1f} s)")
     tr, yr = t[region], y[region]
@@ -274,9 +290,10 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     if decay_ratio > 0.8:
         warns.append(f"the amplitude decays only {100 * (1 - decay_ratio):.0f}% over the fitted "
                      "region: xi is poorly determined; record a longer decay")
-    in_region = region.copy()
-    used = np.zeros(t.size, dtype=bool)
-    used[np.nonzero(region)[0][keep]] = True
+    in_region = np.zeros(n_all, dtype=bool)
+    in_region[idx[region]] = True
+    used = np.zeros(n_all, dtype=bool)
+    used[idx[np.nonzero(region)[0][keep]]] = True
     return DecayFit(float(p[0]), float(p[1]), float(std[0]), float(std[1]), p, float(t0),
                     float(t0), float(t1), used, in_region, float(np.sqrt(np.mean(res**2))),
                     float(cycles), decay_ratio, float(peak_ratio), tuple(warns),

@@ -7,11 +7,15 @@ which format a recording is in.
 
 Steps: (1) the ROI: a disc given, else found on the reference image (the per-pixel median of a
 few frames from the last 20 % of the record, where the liquid is nearest to rest;
-:mod:`~slosh_cli.core.identify.roi`); (2) the plane of every frame
-(:mod:`~slosh_cli.core.identify.plane_fit`), frames without one rejected with a reason;
-(3) the tilt components about a first rest normal (the median normal); (4) the decay fit
-(:mod:`~slosh_cli.core.identify.decay_fit`), whose offsets refine the rest normal; (5) the
-components about the refined rest normal, as reported.
+:mod:`~slosh_cli.core.identify.roi`); (2) the plane of every frame and the depths of a ring
+around the ROI (:mod:`~slosh_cli.core.identify.plane_fit`), frames without a plane rejected with
+a reason; (3) the checks that the plane is the liquid surface, and the container's motion
+(:mod:`~slosh_cli.core.identify.screening`): frames that fail are rejected and counted, the
+free decay is searched for after the container stands still; (4) the tilt components about a
+first rest normal (the median normal of the accepted frames in the search span); (5) the decay
+fit (:mod:`~slosh_cli.core.identify.decay_fit`) on that span only, whose offsets refine the rest
+normal; (6) the components about the refined rest normal, as reported. ``start``/``end``, when
+given, bound the search span, the typical frame of the checks and the rest normal too.
 """
 
 from __future__ import annotations
@@ -27,15 +31,24 @@ from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.core.identify.decay_fit import MIN_CYCLES, DecayFit, fit_decay
 from slosh_cli.core.identify.plane_fit import (
     FrameResults,
+    FrameTask,
     PlaneFitParams,
     RoiRays,
     mask_rays,
+    reason_counts,
     rest_normal,
     roi_rays,
     rotate_rest,
     tilt_components,
 )
 from slosh_cli.core.identify.roi import AutoRoi, find_surface, reference_image
+from slosh_cli.core.identify.screening import (
+    ScreenParams,
+    motion_ring,
+    moving_frames,
+    screen_surface,
+    still_window,
+)
 from slosh_cli.errors import IdentificationError, ModelError
 
 Progress = Callable[[int], None]
@@ -51,6 +64,7 @@ class IdentifyOptions:
     end: float | None = None                              # free decay end; None: detected
     min_cycles: float = MIN_CYCLES
     plane: PlaneFitParams = field(default_factory=PlaneFitParams)
+    screen: ScreenParams = field(default_factory=ScreenParams)
     min_usable_fraction: float = 0.5                      # of the frames must give a plane
     reference_frames: int = 11                            # for the automatic ROI
 
@@ -70,7 +84,7 @@ class Frames:
     intrinsics: Intrinsics
     depth_scale: float                                      # depth units per metre
     reference: Callable[[list[int]], list[np.ndarray]]      # raw depth of the readable ones
-    fit_planes: Callable[[RoiRays, PlaneFitParams, Progress | None], FrameResults]
+    fit_planes: Callable[[FrameTask, Progress | None], FrameResults]   # every frame
     find_surface: Callable[[np.ndarray, Intrinsics], AutoRoi] = find_surface
 
     def __len__(self) -> int:
@@ -117,12 +131,17 @@ class Identification:
 
     roi: Roi
     reference_m: np.ndarray      # (H, W) the reference depth image, m (0: no data)
-    planes: FrameResults         # every frame
+    planes: FrameResults         # every frame, as measured
     t_rel: np.ndarray            # (N,) s after the first frame
-    fit: DecayFit                # on the frames with a plane
+    accepted: np.ndarray         # (N,) bool: a plane that is the liquid surface
+    reasons: list[str]           # (N,) why a frame was rejected ("" if accepted)
+    moving: np.ndarray | None    # (N,) bool: the container displaced or moving (None: not seen)
+    window: tuple[float, float] | None   # the still stretch searched for the decay, s
+    fit: DecayFit                # on the accepted frames
     rest: np.ndarray             # (3,) rest normal, camera frame
-    tilt: np.ndarray             # (n_ok, 2) rad, tilt components of the frames with a plane
+    tilt: np.ndarray             # (n_ok, 2) rad, tilt components of the accepted frames
     stamps: dict[str, float]     # time.perf_counter() at the end of "roi", "planes", "fit"
+    warnings: tuple[str, ...] = ()
 
     @property
     def n_frames(self) -> int:
@@ -130,11 +149,11 @@ class Identification:
 
     @property
     def ok(self) -> np.ndarray:
-        return self.planes.ok
+        return self.accepted
 
     @property
     def n_ok(self) -> int:
-        return int(self.ok.sum())
+        return int(self.accepted.sum())
 
     @property
     def frames_used(self) -> int:
@@ -143,6 +162,14 @@ class Identification:
     @property
     def n_unreadable(self) -> int:
         return int(self.planes.unreadable.sum())
+
+    @property
+    def n_moving(self) -> int:
+        return 0 if self.moving is None else int(self.moving.sum())
+
+    def counts(self) -> dict[str, int]:
+        """Rejected frames per reason."""
+        return reason_counts(self.reasons)
 
     def fitted_curve(self) -> tuple[np.ndarray, np.ndarray]:
         """The fitted model over the free decay, about the rest normal: (t s, tilt (M, 2) rad)."""
@@ -207,26 +234,56 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     if roi.rays.size < 3:
         raise IdentificationError(f"empty ROI: the {roi.describe()} holds {roi.rays.size} pixels "
                                   f"of the {k.width}x{k.height} image")
-    planes = frames.fit_planes(roi.rays, opts.plane, on_progress)
+    ring = motion_ring(k, roi.rays, loc.reference_m)
+    planes = frames.fit_planes(FrameTask(roi.rays, ring, opts.plane), on_progress)
     stamps = {"roi": loc.stamp, "planes": time.perf_counter()}
-    ok = planes.ok
+    t_rel = frames.t - frames.t[0]
+    span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
+        t_rel <= (np.inf if opts.end is None else opts.end))
+    share = planes.n_inliers / np.maximum(planes.n_points, 1)
+    screened = screen_surface(planes.normals, planes.centroids, planes.rms, share, span,
+                              opts.screen)
+    reasons = [a or b for a, b in zip(planes.reasons, screened)]
+    ok = planes.ok & np.array([not r for r in screened])
     n_ok = int(ok.sum())
     need = max(12, opts.min_usable_fraction * n)
     if n_ok < need:
-        detail = ", ".join(f"{v} {k_}" for k_, v in planes.counts().items()) or "none"
+        detail = ", ".join(f"{v} {k_}" for k_, v in reason_counts(reasons).items()) or "none"
         raise IdentificationError(f"too few usable frames: {n_ok} of {n} gave a surface plane "
                                   f"(rejected: {detail}); need at least {math.ceil(need)}")
-    t_rel = frames.t - frames.t[0]
-    n0 = rest_normal(planes.normals[ok])
+    ref_ring = loc.reference_m[ring.rows, ring.cols]
+    moving = None if planes.ring is None else moving_frames(
+        planes.ring / frames.depth_scale, ref_ring, opts.screen.jump_m, opts.screen)
+    window = still_window(t_rel, moving)
+    warns = _motion_warnings(t_rel, moving, opts)
+    search = ok & span & (True if window is None else (t_rel >= window[0]) & (t_rel <= window[1]))
+    n0 = rest_normal(planes.normals[search if search.sum() >= 3 else ok])
     try:
         fit = fit_decay(t_rel[ok], tilt_components(planes.normals[ok], n0), start=opts.start,
-                        end=opts.end, min_cycles=opts.min_cycles)
+                        end=opts.end, min_cycles=opts.min_cycles, window=window)
     except IdentificationError as exc:
         raise IdentificationError(f"{exc} [ROI ({roi.source}) {roi.short()}]") from exc
     rest = rotate_rest(n0, fit.offset)
     tilt = tilt_components(planes.normals[ok], rest)
     stamps["fit"] = time.perf_counter()
-    return Identification(roi, loc.reference_m, planes, t_rel, fit, rest, tilt, stamps)
+    return Identification(roi, loc.reference_m, planes, t_rel, ok, reasons, moving, window, fit,
+                          rest, tilt, stamps, tuple(fit.warnings) + warns)
+
+
+def _motion_warnings(t_rel: np.ndarray, moving: np.ndarray | None,
+                     opts: IdentifyOptions) -> tuple[str, ...]:
+    """A warning when the container moves inside the span the caller fixed."""
+    if moving is None or (opts.start is None and opts.end is None):
+        return ()
+    lo = -np.inf if opts.start is None else opts.start
+    hi = np.inf if opts.end is None else opts.end
+    inside = moving & (t_rel >= lo) & (t_rel <= hi)
+    if not inside.any():
+        return ()
+    when = t_rel[inside]
+    return (f"the container moves in the image between {when[0]:.2f} and {when[-1]:.2f} s, "
+            "inside the free decay given by --start/--end: those frames are fitted as if the "
+            "liquid decayed freely",)
 
 
 __all__ = ["IdentifyOptions", "Frames", "Roi", "Located", "Identification", "reference_indices",

@@ -134,6 +134,26 @@ def fit_points(points: np.ndarray, roi_size: int, params: PlaneFitParams = Plane
     return FrameFit(True, n, c, rms, m, ni)
 
 
+def reason_counts(reasons: list[str]) -> dict[str, int]:
+    """Frames per reason (the reason's text up to its details: "bad fit: ..." counts as "bad
+    fit")."""
+    out: dict[str, int] = {}
+    for r in reasons:
+        if r:
+            key = r.split(" (")[0].split(":")[0]
+            out[key] = out.get(key, 0) + 1
+    return out
+
+
+@dataclass(frozen=True)
+class FrameTask:
+    """What is measured in every frame: the plane of the ROI, the depths of a ring around it."""
+
+    rays: RoiRays
+    ring: RoiRays | None = None
+    params: PlaneFitParams = PlaneFitParams()
+
+
 @dataclass(frozen=True)
 class FrameResults:
     """The planes of every frame of a recording (NaN normal where a frame gave none)."""
@@ -143,6 +163,9 @@ class FrameResults:
     n_points: np.ndarray       # (N,)
     reasons: list[str]         # "" where ok
     unreadable: np.ndarray     # (N,) bool: the frame could not be decoded
+    centroids: np.ndarray | None = None   # (N, 3) m, NaN where no plane
+    n_inliers: np.ndarray | None = None   # (N,)
+    ring: np.ndarray | None = None        # (N, M) raw depth of the ring pixels (0: none)
 
     @property
     def ok(self) -> np.ndarray:
@@ -150,12 +173,7 @@ class FrameResults:
 
     def counts(self) -> dict[str, int]:
         """Rejected frames per reason (the reason's text up to its details)."""
-        out: dict[str, int] = {}
-        for r in self.reasons:
-            if r:
-                key = r.split(" (")[0].split(":")[0]
-                out[key] = out.get(key, 0) + 1
-        return out
+        return reason_counts(self.reasons)
 
 
 def fit_depth(depth: np.ndarray, rays: RoiRays, depth_scale: float,
@@ -166,6 +184,13 @@ def fit_depth(depth: np.ndarray, rays: RoiRays, depth_scale: float,
     z = z[ok]
     pts = np.stack([rays.xr[ok] * z, rays.yr[ok] * z, z], axis=1)
     return fit_points(pts, rays.size, params)
+
+
+def measure_frame(depth: np.ndarray, depth_scale: float, task: FrameTask
+                  ) -> tuple[FrameFit, np.ndarray | None]:
+    """The plane of the ROI of a raw depth image and the raw depths of the ring pixels."""
+    ring = None if task.ring is None else depth[task.ring.rows, task.ring.cols]
+    return fit_depth(depth, task.rays, depth_scale, task.params), ring
 
 
 # ----------------------------------------------------------------------------- rest normal, tilt

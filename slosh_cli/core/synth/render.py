@@ -10,7 +10,14 @@ omega_n or xi.
 Timeline: ``still_s`` at rest, then the glass is shaken along ``excite_dir_deg`` with
 ``a(t) = A sin(omega_n t)`` for ``excite_cycles`` periods (A chosen so the tilt amplitude at the
 end of the shake is ``amplitude_deg``), then the glass stands still and the liquid decays freely
-(linear model, exact discretisation). The glass moves during the shake.
+(linear model, exact discretisation). The glass moves during the shake (a few mm).
+
+A hand shake (``shake_move`` > 0, metres): the glass is moved to and fro along
+``excite_dir_deg``, ``x(s) = M sin(omega_n s) sin^2(pi s / T)`` over the shake's duration ``T``
+(it starts and ends at rest where it stood), scaled so that its largest excursion is
+``shake_move``; the liquid is driven by ``x''`` (the tilt at the end of the shake again scaled to
+``amplitude_deg``). The glass then crosses the image: a fixed region of interest sees its rim,
+wall or the table for a while.
 
 Camera: pinhole, Kinect-v2-like by default (512x424, fx = fy = 365), at ``distance`` from the
 centre of the surface, looking at it, tilted by ``camera_tilt_deg`` from the vertical (about the
@@ -57,6 +64,7 @@ class SynthConfig:
     flying: float = 0.5
     jitter_s: float = 0.002
     drop_frames: float = 0.02
+    shake_move: float = 0.0
     seed: int = 0
     intrinsics: Intrinsics = KINECT_V2
 
@@ -75,6 +83,7 @@ class SynthConfig:
             (0 <= self.dropout < 0.5 and 0 <= self.flying <= 1, "dropout in [0, 0.5), flying in [0, 1]"),
             (self.jitter_s >= 0 and self.jitter_s < 0.25 / self.fps, "jitter must be < a quarter frame"),
             (0 <= self.drop_frames < 0.5, "drop-frame probability must be in [0, 0.5)"),
+            (0 <= self.shake_move <= 0.5, "shake move must be 0-0.5 m"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -138,7 +147,10 @@ def prepare(c: SynthConfig) -> Scene:
     dt = min(1e-3, 0.05 / w)
     grid = np.arange(0.0, total + 2.0 / c.fps, dt)
     on = (grid >= t_exc0) & (grid <= t_exc1)
-    a_unit = np.where(on, np.sin(w * (grid - t_exc0)), 0.0)
+    if c.shake_move > 0:
+        x_unit, a_unit = _hand_shake(grid - t_exc0, w, t_exc1 - t_exc0)
+    else:
+        a_unit = np.where(on, np.sin(w * (grid - t_exc0)), 0.0)
     model = LiquidModel(c.omega_n, c.xi)
     states = simulate_linear(model, grid, a_unit[:, None])
     k1 = np.searchsorted(grid, t_exc1)
@@ -147,11 +159,14 @@ def prepare(c: SynthConfig) -> Scene:
     gain = np.radians(c.amplitude_deg) / env
     u = np.array([np.cos(np.radians(c.excite_dir_deg)), np.sin(np.radians(c.excite_dir_deg))])
     tau_grid = states[:, 0, 0][:, None] * gain * u[None, :]
-    # glass position: integrate the acceleration twice (trapezoid), acceleration gain * a_unit
-    acc = gain * a_unit
-    vel = np.concatenate([[0.0], np.cumsum((acc[1:] + acc[:-1]) / 2 * dt)])
-    pos = np.concatenate([[0.0], np.cumsum((vel[1:] + vel[:-1]) / 2 * dt)])
-    pos = np.where(grid > t_exc1, pos[k1], pos)  # the glass stands still after the shake
+    if c.shake_move > 0:
+        pos = c.shake_move * x_unit / np.abs(x_unit).max()
+    else:
+        # glass position: integrate the acceleration twice (trapezoid), acceleration gain * a_unit
+        acc = gain * a_unit
+        vel = np.concatenate([[0.0], np.cumsum((acc[1:] + acc[:-1]) / 2 * dt)])
+        pos = np.concatenate([[0.0], np.cumsum((vel[1:] + vel[:-1]) / 2 * dt)])
+        pos = np.where(grid > t_exc1, pos[k1], pos)  # the glass stands still after the shake
     n_nom = int(np.floor(c.duration * c.fps)) + 1
     t_nom = np.arange(n_nom) / c.fps
     t_cap = t_nom + (rng.normal(0.0, c.jitter_s, n_nom) if c.jitter_s > 0 else 0.0)
@@ -166,6 +181,16 @@ def prepare(c: SynthConfig) -> Scene:
     scene = Scene(c, cam_pos, cam_rot, t_cap, glass_xy, tau, float(t_exc1))
     table_depth, table_cos = _table(scene)
     return replace(scene, table_depth=table_depth, table_cos=table_cos)
+
+
+def _hand_shake(s: np.ndarray, w: float, dur: float) -> tuple[np.ndarray, np.ndarray]:
+    """Displacement ``sin(w s) sin^2(pi s / dur)`` on ``0 <= s <= dur`` (0 elsewhere) and its
+    second derivative (product rule, exact)."""
+    k = np.pi / dur
+    on = (s >= 0) & (s <= dur)
+    a, da, dda = np.sin(w * s), w * np.cos(w * s), -w * w * np.sin(w * s)
+    b, db, ddb = np.sin(k * s) ** 2, k * np.sin(2 * k * s), 2 * k * k * np.cos(2 * k * s)
+    return np.where(on, a * b, 0.0), np.where(on, dda * b + 2 * da * db + a * ddb, 0.0)
 
 
 def _sigma_mm(z: np.ndarray, cos_inc: np.ndarray) -> np.ndarray:
