@@ -1,12 +1,14 @@
 """Accuracy and speed of `slosh identify` on synthetic Kinect-v2-like recordings (`slosh synth`).
 
-    .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N]
+    .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N] [--no-shake]
     .venv/bin/python bench/bench_identify.py speed [--frames 900 1800]
     .venv/bin/python bench/bench_identify.py record-length
 
 accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
-identified with the ROI given (the renderer's true disc) and found automatically; targets
-omega_n within 1 %, xi within 15 %. Decay length: 2 time constants 2/(xi omega_n), 6-20 s.
+without and with a hand shake that moves the glass across the image (`slosh synth --shake-move`:
+8 cm, 5 periods), each identified with the ROI given (the renderer's true disc where the glass
+finally stands) and found automatically; targets omega_n within 0.5 %, xi within 10 %. Decay
+length: 2 time constants 2/(xi omega_n), 6-20 s. --quick: 0.8 m, xi 0.02 only.
 speed: end-to-end frames/s of the `slosh identify` command (process start, decode, ROI, planes,
 fit) on 512x424 frames, and the command's own internal figure.
 record-length: Monte Carlo of the decay fit alone (no rendering) at the per-frame tilt noise the
@@ -30,6 +32,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SLOSH = str(ROOT / ".venv" / "bin" / "slosh")
 OMEGA = 21.2326   # tank theory for the default glass (R = 40 mm, h = 80 mm)
+HAND = (0.08, 5)  # hand shake: the glass moved by up to 8 cm, for 5 periods
+TARGET_W, TARGET_XI = 0.5, 10.0   # %
 
 
 def sh(*args) -> dict:
@@ -39,23 +43,36 @@ def sh(*args) -> dict:
     return json.loads(r.stdout) if r.stdout.strip().startswith("{") else {}
 
 
-def accuracy(quick: bool, seeds: int) -> int:
+def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
     dists = [0.7, 0.9]
     xis = [0.005, 0.02, 0.05]
     tilts = [0.0, 40.0]
     if quick:
         dists, xis, tilts = [0.8], [0.02], [0.0, 40.0]
-    # every render gets its own seed, so the cases' noise is independent
-    cases = [(d, z, tl, 100 + i) for i, (d, z, tl, _) in
-             enumerate((d, z, tl, s) for d in dists for z in xis for tl in tilts for s in range(seeds))]
+    # every render gets its own seed, so the cases' noise is independent (the unshaken cases keep
+    # the seeds they had before hand shakes were added)
+    plain = [(d, z, tl, False) for d in dists for z in xis for tl in tilts]
+    shaken = [(d, z, tl, True) for d in dists for z in xis for tl in tilts]
+    cases = []
+    for block, base in ((plain, 100), (shaken, 500)):
+        if block[0][3] not in shakes:
+            continue
+        cases += [(d, z, tl, sk, base + i) for i, (d, z, tl, sk, _) in
+                  enumerate((*c, s) for c in block for s in range(seeds))]
     tmp = Path(tempfile.mkdtemp(prefix="bench_identify_"))
 
     def one(case):
-        d, z, tl, seed = case
+        d, z, tl, shake, seed = case
         decay = min(max(2.0 / (z * OMEGA), 6.0), 20.0)
-        rec = tmp / f"d{d}_z{z}_t{tl}_s{seed}"
+        rec = tmp / f"d{d}_z{z}_t{tl}_h{int(shake)}_s{seed}"
+        hand = []
+        excite = 2
+        if shake:
+            hand = ["--shake-move", HAND[0], "--shake-cycles", HAND[1]]
+            excite = HAND[1]
         summ = sh("synth", rec, "--omega-n", OMEGA, "--xi", z, "--distance", d, "--camera-tilt-deg",
-                  tl, "--duration", round(decay + 1.1, 2), "--seed", seed, "--json", "--quiet")
+                  tl, "--duration", round(decay + 1.1 + (excite - 2) * 2 * math.pi / OMEGA, 2),
+                  "--seed", seed, "--json", "--quiet", *hand)
         roi = ",".join(f"{v:.3f}" for v in summ["roi_circle"])
         out = []
         for mode, extra in (("given", ["--roi", roi]), ("auto", [])):
@@ -69,29 +86,33 @@ def accuracy(quick: bool, seeds: int) -> int:
         rows = [r for res in ex.map(one, cases) for r in res]
     print(f"# accuracy: omega_n true {OMEGA} rad/s; {len(rows)} identifications in "
           f"{time.perf_counter() - t0:.0f} s")
-    print(f"{'dist_m':>6} {'xi':>6} {'tilt':>5} {'seed':>4} {'roi':>5} | {'omega_n':>8} "
-          f"{'err%':>6} {'sd%':>5} {'xi_fit':>8} {'err%':>6} {'sd%':>5} | {'frames':>6} ok")
-    worst_w = worst_z = 0.0
+    print(f"{'dist_m':>6} {'xi':>6} {'tilt':>5} {'shake':>5} {'seed':>4} {'roi':>5} | "
+          f"{'omega_n':>8} {'err%':>6} {'sd%':>5} {'xi_fit':>8} {'err%':>6} {'sd%':>5} | "
+          f"{'frames':>6} {'rej':>4} ok")
+    worst: dict = {}
     fails = 0
-    for (d, z, tl, seed), mode, r in rows:
+    for (d, z, tl, shake, seed), mode, r in rows:
+        hand = "hand" if shake else "-"
         if "error" in r:
-            print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | ERROR {r['error']}")
+            print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {hand:>5} {seed:4d} {mode:>5} | ERROR {r['error']}")
             fails += 1
             continue
         ew = 100 * (r["omega_n"] / OMEGA - 1)
         ez = 100 * (r["xi"] / z - 1)
-        ok = abs(ew) <= 1 and abs(ez) <= 15
+        ok = abs(ew) <= TARGET_W and abs(ez) <= TARGET_XI
         fails += not ok
-        worst_w, worst_z = max(worst_w, abs(ew)), max(worst_z, abs(ez))
-        print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {seed:4d} {mode:>5} | {r['omega_n']:8.4f} {ew:+6.2f} "
-              f"{100 * r['omega_n_std'] / r['omega_n']:5.2f} {r['xi']:8.5f} {ez:+6.1f} {100 * r['xi_std'] / r['xi']:5.1f} | "
-              f"{r['frames_used']:6d} {'yes' if ok else 'NO'}")
+        w0, z0 = worst.get(shake, (0.0, 0.0))
+        worst[shake] = (max(w0, abs(ew)), max(z0, abs(ez)))
+        print(f"{d:6.2f} {z:6.3f} {tl:5.0f} {hand:>5} {seed:4d} {mode:>5} | {r['omega_n']:8.4f} "
+              f"{ew:+6.2f} {100 * r['omega_n_std'] / r['omega_n']:5.2f} {r['xi']:8.5f} {ez:+6.1f} "
+              f"{100 * r['xi_std'] / r['xi']:5.1f} | {r['frames_used']:6d} "
+              f"{r['frames_rejected']:4d} {'yes' if ok else 'NO'}")
     import numpy as np
 
     groups: dict = {}
-    for (d, z, tl, seed), mode, r in rows:
+    for (d, z, tl, shake, seed), mode, r in rows:
         if "error" not in r:
-            groups.setdefault((d, z, tl, mode), []).append(
+            groups.setdefault((d, z, tl, "hand" if shake else "none", mode), []).append(
                 (100 * (r["omega_n"] / OMEGA - 1), 100 * r["omega_n_std"] / r["omega_n"],
                  100 * (r["xi"] / z - 1), 100 * r["xi_std"] / r["xi"],
                  100 * r.get("xi_std_iid", float("nan")) / r["xi"]))
@@ -100,12 +121,14 @@ def accuracy(quick: bool, seeds: int) -> int:
               "error and the mean sd of s^2 (J^T J)^-1 alone (iid)")
         for key, vals in groups.items():
             v = np.array(vals)
-            print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} roi={key[3]}: omega_n "
+            print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} shake={key[3]} roi={key[4]}: omega_n "
                   f"{v[:, 0].mean():+.3f} / {v[:, 0].std():.3f} / {v[:, 1].mean():.3f}; xi "
                   f"{v[:, 2].mean():+.1f} / {v[:, 2].std():.1f} / {v[:, 3].mean():.1f}, RMS "
                   f"{np.sqrt(np.mean(v[:, 2] ** 2)):.1f}, iid {v[:, 4].mean():.1f} (n={len(v)})")
-    print(f"# worst |omega_n error| {worst_w:.2f} % (target 1 %), worst |xi error| {worst_z:.1f} % "
-          f"(target 15 %); {fails} of {len(rows)} outside the targets")
+    for shake, (ww, wz) in sorted(worst.items()):
+        print(f"# {'hand shake' if shake else 'no shake'}: worst |omega_n error| {ww:.2f} % "
+              f"(target {TARGET_W:g} %), worst |xi error| {wz:.1f} % (target {TARGET_XI:g} %)")
+    print(f"# {fails} of {len(rows)} outside the targets")
     return 0 if fails == 0 else 1
 
 
@@ -177,9 +200,10 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--frames", type=int, nargs="+", default=[900, 1800])
+    ap.add_argument("--no-shake", action="store_true", help="accuracy: only the unshaken renders")
     a = ap.parse_args()
     if a.what == "accuracy":
-        return accuracy(a.quick, a.seeds)
+        return accuracy(a.quick, a.seeds, [False] if a.no_shake else [False, True])
     if a.what == "speed":
         for n in a.frames:
             speed(n)
