@@ -123,17 +123,33 @@ def moving_frames(ring: np.ndarray, reference: np.ndarray, jump: float,
     to_ref = changed(ring, reference[None, :])
     to_prev = np.concatenate([[np.nan], changed(ring[1:], ring[:-1])])
     moving = np.zeros(n, dtype=bool)
-    for frac in (to_ref, to_prev):
+    # a single bad frame (a burst of flying pixels) differs from the reference once and from its
+    # neighbours twice: motion is two displaced frames running, or three changing ones
+    for frac, least in ((to_ref, 2), (to_prev, 3)):
         ok = np.isfinite(frac)
         if ok.sum() < 3:
             continue
         med, sd = _spread(frac[ok])
-        moving |= ok & (frac > med + max(params.moving_floor, params.spread_sigmas * sd))
-    # a single frame is noise (a burst of flying pixels): motion lasts at least two frames
-    run = moving & (np.roll(moving, 1) | np.roll(moving, -1))
-    run[0] = moving[0] & moving[1]
-    run[-1] = moving[-1] & moving[-2]
-    return run
+        moving |= _runs(ok & (frac > med + max(params.moving_floor, params.spread_sigmas * sd)),
+                        least)
+    return moving
+
+
+def _runs(flag: np.ndarray, least: int) -> np.ndarray:
+    """``flag`` where it holds for at least ``least`` consecutive samples."""
+    out = np.zeros_like(flag)
+    i, n = 0, flag.size
+    while i < n:
+        if not flag[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and flag[j + 1]:
+            j += 1
+        if j - i + 1 >= least:
+            out[i:j + 1] = True
+        i = j + 1
+    return out
 
 
 def still_window(t: np.ndarray, moving: np.ndarray | None) -> tuple[float, float] | None:
