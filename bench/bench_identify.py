@@ -1,7 +1,7 @@
 """Accuracy and speed of `slosh identify` on synthetic Kinect-v2-like recordings (`slosh synth`).
 
     .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N] [--no-shake]
-    .venv/bin/python bench/bench_identify.py speed [--frames 900 1800]
+    .venv/bin/python bench/bench_identify.py speed [--frames 300 900] [--baseline DIR]
     .venv/bin/python bench/bench_identify.py record-length
 
 accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
@@ -10,7 +10,10 @@ without and with a hand shake that moves the glass across the image (`slosh synt
 finally stands) and found automatically; targets omega_n within 0.5 %, xi within 10 %. Decay
 length: 2 time constants 2/(xi omega_n), 6-20 s. --quick: 0.8 m, xi 0.02 only.
 speed: end-to-end frames/s of the `slosh identify` command (process start, decode, ROI, planes,
-fit) on 512x424 frames, and the command's own internal figure.
+fit) on 512x424 frames at 30 fps, as a folder of PNGs and as a RealSense .db3 (written by
+librealsense's recorder), and the command's own internal figure; with --baseline DIR (a checkout
+of other code, e.g. `git worktree add /tmp/base <commit>`) the same runs of that code,
+interleaved with this code's so that both see the same load.
 record-length: Monte Carlo of the decay fit alone (no rendering) at the per-frame tilt noise the
 renders show (~0.28 deg at 4 deg amplitude): sd(xi)/xi against the number of cycles recorded.
 Everything goes through the real command line, run as subprocesses; figures are printed.
@@ -36,8 +39,11 @@ HAND = (0.08, 5)  # hand shake: the glass moved by up to 8 cm, for 5 periods
 TARGET_W, TARGET_XI = 0.5, 10.0   # %
 
 
-def sh(*args) -> dict:
-    r = subprocess.run([SLOSH, *map(str, args)], capture_output=True, text=True)
+def sh(*args, code: str | None = None) -> dict:
+    """Run the CLI (of ``code``, a source folder put first on the path, if given)."""
+    cmd = [SLOSH] if code is None else [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"]
+    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
+    r = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, env=env)
     if r.returncode != 0:
         return {"error": r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"}
     return json.loads(r.stdout) if r.stdout.strip().startswith("{") else {}
@@ -132,26 +138,40 @@ def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
     return 0 if fails == 0 else 1
 
 
-def speed(frames: int) -> int:
+def speed(frames: int, baseline: str | None, repeats: int = 3) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
-    rec = tmp / "rec"
     dur = (frames - 1) / 30.0
-    sh("synth", rec, "--omega-n", OMEGA, "--xi", 0.01, "--duration", round(dur, 3),
-       "--drop-frames", 0, "--json", "--quiet")
-    n = len((rec / "frames.csv").read_text().splitlines()) - 1
-    for label, extra in (("automatic ROI", []), ("ROI given", ["--roi", "256,203,10"])):
-        best = None
-        for _ in range(2):
-            t0 = time.perf_counter()
-            r = sh("identify", rec, "--json", "--quiet", *extra)
-            wall = time.perf_counter() - t0
-            if best is None or wall < best[0]:
-                best = (wall, r)
-        wall, r = best
-        print(f"speed ({label}): {n} frames 512x424 in {wall:.2f} s wall = {n / wall:.0f} frames/s "
-              f"end to end (process start included); internal {r['timing_s']['frames_per_s']:.0f} "
-              f"frames/s; phases {json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
-              f"load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    recs = {}
+    for kind, name in (("folder", "rec"), ("db3", "rec.db3")):
+        summ = sh("synth", tmp / name, "--omega-n", OMEGA, "--xi", 0.01, "--duration", round(dur, 3),
+                  "--drop-frames", 0, "--json", "--quiet")
+        if "error" in summ:
+            print(f"speed: cannot write the {kind} recording: {summ['error']}")
+            continue
+        recs[kind] = (tmp / name, summ["frames"])
+    codes = [("this code", None)] + ([("baseline", baseline)] if baseline else [])
+    for kind, (rec, n) in recs.items():
+        for label, extra in (("automatic ROI", []), ("ROI given", ["--roi", "256,203,10"])):
+            best: dict = {}
+            for _ in range(repeats):   # interleaved: both codes see the same load
+                for name, code in codes:
+                    t0 = time.perf_counter()
+                    r = sh("identify", rec, "--json", "--quiet", *extra, code=code)
+                    wall = time.perf_counter() - t0
+                    if "error" in r:
+                        best[name] = (float("nan"), r)
+                    elif name not in best or not wall >= best[name][0]:
+                        best[name] = (wall, r)
+            for name, _ in codes:
+                wall, r = best[name]
+                if "error" in r:
+                    print(f"speed {kind:6s} ({label}, {name}): {r['error']}")
+                    continue
+                print(f"speed {kind:6s} ({label}, {name}): {n} frames 512x424 in {wall:.2f} s "
+                      f"wall = {n / wall:.0f} frames/s end to end (process start included, best "
+                      f"of {repeats}); internal {r['timing_s']['frames_per_s']:.0f} frames/s; "
+                      f"phases {json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
+                      f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     subprocess.run(["rm", "-rf", str(tmp)])
     return 0
 
@@ -199,14 +219,16 @@ def main() -> int:
     ap.add_argument("what", choices=["accuracy", "speed", "record-length"])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, default=1)
-    ap.add_argument("--frames", type=int, nargs="+", default=[900, 1800])
+    ap.add_argument("--frames", type=int, nargs="+", default=[300, 900])
+    ap.add_argument("--baseline", default=None, metavar="DIR",
+                    help="speed: also time the code in DIR (a source checkout)")
     ap.add_argument("--no-shake", action="store_true", help="accuracy: only the unshaken renders")
     a = ap.parse_args()
     if a.what == "accuracy":
         return accuracy(a.quick, a.seeds, [False] if a.no_shake else [False, True])
     if a.what == "speed":
         for n in a.frames:
-            speed(n)
+            speed(n, a.baseline)
         return 0
     return record_length()
 

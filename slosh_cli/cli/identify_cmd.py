@@ -87,6 +87,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
             raise InputError("output folder does not exist", path=out)
 
     started = time.perf_counter()
+    _import_in_background("scipy.optimize", "scipy.signal")   # the decay fit's, while frames fit
     with FramePool(jobs) as pool:   # started first: see FramePool
         source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
         opts = _options(source, roi_given, start, end, min_cycles)
@@ -136,6 +137,18 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     else:
         click.echo(_human(summary, res, container, tank))
     return EXIT_OK
+
+
+def _import_in_background(*modules: str) -> None:
+    """Import ``modules`` in a daemon thread: the parent waits on the frame workers meanwhile."""
+    import importlib
+    import threading
+
+    def load() -> None:
+        for m in modules:
+            importlib.import_module(m)
+
+    threading.Thread(target=load, daemon=True).start()
 
 
 def _options(source, roi_given, start, end, min_cycles):

@@ -21,7 +21,7 @@ from typing import Callable
 import numpy as np
 
 from slosh_cli.core.identify.pipeline import Frames
-from slosh_cli.core.identify.plane_fit import FrameResults, FrameTask, measure_frame
+from slosh_cli.core.identify.plane_fit import FrameResults, FrameTask, RoiRays, measure_frame
 from slosh_cli.core.identify.roi import find_surface
 from slosh_cli.errors import InputError
 from slosh_cli.io.frame_source import FrameSource
@@ -128,7 +128,8 @@ def fit_frames(source: FrameSource, task: FrameTask, pool: FramePool | None = No
     in ``pool`` if given. Raises InputError on a frame that is not a depth image of the
     intrinsics' size (naming the file)."""
     n = len(source)
-    jobs = [(i, source.part(i, min(i + chunk, n)), task) for i in range(0, n, chunk)]
+    window, local = _windowed(task, source.intrinsics.height, source.intrinsics.width)
+    jobs = [(i, source.part(i, min(i + chunk, n), window), local) for i in range(0, n, chunk)]
     results: list[tuple] = []
     runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
     for job, res in zip(jobs, runner(_fit_chunk, jobs)):
@@ -159,6 +160,29 @@ def fit_frames(source: FrameSource, task: FrameTask, pool: FramePool | None = No
         else:
             reasons[i] = f.reason
     return FrameResults(normals, rms, npts, reasons, unreadable, centroids, ninl, ring)
+
+
+def _windowed(task: FrameTask, height: int, width: int) -> tuple[tuple, FrameTask]:
+    """The smallest window (at least 8x8 pixels) that holds the task's pixels, and the task in
+    the window's coordinates."""
+    sets = [task.rays] + ([task.ring] if task.ring is not None and task.ring.size else [])
+    rows = np.concatenate([r.rows for r in sets])
+    cols = np.concatenate([r.cols for r in sets])
+    if rows.size == 0:
+        return (0, height, 0, width), task
+
+    def span(lo: int, hi: int, size: int) -> tuple[int, int]:
+        grow = max(0, 8 - (hi - lo))
+        lo = max(0, lo - grow)
+        return lo, min(size, max(hi, lo + 8))
+
+    y0, y1 = span(int(rows.min()), int(rows.max()) + 1, height)
+    x0, x1 = span(int(cols.min()), int(cols.max()) + 1, width)
+
+    def shift(r: RoiRays | None) -> RoiRays | None:
+        return None if r is None else RoiRays(r.rows - y0, r.cols - x0, r.xr, r.yr)
+
+    return (y0, y1, x0, x1), FrameTask(shift(task.rays), shift(task.ring), task.params)
 
 
 def read_reference(source: FrameSource, indices: list[int]) -> list[np.ndarray]:

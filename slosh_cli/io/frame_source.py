@@ -23,6 +23,9 @@ from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
 
 
+Window = tuple[int, int, int, int]     # rows y0:y1, columns x0:x1 of an image
+
+
 @runtime_checkable
 class FrameSource(Protocol):
     """An opened depth recording (see the module docstring)."""
@@ -43,8 +46,9 @@ class FrameSource(Protocol):
         data); None if the frame cannot be decoded (it is skipped and counted); InputError if it
         is not a depth image of the intrinsics' size."""
 
-    def part(self, start: int, stop: int) -> "FrameSource":
-        """Frames ``start`` to ``stop - 1`` as a source of their own."""
+    def part(self, start: int, stop: int, window: Window | None = None) -> "FrameSource":
+        """Frames ``start`` to ``stop - 1`` as a source of their own, whose ``read`` gives
+        only rows ``y0:y1``, columns ``x0:x1`` of each image if ``window`` is given."""
 
 
 def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
@@ -95,16 +99,21 @@ class PngFrames:
     container: dict[str, float] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     unreadable_reason: str = "unreadable or corrupt PNG"
+    cut: Window | None = None             # rows and columns ``read`` keeps, after decoding
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
     def read(self, i: int) -> np.ndarray | None:
         img = read_depth_png(self.files[i])
-        return None if img is None else check_shape(img, self.intrinsics, self.files[i])
+        if img is None:
+            return None
+        img = check_shape(img, self.intrinsics, self.files[i])
+        return img if self.cut is None else img[self.cut[0]:self.cut[1], self.cut[2]:self.cut[3]]
 
-    def part(self, start: int, stop: int) -> "PngFrames":
-        return replace(self, t=self.t[start:stop], files=self.files[start:stop], meta={})
+    def part(self, start: int, stop: int, window: Window | None = None) -> "PngFrames":
+        return replace(self, t=self.t[start:stop], files=self.files[start:stop], meta={},
+                       cut=window)
 
 
 @dataclass(frozen=True)
@@ -128,9 +137,15 @@ class ArrayFrames:
     def read(self, i: int) -> np.ndarray | None:
         return check_shape(self.images[i], self.intrinsics, None)
 
-    def part(self, start: int, stop: int) -> "ArrayFrames":
-        return replace(self, t=self.t[start:stop], images=self.images[start:stop], meta={})
+    def part(self, start: int, stop: int, window: Window | None = None) -> "ArrayFrames":
+        images = self.images[start:stop]
+        k = self.intrinsics
+        if window is not None:   # cut here: only the window travels to a worker process
+            y0, y1, x0, x1 = window
+            images = [check_shape(img, k, None)[y0:y1, x0:x1] for img in images]
+            k = k.cropped(x0, y0, x1 - x0, y1 - y0)
+        return replace(self, t=self.t[start:stop], images=images, intrinsics=k, meta={})
 
 
-__all__ = ["FrameSource", "PngFrames", "ArrayFrames", "read_depth_png", "check_shape",
+__all__ = ["FrameSource", "Window", "PngFrames", "ArrayFrames", "read_depth_png", "check_shape",
            "check_increasing"]

@@ -25,8 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.signal import lombscargle
 
 from slosh_cli.errors import IdentificationError, ModelError
 
@@ -77,6 +75,8 @@ def _model(p: np.ndarray, s: np.ndarray) -> np.ndarray:
 def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[float, float]:
     """Angular frequency of the strongest spectral peak of both components, and the ratio of its
     power to the median power (Lomb-Scargle, for non-uniform timestamps)."""
+    from scipy.signal import lombscargle  # here, not at the top: see fit_decay
+
     dt = np.median(np.diff(t))
     f_max = 0.5 / dt
     span = t[-1] - t[0]
@@ -195,6 +195,10 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     Raises:
         IdentificationError: no oscillation, a region too short, or a failed fit.
     """
+    # scipy is imported where it is used: the processes that fit the frames' planes import this
+    # package too, and never fit a decay
+    from scipy.optimize import least_squares
+
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or y.shape != (t.size, 2):

@@ -49,16 +49,19 @@ class AutoRoi:
 
 
 def reference_image(frames: list[np.ndarray]) -> np.ndarray:
-    """Per-pixel median of the valid (non-zero) depths of a few frames; 0 where none."""
-    stack = np.stack([f.astype(np.float32) for f in frames])
-    stack[stack == 0] = np.nan
-    with np.errstate(all="ignore"):
-        import warnings
+    """Per-pixel median of the valid (non-zero) depths of a few frames; 0 where none.
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(stack, axis=0)
-    return np.nan_to_num(med, nan=0.0)
+    (What ``np.nanmedian`` over the stack gives, computed from one sort along the frames: the
+    invalid values sort last, the median is the middle of the valid ones.)"""
+    stack = np.stack([f.astype(np.float32) for f in frames])
+    stack[stack == 0] = np.inf
+    stack.sort(axis=0)
+    count = np.sum(np.isfinite(stack), axis=0)
+    lo = np.take_along_axis(stack, np.maximum(count - 1, 0)[None] // 2, axis=0)[0]
+    hi = np.take_along_axis(stack, (count // 2)[None], axis=0)[0]
+    with np.errstate(invalid="ignore"):
+        med = (lo + hi) / np.float32(2)
+    return np.where(count > 0, med, np.float32(0))
 
 
 def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_area: int = 30,
