@@ -163,3 +163,52 @@ def test_without_pyrealsense2(monkeypatch):
     r = run("identify", DATA / "synth_depth.bag", "--json")
     assert r.exit_code == 2 and "needs pyrealsense2" in r.stderr
     assert "pip install pyrealsense2" in r.stderr and r.stdout == ""
+
+
+def test_colour_only_recording(tmp_path):
+    out = tmp_path / "colour.db3"
+    dev = rs.software_device()
+    cam = dev.add_sensor("RGB Camera")
+    vs = rs.video_stream()
+    vs.type, vs.fmt, vs.index, vs.uid = rs.stream.color, rs.format.rgb8, 0, 0
+    vs.width, vs.height, vs.fps, vs.bpp = 16, 12, 30, 3
+    k = rs.intrinsics()
+    k.width, k.height, k.fx, k.fy, k.ppx, k.ppy = 16, 12, 20.0, 20.0, 8.0, 6.0
+    k.model, k.coeffs = rs.distortion.none, [0.0] * 5
+    vs.intrinsics = k
+    profile = cam.add_video_stream(vs).as_video_stream_profile()
+    try:
+        recorder = rs.recorder(str(out), dev)
+    except RuntimeError as exc:   # pragma: no cover - a recorder that writes .bag only
+        pytest.skip(f"this pyrealsense2 cannot record .db3: {exc}")
+    cam.open(profile)
+    cam.start(rs.frame_queue(4))
+    f = rs.software_video_frame()
+    f.pixels, f.bpp, f.stride = np.zeros((12, 16, 3), np.uint8), 3, 48
+    f.timestamp, f.domain, f.frame_number, f.profile = 1.0, rs.timestamp_domain.global_time, 0, \
+        profile
+    cam.on_video_frame(f)
+    cam.stop()
+    cam.close()
+    del recorder
+    r = run("identify", out)
+    assert r.exit_code == 2 and "holds no z16 depth stream (it has: color rgb8)" in r.stderr
+
+
+def test_synth_realsense_options(tmp_path):
+    r = run("synth", tmp_path / "a.db3", "--omega-n", W, "--xi", XI, "--duration", 0.2,
+            "--with-roi")
+    assert r.exit_code == 2 and "--with-roi needs a folder recording" in r.stderr
+    r = run("synth", tmp_path / "b", "--omega-n", W, "--xi", XI, "--duration", 0.2,
+            "--with-colour")
+    assert r.exit_code == 2 and "RealSense output" in r.stderr
+    assert not (tmp_path / "a.db3").exists() and not (tmp_path / "b").exists()
+    bag = tmp_path / "c.bag"
+    r = run("synth", bag, "--omega-n", W, "--xi", XI, "--duration", 0.2, *CROP, "--quiet")
+    if r.exit_code == 0:          # pyrealsense2 2.57 or older: it records .bag
+        from slosh_cli.io.recording import open_recording
+
+        assert open_recording(bag).kind == "bag" and len(open_recording(bag)) >= 6
+    else:                         # 2.58+: refused, nothing left behind
+        assert "cannot record a .bag file" in r.stderr and "2.57 and earlier .bag" in r.stderr
+        assert list(tmp_path.iterdir()) == []
