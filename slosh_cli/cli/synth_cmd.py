@@ -23,7 +23,7 @@ def _crop(text: str | None):
 
 
 @click.command("synth")
-@click.argument("out_dir", type=click.Path(file_okay=False))
+@click.argument("out_dir", metavar="OUT", type=click.Path())
 @click.option("--omega-n", type=float, required=True, help="Natural frequency, rad/s.")
 @click.option("--xi", type=float, required=True, help="Damping ratio.")
 @click.option("--duration", type=float, default=10.0, show_default=True, help="Record length, s.")
@@ -39,6 +39,10 @@ def _crop(text: str | None):
 @click.option("--amplitude-deg", type=float, default=4.0, show_default=True,
               help="Surface tilt amplitude when the shake ends, deg.")
 @click.option("--still", type=float, default=0.5, show_default=True, help="Rest before the shake, s.")
+@click.option("--shake-cycles", type=int, default=2, show_default=True,
+              help="Length of the shake, periods of omega_n.")
+@click.option("--shake-move", type=float, default=0.0, show_default=True,
+              help="A hand shake: the glass moved to and fro by up to this much, m.")
 @click.option("--noise-scale", type=float, default=1.0, show_default=True,
               help="Multiplies the Kinect-v2 depth noise model.")
 @click.option("--dropout", type=float, default=0.005, show_default=True,
@@ -49,28 +53,41 @@ def _crop(text: str | None):
               help="Probability of a dropped frame.")
 @click.option("--crop", default=None, metavar="X,Y,W,H", help="Keep only this pixel window.")
 @click.option("--with-roi", is_flag=True, help="Write the true ROI into recording.yaml.")
+@click.option("--with-colour", is_flag=True,
+              help="RealSense output: record a colour stream beside the depth stream.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill, glass_height,
-          amplitude_deg, still, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi, seed,
-          as_json, quiet) -> int:
-    """Render a synthetic depth recording of a glass of opaque liquid into OUT_DIR.
+          amplitude_deg, still, shake_cycles, shake_move, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi,
+          with_colour, seed, as_json, quiet) -> int:
+    """Render a synthetic depth recording of a glass of opaque liquid into OUT.
 
     A Kinect-v2-like depth camera looks down at an upright glass on a table; the glass is shaken
-    (two periods at omega_n) and the surface then decays freely (linear model). The result is a
+    (--shake-cycles periods at omega_n; by hand, moving it across the image, with --shake-move)
+    and the surface then decays freely (linear model). The result is a
     project-layout recording (frames.csv, intrinsics.json, recording.yaml with `source:
-    synthetic` and the true values) that `slosh identify` reads.
+    synthetic` and the true values) that `slosh identify` reads; or, if OUT ends in .db3 (or
+    .bag, with pyrealsense2 2.57 or older), a RealSense recording written by librealsense's own
+    recorder from a software device (depth in 1 mm units; the truth only in the JSON summary).
     """
     from slosh_cli.core.liquid.tank import cylinder_frequency
     from slosh_cli.core.synth.render import SynthConfig, prepare, render_frame
     from slosh_cli.io.recording import write_recording
 
+    realsense = str(out_dir).lower().endswith((".bag", ".db3"))
+    if realsense and with_roi:
+        raise InputError("--with-roi needs a folder recording (a RealSense file has no place for "
+                         "it)", field="--with-roi")
+    if with_colour and not realsense:
+        raise InputError("--with-colour applies to RealSense output (.db3, .bag) only",
+                         field="--with-colour")
     window = _crop(crop)
     try:
         cfg = SynthConfig(omega_n=omega_n, xi=xi, duration=duration, fps=fps, distance=distance,
                           camera_tilt_deg=camera_tilt_deg, radius=radius, fill=fill,
                           height=glass_height, amplitude_deg=amplitude_deg, still_s=still,
+                          excite_cycles=shake_cycles, shake_move=shake_move,
                           noise_scale=noise_scale, dropout=dropout, jitter_s=jitter_ms * 1e-3,
                           drop_frames=drop_frames, seed=seed)
     except ModelError as exc:
@@ -91,7 +108,7 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
         "container": {"radius": radius, "fill": fill},
         "truth": {"omega_n": omega_n, "xi": xi, "excitation_end_s": round(scene.excite_end, 6),
                   "roi_circle": [round(v, 3) for v in roi], "camera_tilt_deg": camera_tilt_deg,
-                  "distance_m": distance, "seed": seed},
+                  "distance_m": distance, "shake_move_m": shake_move, "seed": seed},
     }
     if with_roi:
         meta["roi"] = {"circle": [round(v, 3) for v in roi]}
@@ -104,7 +121,12 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
                     img = img[window[1]:window[1] + window[3], window[0]:window[0] + window[2]]
                 yield float(scene.t[i]), img
 
-    n = write_recording(out_dir, k, frames(), meta)
+    if realsense:
+        from slosh_cli.io.realsense import write_realsense
+
+        n = write_realsense(out_dir, k, frames(), meta["depth_scale"], fps, colour=with_colour)
+    else:
+        n = write_recording(out_dir, k, frames(), meta)
     summary = {"out_dir": out_dir, "frames": n, "width": k.width, "height": k.height,
                "omega_n": omega_n, "xi": xi, "tank_theory_omega_n": cylinder_frequency(radius, fill),
                "excitation_end_s": scene.excite_end, "roi_circle": list(roi)}

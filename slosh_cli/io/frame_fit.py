@@ -1,10 +1,12 @@
 """Decode the depth frames of a recording and fit the surface plane of each, in parallel.
 
 Frames are split into chunks handed to a process pool (``concurrent.futures`` with the
-``forkserver`` start method, see :class:`FramePool`). Each worker decodes
-its PNGs with OpenCV and fits the planes (:mod:`slosh_cli.core.identify.plane_fit`); only the small per-frame
-results travel back. Unreadable/corrupt PNGs are skipped and counted; a PNG that is not 16-bit
-or not of the intrinsics' size is an input error.
+``forkserver`` start method, see :class:`FramePool`): each worker gets its piece of the frame
+source (:meth:`~slosh_cli.io.frame_source.FrameSource.part`), reads its frames and fits the
+planes (:mod:`slosh_cli.core.identify.plane_fit`); only the small per-frame results travel back.
+Frames that cannot be decoded are skipped and counted; a frame that is not a 16-bit depth image
+of the intrinsics' size is an input error. :func:`pipeline_frames` hands all this to the
+identification pipeline as its :class:`~slosh_cli.core.identify.pipeline.Frames`.
 """
 
 from __future__ import annotations
@@ -13,44 +15,16 @@ import multiprocessing as mp
 import os
 import threading
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
-from typing import Callable, Sequence
+from functools import partial
+from typing import Callable
 
 import numpy as np
 
-from slosh_cli.core.identify.plane_fit import (
-    FrameFit,
-    PlaneFitParams,
-    RoiRays,
-    fit_depth,
-)
+from slosh_cli.core.identify.pipeline import Frames
+from slosh_cli.core.identify.plane_fit import FrameResults, FrameTask, RoiRays, measure_frame
+from slosh_cli.core.identify.roi import find_surface
 from slosh_cli.errors import InputError
-from slosh_cli.io.recording import read_depth_png
-
-UNREADABLE = "unreadable or corrupt PNG"
-
-
-@dataclass(frozen=True)
-class FrameResults:
-    normals: np.ndarray        # (N, 3), NaN where no plane
-    rms: np.ndarray            # (N,) m
-    n_points: np.ndarray       # (N,)
-    reasons: list[str]         # "" where ok
-
-    @property
-    def ok(self) -> np.ndarray:
-        return np.all(np.isfinite(self.normals), axis=1)
-
-    def counts(self) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for r in self.reasons:
-            if r:
-                key = r.split(" (")[0].split(":")[0]
-                out[key] = out.get(key, 0) + 1
-        return out
-
-
-_STATE: dict = {}
+from slosh_cli.io.frame_source import FrameSource
 
 
 def _worker_init() -> None:
@@ -125,60 +99,107 @@ class FramePool:
         return self._ex.map(fn, args)
 
 
-def _fit_one(item, rays, scale, params, shape) -> tuple:
-    if isinstance(item, str):
-        try:
-            img = read_depth_png(item)
-        except InputError as exc:
-            return ("error", str(exc))
-        if img is None:
-            return ("skip", UNREADABLE)
-        if img.shape != shape:
-            return ("error", f"{item}: image is {img.shape[1]}x{img.shape[0]} pixels, the "
-                             f"intrinsics say {shape[1]}x{shape[0]}")
-    else:
-        img = item
-    f: FrameFit = fit_depth(img, rays, scale, params)
-    if f.ok:
-        return ("ok", f.normal, f.rms, f.n_points)
-    return ("skip", f.reason, f.rms, f.n_points)
+def _fit_one(source: FrameSource, i: int, task: FrameTask) -> tuple:
+    try:
+        img = source.read(i)
+    except InputError as exc:
+        return ("error", str(exc))
+    if img is None:
+        return ("unreadable", source.unreadable_reason)
+    f, ring = measure_frame(img, source.depth_scale, task)
+    return ("ok" if f.ok else "skip", f, ring)
 
 
-def _fit_chunk(task) -> list[tuple]:
-    first, items, rays, scale, params, shape = task
+def _fit_chunk(job) -> list[tuple]:
+    first, part, task = job
     try:  # RANSAC's random stream depends on the chunk, not on which worker runs it
         import open3d as o3d
 
         o3d.utility.random.seed(int(first))
     except Exception:  # pragma: no cover
         pass
-    return [_fit_one(it, rays, scale, params, shape) for it in items]
+    return [_fit_one(part, i, task) for i in range(len(part))]
 
 
-def fit_frames(items: Sequence, rays: RoiRays, scale: float, shape: tuple[int, int],
-               params: PlaneFitParams = PlaneFitParams(), pool: FramePool | None = None,
-               on_progress: Callable[[int], None] | None = None, chunk: int = 24) -> FrameResults:
-    """Fit every frame (a PNG path or a uint16 array), in ``pool`` if given. Raises InputError
-    on a non-16-bit or wrongly sized image (naming the file)."""
-    n = len(items)
-    tasks = [(i, items[i:i + chunk], rays, scale, params, shape) for i in range(0, n, chunk)]
+def fit_frames(source: FrameSource, task: FrameTask, pool: FramePool | None = None,
+               on_progress: Callable[[int], None] | None = None, chunk: int = 24
+               ) -> FrameResults:
+    """Measure every frame of ``source`` (:func:`~slosh_cli.core.identify.plane_fit.measure_frame`),
+    in ``pool`` if given. Raises InputError on a frame that is not a depth image of the
+    intrinsics' size (naming the file)."""
+    n = len(source)
+    window, local = _windowed(task, source.intrinsics.height, source.intrinsics.width)
+    jobs = [(i, source.part(i, min(i + chunk, n), window), local) for i in range(0, n, chunk)]
     results: list[tuple] = []
     runner = pool.map if pool is not None else (lambda fn, a: map(fn, a))
-    for task, res in zip(tasks, runner(_fit_chunk, tasks)):
+    for job, res in zip(jobs, runner(_fit_chunk, jobs)):
         results.extend(res)
         if on_progress:
-            on_progress(len(task[1]))
+            on_progress(len(job[1]))
     normals = np.full((n, 3), np.nan)
+    centroids = np.full((n, 3), np.nan)
     rms = np.full(n, np.nan)
     npts = np.zeros(n, dtype=int)
+    ninl = np.zeros(n, dtype=int)
+    ring = None if task.ring is None else np.zeros((n, task.ring.size), dtype=np.uint16)
     reasons = [""] * n
+    unreadable = np.zeros(n, dtype=bool)
     for i, r in enumerate(results):
         if r[0] == "error":
             raise InputError(r[1])
-        if r[0] == "ok":
-            normals[i], rms[i], npts[i] = r[1], r[2], r[3]
-        else:
+        if r[0] == "unreadable":
             reasons[i] = r[1]
-            if len(r) > 2:
-                rms[i], npts[i] = r[2], r[3]
-    return FrameResults(normals, rms, npts, reasons)
+            unreadable[i] = True
+            continue
+        f, ring_i = r[1], r[2]
+        rms[i], npts[i], ninl[i] = f.rms, f.n_points, f.n_inliers
+        if ring is not None:
+            ring[i] = ring_i
+        if f.ok:
+            normals[i], centroids[i] = f.normal, f.centroid
+        else:
+            reasons[i] = f.reason
+    return FrameResults(normals, rms, npts, reasons, unreadable, centroids, ninl, ring)
+
+
+def _windowed(task: FrameTask, height: int, width: int) -> tuple[tuple, FrameTask]:
+    """The smallest window (at least 8x8 pixels) that holds the task's pixels, and the task in
+    the window's coordinates."""
+    sets = [task.rays] + ([task.ring] if task.ring is not None and task.ring.size else [])
+    rows = np.concatenate([r.rows for r in sets])
+    cols = np.concatenate([r.cols for r in sets])
+    if rows.size == 0:
+        return (0, height, 0, width), task
+
+    def span(lo: int, hi: int, size: int) -> tuple[int, int]:
+        grow = max(0, 8 - (hi - lo))
+        lo = max(0, lo - grow)
+        return lo, min(size, max(hi, lo + 8))
+
+    y0, y1 = span(int(rows.min()), int(rows.max()) + 1, height)
+    x0, x1 = span(int(cols.min()), int(cols.max()) + 1, width)
+
+    def shift(r: RoiRays | None) -> RoiRays | None:
+        return None if r is None else RoiRays(r.rows - y0, r.cols - x0, r.xr, r.yr)
+
+    return (y0, y1, x0, x1), FrameTask(shift(task.rays), shift(task.ring), task.params)
+
+
+def read_reference(source: FrameSource, indices: list[int]) -> list[np.ndarray]:
+    """The readable frames among ``indices``; InputError if none is."""
+    images = [img for img in (source.read(i) for i in indices) if img is not None]
+    if not images:
+        raise InputError("none of the reference frames near the end of the record could be read "
+                         "(corrupt PNGs?)", path=source.path)
+    return images
+
+
+def pipeline_frames(source: FrameSource, pool: FramePool | None = None) -> Frames:
+    """The identification pipeline's view of ``source``: reference frames read here, the planes
+    and the automatic ROI computed in ``pool``'s workers."""
+    find = find_surface if pool is None else partial(pool.call, find_surface)
+    return Frames(source.t, source.intrinsics, source.depth_scale,
+                  reference=partial(read_reference, source),
+                  fit_planes=lambda task, progress: fit_frames(source, task, pool=pool,
+                                                               on_progress=progress),
+                  find_surface=find)
