@@ -201,3 +201,37 @@ def test_uniform_filter_path_equals_the_stepwise_recurrence(glass, hold):
     slow = simulate_linear(glass, t, acc, hold=hold, state0=np.zeros((2, 2)))   # loop path
     assert np.max(np.abs(fast - slow)) < 1e-11 * np.max(np.abs(slow))
     assert np.all(fast[0] == 0.0)
+
+
+def test_compiled_nonlinear_integration_matches_solve_ivp_piece_by_piece(glass):
+    """The compiled DOP853 stepping against plain solve_ivp (DOP853, rtol 1e-12) restarted at each
+    breakpoint, on a rough piecewise-linear input driving the pendulum to large angles."""
+    from scipy.integrate import solve_ivp
+    from scipy.interpolate import PPoly
+
+    t = np.arange(0, 1.5001, 0.004)
+    a = np.cumsum(np.random.default_rng(3).normal(size=(t.size, 3)), axis=0) * 0.3
+    acc = PPoly(np.stack([np.diff(a, axis=0) / 0.004, a[:-1]]), t)
+    y = simulate_nonlinear(glass, acc, t)
+    ref = [np.array([0, 0, 1.0, 0, 0, 0])]
+    for k in range(t.size - 1):
+        def f(tt, s, k=k):  # piece k's own polynomial, also at its right end
+            return np.concatenate([s[3:], acceleration_rhs(glass, s[:3], s[3:], acc.c[0, k] * (tt - t[k]) + acc.c[1, k])])
+        ref.append(solve_ivp(f, (t[k], t[k + 1]), ref[-1], method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1])
+    assert np.degrees(np.max(sloshing_angle(y[:, :3]))) > 60
+    assert np.max(np.abs(np.array(ref) - y)) < 1e-8
+
+
+def test_nonlinear_integration_survives_subnormal_inputs(glass):
+    """A long exact rest makes the spline's acceleration decay to subnormal numbers before the
+    move; the step control must not fail on them (it used to, with 'integrator code -3')."""
+    from scipy.interpolate import CubicSpline
+
+    t = np.arange(0, 32.0001, 0.004)
+    s = np.clip((t - 30) / 1.5, 0, 1)
+    pos = np.column_stack([0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5), 0 * t, 0 * t])
+    acc = CubicSpline(t, pos, bc_type=((1, np.zeros(3)), (1, np.zeros(3))), axis=0).derivative(2)
+    tiny = np.abs(acc.c[acc.c != 0])
+    assert np.any(tiny < np.finfo(float).tiny)  # the case: subnormal coefficients
+    y = simulate_nonlinear(glass, acc, t)
+    assert np.all(np.isfinite(y)) and np.max(sloshing_angle(y[:, :3])) > 0.01

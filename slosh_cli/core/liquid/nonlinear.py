@@ -21,7 +21,6 @@ Energy per unit mass with the pivot at rest: ``E = L^2 |n'|^2 / 2 + g L (1 - n_z
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import ode
 from scipy.interpolate import PPoly
 
 from slosh_cli.core.liquid.model import LiquidModel
@@ -46,64 +45,52 @@ def simulate_nonlinear(model: LiquidModel, acc: PPoly, t_eval: np.ndarray,
                        atol: float = 1e-11) -> np.ndarray:
     """Integrate the pendulum from ``t_eval[0]`` and return states at ``t_eval``.
 
-    The input is a piecewise polynomial whose derivatives jump at its breakpoints; an adaptive
-    integrator stepping across them wastes most of its steps. So the integration is restarted at
-    every evaluation point (scipy's Fortran DOP853 via ``scipy.integrate.ode``), and each call
-    uses only the polynomial piece of its own interval (correct one-sided values at jumps).
-    ``t_eval`` must therefore contain the breakpoints of ``acc`` inside its range.
+    The input is a piecewise polynomial whose derivatives jump at its breakpoints: no step may
+    straddle one (an adaptive step across a kink is inaccurate or wastes most of its steps). So
+    the integration runs continuously inside each polynomial piece (the step size and the
+    first-same-as-last stage carried over from one output time to the next) and restarts only at
+    a breakpoint, with the right-hand side of the new piece. ``t_eval`` must contain the
+    breakpoints of ``acc`` inside its range; every output time is a step end.
+
+    The method is scipy's DOP853 (:class:`scipy.integrate.DOP853`: its Butcher tableau, error
+    estimator and step-size control with the same tolerances), stepped in compiled code
+    (numba) because a Python right-hand side called 13 times per sample made the certificate of a
+    long trajectory take minutes. ``tests/test_models.py`` checks it against solve_ivp(DOP853).
 
     Args:
         model: the liquid.
         acc: pivot acceleration, a PPoly with 3-vector values (m/s^2) covering t_eval.
         t_eval: output times, increasing, (M,), including acc's breakpoints in range.
         state0: (6,) = (n, n') at t_eval[0]; the upright rest state if None.
-        rtol, atol: integrator tolerances.
+        rtol, atol: integrator tolerances (as in solve_ivp: error below atol + rtol |y|).
 
     Returns:
         (M, 6) states (n, n').
     """
+    from slosh_cli.core.liquid.nonlinear_kernel import integrate_pieces
+
     t_eval = np.asarray(t_eval, dtype=float)
     y0 = np.array([0, 0, 1.0, 0, 0, 0]) if state0 is None else np.asarray(state0, dtype=float)
     if acc.c.ndim != 3 or acc.c.shape[2] != 3:
         raise ModelError("the pivot acceleration must be a PPoly with 3-vector values")
-    g, L = model.g, model.length
-    c_damp = 2.0 * model.xi * model.omega_n
-    x = acc.x
-    deg = acc.c.shape[0] - 1
-    coef = [acc.c[:, i, :].tolist() for i in range(x.size - 1)]  # per piece, highest power first
-    seg = {"i": 0, "x0": float(x[0])}
-
-    def rhs(t: float, y):
-        d = t - seg["x0"]
-        c = coef[seg["i"]]
-        ax, ay, az = c[0]
-        for k in range(1, deg + 1):
-            ax = ax * d + c[k][0]
-            ay = ay * d + c[k][1]
-            az = az * d + c[k][2]
-        az += g
-        n0, n1, n2, v0, v1, v2 = y
-        nn = n0 * n0 + n1 * n1 + n2 * n2
-        p = (n0 * ax + n1 * ay + n2 * az) / nn
-        q = (v0 * v0 + v1 * v1 + v2 * v2) / nn
-        return [v0, v1, v2, (ax - n0 * p) / L - c_damp * v0 - n0 * q,
-                (ay - n1 * p) / L - c_damp * v1 - n1 * q, (az - n2 * p) / L - c_damp * v2 - n2 * q]
-
+    if t_eval.ndim != 1 or y0.shape != (6,) or np.any(np.diff(t_eval) <= 0):
+        raise ModelError("t_eval must be increasing times and state0 a 6-vector")
+    x = np.asarray(acc.x, dtype=float)
     out = np.empty((t_eval.size, 6))
     out[0] = y0
     if t_eval.size == 1:
         return out
+    # the piece of each output interval: the one containing its start (and its middle)
     pieces = np.clip(np.searchsorted(x, t_eval[:-1], side="right") - 1, 0, x.size - 2)
-    solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000,
-                                     first_step=float(np.min(np.diff(t_eval))))
-    solver.set_initial_value(y0, t_eval[0])
-    for k in range(1, t_eval.size):
-        seg["i"] = int(pieces[k - 1])
-        seg["x0"] = float(x[pieces[k - 1]])
-        out[k] = solver.integrate(t_eval[k])
-        if not solver.successful():
-            raise ModelError(f"nonlinear sloshing simulation failed at t = {t_eval[k - 1]:.4f} s "
-                             f"(integrator code {solver.get_return_code()})")
+    mids = np.clip(np.searchsorted(x, 0.5 * (t_eval[:-1] + t_eval[1:]), side="right") - 1, 0, x.size - 2)
+    if np.any(pieces != mids):
+        raise ModelError("t_eval must contain the breakpoints of the acceleration in its range")
+    coef = np.ascontiguousarray(acc.c, dtype=float)
+    status, t_fail = integrate_pieces(coef, x, pieces.astype(np.int64), t_eval, y0, model.length,
+                                      model.g, 2.0 * model.xi * model.omega_n, rtol, atol, out)
+    if status != 0:
+        raise ModelError(f"nonlinear sloshing simulation failed at t = {t_fail:.4f} s "
+                         f"({'step size too small' if status == 1 else 'non-finite state'})")
     return out
 
 
