@@ -54,11 +54,11 @@ def test_after_rest_bound_covers_a_long_tail(glass):
 def test_nonlinear_after_rest_bound_is_tight_for_an_elliptic_swing(glass):
     """A move in x, then y (the swing left is elliptic, not planar). The energy bound at the last
     sample is loose there (the kinetic energy never vanishes at the largest angle); the
-    certificate takes it after the simulated window instead: still above a 20 s free
-    simulation, and within 1 % of it."""
+    turning-angle bound from the same state is not, and the certificate is above a 20 s free
+    simulation and within 0.5 % of it."""
     from scipy.interpolate import PPoly
 
-    from slosh_cli.core.liquid.bounds import nonlinear_after_rest_bound
+    from slosh_cli.core.liquid.bounds import nonlinear_after_rest_bound, nonlinear_energy_bound
     from slosh_cli.core.liquid.nonlinear import simulate_nonlinear
 
     dt, m = 0.004, 100  # 0.4 s; the motion ends at 0.148 s
@@ -79,9 +79,11 @@ def test_nonlinear_after_rest_bound_is_tight_for_an_elliptic_swing(glass):
     alpha = np.arccos(np.clip(y[:, 2] / np.linalg.norm(y[:, :3], axis=1), -1.0, 1.0))
     k = 37  # the last held acceleration ends here: the free swing starts
     free_max = float(np.max(alpha[k:]))
-    energy_at_last = nonlinear_after_rest_bound(glass, y[k, :3], y[k, 3:])
-    assert energy_at_last > 1.02 * free_max  # the bound at the last sample: loose here
-    assert free_max - 1e-6 <= cert.nonlinear.after_bound <= 1.01 * free_max
+    energy_at_last = nonlinear_energy_bound(glass, y[k, :3], y[k, 3:])
+    assert energy_at_last > 1.02 * free_max  # the energy bound at the last sample: loose here
+    turning = nonlinear_after_rest_bound(glass, y[k, :3], y[k, 3:])
+    assert free_max - 1e-9 <= turning <= 1.02 * free_max  # above it by the damping before the peak
+    assert free_max - 1e-6 <= cert.nonlinear.after_bound <= 1.005 * free_max
 
 
 def test_models_agree_at_small_amplitude_and_limit_decides(glass):

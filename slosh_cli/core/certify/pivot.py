@@ -11,7 +11,12 @@ Interpolation (documented in the README, "How verify interpolates"):
   between samples.
 
 Either way a(t) is a piecewise polynomial of degree <= 1 between samples, for which the linear
-model is simulated exactly. The container is held at its last position after the last sample.
+model is simulated exactly. The container is at rest after the last sample: a(t) = 0 there, so
+a(t) *steps* to zero at the last sample when it is not zero there (a file that ends at the stop
+while braking, or a non-zero last row). Both models see exactly this input
+(:func:`rest_extended`, :func:`interval_inputs`): every evaluation interval lies inside one
+polynomial piece and is fed that piece's values at its two ends (left and right limits differ
+at a jump).
 """
 
 from __future__ import annotations
@@ -23,6 +28,13 @@ from scipy.interpolate import CubicSpline, PPoly
 
 from slosh_cli.core.trajectory import Trajectory
 
+REST_SPEED = 1e-4
+"""Container speed below which it counts as at rest, m/s."""
+REST_ACC = 1e-3
+"""Container acceleration below which it counts as at rest, m/s^2."""
+END_SPEED_TOL = 1e-3
+"""A container faster than this at the last sample (m/s) does not end at rest."""
+
 
 @dataclass(frozen=True)
 class PivotMotion:
@@ -31,9 +43,13 @@ class PivotMotion:
     Attributes:
         acc: PPoly of the acceleration (3-vector values, m/s^2) on [t0, tN].
         hold: "linear" or "zoh".
-        v_start, v_end: container velocity at the ends, m/s.
+        v_start, v_end: container velocity at the ends used by the interpolation, m/s.
         motion_start, motion_end: first/last time the container moves (speed or acceleration
             above the rest thresholds), s.
+        end_speed: the container's speed at the last sample as the file states it, m/s.
+        end_speed_tol: the speed above which it does not end at rest (END_SPEED_TOL plus the
+            estimate's own error, for positions-only files), m/s.
+        end_speed_source: where end_speed comes from (for messages).
     """
 
     acc: PPoly
@@ -42,12 +58,9 @@ class PivotMotion:
     v_end: np.ndarray
     motion_start: float
     motion_end: float
-
-
-REST_SPEED = 1e-4
-"""Container speed below which it counts as at rest, m/s."""
-REST_ACC = 1e-3
-"""Container acceleration below which it counts as at rest, m/s^2."""
+    end_speed: float = 0.0
+    end_speed_tol: float = END_SPEED_TOL
+    end_speed_source: str = "velocity columns"
 
 
 def _linear_ppoly(t: np.ndarray, a: np.ndarray, hold: str) -> PPoly:
@@ -89,27 +102,89 @@ def pivot_motion(traj: Trajectory, positions: np.ndarray) -> PivotMotion:
     else:
         start = float(t[max(idx[0] - 1, 0)])
         end = float(t[min(idx[-1] + 1, t.size - 1)])
+    end_speed, tol, source = _end_speed(traj, positions)
     return PivotMotion(acc=acc, hold=hold, v_start=np.asarray(v0, float), v_end=np.asarray(v1, float),
-                       motion_start=start, motion_end=end)
+                       motion_start=start, motion_end=end, end_speed=end_speed, end_speed_tol=tol,
+                       end_speed_source=source)
+
+
+def column_resolution(values: np.ndarray) -> float:
+    """The step a column was printed with: the largest 10^-d (d = 3..12, SI units) of which
+    every value is a multiple (up to float rounding), else the float64 rounding of its largest
+    value. Never coarser than 1e-3: a column of zeros or integers says nothing about its
+    resolution.
+
+    This is the noise model of the consistency checks: a value is exact to half this step.
+    """
+    v = np.asarray(values, dtype=float).ravel()
+    big = float(np.max(np.abs(v), initial=0.0))
+    floor = 4.0 * np.finfo(float).eps * max(big, 1e-300)
+    for d in range(3, 13):
+        scaled = v * 10.0**d
+        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-6 + 1e-12 * np.abs(scaled)):
+            return max(10.0**-d, floor)
+    return floor
+
+
+def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, str]:
+    """The container's speed at the last sample, the tolerance to compare it with, its source.
+
+    Velocity columns if any. Otherwise the slope at the last sample of the parabola through the
+    last three positions: exact for a constant acceleration; otherwise off by about h^2 |j| / 3
+    (j the jerk, estimated by the third difference of the last four samples over h^3), and by at
+    most 2 q / h (uniform steps) for positions printed with resolution q.
+    """
+    if traj.velocity is not None:
+        return float(np.linalg.norm(traj.velocity[-1])), END_SPEED_TOL, "velocity columns"
+    t, x = traj.t, np.asarray(positions, dtype=float)
+    if t.size < 3:
+        v = (x[-1] - x[-2]) / (t[-1] - t[-2])
+        return float(np.linalg.norm(v)), END_SPEED_TOL, "positions (last difference)"
+    t0, t1, t2 = t[-3], t[-2], t[-1]
+    w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
+    w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
+    w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
+    v = w0 * x[-3] + w1 * x[-2] + w2 * x[-1]
+    tol = END_SPEED_TOL + 0.5 * column_resolution(x) * (abs(w0) + abs(w1) + abs(w2))
+    if t.size >= 4:
+        jerk_term = np.linalg.norm(x[-1] - 3 * x[-2] + 3 * x[-3] - x[-4]) / (3.0 * (t2 - t1))
+        tol += float(jerk_term)
+    return float(np.linalg.norm(v)), float(tol), "positions (last three samples)"
+
+
+def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:
+    """The model input on [t0, t_stop]: the interpolated acceleration, then zero after the last
+    sample. Degree-1 coefficients (slope, value) on every piece."""
+    c = motion.acc.c
+    if c.shape[0] == 1:
+        c = np.concatenate([np.zeros_like(c), c])
+    x = motion.acc.x
+    if t_stop > x[-1]:
+        c = np.concatenate([c, np.zeros((2, 1, 3))], axis=1)
+        x = np.append(x, t_stop)
+    return PPoly(np.ascontiguousarray(c), np.array(x, dtype=float), extrapolate=False)
 
 
 def evaluation_grid(t: np.ndarray, max_step: float) -> np.ndarray:
     """The sample times, each interval subdivided evenly so that no step exceeds ``max_step``."""
     h = np.diff(t)
     k = np.maximum(1, np.ceil(h / max_step - 1e-9).astype(int))
-    parts = [t[i] + h[i] * np.arange(k[i]) / k[i] for i in range(h.size)]
-    return np.concatenate(parts + [t[-1:]])
+    idx = np.repeat(np.arange(h.size), k)
+    first = np.concatenate([[0], np.cumsum(k)[:-1]])
+    frac = (np.arange(idx.size) - np.repeat(first, k)) / np.repeat(k, k)
+    return np.concatenate([t[idx] + h[idx] * frac, t[-1:]])
 
 
-def acc_on_grid(motion: PivotMotion, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Acceleration at the grid points: right limits and left limits (they differ at ZOH jumps)."""
-    right = motion.acc(grid)
-    x = motion.acc.x
-    # evaluate each point with the segment to its left (left limit)
-    idx = np.clip(np.searchsorted(x, grid, side="left") - 1, 0, x.size - 2)
-    dt = grid - x[idx]
-    c = motion.acc.c
-    left = np.zeros_like(right)
-    for k in range(c.shape[0]):
-        left = left + c[k, idx] * (dt ** (c.shape[0] - 1 - k))[:, None]
-    return right, left
+def interval_inputs(acc: PPoly, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The input at both ends of every grid interval, each from the interval's own piece:
+    (start, end), each (M-1, 3). ``grid`` must contain the breakpoints of ``acc``."""
+    x = acc.x
+    piece = np.clip(np.searchsorted(x, grid[:-1], side="right") - 1, 0, x.size - 2)
+    d0 = (grid[:-1] - x[piece])[:, None]
+    d1 = (grid[1:] - x[piece])[:, None]
+    start = np.zeros((grid.size - 1, 3))
+    end = np.zeros((grid.size - 1, 3))
+    for k in range(acc.c.shape[0]):
+        start = start * d0 + acc.c[k, piece]
+        end = end * d1 + acc.c[k, piece]
+    return start, end

@@ -7,10 +7,13 @@ Inputs are SI numpy arrays; angles in rad; the slosh state of one axis is (tau, 
 """
 
 from slosh_cli.core.liquid.bounds import (
+    angle_between_samples_bound,
     between_samples_bound,
     linear_after_rest_bound,
     linear_envelope_rss,
     nonlinear_after_rest_bound,
+    nonlinear_energy_bound,
+    turning_angle,
 )
 from slosh_cli.core.liquid.cone import (
     CONE_KINDS,
@@ -45,7 +48,10 @@ __all__ = [
     "linear_after_rest_bound",
     "linear_envelope_rss",
     "nonlinear_after_rest_bound",
+    "nonlinear_energy_bound",
+    "turning_angle",
     "between_samples_bound",
+    "angle_between_samples_bound",
     "coefficient_map",
     "envelope_bound",
     "sigma_bound",

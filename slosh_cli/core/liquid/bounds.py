@@ -27,15 +27,110 @@ def linear_envelope_rss(model: LiquidModel, tau: np.ndarray, tau_dot: np.ndarray
     return float(np.sqrt(np.sum(c * c)))
 
 
-def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarray) -> float:
+def nonlinear_energy_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarray) -> float:
     """Energy bound of the pendulum angle for all later time with the pivot at rest, rad.
 
     With damping >= 0 the energy E cannot grow, and g L (1 - cos alpha) <= E, so
-    alpha <= arccos(1 - E / (g L)) (pi if the energy could reach the top).
+    alpha <= arccos(1 - E / (g L)) (pi if the energy could reach the top). Exact for a planar
+    swing, up to sqrt(2) too high for a circular one.
     """
     e = float(energy(model, np.asarray(n, float), np.asarray(ndot, float)))
     c = 1.0 - e / (model.g * model.length)
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def _half_versine_angle(w: float) -> float:
+    """The angle whose 1 - cos is w (w in [0, 2]), well conditioned for small w."""
+    return float(2.0 * np.arcsin(np.sqrt(np.clip(w, 0.0, 2.0) / 2.0)))
+
+
+def turning_angle(model: LiquidModel, eps: float, h: float) -> float:
+    """The outer turning angle of the undamped spherical pendulum orbit with energy ``eps``
+    (per L^2: |n'|^2/2 + w^2 (1 - cos theta)) and vertical angular momentum ``h`` (per L^2:
+    (n x n')_z), rad: the largest root of  w^2 (1 - cos theta) + h^2 / (2 sin^2 theta) = eps.
+
+    In w = 1 - cos theta the left side is convex on (0, 2): the root is bracketed between its
+    minimum and 2, and found by brentq; the returned angle is rounded up.
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    w2 = model.omega_n**2
+    if eps <= 0.0:
+        return 0.0
+    s = eps / w2  # scale: W = w / s, F(W) = W + k / (2 W (2 - s W)) - 1
+    k = h * h / (w2 * s * s)
+    if k <= 1e-300:
+        return np.pi if s >= 2.0 else _half_versine_angle(s * (1 + 1e-12))
+    # both roots lie in (0, 1) (the k term is positive), and below the top W = 2 / s
+    hi = min(1.0, 2.0 / s * (1.0 - 1e-15))
+
+    def f(big_w: float) -> float:
+        return big_w + k / (2.0 * big_w * (2.0 - s * big_w)) - 1.0
+
+    if f(hi) <= 0.0:
+        return np.pi
+    lo = minimize_scalar(f, bounds=(0.0, hi), method="bounded", options={"xatol": 1e-14 * hi}).x
+    if f(lo) >= 0.0:  # a circular orbit: both roots at the minimum (up to rounding)
+        root = lo
+    else:
+        root = brentq(f, lo, hi, xtol=1e-15 * max(lo, 1e-300), rtol=4 * np.finfo(float).eps)
+    return _half_versine_angle(s * root * (1.0 + 1e-10))
+
+
+def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarray) -> float:
+    """Upper bound of the pendulum angle for all time after a state (n, n'), pivot at rest, rad.
+
+    With eps the energy and h the angular momentum about the vertical (both per L^2), every
+    later angle is at most the turning angle of the *undamped* orbit through the state,
+    :func:`turning_angle` (eps, h), when that is <= 90 deg or xi = 0: damping shrinks h exactly
+    as exp(-2 xi w t) and the energy at least as fast as the turning angle needs
+    (docs/verify-bounds.md proves it). The bound is exact for every swing shape at xi = 0 (and
+    at a turning point of the swing for any xi). Beyond 90 deg with damping the turning angle
+    can grow, and the bound is the one from Q = eps - h^2/2, which never grows:
+    1 - cos alpha <= Q / w^2.
+    """
+    n = np.asarray(n, dtype=float)
+    nd = np.asarray(ndot, dtype=float)
+    nu = n / np.linalg.norm(n)
+    eps = 0.5 * float(nd @ nd) + model.omega_n**2 * (1.0 - nu[2])
+    h = float(nu[0] * nd[1] - nu[1] * nd[0])
+    theta = turning_angle(model, eps, h)
+    if model.xi == 0.0 or theta <= np.pi / 2:
+        return theta
+    q = (eps - 0.5 * h * h) / model.omega_n**2
+    return np.pi if q >= 2.0 else _half_versine_angle(q * (1.0 + 1e-10))
+
+
+def angle_between_samples_bound(n: np.ndarray, n_dd: np.ndarray, t: np.ndarray,
+                                safety: float = 2.0) -> tuple[np.ndarray, float]:
+    """Upper bounds of the angle of a unit vector n(t) from e_z on each interval, rad.
+
+    Two bounds, both from the chord bound of :func:`between_samples_bound`: the vertical
+    component stays above min(n_z) - h^2/8 max|n_z''|, so alpha <= arccos of that (valid at
+    any angle, also beyond 90 deg); and while n_z stays positive alpha = arcsin |n_xy| with
+    |n_xy| below its own chord bound. The smaller one is returned.
+
+    Args:
+        n: (M, 3) the vector at the points (normalised here); n_dd: (M, 3) its second derivative.
+        t: (M,) the points.
+
+    Returns:
+        per-interval upper bounds (M-1,), and the largest amount added above the larger of the
+        two end angles.
+    """
+    nu = n / np.linalg.norm(n, axis=1, keepdims=True)
+    h2 = np.diff(t) ** 2 / 8.0 * safety
+    z_dd = np.abs(n_dd[:, 2])
+    z_lo = np.minimum(nu[:-1, 2], nu[1:, 2]) - h2 * np.maximum(z_dd[:-1], z_dd[1:])
+    by_z = np.arccos(np.clip(z_lo, -1.0, 1.0))
+    s = np.linalg.norm(nu[:, :2], axis=1)
+    s_dd = np.linalg.norm(n_dd[:, :2], axis=1)
+    s_up, _ = between_samples_bound(s, s_dd, t, safety)
+    by_s = np.where(z_lo > 0.0, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)
+    upper = np.minimum(by_z, by_s)
+    alpha = np.arctan2(s, nu[:, 2])
+    margin = float(np.max(upper - np.maximum(alpha[:-1], alpha[1:]), initial=0.0))
+    return upper, max(margin, 0.0)
 
 
 def between_samples_bound(mag: np.ndarray, dd_mag: np.ndarray, t: np.ndarray,

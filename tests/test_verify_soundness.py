@@ -1,0 +1,213 @@
+"""Regression tests of the certificate against the independent reference (tests/reference_sloshing):
+never below the truth (by more than 0.001 deg), and not loose (<= 2 % above it).
+
+One test per class of under-report or failure that verify had: the last interval before rest,
+angles beyond 90 deg, a long exact rest before the motion, trajectories that do not end at rest,
+and the after-rest bound of elliptic and circular free swings.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import invoke
+from reference_sloshing import pieces_from_positions, pieces_from_samples, reference_maxima
+
+from slosh_cli.core.certify.verify import certify
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.io.traj_csv import write_trajectory
+
+BELOW_TOL = np.radians(0.001)
+LOOSE = 1.02
+
+
+def assert_sound_and_tight(cert, ref, loose=LOOSE, names=("linear", "nonlinear")):
+    for name in names:
+        ours, truth = cert.models[name].alpha_max, ref[name][0]
+        assert ours >= truth - BELOW_TOL, (name, np.degrees(ours), np.degrees(truth))
+        assert ours <= loose * truth + 1e-9, (name, np.degrees(ours), np.degrees(truth))
+
+
+def bang_coast_bang(t_acc, t_coast, a=2.0, dt=0.004):
+    """Positions of an exact bang-coast-bang move sampled up to (and ending at) its stop."""
+    n = int(round((2 * t_acc + t_coast) / dt))
+    t = np.arange(n + 1) * dt
+    v = a * t_acc
+    t2 = t_acc + t_coast
+    x = np.where(t < t_acc, 0.5 * a * t**2,
+                 np.where(t < t2, 0.5 * a * t_acc**2 + v * (t - t_acc),
+                          0.5 * a * t_acc**2 + v * t_coast + v * (t - t2) - 0.5 * a * (t - t2) ** 2))
+    return t, np.column_stack([x, 0 * t, 0.1 * x])
+
+
+def zoh_file(t, acc):
+    """Positions and velocities of a container driven exactly by held accelerations."""
+    dt = np.diff(t)[:, None]
+    vel = np.vstack([np.zeros(3), np.cumsum(acc[:-1] * dt, axis=0)])
+    pos = np.vstack([np.zeros(3), np.cumsum(vel[:-1] * dt + 0.5 * dt * dt * acc[:-1], axis=0)])
+    return pos, vel
+
+
+def test_position_file_that_ends_at_the_stop_while_braking(glass):
+    """The spline's acceleration is -2 m/s^2 at the last sample and steps to zero there; the
+    linear model used to ramp it to zero over the last interval (1.07 deg below the truth)."""
+    t, pos = bang_coast_bang(0.1, 0.248)
+    cert = certify(Trajectory(t=t, position=pos), glass, None)
+    ref = reference_maxima(glass.omega_n, glass.xi, pieces_from_positions(t, pos))
+    assert cert.ends_at_rest
+    assert_sound_and_tight(cert, ref)
+
+
+@pytest.mark.parametrize("hold", ["linear", "zoh"])
+def test_acceleration_on_the_last_rows(glass, hold):
+    """Acceleration columns non-zero on the last rows (the container at rest after the last
+    sample): both models see the same step to zero there (the linear one saw none of it)."""
+    t = np.arange(0, 0.5001, 0.004)
+    acc = np.zeros((t.size, 3))
+    acc[-3:, 0] = 2.0
+    acc[-3:, 2] = -1.0
+    cert = certify(Trajectory(t=t, position=np.zeros((t.size, 3)), acceleration=acc, acc_hold=hold),
+                   glass, None)
+    ref = reference_maxima(glass.omega_n, glass.xi, pieces_from_samples(t, acc, hold))
+    assert ref["linear"][0] > np.radians(0.3)
+    assert_sound_and_tight(cert, ref)
+    assert cert.linear.alpha_max == pytest.approx(cert.nonlinear.alpha_max, rel=0.02)
+
+
+def test_swings_beyond_90_degrees_are_bounded_not_clipped():
+    """A strong shove makes the nonlinear pendulum swing to 155 deg: certified above it and
+    tight (the bound between points used to be 90 deg or 180 deg)."""
+    model = LiquidModel(22.7, 0.05)
+    t = np.arange(0, 0.6001, 0.004)
+    acc = np.zeros((t.size, 3))
+    acc[t < 0.1, 0], acc[(t >= 0.1) & (t < 0.2), 0] = 12.0, -12.0
+    pos, vel = zoh_file(t, acc)
+    traj = Trajectory(t=t, position=pos, velocity=vel, acceleration=acc, acc_hold="zoh")
+    cert = certify(traj, model, None)
+    ref = reference_maxima(model.omega_n, model.xi, pieces_from_samples(t, acc, "zoh"))
+    assert np.degrees(ref["nonlinear"][0]) > 150
+    assert_sound_and_tight(cert, ref, loose=1.005, names=("nonlinear",))
+
+
+def test_long_exact_rest_before_the_move(glass):
+    """30 s of exact rest, then a move: the spline's coefficients decay to subnormal numbers in
+    the rest; this used to stop the nonlinear integrator (exit 2 on a valid file)."""
+    t = np.arange(0, 32.0001, 0.004)
+    s = np.clip((t - 30) / 1.5, 0, 1)
+    pos = np.column_stack([0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5), 0 * t, 0 * t])
+    cert = certify(Trajectory(t=t, position=pos), glass, None)
+    keep = t >= 29.0  # the reference from the rest just before the move (exactly at rest there)
+    ref = reference_maxima(glass.omega_n, glass.xi, pieces_from_positions(t, pos)[int(np.argmax(keep)):])
+    assert_sound_and_tight(cert, ref)
+
+
+def _write(path, traj, **meta):
+    write_trajectory(path, traj, {"omega_n": 22.7, "xi": 0.008, **meta})
+    return path
+
+
+def test_not_at_rest_at_the_end_exits_1_also_without_a_limit(tmp_path):
+    t = np.arange(0, 1.0, 0.004)
+    v = np.column_stack([0.2 * np.ones_like(t), 0 * t, 0 * t])
+    p = _write(tmp_path / "moving.csv", Trajectory(t=t, position=v * t[:, None], velocity=v))
+    res = invoke("verify", p, "--json")
+    assert res.exit_code == 1, res.output
+    r = json.loads(res.stdout)
+    assert r["ends_at_rest"] is False and r["pass"] is False
+    assert any("still moves" in w for w in r["warnings"])
+
+
+def test_position_only_file_cut_while_moving_is_not_at_rest(tmp_path):
+    t = np.arange(0, 1.0, 0.004)
+    x = np.column_stack([0.3 * t, 0 * t, 0 * t])  # 0.3 m/s, no velocity columns
+    p = _write(tmp_path / "cut.csv", Trajectory(t=t, position=x))
+    res = invoke("verify", p, "--json", "--alpha-lim", "30")
+    assert res.exit_code == 1, res.output
+    assert json.loads(res.stdout)["ends_at_rest"] is False
+
+
+def test_joint_velocities_decide_the_end_condition(tmp_path):
+    """A joint file whose joint 6 still turns at 30 deg/s (the container on its axis does not
+    move) does not end at rest."""
+    t = np.arange(0, 1.0, 0.004)
+    q = np.tile(np.radians([0, 20, 10, 0, 60, 0]), (t.size, 1))
+    qd = np.zeros_like(q)
+    q[:, 5] = np.radians(30) * t
+    qd[:, 5] = np.radians(30)
+    p = _write(tmp_path / "j.csv", Trajectory(t=t, q=q, qd=qd), robot="irb140", tool="0,0,0.1,180,0,0")
+    res = invoke("verify", p, "--json")
+    assert res.exit_code == 1, res.output
+    r = json.loads(res.stdout)
+    assert r["ends_at_rest"] is False and any("joint 6" in w for w in r["warnings"])
+
+
+@pytest.mark.parametrize("xi", [0.0, 2e-4, 1.4e-3, 0.05])
+@pytest.mark.parametrize("gap_frac", [0.0, 0.15, 0.25])
+def test_after_rest_bound_of_elliptic_and_circular_swings(xi, gap_frac):
+    """Two shoves, along x then along y a fraction of a period later: planar (0), elliptic (0.15)
+    and nearly circular (0.25) free swings. The after-rest bound used to fall back on the energy
+    bound (12-50 % above the truth for xi <= 1.4e-3); it is within 2 % now."""
+    model = LiquidModel(22.7, xi)
+    dt = 0.004
+    t = np.arange(0, 0.5001, dt)
+    acc = np.zeros((t.size, 3))
+    k = int(round(gap_frac * model.period / dt))
+    acc[0:10, 0], acc[10:20, 0] = 3.0, -3.0
+    acc[k:k + 10, 1] += 3.0
+    acc[k + 10:k + 20, 1] -= 3.0
+    pos, vel = zoh_file(t, acc)
+    cert = certify(Trajectory(t=t, position=pos, velocity=vel, acceleration=acc, acc_hold="zoh"),
+                   model, None)
+    ref = reference_maxima(model.omega_n, model.xi, pieces_from_samples(t, acc, "zoh"))
+    assert cert.ends_at_rest
+    assert_sound_and_tight(cert, ref)
+
+
+def _whirl(trial=48):
+    """Sparse (100 ms) held random accelerations of 3-15 m/s^2 with a vertical component: the
+    nonlinear pendulum whirls near the horizontal (draw ``trial`` of a seeded generator)."""
+    rng = np.random.default_rng(0)
+    t = np.arange(0, 0.8001, 0.1)
+    for _ in range(trial + 1):
+        acc = np.zeros((t.size, 3))
+        acc[:-3, :2] = rng.normal(size=(t.size - 3, 2)) * rng.uniform(3, 15)
+        acc[:-3, 2] = rng.uniform(-9, 0)
+    return t, acc
+
+
+def test_a_whirl_near_the_horizontal_sparse_points():
+    """Sparse held accelerations whirl the pendulum past 90 deg for all time (xi = 0): above the
+    truth during the motion and after it, at only 8 points per period."""
+    model = LiquidModel(10.0, 0.0)
+    t, acc = _whirl()
+    pos, vel = zoh_file(t, acc)
+    traj = Trajectory(t=t, position=pos, velocity=0 * vel, acceleration=acc, acc_hold="zoh")
+    cert = certify(traj, model, None, points_per_period=8)
+    pieces = pieces_from_samples(t, acc, "zoh")
+    ref = reference_maxima(model.omega_n, model.xi, pieces)
+    during = reference_maxima(model.omega_n, model.xi, [p for p in pieces if p.t1 <= cert.motion_end + 1e-9],
+                              max_tail_periods=0, min_tail_periods=0)
+    assert np.degrees(ref["nonlinear"][0]) > 100
+    assert cert.nonlinear.alpha_max >= ref["nonlinear"][0] - BELOW_TOL
+    assert cert.nonlinear.during_bound >= during["nonlinear"][0] - BELOW_TOL
+
+
+def test_angle_bound_between_points_beyond_90_degrees():
+    """n(t) on a great circle, at 89.95 deg at both ends of an interval and 90.05 deg in its
+    middle: the bound must cover the middle (arcsin of a clipped sine gave 90 deg)."""
+    from slosh_cli.core.liquid.bounds import angle_between_samples_bound
+
+    h = 0.005
+    top, c = np.radians(90.05), np.radians(0.1) / (h / 2) ** 2  # theta = top - c (t - h/2)^2
+
+    def state(tt):
+        th, thd, thdd = top - c * (tt - h / 2) ** 2, -2 * c * (tt - h / 2), -2 * c
+        n = np.array([np.sin(th), 0, np.cos(th)])
+        ndd = np.array([np.cos(th) * thdd - np.sin(th) * thd**2, 0, -np.sin(th) * thdd - np.cos(th) * thd**2])
+        return n, ndd
+
+    (n0, a0), (n1, a1) = state(0.0), state(h)
+    upper, margin = angle_between_samples_bound(np.array([n0, n1]), np.array([a0, a1]), np.array([0.0, h]))
+    assert np.degrees(upper[0]) >= 90.05
+    assert np.degrees(upper[0]) <= 90.05 + 0.2  # not a blanket 180 deg either
