@@ -11,8 +11,9 @@ from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
 from slosh_cli.cli.options import liquid_options, resolve_liquid, robot_options
 from slosh_cli.errors import InputError
 
-FK_MISMATCH_WARN = 1e-3
-"""Position columns that differ from the joints' forward kinematics by more than this (m) warn."""
+FK_MISMATCH_TOL = 1e-3
+"""Position columns farther than this (m) from the joints' forward kinematics contradict them."""
+_AXES = "xyz"
 
 
 @click.command()
@@ -28,13 +29,21 @@ FK_MISMATCH_WARN = 1e-3
               help="A measured alpha CSV (t_s, alpha_deg; as 'slosh identify --alpha-out' writes) for the plot.")
 @click.option("--points-per-period", default=50, show_default=True, type=click.IntRange(8, 10000),
               help="Evaluation points per natural period (the samples are always included).")
+@click.option("--joint-limits", "joint_limits", type=click.Choice(["fail", "warn"]), default="fail",
+              show_default=True, help="A joint trajectory outside the robot's position or speed "
+              "limits: fail (exit 1) or only warn.")
+@click.option("--position-noise-m", "position_noise", type=click.FloatRange(min=0.0), default=0.0,
+              show_default=True, help="Standard deviation of the position columns' noise, m (widens "
+              "the check of velocity/acceleration columns against them; default: exact to their "
+              "printed digits).")
 def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_json, plot_path,
-           measured_path, points_per_period):
+           measured_path, points_per_period, joint_limits, position_noise):
     """Certify the maximum sloshing angle of the trajectory TRAJ (CSV).
 
     Both the linear model (paper eq. 10) and the nonlinear spherical pendulum are simulated over
     the trajectory, then bounded for all time after the container comes to rest. Exit code 1 if
-    a model exceeds --alpha-lim.
+    a model exceeds --alpha-lim, if the trajectory does not end at rest (also without a limit),
+    or if joints leave the robot's limits; 2 if the columns contradict each other.
     """
     from slosh_cli.core.certify.verify import certify
     from slosh_cli.io.robot_file import load_robot, parse_tool
@@ -57,8 +66,11 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     t = tf.traj
     positions = t.position
     rotations = None
+    violations = None
     robot_spec = robot or tf.meta.get("robot")
     if t.q is not None and robot_spec:
+        from slosh_cli.core.certify.joint_limits import joint_limit_violations
+
         tool_obj = parse_tool(tool or tf.meta.get("tool", "0,0,0"))
         rob = load_robot(robot_spec, tool_obj, flange or tf.meta.get("flange"))
         if rob.nq != t.q.shape[1]:
@@ -68,27 +80,86 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
         if positions is None:
             positions = fk_pos
         else:
-            err = float(np.max(np.linalg.norm(fk_pos - positions, axis=1)))
-            if err > FK_MISMATCH_WARN:
-                warn(f"{traj}: the position columns differ from the joints' forward kinematics by up to "
-                     f"{err * 1000:.1f} mm (check --robot/--tool); verifying the position columns")
+            _check_fk(tf, fk_pos, robot_spec)
+        violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits)
     elif positions is None:
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=traj, field="robot")
+    _check_columns(tf, positions, position_noise)
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
     cert = certify(t, mf.model, lim_rad, positions=positions, rotations=rotations,
                    points_per_period=points_per_period)
     for w in cert.warnings:
         warn(f"{traj}: {w}")
+    for v in violations or ():
+        warn(f"{traj}: {_violation_text(tf, v)}")
     if plot_path is not None:
         from slosh_cli.plots.verify_plot import plot_verify
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
     result = _result_dict(cert, traj, mf, model_source, alpha_lim)
+    result["joint_limits"] = {"checked": violations is not None, "action": joint_limits,
+                              "violations": [_violation_dict(v) for v in violations or ()]}
+    joints_fail = bool(violations) and joint_limits == "fail"
+    if joints_fail:
+        result["pass"] = False
     if as_json:
         emit_json(result)
     else:
         _print_table(result, lim_source)
-    return EXIT_FAILED if cert.passed is False else EXIT_OK
+    return EXIT_FAILED if (cert.passed is False or joints_fail) else EXIT_OK
+
+
+def _check_fk(tf, fk_pos, robot_spec) -> None:
+    """Position columns and joint columns that describe different motions: refuse."""
+    dist = np.linalg.norm(fk_pos - tf.traj.position, axis=1)
+    k = int(np.argmax(dist))
+    if dist[k] > FK_MISMATCH_TOL:
+        cols = ", ".join(tf.columns[a] for a in _AXES)
+        raise InputError(f"the position columns ({cols}) are {dist[k] * 1000:.1f} mm from the forward "
+                         f"kinematics of the joint columns on robot '{robot_spec}' at t = {tf.traj.t[k]:g} s "
+                         f"(at most {FK_MISMATCH_TOL * 1000:g} mm); check --robot/--tool/--flange or the file",
+                         path=tf.path, line=tf.line_of(k), field=tf.columns["x"])
+
+
+def _check_columns(tf, positions, position_noise) -> None:
+    """Velocity or acceleration columns that contradict the positions: refuse (exit 2)."""
+    from slosh_cli.core.certify.consistency import acceleration_discrepancy, velocity_discrepancy
+
+    t = tf.traj
+    found = []
+    if t.acceleration is not None:
+        found.append(("a", acceleration_discrepancy(t.t, positions, t.acceleration, t.acc_hold,
+                                                    position_noise)))
+    if t.velocity is not None:
+        found.append(("v", velocity_discrepancy(t.t, positions, t.velocity, t.acceleration,
+                                                t.acc_hold, position_noise)))
+    for prefix, d in found:
+        if d is None:
+            continue
+        unit = "m/s^2" if d.quantity == "acceleration" else "m/s"
+        cols = ", ".join(tf.columns[prefix + a] for a in _AXES)
+        src = ", ".join(tf.columns[a] for a in _AXES) if t.position is not None else "the joints' forward kinematics"
+        what = "second difference" if d.quantity == "acceleration" else "difference over the interval"
+        raise InputError(f"the {d.quantity} columns ({cols}) contradict the positions ({src}): at "
+                         f"t = {t.t[d.index]:g} s along {_AXES[d.axis]} the positions' {what} gives "
+                         f"{d.implied:.6g} {unit}, the columns {d.given:.6g} {unit} (tolerance "
+                         f"{d.tolerance:.3g} {unit}: printed resolution, --position-noise-m, interpolation)",
+                         path=tf.path, line=tf.line_of(d.index), field=tf.columns[prefix + _AXES[d.axis]])
+
+
+def _violation_text(tf, v) -> str:
+    unit, f = ("deg", math.degrees(v.value)) if v.kind == "position" else ("deg/s", math.degrees(v.value))
+    col = tf.columns.get(f"qd{v.joint}" if v.kind == "speed" else f"q{v.joint}", f"q{v.joint}")
+    where = f"at t = {tf.traj.t[v.index]:g} s" + (f" (line {tf.line_of(v.index)})" if tf.lines is not None else "")
+    kind = {"position": "position", "speed": "speed", "mean speed": "speed between samples"}[v.kind]
+    return (f"joint {v.joint} ({col}) {kind} {f:.3f} {unit} {where} is beyond the robot's limit "
+            f"{math.degrees(v.limit):.3f} {unit}")
+
+
+def _violation_dict(v) -> dict:
+    return {"joint": v.joint, "kind": v.kind, "value": math.degrees(v.value),
+            "limit": math.degrees(v.limit), "unit": "deg" if v.kind == "position" else "deg/s",
+            "sample": v.index}
 
 
 def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
@@ -102,6 +173,7 @@ def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
             "during_motion_max_deg": deg(m.during_bound),
             "after_motion_bound_deg": None if m.after_bound is None else deg(m.after_bound),
             "interpolation_margin_deg": deg(m.margin),
+            "after_rest_margin_deg": None if m.after_bound is None else deg(m.after_margin),
             "pass": cert.model_passed(name),
         }
     return {
@@ -129,16 +201,26 @@ def _print_table(r: dict, lim_source) -> None:
         click.echo(f"  container tilt from vertical: max {r['max_tilt_deg']:.3f} deg")
     lim = r["alpha_lim_deg"]
     click.echo("")
-    click.echo(f"  {'model':<10} {'alpha_max':>10} {'at t':>9} {'phase':>7} {'after-rest':>11} {'limit':>7}  result")
-    click.echo(f"  {'':<10} {'(deg)':>10} {'(s)':>9} {'':>7} {'bound (deg)':>11} {'(deg)':>7}")
+    click.echo(f"  {'model':<10} {'alpha_max':>10} {'at t':>9} {'phase':>7} {'after-rest':>11} "
+               f"{'margins (deg)':>16} {'limit':>7}  result")
+    click.echo(f"  {'':<10} {'(deg)':>10} {'(s)':>9} {'':>7} {'bound (deg)':>11} "
+               f"{'interp.  rest':>16} {'(deg)':>7}")
     for name, x in r["models"].items():
         res = {True: "pass", False: "FAIL", None: "-"}[x["pass"]]
         click.echo(f"  {name:<10} {fmt(x['alpha_max_deg'], '.3f'):>10} {fmt(x['t_max_s'], '.3f'):>9} "
-                   f"{x['phase']:>7} {fmt(x['after_motion_bound_deg'], '.3f'):>11} {fmt(lim, '.2f'):>7}  {res}")
+                   f"{x['phase']:>7} {fmt(x['after_motion_bound_deg'], '.3f'):>11} "
+                   f"{fmt(x['interpolation_margin_deg'], '.4f'):>8} {fmt(x['after_rest_margin_deg'], '.4f'):>7} "
+                   f"{fmt(lim, '.2f'):>7}  {res}")
     click.echo("")
-    if lim is None:
+    jl = r.get("joint_limits") or {}
+    if jl.get("violations"):
+        verdict = "FAIL" if jl["action"] == "fail" else "warning"
+        click.echo(f"  {verdict}: {len(jl['violations'])} joint limit(s) exceeded (see the warnings)")
+    if not r["ends_at_rest"]:
+        click.echo("  FAIL: the trajectory does not end at rest: nothing is certified after it")
+    elif lim is None:
         click.echo("  no limit given (--alpha-lim): nothing to pass or fail")
-    elif r["pass"]:
+    elif r["models"]["linear"]["pass"] and r["models"]["nonlinear"]["pass"]:
         click.echo(f"  PASS: both models stay below {lim:g} deg for all time (limit from {lim_source})")
     else:
         click.echo(f"  FAIL: the sloshing angle can exceed {lim:g} deg (limit from {lim_source})")

@@ -64,6 +64,13 @@ class TrajectoryFile:
     meta: dict[str, str] = field(default_factory=dict)
     meta_lines: dict[str, int] = field(default_factory=dict)
     path: str = ""
+    lines: np.ndarray | None = None
+    """1-based line of each sample (for messages)."""
+    columns: dict[str, str] = field(default_factory=dict)
+    """Quantity name (t, x, ax, q3, ...) -> the file's column name (t_s, x_mm, ax_mps2, q3_deg)."""
+
+    def line_of(self, index: int) -> int | None:
+        return None if self.lines is None else int(self.lines[index])
 
     def meta_float(self, key: str) -> float | None:
         """A numeric metadata value, or None if absent; InputError naming the line if not a number."""
@@ -104,6 +111,10 @@ def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
         if unit not in _UNITS[kind]:
             raise InputError(f"unknown unit '{unit}' for '{name}'; valid: {', '.join(_UNITS[kind])}",
                              path=table.path, line=table.header_line, field=col)
+        if name in out:
+            # the same quantity twice (y_m and y_mm, or y_m twice): which one would be meant?
+            raise InputError(f"columns '{out[name][0]}' and '{col}' give the same quantity '{name}'; "
+                             "keep one of them", path=table.path, line=table.header_line, field=col)
         out[name] = (col, _UNITS[kind][unit])
     return out
 
@@ -155,7 +166,8 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
                           tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold)
     except ModelError as exc:
         raise InputError(str(exc), path=path) from exc
-    return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path)
+    return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
+                          lines=np.asarray(table.lines), columns={k: v[0] for k, v in cols.items()})
 
 
 def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:
