@@ -211,3 +211,18 @@ def test_angle_bound_between_points_beyond_90_degrees():
     upper, margin = angle_between_samples_bound(np.array([n0, n1]), np.array([a0, a1]), np.array([0.0, h]))
     assert np.degrees(upper[0]) >= 90.05
     assert np.degrees(upper[0]) <= 90.05 + 0.2  # not a blanket 180 deg either
+
+
+@pytest.mark.parametrize("h_rel", [0.0, 1e-19, 1e-9, 1e-3, 0.5, 1.0])
+def test_turning_angle_at_small_angles_and_nearly_planar_swings(glass, h_rel):
+    """A small elliptic swing theta(t) ~ (A cos wt, B sin wt), B = h_rel A: the turning angle of
+    its state is A (small-angle limit), also when h is at rounding level (it used to round
+    1 + k - 1 to 0 and report 180 deg)."""
+    from slosh_cli.core.liquid.bounds import nonlinear_after_rest_bound
+
+    a = np.radians(0.5)
+    w = glass.omega_n
+    n = np.array([np.sin(a), 0.0, np.cos(a)])
+    ndot = np.array([0.0, h_rel * a * w, 0.0])  # at the end of the major axis
+    bound = nonlinear_after_rest_bound(glass, n, ndot)
+    assert a - 1e-12 <= bound <= a * (1 + 1e-4)

@@ -58,16 +58,18 @@ def turning_angle(model: LiquidModel, eps: float, h: float) -> float:
     if eps <= 0.0:
         return 0.0
     s = eps / w2  # scale: W = w / s, F(W) = W + k / (2 W (2 - s W)) - 1
+    if s < 1e-24:  # below 1e-12 rad: the energy bound (>= the turning angle), without underflow
+        return _half_versine_angle(s * (1 + 1e-12))
     k = h * h / (w2 * s * s)
-    if k <= 1e-300:
+    if k < 1e-10:  # a planar swing to rounding: the energy bound, within k/2 of the root
         return np.pi if s >= 2.0 else _half_versine_angle(s * (1 + 1e-12))
     # both roots lie in (0, 1) (the k term is positive), and below the top W = 2 / s
     hi = min(1.0, 2.0 / s * (1.0 - 1e-15))
 
     def f(big_w: float) -> float:
-        return big_w + k / (2.0 * big_w * (2.0 - s * big_w)) - 1.0
+        return (big_w - 1.0) + k / (2.0 * big_w * (2.0 - s * big_w))
 
-    if f(hi) <= 0.0:
+    if s >= 2.0 and f(hi) <= 0.0:  # energy to reach the top
         return np.pi
     lo = minimize_scalar(f, bounds=(0.0, hi), method="bounded", options={"xatol": 1e-14 * hi}).x
     if f(lo) >= 0.0:  # a circular orbit: both roots at the minimum (up to rounding)
@@ -94,7 +96,10 @@ def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarr
     nu = n / np.linalg.norm(n)
     eps = 0.5 * float(nd @ nd) + model.omega_n**2 * (1.0 - nu[2])
     h = float(nu[0] * nd[1] - nu[1] * nd[0])
-    theta = turning_angle(model, eps, h)
+    # never below the present angle (near a circular orbit the two roots merge and the root is
+    # known only to ~1e-8 relative: rounding of a double root)
+    now = float(np.arctan2(np.hypot(nu[0], nu[1]), nu[2]))
+    theta = min(np.pi, max(turning_angle(model, eps, h), now) * (1.0 + 1e-8))
     if model.xi == 0.0 or theta <= np.pi / 2:
         return theta
     q = (eps - 0.5 * h * h) / model.omega_n**2
