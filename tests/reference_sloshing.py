@@ -153,7 +153,7 @@ def _run(liq: Liquid, pieces, kind: str, max_tail_periods: float, min_tail_perio
         sol = solve_ivp(rhs_of(liq, p), (p.t0, p.t1), y, method="DOP853", rtol=RTOL, atol=ATOL,
                         dense_output=True)
         assert sol.success, sol.message
-        n = max(8, int(math.ceil((p.t1 - p.t0) / period * per_period)))
+        n = max(8, math.ceil((p.t1 - p.t0) / period * per_period))
         tr.scan(sol.sol, p.t0, p.t1, n)
         y = sol.y[:, -1]
     t = pieces[-1].t1 if pieces else 0.0

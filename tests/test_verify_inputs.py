@@ -46,7 +46,7 @@ def test_consistent_columns_pass_the_checks():
 
 def test_zero_accelerations_while_the_container_moves_half_a_metre(tmp_path):
     t = np.arange(0, 1.6, 0.004)
-    pos, vel, acc = min_jerk(t)
+    pos, _vel, acc = min_jerk(t)
     p = tmp_path / "zero_acc.csv"
     write_trajectory(p, Trajectory(t=t, position=pos, acceleration=0 * acc), META)
     res = invoke("verify", p)
@@ -58,7 +58,7 @@ def test_zero_accelerations_while_the_container_moves_half_a_metre(tmp_path):
 
 def test_accelerations_of_the_wrong_sign_or_scale_are_refused():
     t = np.arange(0, 1.6, 0.004)
-    pos, vel, acc = min_jerk(t)
+    pos, _vel, acc = min_jerk(t)
     for bad in (-acc, 1.05 * acc):
         assert acceleration_discrepancy(t, pos, bad, "linear") is not None
     # a held-acceleration file whose positions follow the held motion exactly is consistent

@@ -31,7 +31,7 @@ def assert_sound_and_tight(cert, ref, loose=LOOSE, names=("linear", "nonlinear")
 
 def bang_coast_bang(t_acc, t_coast, a=2.0, dt=0.004):
     """Positions of an exact bang-coast-bang move sampled up to (and ending at) its stop."""
-    n = int(round((2 * t_acc + t_coast) / dt))
+    n = round((2 * t_acc + t_coast) / dt)
     t = np.arange(n + 1) * dt
     v = a * t_acc
     t2 = t_acc + t_coast
@@ -152,7 +152,7 @@ def test_after_rest_bound_of_elliptic_and_circular_swings(xi, gap_frac):
     dt = 0.004
     t = np.arange(0, 0.5001, dt)
     acc = np.zeros((t.size, 3))
-    k = int(round(gap_frac * model.period / dt))
+    k = round(gap_frac * model.period / dt)
     acc[0:10, 0], acc[10:20, 0] = 3.0, -3.0
     acc[k:k + 10, 1] += 3.0
     acc[k + 10:k + 20, 1] -= 3.0
@@ -208,7 +208,7 @@ def test_angle_bound_between_points_beyond_90_degrees():
         return n, ndd
 
     (n0, a0), (n1, a1) = state(0.0), state(h)
-    upper, margin = angle_between_samples_bound(np.array([n0, n1]), np.array([a0, a1]), np.array([0.0, h]))
+    upper, _margin = angle_between_samples_bound(np.array([n0, n1]), np.array([a0, a1]), np.array([0.0, h]))
     assert np.degrees(upper[0]) >= 90.05
     assert np.degrees(upper[0]) <= 90.05 + 0.2  # not a blanket 180 deg either
 

@@ -46,8 +46,15 @@ from slosh_cli.core.liquid.nonlinear import acceleration_rhs, simulate_nonlinear
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 
-__all__ = ["END_SPEED_TOL", "END_JOINT_SPEED_TOL", "TILT_WARN", "MAX_FREE_PERIODS",
-           "ModelCertificate", "Certificate", "certify"]
+__all__ = [
+    "END_JOINT_SPEED_TOL",
+    "END_SPEED_TOL",
+    "MAX_FREE_PERIODS",
+    "TILT_WARN",
+    "Certificate",
+    "ModelCertificate",
+    "certify",
+]
 
 END_JOINT_SPEED_TOL = 1e-3
 """A joint faster than this at the last sample (rad/s, from the qd columns): not at rest."""

@@ -68,8 +68,7 @@ def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, rtol, atol, out, A, B, 
             prev_piece = p
         while t < t_end:
             min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-            if h_abs < min_step:
-                h_abs = min_step
+            h_abs = max(h_abs, min_step)
             rejected = False
             while True:
                 if h_abs < min_step:
