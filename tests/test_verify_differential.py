@@ -175,3 +175,35 @@ def test_verify_is_never_below_the_reference_and_not_loose(case):
 @given(cases())
 def test_verify_against_the_reference_many_more(case):
     check(case)
+
+
+def _shoves(w, gap_frac, amp=3.0, dt=0.004, duration=0.5):
+    t = np.arange(0, duration + dt / 2, dt)
+    acc = np.zeros((t.size, 3))
+    k = round(gap_frac * 2 * math.pi / w / dt)
+    acc[0:10, 0], acc[10:20, 0] = amp, -amp
+    acc[k:k + 10, 1] += amp
+    acc[k + 10:k + 20, 1] -= amp
+    return t, acc
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("w, xi, gap, amp", [(22.7, 0.008, 0.0, 3.0), (22.7, 0.0, 0.25, 3.0),
+                                             (22.7, 1.4e-3, 0.15, 6.0), (40.0, 0.05, 0.2, 12.0),
+                                             (10.0, 0.1, 0.25, 8.0)])
+def test_mujoco_ball_joint_pendulum_agrees_and_verify_covers_it(w, xi, gap, amp):
+    """MuJoCo as a second, independent reference of the nonlinear model: it agrees with the
+    scipy reference within 0.01 deg, and the certificate is above both."""
+    pytest.importorskip("mujoco")
+    from reference_mujoco import mujoco_nonlinear_max
+
+    model = LiquidModel(w, xi)
+    t, acc = _shoves(w, gap, amp)
+    pieces = pieces_from_samples(t, acc, "zoh")
+    mj = mujoco_nonlinear_max(w, xi, pieces, tail_periods=3.0)
+    ref = reference_maxima(w, xi, pieces, max_tail_periods=3.0, min_tail_periods=3.0)["nonlinear"][0]
+    assert abs(mj - ref) < math.radians(0.01), (math.degrees(mj), math.degrees(ref))
+    traj = Trajectory(t=t, position=np.zeros((t.size, 3)), velocity=np.zeros((t.size, 3)),
+                      acceleration=acc, acc_hold="zoh")
+    cert = certify(traj, model, None)
+    assert cert.nonlinear.alpha_max >= max(mj, ref) - BELOW_TOL
