@@ -215,7 +215,8 @@ def _print_table(r: dict, lim_source) -> None:
     jl = r.get("joint_limits") or {}
     if jl.get("violations"):
         verdict = "FAIL" if jl["action"] == "fail" else "warning"
-        click.echo(f"  {verdict}: {len(jl['violations'])} joint limit(s) exceeded (see the warnings)")
+        click.echo(f"  {verdict}: {len(jl['violations'])} joint limit(s) exceeded, the robot cannot make "
+                   "this motion (see the warnings); the sloshing verdict:")
     if not r["ends_at_rest"]:
         click.echo("  FAIL: the trajectory does not end at rest: nothing is certified after it")
     elif lim is None:
