@@ -37,7 +37,7 @@ CONDITIONS = [("ideal link", 0.0, 0.5), ("ideal link, 1 % lost", 0.01, 0.5), ("i
 
 
 def alphas(tf: TrajectoryFile, model: LiquidModel, lim: float) -> tuple[float, float, bool]:
-    c = certify_file(tf, model, lim)
+    c, _ = certify_file(tf, model, lim)
     return math.degrees(c.models["linear"].alpha_max), math.degrees(c.models["nonlinear"].alpha_max), bool(c.passed)
 
 

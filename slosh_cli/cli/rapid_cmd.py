@@ -58,13 +58,15 @@ def _certificate_lines(tf) -> list[str]:
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=tf.path)
         lim = tf.meta_float("alpha_lim_deg")
-        cert = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        cert, violations = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
     except InputError as exc:
         warn(f"{tf.path}: not certified ({exc.message}); the module says so")
         return ["NOT CERTIFIED: " + exc.message]
     lin, non = (math.degrees(cert.models[m].alpha_max) for m in ("linear", "nonlinear"))
     verdict = {True: "PASS", False: "FAIL", None: "no limit given"}[cert.passed]
-    if cert.passed is not True:
+    if violations:
+        verdict = "FAIL (joints beyond the robot's limits)"
+    if cert.passed is not True or violations:
         warn(f"{tf.path}: the trajectory is not certified ({verdict}); the module says so")
     return [f"certified (slosh verify) for the sampled trajectory of {tf.path}:",
             f"  liquid omega_n {mf.model.omega_n:.6g} rad/s, xi {mf.model.xi:.4g} (linear and nonlinear pendulum)",

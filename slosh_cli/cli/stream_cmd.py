@@ -94,12 +94,15 @@ def _certificate(tf, traj, uncertified: bool, quiet: bool):
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=traj)
         lim = tf.meta_float("alpha_lim_deg")
-        cert = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        cert, violations = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
     except InputError:
         if uncertified:
             warn(f"{traj}: streaming without a certificate (no model or robot in the metadata)")
             return None
         raise
+    if violations and not uncertified:
+        raise _Refused(f"{traj}: the joints leave the robot's limits ({len(violations)} samples; "
+                       "see 'slosh verify'): nothing certified to execute (--uncertified streams it anyway)")
     if cert.passed is not True and not uncertified:
         why = "has no alpha_lim_deg" if cert.passed is None else "fails 'slosh verify'"
         raise _Refused(f"{traj} {why}: nothing certified to execute (--uncertified streams it anyway)")
