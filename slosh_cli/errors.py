@@ -41,7 +41,17 @@ class InputError(SloshError):
 
 
 class ModelError(SloshError):
-    """A physical model or parameter set that cannot be used (e.g. omega_n <= 0)."""
+    """A physical model or parameter set that cannot be used (e.g. omega_n <= 0).
+
+    Args:
+        message: what is wrong.
+        param: the parameter at fault (a dataclass field name), if one is; the CLI turns it into
+            the flag or file key it came from.
+    """
+
+    def __init__(self, message: str, param: str | None = None) -> None:
+        self.param = param
+        super().__init__(message)
 
 
 class KinematicsError(SloshError):
@@ -54,3 +64,19 @@ class InfeasibleError(SloshError):
 
 class IdentificationError(SloshError):
     """A recording from which no model can be identified (too short, no oscillation...)."""
+
+
+def shown(value: object, limit: int = 60) -> str:
+    """``value`` as a message quotes it: a string as is, anything else by its repr, cut to about
+    ``limit`` characters (a value from a hostile file may be megabytes long, or a nest of aliases
+    whose full repr would never end)."""
+    import reprlib
+
+    if isinstance(value, str):
+        return value if len(value) <= limit else value[:limit - 5] + "[...]"
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = limit
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = 8
+    r.maxlevel = 3
+    text = r.repr(value)
+    return text if len(text) <= 2 * limit else text[:2 * limit - 5] + "[...]"

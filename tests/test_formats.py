@@ -105,7 +105,7 @@ def test_model_file_round_trip(tmp_path):
 @pytest.mark.parametrize("text, match", [
     ("xi: 0.01\n", "missing required key 'omega_n'"),
     ("omega_n: 20\n", "missing required key 'xi'"),
-    ("omega_n: -3\nxi: 0.01\n", "omega_n must be > 0"),
+    ("omega_n: -3\nxi: 0.01\n", "omega_n must be within 0.1-1000 rad/s"),
     ("omega_n: 20\nxi: 1.5\n", "0 <= xi < 1"),
     ("omega_n: fast\nxi: 0.01\n", "must be a finite number"),
     ("omega_n: .nan\nxi: 0.01\n", "must be a finite number"),

@@ -1,51 +1,40 @@
-"""Atomic file output: write to a temporary file in the same folder, then rename.
+"""Writing an output file: the calls every writer uses.
 
-A failed or interrupted run never leaves a partial file and never clobbers a good one.
+The bytes are staged in the command's run and replace the target only when the whole command has
+succeeded (:mod:`slosh_cli.io.outputs`: temporary file beside the target, rename at the end;
+devices and FIFOs written directly); outside a command, at once, in the same way. A failed or
+interrupted run never leaves a partial file and never clobbers a good one.
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import os
-import tempfile
-from pathlib import Path
 from typing import IO, Iterator
 
-from slosh_cli.errors import InputError
+from slosh_cli.io import outputs
 
 
 @contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
-    """Open a temporary file beside ``path``; on success rename it over ``path``.
+def atomic_write(path: str | os.PathLike, mode: str = "w", encoding: str = "utf-8",
+                 newline: str | None = "\n") -> Iterator[IO]:
+    """A file-like buffer; what was written to it is staged for ``path`` when the block ends
+    without an error.
 
     Raises:
-        InputError: the folder does not exist or is not writable.
+        InputError: the target cannot be used or the write fails (see io/outputs.py).
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"output folder '{folder}' does not exist", path=str(path))
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise InputError(f"cannot write in '{folder}': {exc.strerror}", path=str(path)) from exc
-    try:
-        with os.fdopen(fd, mode, **kwargs) as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    outputs.claim(path)                   # check the target before the caller does the work
+    buf: IO = io.BytesIO() if "b" in mode else io.StringIO(newline=newline)
+    yield buf
+    data = buf.getvalue()
+    outputs.write_bytes(path, data if isinstance(data, bytes) else data.encode(encoding))
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    with atomic_write(path, "wb") as fh:
-        fh.write(data)
+    outputs.write_bytes(path, data)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    with atomic_write(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
+    outputs.write_text(path, text)

@@ -6,12 +6,15 @@ Every problem is reported with the file, the 1-based line and the column name.
 from __future__ import annotations
 
 import math
+import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from slosh_cli.errors import InputError
+from slosh_cli.errors import InputError, shown
+from slosh_cli.io.input_file import read_text
 
 
 @dataclass
@@ -36,20 +39,32 @@ class Table:
                              path=self.path, line=int(self.lines[k]), field=name)
 
 
+_NUMBER = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+"""A number as a CSV cell writes it: ASCII digits, optional sign, point and exponent. Python's
+``float()`` also takes ``1_000``, ``١٢٣`` (non-ASCII digits), surrounding spaces, ``infinity``:
+what other CSV tools would not read as that number is refused, not guessed."""
+_NON_FINITE = re.compile(r"[-+]?(?:nan|inf|infinity)", re.IGNORECASE)
+
+
+MAX_MAGNITUDE = 1e15
+"""Largest magnitude of a cell: Unix time in ms (1.7e12) fits; 1e308 would overflow the first
+difference or square taken of it."""
+
+
+def parse_number(cell: str) -> float | None:
+    """The value of a numeric cell, ``nan`` for NaN/inf spellings (refused by the caller as not
+    finite), None if it is not a number."""
+    if _NUMBER.fullmatch(cell):
+        return float(cell)
+    if _NON_FINITE.fullmatch(cell):
+        return math.nan
+    return None
+
+
 def read_table(path: str | Path, min_rows: int = 2) -> Table:
     """Read a numeric CSV: metadata lines, then one header row, then numbers only."""
     path = str(path)
-    p = Path(path)
-    if p.is_dir():
-        raise InputError("is a folder, expected a CSV file", path=path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError("file not found", path=path) from exc
-    except UnicodeDecodeError as exc:
-        raise InputError("not a text file (expected UTF-8 CSV)", path=path) from exc
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", path=path) from exc
+    text = read_text(path, "CSV file")
     meta: dict[str, str] = {}
     meta_lines: dict[str, int] = {}
     columns: list[str] | None = None
@@ -64,31 +79,36 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
             body = line[1:].strip()
             if columns is None and ":" in body:
                 key, _, value = body.partition(":")
-                meta[key.strip()] = value.strip()
-                meta_lines[key.strip()] = lineno
+                key = key.strip()
+                if key in meta:
+                    raise InputError(f"metadata '{shown(key)}' is given twice (lines "
+                                     f"{meta_lines[key]} and {lineno}); keep one", path=path,
+                                     line=lineno, field=shown(key))
+                meta[key] = value.strip()
+                meta_lines[key] = lineno
             continue
         cells = [c.strip() for c in line.split(",")]
         if columns is None:
             columns = cells
             header_line = lineno
-            dup = {c for c in columns if columns.count(c) > 1}
-            if dup:
-                raise InputError(f"duplicate column(s) {', '.join(sorted(dup))}", path=path, line=lineno)
-            if any(c == "" for c in columns):
-                raise InputError("empty column name in the header", path=path, line=lineno)
+            _check_header(columns, path, lineno)
             continue
         if len(cells) != len(columns):
             raise InputError(f"has {len(cells)} values, the header has {len(columns)} columns",
                              path=path, line=lineno)
         row = []
         for name, cell in zip(columns, cells):
-            try:
-                val = float(cell)
-            except ValueError:
-                raise InputError(f"'{cell}' is not a number", path=path, line=lineno, field=name) from None
+            val = parse_number(cell)
+            if val is None:
+                raise InputError(f"'{shown(cell)}' is not a number (write digits, an optional "
+                                 "sign, point and exponent: -1.5e-3)", path=path, line=lineno,
+                                 field=name)
             if not math.isfinite(val):
-                raise InputError(f"'{cell}' is not finite (NaN and inf are not allowed)",
+                raise InputError(f"'{shown(cell)}' is not finite (NaN and inf are not allowed)",
                                  path=path, line=lineno, field=name)
+            if abs(val) > MAX_MAGNITUDE:
+                raise InputError(f"'{shown(cell)}' is out of range: |value| <= {MAX_MAGNITUDE:g} "
+                                 "(in the column's unit)", path=path, line=lineno, field=name)
             row.append(val)
         rows.append(row)
         lines.append(lineno)
@@ -98,3 +118,13 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
         raise InputError(f"has {len(rows)} data row(s), needs at least {min_rows}", path=path)
     return Table(path=path, columns=columns, data=np.array(rows, dtype=float), lines=np.array(lines),
                  header_line=header_line, meta=meta, meta_lines=meta_lines)
+
+
+def _check_header(columns: list[str], path: str, lineno: int) -> None:
+    """Column names: none empty, none twice (counted once: a header may be megabytes long)."""
+    if any(c == "" for c in columns):
+        raise InputError("empty column name in the header", path=path, line=lineno)
+    dup = sorted(name for name, n in Counter(columns).items() if n > 1)
+    if dup:
+        names = ", ".join(shown(d, 30) for d in dup[:5]) + (" ..." if len(dup) > 5 else "")
+        raise InputError(f"duplicate column(s) {names}", path=path, line=lineno)

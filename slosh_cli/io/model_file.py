@@ -25,11 +25,28 @@ from typing import Any
 import yaml
 
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.errors import InputError, ModelError
+from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
-from slosh_cli.io.yaml_doc import read_yaml
+from slosh_cli.io.yaml_doc import read_yaml_doc
 
 _KNOWN = ("omega_n", "xi", "omega_n_std", "xi_std", "source", "xi_is_estimate", "frequency_hz")
+
+OMEGA_N_RANGE = (0.1, 1000.0)
+"""omega_n accepted from a user, rad/s. Tank theory gives about 130 rad/s for an upright
+cylinder of 1 mm radius and 1.3 rad/s for one of 10 m; far outside lies a slip (Hz for rad/s, a
+typo), with which a certificate means nothing (a pendulum of 1e19 m never swings) or the work
+has no bound (1e6 rad/s needs steps of 0.1 us)."""
+
+
+def liquid_problem(omega_n: float, xi: float) -> tuple[str, str] | None:
+    """What is wrong with (omega_n, xi) from a user: (parameter, message), or None."""
+    lo, hi = OMEGA_N_RANGE
+    if not (math.isfinite(omega_n) and lo <= omega_n <= hi):
+        return "omega_n", (f"omega_n must be within {lo:g}-{hi:g} rad/s (liquid sloshing "
+                           f"modes), got {shown(omega_n)}")
+    if not (math.isfinite(xi) and 0 <= xi < 1):
+        return "xi", f"xi must satisfy 0 <= xi < 1 (a damping ratio), got {shown(xi)}"
+    return None
 
 
 @dataclass(frozen=True)
@@ -51,7 +68,8 @@ def _number(doc: dict, key: str, path: str, required: bool) -> float | None:
         return None
     val = doc[key]
     if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-        raise InputError(f"'{key}' must be a finite number, got {val!r}", path=path, field=key)
+        raise InputError(f"'{key}' must be a finite number, got {shown(val)!r}", path=path,
+                         field=key)
     return float(val)
 
 
@@ -61,10 +79,9 @@ def model_from_mapping(doc: Any, path: str) -> ModelFile:
         raise InputError("a model must be a YAML mapping with keys omega_n and xi", path=path)
     omega_n = _number(doc, "omega_n", path, True)
     xi = _number(doc, "xi", path, True)
-    if omega_n <= 0:
-        raise InputError(f"omega_n must be > 0 rad/s, got {omega_n}", path=path, field="omega_n")
-    if not 0 <= xi < 1:
-        raise InputError(f"xi must satisfy 0 <= xi < 1, got {xi}", path=path, field="xi")
+    problem = liquid_problem(omega_n, xi)
+    if problem is not None:
+        raise InputError(problem[1], path=path, field=problem[0])
     stds = {}
     for key in ("omega_n_std", "xi_std"):
         stds[key] = _number(doc, key, path, False)
@@ -83,12 +100,18 @@ def model_from_mapping(doc: Any, path: str) -> ModelFile:
 
 
 def read_model(path: str | Path) -> ModelFile:
-    """Read and validate a model file. Raises InputError naming the file and key."""
+    """Read and validate a model file. Raises InputError naming the file, line and key."""
     path = str(path)
-    _, doc = read_yaml(path, "model file")
-    if doc is None:
+    ydoc = read_yaml_doc(path, "model file")
+    if ydoc.data is None:
         raise InputError("model file is empty; it needs keys omega_n (rad/s) and xi", path=path)
-    return model_from_mapping(doc, path)
+    try:
+        return model_from_mapping(ydoc.data, path)
+    except InputError as exc:
+        if exc.line is not None or exc.field is None:
+            raise
+        raise InputError(exc.message, path=path, line=ydoc.line(exc.field),
+                         field=exc.field) from None
 
 
 def model_to_yaml(mf: ModelFile) -> str:

@@ -35,8 +35,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from slosh_cli.budget import check_plan_cycles
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.errors import InputError, KinematicsError
@@ -264,6 +266,12 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         raise err_for("margin")("margin must be < 0.5 (a share of alpha_lim)")
     if not 0 < settings.get("pass_speed", 0.5) <= 1:
         raise err_for("pass_speed")("pass_speed must be in (0, 1]")
+    settle = settings.get("settle_time", PlanOptions.settle_time)
+    if settle > PlanOptions.max_time:
+        raise err_for("settle_time")(f"settle_time {settle:g} s is longer than the "
+                                     f"{PlanOptions.max_time:g} s a plan may take; the free "
+                                     "oscillation after it is bounded by verify anyway")
+    check_plan_cycles(dt, PlanOptions.max_time, settle, path, lines.top.get("sample_time"))
 
     # waypoints
     wdoc = doc["waypoints"]

@@ -20,11 +20,9 @@ Depth PNGs are decoded with ``cv2.imread(..., cv2.IMREAD_UNCHANGED)``; an image 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Iterator
@@ -33,7 +31,9 @@ import numpy as np
 import yaml
 
 from slosh_cli.core.identify.camera import Intrinsics
-from slosh_cli.errors import InputError
+from slosh_cli.errors import InputError, shown
+from slosh_cli.io.csv_table import parse_number
+from slosh_cli.io.input_file import read_text, require_regular
 from slosh_cli.io.yaml_doc import read_yaml
 
 
@@ -59,13 +59,16 @@ class Recording:
 def read_intrinsics(path: str | Path) -> Intrinsics:
     """Read an Open3D PinholeCameraIntrinsic JSON file."""
     path = str(path)
+    text = read_text(path, "intrinsics file (Open3D PinholeCameraIntrinsic JSON: width, height, "
+                     "intrinsic_matrix)", 1024 * 1024)
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise InputError("intrinsics file not found (Open3D PinholeCameraIntrinsic JSON: width, "
-                         "height, intrinsic_matrix)", path=path) from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not a readable JSON file: {exc}", path=path) from exc
+        doc = json.loads(text, object_pairs_hook=_unique_keys)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno) from None
+    except ValueError as exc:
+        raise InputError(str(exc), path=path) from None
+    except RecursionError:
+        raise InputError("not accepted: nested too deeply", path=path) from None
     if not isinstance(doc, dict):
         raise InputError("expected a JSON object with width, height, intrinsic_matrix", path=path)
     for key in ("width", "height", "intrinsic_matrix"):
@@ -83,6 +86,16 @@ def read_intrinsics(path: str | Path) -> Intrinsics:
         return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
     except Exception as exc:  # ModelError from validation
         raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are unique (``json`` keeps the last of two silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key '{shown(key)}' is given twice; keep one")
+        out[key] = value
+    return out
 
 
 def intrinsics_json(k: Intrinsics) -> str:
@@ -182,14 +195,14 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
 def _frames_csv_rows(table_path: Path):
     """(line, time cell, file cell) of a project folder's frames.csv (header ``t,file``)."""
     header = False
-    for lineno, raw in enumerate(table_path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+    for lineno, raw in enumerate(read_text(table_path, "frames.csv").splitlines(), 1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
         cells = [c.strip() for c in line.split(",")]
         if not header:
             if cells != ["t", "file"]:
-                raise InputError(f"header must be 't,file', got '{line}'", path=str(table_path),
+                raise InputError(f"header must be 't,file', got '{shown(line)}'", path=str(table_path),
                                  line=lineno)
             header = True
             continue
@@ -200,7 +213,7 @@ def _frames_csv_rows(table_path: Path):
 
 def _depth_txt_rows(listing: Path):
     """(line, time cell, file cell) of a TUM RGB-D depth.txt (``timestamp filename`` per line)."""
-    for lineno, raw in enumerate(listing.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+    for lineno, raw in enumerate(read_text(listing, "depth.txt").splitlines(), 1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
@@ -216,7 +229,10 @@ def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndar
     t, files, lines = [], [], []
     for lineno, t_cell, f_cell in rows:
         t.append(_timestamp(t_cell, listing, lineno, field))
-        files.append(str(root / f_cell))
+        frame = str(root / f_cell)
+        # a missing or corrupt frame is skipped and counted later; a FIFO would block the decoder
+        require_regular(frame, "frame", str(listing), lineno, missing_ok=True)
+        files.append(frame)
         lines.append(lineno)
     if not t:
         raise InputError("no frames listed", path=str(listing))
@@ -227,11 +243,10 @@ def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndar
 
 def _timestamp(cell: str, path: Path, lineno: int, field: str) -> float:
     """A frame timestamp (s) from a listing cell; InputError naming the line if not finite."""
-    try:
-        tv = float(cell)
-    except ValueError:
-        raise InputError(f"'{cell}' is not a timestamp (a number of seconds)", path=str(path), line=lineno,
-                         field=field) from None
+    tv = parse_number(cell)
+    if tv is None:
+        raise InputError(f"'{shown(cell)}' is not a timestamp (a number of seconds)", path=str(path),
+                         line=lineno, field=field)
     if not math.isfinite(tv):
         raise InputError("timestamp is not finite", path=str(path), line=lineno, field=field)
     return tv
@@ -329,38 +344,36 @@ def open_recording(path: str | Path, intrinsics: str | None = None,
 # ----------------------------------------------------------------------------- writing
 def write_recording(out_dir: str | Path, intrinsics: Intrinsics,
                     frames: Iterable[tuple[float, np.ndarray]], meta: dict[str, Any]) -> int:
-    """Write a project-layout recording atomically: into a temporary folder beside ``out_dir``,
-    renamed at the end. ``out_dir`` must not exist or be empty. Returns the number of frames."""
-    out = Path(out_dir)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise InputError("output exists and is not an empty folder; choose a new folder",
-                         path=str(out))
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"output folder '{parent}' does not exist", path=str(out))
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
-    try:
-        (tmp / "depth").mkdir()
-        rows = ["t,file"]
-        n = 0
-        for t, img in frames:
-            name = f"depth/{n:06d}.png"
-            (tmp / name).write_bytes(encode_depth_png(img))
-            rows.append(f"{t:.6f},{name}")
-            n += 1
-        (tmp / "frames.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
-        (tmp / "intrinsics.json").write_text(intrinsics_json(intrinsics), encoding="utf-8")
-        header = "# slosh recording metadata (depth_scale: units per metre; roi in pixels; m)\n"
-        (tmp / "recording.yaml").write_text(header + yaml.safe_dump(meta, sort_keys=False),
-                                            encoding="utf-8")
-        if out.exists():
-            out.rmdir()
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return n
+    """Write a project-layout recording into ``out_dir`` (which must not exist or be empty):
+    filled in a temporary folder beside it, which replaces it when the command has succeeded
+    (io/outputs.py). Returns the number of frames."""
+    from slosh_cli.io import outputs
 
+    with contextlib.ExitStack() as stack:
+        run = outputs.current() or stack.enter_context(outputs.run())
+        tmp = run.stage_folder(out_dir)
+        try:
+            return _fill_recording(tmp, intrinsics, frames, meta)
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror or exc}", path=str(out_dir)) from exc
+
+
+def _fill_recording(tmp: Path, intrinsics: Intrinsics, frames: Iterable[tuple[float, np.ndarray]],
+                    meta: dict[str, Any]) -> int:
+    (tmp / "depth").mkdir()
+    rows = ["t,file"]
+    n = 0
+    for t, img in frames:
+        name = f"depth/{n:06d}.png"
+        (tmp / name).write_bytes(encode_depth_png(img))
+        rows.append(f"{t:.6f},{name}")
+        n += 1
+    (tmp / "frames.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    (tmp / "intrinsics.json").write_text(intrinsics_json(intrinsics), encoding="utf-8")
+    header = "# slosh recording metadata (depth_scale: units per metre; roi in pixels; m)\n"
+    (tmp / "recording.yaml").write_text(header + yaml.safe_dump(meta, sort_keys=False),
+                                        encoding="utf-8")
+    return n
 
 __all__ = ["Recording", "open_recording", "open_bag", "iter_bag", "read_bag", "read_depth_png",
            "read_intrinsics", "write_recording", "encode_depth_png", "intrinsics_json"]

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from slosh_cli.core.robot.model import RobotModel, Tool
-from slosh_cli.errors import InputError, KinematicsError
+from slosh_cli.errors import InputError, KinematicsError, shown
+from slosh_cli.io.input_file import read_text
+from slosh_cli.io.native_output import captured_stderr
 
 BUILTIN = {"irb140": ("irb140.urdf", "tool0")}
 """Built-in robots: name -> (URDF shipped in slosh_cli/robots, flange frame)."""
@@ -34,19 +36,19 @@ def load_robot(spec: str, tool: Tool = Tool(), flange: str | None = None,
         if p.suffix.lower() != ".urdf" and not p.exists():
             raise InputError(f"unknown robot '{spec}': use one of {', '.join(BUILTIN)} or a .urdf file",
                              field="robot")
-        try:
-            xml = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot read URDF: {exc.strerror or exc}", path=spec) from exc
+        xml = read_text(p, "URDF file", 64 * 1024 * 1024)
         if flange is None:
             raise InputError("a URDF robot needs the flange frame name (--flange or robot.flange)",
                              path=spec, field="flange")
         name = spec
     acc = None if acc_limits_deg is None else np.radians(np.asarray(acc_limits_deg, dtype=float))
     try:
-        return RobotModel(xml, flange, tool, acc_limits=acc, name=name)
+        with captured_stderr() as said:   # urdfdom prints its parse errors itself
+            return RobotModel(xml, flange, tool, acc_limits=acc, name=name)
     except KinematicsError as exc:
-        raise InputError(str(exc), path=None if spec in BUILTIN else spec, field="robot") from exc
+        detail = said.first_line()
+        raise InputError(f"{exc}" + (f" (urdfdom: {shown(detail, 120)})" if detail else ""),
+                         path=None if spec in BUILTIN else spec, field="robot") from exc
 
 
 def parse_tool(text: str) -> Tool:

@@ -1,0 +1,106 @@
+"""The work a file or a flag may ask of a command, checked before the work starts.
+
+A wrong unit or a typo (``omega_n: 1e6``, ``sample_time: 1e-6``, two samples 10^6 s apart, a
+thousand pass-through waypoints) can ask for hours of computation or gigabytes of memory. Each
+command estimates what its inputs imply, from the same formulas the work uses, and refuses
+beyond a limit with the reason, the figure and what would be accepted. The limits are far above
+what a motion of a real robot needs and keep the work at a limit to minutes, not hours.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slosh_cli.errors import InputError
+
+MAX_PLAN_CYCLES = 250_000
+"""Controller cycles ``plan`` may simulate (1000 s of motion at the IRC5's 4 ms)."""
+
+MAX_SEGMENT_SAMPLES = 30_000
+"""Samples of one minimum-time SOCP (``bound``): the default 60 s at 10 ms is 6000."""
+
+MAX_PASS_THROUGH = 50
+"""Pass-through waypoints between two stops for the minimum-time problems (``bound``, ``plan
+--method optimal``): each adds a constraint block to every SOCP of the search."""
+
+MAX_EVAL_POINTS = 2_000_000
+"""Evaluation points of ``verify`` (16 MB per array of them; 60 s of a 250 Hz trajectory needs
+about 26 000)."""
+
+MAX_FRAMES = 200_000
+"""Frames of a recording (``identify`` reads, ``synth`` renders): 110 minutes at 30 Hz."""
+
+
+def _refuse(message: str, field: str | None, path: str | None = None,
+            line: int | None = None) -> InputError:
+    return InputError(message, path=path, line=line, field=field)
+
+
+def check_plan_cycles(dt: float, max_time: float, settle_time: float, path: str | None = None,
+                      line: int | None = None) -> None:
+    """``plan`` simulates up to ``max_time + settle_time`` seconds at ``dt``."""
+    cycles = (max_time + settle_time) / dt
+    if cycles > MAX_PLAN_CYCLES:
+        raise _refuse(f"sample_time {dt:g} s would let the planner simulate up to "
+                      f"{cycles:.3g} controller cycles ({max_time:g} s of motion + "
+                      f"{settle_time:g} s settle); the limit is {MAX_PLAN_CYCLES}: use "
+                      f"sample_time >= {(max_time + settle_time) / MAX_PLAN_CYCLES:.2g} s "
+                      "(the IRC5/EGM cycle is 0.004 s)", "sample_time", path, line)
+
+
+def check_min_path_time(t_min: float, max_time: float, what: str, path: str | None = None,
+                        line: int | None = None, field: str = "limits") -> None:
+    """A path whose velocity limits alone need longer than the command simulates."""
+    if t_min > max_time:
+        raise _refuse(f"{what} needs at least {t_min:.4g} s with the path's velocity limits "
+                      f"alone, more than the {max_time:g} s simulated: check the limits "
+                      "(velocity in m/s, yaw_velocity_deg in deg/s)", field, path, line)
+
+
+def check_segment_samples(max_time: float, dt: float) -> None:
+    """``bound`` searches up to ``max_time / dt`` samples per segment."""
+    n = max_time / dt
+    if n > MAX_SEGMENT_SAMPLES:
+        raise _refuse(f"--max-time {max_time:g} s at --dt {dt:g} s allows {n:.3g} samples per "
+                      f"segment; the minimum-time problems are limited to {MAX_SEGMENT_SAMPLES} "
+                      f"samples (each problem is solved several times in the search): raise --dt (>= "
+                      f"{max_time / MAX_SEGMENT_SAMPLES:.2g} s) or lower --max-time", "--dt")
+
+
+def check_pass_through(waypoints, path: str | None = None) -> None:
+    """The most pass-through waypoints between two stops, for the minimum-time problems."""
+    run = worst = 0
+    for w in waypoints:
+        run = run + 1 if w.pass_through else 0
+        worst = max(worst, run)
+    if worst > MAX_PASS_THROUGH:
+        raise _refuse(f"{worst} pass-through waypoints between two stops; the minimum-time "
+                      f"problems take at most {MAX_PASS_THROUGH} (each adds constraints to every "
+                      "problem of the search): make some of them stops, or thin them out",
+                      "waypoints", path)
+
+
+def check_eval_points(t: np.ndarray, period: float, points_per_period: int, after_periods: float,
+                      path: str | None = None) -> None:
+    """``verify`` evaluates every sample and subdivides each interval to ``period /
+    points_per_period`` (core/certify/pivot.py evaluation_grid), then simulates
+    ``after_periods`` of free oscillation."""
+    step = period / points_per_period
+    h = np.diff(np.asarray(t, dtype=float))
+    n = float(np.sum(np.maximum(1.0, np.ceil(h / step)))) + after_periods * points_per_period + 1
+    if n > MAX_EVAL_POINTS:
+        longest = float(h.max()) if h.size else 0.0
+        raise _refuse(f"the certificate needs {n:.3g} evaluation points ({t[-1] - t[0]:.4g} s, "
+                      f"longest gap {longest:.4g} s, at {points_per_period} points per natural "
+                      f"period of {period:.3g} s); the limit is {MAX_EVAL_POINTS}: check the "
+                      "time column (units, gaps) and omega_n (rad/s), or lower "
+                      "--points-per-period", "t", path)
+
+
+def check_frames(n: float, what: str, field: str | None = None, path: str | None = None) -> None:
+    """A recording of ``n`` frames (listed, or ``duration x fps`` to render)."""
+    if not math.isfinite(n) or n > MAX_FRAMES:
+        raise _refuse(f"{what} has {n:.3g} frames; the limit is {MAX_FRAMES} "
+                      f"(110 minutes at 30 Hz)", field, path)
