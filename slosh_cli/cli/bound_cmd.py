@@ -7,15 +7,17 @@ import math
 import click
 import numpy as np
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
+from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF
 from slosh_cli.errors import InputError
 
 
 @click.command()
 @click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
-@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+@click.option("--alpha-lim", "alpha_lim", type=NUMBER_OR_INF, default=None,
               help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; 'inf': none).")
-@click.option("--dt", type=float, default=0.01, show_default=True,
+@click.option("--dt", type=NUMBER, default=0.01, show_default=True,
               help="Sample time of the bound's motions, s (the bound holds for motions sampled "
                    "at this step).")
 @click.option("--terminal", type=click.Choice(["tight", "frobenius"]), default="tight",
@@ -26,7 +28,7 @@ from slosh_cli.errors import InputError
               help="Respect the path's jerk limit (the acceleration steps between samples; every "
                    "planner here obeys it). --no-jerk: velocity and acceleration only, a looser "
                    "bound that lets the acceleration jump.")
-@click.option("--max-time", type=float, default=60.0, show_default=True,
+@click.option("--max-time", type=NUMBER, default=60.0, show_default=True,
               help="Give up on a segment that needs longer than this, s.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
@@ -46,10 +48,13 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):
-        raise InputError(f"--dt must be in (0, 1] s, got {dt}", field="dt")
-    if not (max_time > 0):
-        raise InputError(f"--max-time must be > 0 s, got {max_time}", field="max_time")
+        raise InputError(f"--dt must be in (0, 1] s, got {dt}", field="--dt")
+    if not (math.isfinite(max_time) and max_time > 0):
+        raise InputError(f"--max-time must be a finite number > 0 s, got {max_time}",
+                         field="--max-time")
+    budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    budget.check_pass_through(spec.waypoints, spec.path)
     lim = spec.alpha_lim
     fs = spec.robot.frame_state(spec.q0)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)

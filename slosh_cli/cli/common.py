@@ -1,7 +1,7 @@
 """What every command shares: exit codes, JSON output, progress bars, error conventions.
 
 Exit codes: 0 success; 1 a verification failed (a limit is exceeded); 2 bad input or usage;
-3 an internal error (a bug: please report it with the output of ``--debug``).
+3 an internal error (a bug: please report it with the output of ``--debug``); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_INPUT = 2
 EXIT_INTERNAL = 3
+EXIT_ABORTED = 130
+"""Interrupted (Ctrl-C, SIGTERM): 128 + SIGINT, as a shell reports it."""
 
 
 def _jsonable(obj: Any) -> Any:

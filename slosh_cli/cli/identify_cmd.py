@@ -10,6 +10,7 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
+from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import IdentificationError, InputError
 
 MIN_USABLE_FRACTION = 0.5
@@ -51,20 +52,21 @@ def _reference_indices(n: int) -> list[int]:
 @click.argument("recording", type=click.Path())
 @click.option("--intrinsics", "intrinsics_path", default=None, metavar="FILE",
               help="Open3D PinholeCameraIntrinsic JSON (overrides the recording's).")
-@click.option("--depth-scale", type=float, default=None,
+@click.option("--depth-scale", type=NUMBER, default=None,
               help="Depth units per metre (default: metadata, 1000; TUM 5000).")
 @click.option("--roi", "roi_text", default=None, metavar="CX,CY,R",
               help="Disc of liquid surface in pixels (default: metadata, else automatic).")
-@click.option("--start", type=float, default=None, help="Start of the free decay, s after the first frame.")
-@click.option("--end", type=float, default=None, help="End of the free decay, s after the first frame.")
-@click.option("--radius", type=float, default=None, help="Container radius, m (for tank theory).")
-@click.option("--fill", type=float, default=None, help="Fill depth, m (for tank theory).")
-@click.option("--min-cycles", type=float, default=5.0, show_default=True,
+@click.option("--start", type=NUMBER, default=None, help="Start of the free decay, s after the first frame.")
+@click.option("--end", type=NUMBER, default=None, help="End of the free decay, s after the first frame.")
+@click.option("--radius", type=NUMBER, default=None, help="Container radius, m (for tank theory).")
+@click.option("--fill", type=NUMBER, default=None, help="Fill depth, m (for tank theory).")
+@click.option("--min-cycles", type=NUMBER, default=5.0, show_default=True,
               help="Fewest free-decay cycles accepted.")
-@click.option("-o", "--output", default=None, metavar="MODEL.yaml", help="Write the model file.")
-@click.option("--alpha-out", default=None, metavar="CSV", help="Per-frame tilt components (deg).")
-@click.option("--plot", "plot_path", default=None, metavar="PNG", help="Measured vs fitted plot.")
-@click.option("--preview", default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
+@click.option("-o", "--output", type=OutputFile(), default=None, metavar="MODEL.yaml",
+              help="Write the model file.")
+@click.option("--alpha-out", type=OutputFile(), default=None, metavar="CSV", help="Per-frame tilt components (deg).")
+@click.option("--plot", "plot_path", type=OutputFile(), default=None, metavar="PNG", help="Measured vs fitted plot.")
+@click.option("--preview", type=OutputFile(), default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
 @click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress bar or status lines.")
@@ -87,9 +89,6 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
             raise InputError(f"{name} must be > 0 m, got {val:g}", field=name)
     if start is not None and end is not None and end <= start:
         raise InputError(f"--end ({end:g} s) must be after --start ({start:g} s)", field="--end")
-    for out in (output, alpha_out, plot_path, preview):
-        if out is not None and not Path(out).resolve().parent.is_dir():
-            raise InputError("output folder does not exist", path=out)
 
     clock = {"start": time.perf_counter()}
     with FramePool(jobs) as pool:   # started first: see FramePool
@@ -109,6 +108,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         tilt_components,
     )
     from slosh_cli.core.identify.roi import find_surface, reference_image
+    from slosh_cli.io import outputs
     from slosh_cli.io.frame_fit import fit_frames
     from slosh_cli.io.recording import open_recording, read_bag, read_depth_png
 
@@ -271,6 +271,7 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
                      f"{path.name}: ROI ({roi_source}) {roi_short}",
                      mask=None if auto is None else auto.mask,
                      ellipse=None if auto is None else auto.ellipse)
+    outputs.commit()
     for w in fit.warnings:
         warn(w)
     if as_json:

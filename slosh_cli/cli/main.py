@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
+import os
+import signal
 import sys
 import traceback
+import warnings
 
 import click
 
 from slosh_cli import __version__
-from slosh_cli.cli.common import EXIT_INPUT, EXIT_INTERNAL
+from slosh_cli.cli.common import EXIT_ABORTED, EXIT_INPUT, EXIT_INTERNAL
 from slosh_cli.errors import SloshError
 
 # name -> module:attribute. Modules are imported only when their command runs (or for --help),
@@ -46,38 +50,67 @@ class SloshGroup(click.Group):
                 formatter.write_dl(rows)
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        from slosh_cli.io import outputs
+
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
+        if args is None:          # a real process (not a test runner): SIGTERM like Ctrl-C
+            with contextlib.suppress(ValueError):
+                signal.signal(signal.SIGTERM, _terminate)
         try:
-            rv = super().main(args=argv, prog_name=prog_name or "slosh", complete_var=complete_var,
-                              standalone_mode=False, **extra)
+            with warnings.catch_warnings(), outputs.run():
+                quiet_libraries(debug)
+                # every output is staged, and committed only if the command succeeds
+                rv = super().main(args=argv, prog_name=prog_name or "slosh",
+                                  complete_var=complete_var, standalone_mode=False, **extra)
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
         except click.UsageError as exc:
-            if debug:
-                raise
             hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
-            click.echo(f"error: {exc.format_message()}{hint}", err=True)
-            sys.exit(EXIT_INPUT)
-        except click.Abort:
-            click.echo("error: aborted", err=True)
-            sys.exit(130)
+            _fail(f"{exc.format_message()}{hint}", EXIT_INPUT, debug)
+        except (click.Abort, KeyboardInterrupt):
+            _fail("aborted", EXIT_ABORTED, False)
         except SloshError as exc:
-            if debug:
-                traceback.print_exc()
-            click.echo(f"error: {exc}", err=True)
-            sys.exit(EXIT_INPUT)
+            _fail(str(exc), EXIT_INPUT, debug)
         except click.ClickException as exc:
-            click.echo(f"error: {exc.format_message()}", err=True)
-            sys.exit(exc.exit_code)
+            _fail(exc.format_message(), exc.exit_code, debug)
+        except RecursionError as exc:   # a nesting no reader expected: still a bug, but say so
+            _fail(f"internal error: RecursionError: {exc} (run again with --debug for the "
+                  "traceback)", EXIT_INTERNAL, debug)
         except Exception as exc:  # a bug: say so, keep the traceback for --debug
-            if debug:
-                raise
-            click.echo(f"error: internal error: {type(exc).__name__}: {exc} "
-                       "(run again with --debug for the traceback)", err=True)
-            sys.exit(EXIT_INTERNAL)
+            _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for the "
+                  "traceback)", EXIT_INTERNAL, debug)
         sys.exit(rv if isinstance(rv, int) else 0)
 
+
+def _fail(message: str, code: int, debug: bool) -> None:
+    """The one ``error:`` line (after the traceback with ``--debug``) and the exit code, which
+    ``--debug`` never changes."""
+    if debug:
+        traceback.print_exc()
+    click.echo(f"error: {_one_line(message)}", err=True)
+    sys.exit(code)
+
+
+def _one_line(message: str, limit: int = 2000) -> str:
+    """The message on one line, cut to ``limit`` characters (a huge value quoted in a message
+    must not flood the terminal)."""
+    text = " ".join(str(message).split())
+    return text if len(text) <= limit else text[:limit - 20] + " ... (cut)"
+
+
+def quiet_libraries(debug: bool) -> None:
+    """No library chatter on stderr: Python warnings (scipy, numpy RuntimeWarnings) are shown
+    only with --debug; OpenCV's own log is off (set before cv2 is imported; the readers report
+    unreadable images themselves)."""
+    if not debug:
+        warnings.simplefilter("ignore")
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+
+
+def _terminate(signum, frame):
+    """SIGTERM ends the run like Ctrl-C: staged outputs are removed, exit 130."""
+    raise KeyboardInterrupt
 
 @click.group(cls=SloshGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="slosh")

@@ -7,15 +7,16 @@ import math
 import click
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, info
+from slosh_cli.cli.options import NUMBER, OutputFile
 
 
 @click.command()
-@click.option("--radius", "--radius-m", "radius", type=float, required=True, help="Inner radius of the container, m.")
-@click.option("--fill", "--fill-m", "fill", type=float, required=True, help="Liquid fill depth, m.")
+@click.option("--radius", "--radius-m", "radius", type=NUMBER, required=True, help="Inner radius of the container, m.")
+@click.option("--fill", "--fill-m", "fill", type=NUMBER, required=True, help="Liquid fill depth, m.")
 @click.option("--liquid", type=click.Choice(["water", "milk"]), default=None,
               help="Liquid for the damping estimate (default water).")
-@click.option("--nu", type=float, default=None, help="Kinematic viscosity instead of --liquid, m^2/s.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+@click.option("--nu", type=NUMBER, default=None, help="Kinematic viscosity instead of --liquid, m^2/s.")
+@click.option("-o", "--output", type=OutputFile(), default=None,
               help="Model file to write (default: print the YAML on stdout).")
 @click.option("--json", "as_json", is_flag=True, help="Print the model as one JSON object.")
 def model(radius, fill, liquid, nu, output, as_json):
@@ -32,18 +33,28 @@ def model(radius, fill, liquid, nu, output, as_json):
         cylinder_frequency,
     )
     from slosh_cli.errors import InputError, ModelError
-    from slosh_cli.io.model_file import ModelFile, model_to_yaml, write_model
+    from slosh_cli.io import outputs
+    from slosh_cli.io.model_file import ModelFile, liquid_problem, model_to_yaml, write_model
 
     if liquid is not None and nu is not None:
         raise click.UsageError("give either --liquid or --nu, not both")
     liquid_name = liquid or ("custom" if nu is not None else "water")
     nu_val = nu if nu is not None else VISCOSITY_M2PS[liquid_name]
+    for flag, val in (("--radius", radius), ("--fill", fill), ("--nu", nu_val)):
+        if not val > 0:
+            raise InputError(f"{flag} must be > 0, got {val:g}", field=flag)
     try:
         omega = cylinder_frequency(radius, fill)
         xi = cylinder_damping(radius, fill, nu_val)
-        lm = LiquidModel(omega_n=omega, xi=xi)
-    except ModelError as exc:
-        raise InputError(str(exc)) from exc
+    except (ModelError, OverflowError, ZeroDivisionError) as exc:
+        raise InputError(f"tank theory fails for --radius {radius:g} m, --fill {fill:g} m: {exc}",
+                         field="--radius/--fill") from exc
+    problem = liquid_problem(omega, xi)
+    if problem is not None:
+        raise InputError(f"tank theory gives omega_n {omega:.4g} rad/s, xi {xi:.4g} for --radius "
+                         f"{radius:g} m and --fill {fill:g} m (nu {nu_val:g} m^2/s): "
+                         f"{problem[1]}; radius and fill are in m", field="--radius/--fill")
+    lm = LiquidModel(omega_n=omega, xi=xi)
     mf = ModelFile(model=lm, xi_is_estimate=True,
                    source=f"tank theory, upright cylinder R = {radius:g} m, h = {fill:g} m; "
                           f"xi: Mikishev-Dorozhkin estimate (+-30 %), {liquid_name}, nu = {nu_val:g} m^2/s",
@@ -51,6 +62,7 @@ def model(radius, fill, liquid, nu, output, as_json):
                           "liquid": {"name": liquid_name, "nu_m2ps": nu_val}})
     if output is not None:
         write_model(output, mf)
+        outputs.commit()
         info(f"wrote {output}")
     if as_json:
         emit_json({"omega_n": omega, "xi": xi, "frequency_hz": omega / (2 * math.pi),

@@ -4,13 +4,47 @@ from __future__ import annotations
 
 import click
 
-from slosh_cli.errors import InputError
+from slosh_cli.errors import InputError, shown
+
+
+class Number(click.ParamType):
+    """A number flag: digits, optional sign, point and exponent, finite (``nan``, ``inf`` and
+    Python-only spellings such as ``1_000`` are refused, as in the files); ``inf`` only where
+    it means "no limit" (``allow_inf``)."""
+
+    name = "number"
+
+    def __init__(self, allow_inf: bool = False) -> None:
+        self.allow_inf = allow_inf
+
+    def convert(self, value, param, ctx):
+        import math
+
+        from slosh_cli.io.csv_table import parse_number
+
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            val = float(value)
+        else:
+            text = str(value).strip()
+            val = parse_number(text)
+            if val is not None and math.isnan(val) and text.lower().lstrip("+") in ("inf", "infinity"):
+                val = math.inf
+            if val is None:
+                self.fail(f"'{shown(text, 30)}' is not a number", param, ctx)
+        if math.isnan(val) or (math.isinf(val) and not (self.allow_inf and val > 0)):
+            self.fail(f"'{shown(str(value), 30)}' is not a finite number"
+                      + (" (inf: no limit)" if self.allow_inf else ""), param, ctx)
+        return val
+
+
+NUMBER = Number()
+NUMBER_OR_INF = Number(allow_inf=True)
 
 
 def liquid_options(f):
     """--model / --omega-n / --xi."""
-    f = click.option("--xi", type=float, default=None, help="Damping ratio (0 <= xi < 1).")(f)
-    f = click.option("--omega-n", "omega_n", type=float, default=None,
+    f = click.option("--xi", type=NUMBER, default=None, help="Damping ratio (0 <= xi < 1).")(f)
+    f = click.option("--omega-n", "omega_n", type=NUMBER, default=None,
                      help="Natural frequency of the first sloshing mode, rad/s.")(f)
     f = click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
                      help="Model file (model.yaml) with omega_n and xi.")(f)
@@ -27,11 +61,14 @@ def robot_options(f):
     return f
 
 
-def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where=""):
-    """The liquid model from flags, else from metadata. Returns (ModelFile, description)."""
+def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where="",
+                   meta_lines=None):
+    """The liquid model from flags, else from metadata. Returns (ModelFile, description).
+
+    A range error names the flag, or the file, line and key of the metadata (``meta_lines``:
+    key -> line)."""
     from slosh_cli.core.liquid.model import LiquidModel
-    from slosh_cli.errors import ModelError
-    from slosh_cli.io.model_file import ModelFile, read_model
+    from slosh_cli.io.model_file import ModelFile, liquid_problem, read_model
 
     if model_path is not None and (omega_n is not None or xi is not None):
         raise click.UsageError("give either --model or --omega-n/--xi, not both")
@@ -39,13 +76,46 @@ def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where
         return read_model(model_path), f"from {model_path}"
     if (omega_n is None) != (xi is None):
         raise click.UsageError("--omega-n and --xi go together")
-    source = "from flags"
+    source, from_flags = "from flags", True
     if omega_n is None:
-        omega_n, xi, source = meta_omega, meta_xi, f"from the metadata of {where}"
+        omega_n, xi, source, from_flags = meta_omega, meta_xi, f"from the metadata of {where}", False
     if omega_n is None or xi is None:
         raise InputError("no liquid model: give --model M.yaml or --omega-n W --xi Z "
                          "(or put '# omega_n:' and '# xi:' lines in the file)", path=where or None)
-    try:
-        return ModelFile(model=LiquidModel(omega_n=omega_n, xi=xi), source=source), source
-    except ModelError as exc:
-        raise InputError(str(exc), field="omega_n/xi") from exc
+    problem = liquid_problem(omega_n, xi)
+    if problem is not None:
+        param, message = problem
+        if from_flags:
+            raise InputError(message, field="--" + param.replace("_", "-"))
+        raise InputError(message, path=where or None, line=(meta_lines or {}).get(param),
+                         field=param)
+    return ModelFile(model=LiquidModel(omega_n=omega_n, xi=xi), source=source), source
+
+class OutputFile(click.ParamType):
+    """An output file option: the path is claimed for the run while the command line is parsed
+    (io/outputs.py checks it at once: not empty, not a folder, not an input, not another output;
+    the file is written only when the whole command has succeeded)."""
+
+    name = "file"
+
+    def __init__(self, folder: bool = False) -> None:
+        self.folder = folder
+
+    def convert(self, value, param, ctx):
+        from slosh_cli.io import outputs
+
+        if value is None:
+            return None
+        flag = _flag_name(param)
+        outputs.claim(value, flag, folder=self.folder)
+        return value
+
+
+def _flag_name(param) -> str:
+    """The name a user typed for an option (its longest flag) or an argument's metavar."""
+    if param is None:
+        return "output"
+    opts = [o for o in getattr(param, "opts", []) if o.startswith("-")]
+    if opts:
+        return max(opts, key=len)
+    return (param.metavar or param.name or "output").upper()

@@ -9,6 +9,7 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
+from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF, OutputFile
 
 OPTIMAL_MARGIN = 0.005
 """Planning margin of ``--method optimal`` (the QP's cone at alpha_lim (1 - 0.5 %)), unless the path sets one."""
@@ -76,15 +77,28 @@ def summary(res, spec, mode: str, cone: str) -> dict:
     }
 
 
+def _check_work(spec, method: str) -> None:
+    """Refuse, before planning, a path that asks for more than the planner may do (budget.py)."""
+    from slosh_cli import budget
+    from slosh_cli.core.paths import min_travel_time
+    from slosh_cli.core.reactive.planner import PlanOptions
+
+    fs = spec.robot.frame_state(spec.q0)
+    t_min = min_travel_time(spec.waypoints, np.array([*fs.position, fs.yaw]), spec.limits)
+    budget.check_min_path_time(t_min, PlanOptions.max_time, "the path", spec.path)
+    if method == "optimal":
+        budget.check_pass_through(spec.waypoints, spec.path)
+
+
 @click.command()
 @click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", "out", required=True, type=OutputFile(),
               help="Trajectory CSV to write (t_s, x_m.., yaw_deg, q1_deg.., qd1_degps.., alpha_deg).")
-@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+@click.option("--alpha-lim", "alpha_lim", type=NUMBER_OR_INF, default=None,
               help="Sloshing angle limit, deg (overrides the file's alpha_lim_deg).")
-@click.option("--rapid", "rapid_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--rapid", "rapid_path", type=OutputFile(), default=None,
               help="Also write a RAPID module (MoveAbsJ \\T:=) replaying the trajectory.")
-@click.option("--rapid-spacing", type=float, default=None,
+@click.option("--rapid-spacing", type=NUMBER, default=None,
               help="Time between RAPID points, s (default 0.048).")
 @click.option("--cone", type=click.Choice(["envelope", "tight"]), default=None,
               help="Anti-spill cone: the paper's envelope or the tight singular-value bound "
@@ -94,7 +108,7 @@ def summary(res, spec, mode: str, cone: str) -> dict:
                    "(arrives without overshoot); paper: exactly as published.")
 @click.option("--method", type=click.Choice(["reactive", "optimal"]), default="reactive", show_default=True,
               help="optimal: track the minimum-time container trajectory (see 'slosh bound').")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Liquid model file (e.g. from slosh identify); overrides the path file's liquid/model.")
@@ -108,6 +122,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     every sample and writes the joint trajectory; `slosh verify OUT.csv` re-checks it with the
     same models. Nothing is written if the run fails or breaks a limit (exit 2).
     """
+    from slosh_cli.io import outputs
     from slosh_cli.io.atomic import atomic_write_text
     from slosh_cli.io.path_file import read_path
     from slosh_cli.io.rapid import DEFAULT_SPACING, rapid_module
@@ -122,6 +137,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         from slosh_cli.io.model_file import read_model
 
         spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
+    _check_work(spec, method)
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
     res = run_plan(spec, mode, cone, method=method)
@@ -148,7 +164,6 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
 
         ref = res if not math.isfinite(spec.alpha_lim) else run_plan(spec, mode, cone, alpha_lim=math.inf)
         png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
-    # every output is rendered before the first is written: a failure leaves no partial set
     atomic_write_text(out, csv_text)
     if rapid_text is not None:
         atomic_write_text(rapid_path, rapid_text)
@@ -156,6 +171,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         from slosh_cli.io.atomic import atomic_write_bytes
 
         atomic_write_bytes(plot_path, png)
+    outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method
     if res.reference is not None:

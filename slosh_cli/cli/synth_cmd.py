@@ -6,8 +6,17 @@ import math
 
 import click
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress
+from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError, ModelError
+
+_FLAGS = {"duration": "--duration", "fps": "--fps", "distance": "--distance",
+          "camera_tilt_deg": "--camera-tilt-deg", "radius": "--radius", "fill": "--fill",
+          "height": "--height", "amplitude_deg": "--amplitude-deg", "still_s": "--still",
+          "noise_scale": "--noise-scale", "dropout": "--dropout", "jitter_s": "--jitter-ms",
+          "drop_frames": "--drop-frames"}
+"""SynthConfig parameter -> the flag that sets it (for messages)."""
 
 
 def _crop(text: str | None):
@@ -23,29 +32,29 @@ def _crop(text: str | None):
 
 
 @click.command("synth")
-@click.argument("out_dir", type=click.Path(file_okay=False))
-@click.option("--omega-n", type=float, required=True, help="Natural frequency, rad/s.")
-@click.option("--xi", type=float, required=True, help="Damping ratio.")
-@click.option("--duration", type=float, default=10.0, show_default=True, help="Record length, s.")
-@click.option("--fps", type=float, default=30.0, show_default=True, help="Frame rate, Hz.")
-@click.option("--distance", type=float, default=0.8, show_default=True,
+@click.argument("out_dir", type=OutputFile(folder=True))
+@click.option("--omega-n", type=NUMBER, required=True, help="Natural frequency, rad/s.")
+@click.option("--xi", type=NUMBER, required=True, help="Damping ratio.")
+@click.option("--duration", type=NUMBER, default=10.0, show_default=True, help="Record length, s.")
+@click.option("--fps", type=NUMBER, default=30.0, show_default=True, help="Frame rate, Hz.")
+@click.option("--distance", type=NUMBER, default=0.8, show_default=True,
               help="Camera to liquid surface, m.")
-@click.option("--camera-tilt-deg", type=float, default=15.0, show_default=True,
+@click.option("--camera-tilt-deg", type=NUMBER, default=15.0, show_default=True,
               help="Camera axis from the vertical, deg.")
-@click.option("--radius", type=float, default=0.04, show_default=True, help="Glass inner radius, m.")
-@click.option("--fill", type=float, default=0.08, show_default=True, help="Fill depth, m.")
-@click.option("--height", "glass_height", type=float, default=0.11, show_default=True,
+@click.option("--radius", type=NUMBER, default=0.04, show_default=True, help="Glass inner radius, m.")
+@click.option("--fill", type=NUMBER, default=0.08, show_default=True, help="Fill depth, m.")
+@click.option("--height", "glass_height", type=NUMBER, default=0.11, show_default=True,
               help="Glass height, m.")
-@click.option("--amplitude-deg", type=float, default=4.0, show_default=True,
+@click.option("--amplitude-deg", type=NUMBER, default=4.0, show_default=True,
               help="Surface tilt amplitude when the shake ends, deg.")
-@click.option("--still", type=float, default=0.5, show_default=True, help="Rest before the shake, s.")
-@click.option("--noise-scale", type=float, default=1.0, show_default=True,
+@click.option("--still", type=NUMBER, default=0.5, show_default=True, help="Rest before the shake, s.")
+@click.option("--noise-scale", type=NUMBER, default=1.0, show_default=True,
               help="Multiplies the Kinect-v2 depth noise model.")
-@click.option("--dropout", type=float, default=0.005, show_default=True,
+@click.option("--dropout", type=NUMBER, default=0.005, show_default=True,
               help="Probability of a pixel without data.")
-@click.option("--jitter-ms", type=float, default=2.0, show_default=True,
+@click.option("--jitter-ms", type=NUMBER, default=2.0, show_default=True,
               help="Capture-time jitter (sd), ms.")
-@click.option("--drop-frames", type=float, default=0.02, show_default=True,
+@click.option("--drop-frames", type=NUMBER, default=0.02, show_default=True,
               help="Probability of a dropped frame.")
 @click.option("--crop", default=None, metavar="X,Y,W,H", help="Keep only this pixel window.")
 @click.option("--with-roi", is_flag=True, help="Write the true ROI into recording.yaml.")
@@ -64,9 +73,13 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
     """
     from slosh_cli.core.liquid.tank import cylinder_frequency
     from slosh_cli.core.synth.render import SynthConfig, prepare, render_frame
+    from slosh_cli.io.model_file import liquid_problem
     from slosh_cli.io.recording import write_recording
 
     window = _crop(crop)
+    problem = liquid_problem(omega_n, xi)
+    if problem is not None:
+        raise InputError(problem[1], field="--" + problem[0].replace("_", "-"))
     try:
         cfg = SynthConfig(omega_n=omega_n, xi=xi, duration=duration, fps=fps, distance=distance,
                           camera_tilt_deg=camera_tilt_deg, radius=radius, fill=fill,
@@ -74,7 +87,9 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
                           noise_scale=noise_scale, dropout=dropout, jitter_s=jitter_ms * 1e-3,
                           drop_frames=drop_frames, seed=seed)
     except ModelError as exc:
-        raise InputError(str(exc)) from exc
+        raise InputError(str(exc), field=_FLAGS.get(exc.param)) from exc
+    budget.check_frames(duration * fps, "the recording asked for (--duration x --fps)",
+                        "--duration")
     scene = prepare(cfg)
     k = cfg.intrinsics
     roi = scene.roi_truth()

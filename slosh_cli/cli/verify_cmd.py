@@ -2,27 +2,32 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import click
 import numpy as np
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import liquid_options, resolve_liquid, robot_options
+from slosh_cli.cli.options import NUMBER, OutputFile, liquid_options, resolve_liquid, robot_options
 from slosh_cli.errors import InputError
 
 FK_MISMATCH_WARN = 1e-3
 """Position columns that differ from the joints' forward kinematics by more than this (m) warn."""
 
+AFTER_PERIODS = 3.0
+"""Natural periods of free oscillation simulated after the motion (certify's default)."""
+
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
 @liquid_options
-@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+@click.option("--alpha-lim", "alpha_lim", type=NUMBER, default=None,
               help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; none: no pass/fail).")
 @robot_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="Write alpha(t) of both models against the limit as PNG.")
 @click.option("--measured", "measured_path", type=click.Path(dir_okay=False), default=None,
               help="A measured alpha CSV (t_s, alpha_deg; as 'slosh identify --alpha-out' writes) for the plot.")
@@ -37,19 +42,24 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     a model exceeds --alpha-lim.
     """
     from slosh_cli.core.certify.verify import certify
+    from slosh_cli.io import outputs
     from slosh_cli.io.robot_file import load_robot, parse_tool
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
     mf, model_source = resolve_liquid(model_path, omega_n, xi, tf.meta_float("omega_n"),
-                                      tf.meta_float("xi"), where=traj)
+                                      tf.meta_float("xi"), where=traj, meta_lines=tf.meta_lines)
     if alpha_lim is None:
         alpha_lim = tf.meta_float("alpha_lim_deg")
         lim_source = "metadata" if alpha_lim is not None else None
     else:
         lim_source = "flag"
     if alpha_lim is not None and not (math.isfinite(alpha_lim) and 0 < alpha_lim < 90):
-        raise InputError(f"alpha limit must be between 0 and 90 deg, got {alpha_lim}", field="alpha_lim")
+        msg = f"alpha limit must be between 0 and 90 deg, got {alpha_lim}"
+        if lim_source == "flag":
+            raise InputError(msg, field="--alpha-lim")
+        raise InputError(msg, path=traj, line=tf.meta_lines.get("alpha_lim_deg"),
+                         field="alpha_lim_deg")
     measured = None
     if measured_path is not None:
         from slosh_cli.io.alpha_csv import read_alpha_csv
@@ -76,14 +86,19 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=traj, field="robot")
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
-    cert = certify(t, mf.model, lim_rad, positions=positions, rotations=rotations,
-                   points_per_period=points_per_period)
+    budget.check_eval_points(t.t, mf.model.period, points_per_period, AFTER_PERIODS, traj)
+    # time from the first sample: Unix-epoch stamps (1.7e9 s) leave the integrator no digits
+    t0 = float(t.t[0])
+    cert = certify(dataclasses.replace(t, t=t.t - t0), mf.model, lim_rad, positions=positions,
+                   rotations=rotations, points_per_period=points_per_period,
+                   after_periods=AFTER_PERIODS)
     for w in cert.warnings:
         warn(f"{traj}: {w}")
     if plot_path is not None:
         from slosh_cli.plots.verify_plot import plot_verify
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
-    result = _result_dict(cert, traj, mf, model_source, alpha_lim)
+        outputs.commit()
+    result = _result_dict(cert, traj, mf, model_source, alpha_lim, t0)
     if as_json:
         emit_json(result)
     else:
@@ -91,13 +106,13 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     return EXIT_FAILED if cert.passed is False else EXIT_OK
 
 
-def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
+def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -> dict:
     deg = math.degrees
     models = {}
     for name, m in cert.models.items():
         models[name] = {
             "alpha_max_deg": deg(m.alpha_max),
-            "t_max_s": m.t_max,
+            "t_max_s": m.t_max + t0,
             "phase": m.phase,
             "during_motion_max_deg": deg(m.during_bound),
             "after_motion_bound_deg": None if m.after_bound is None else deg(m.after_bound),
@@ -110,8 +125,8 @@ def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
         "models": models,
         "alpha_lim_deg": alpha_lim_deg,
         "pass": cert.passed,
-        "motion_start_s": cert.motion_start,
-        "motion_end_s": cert.motion_end,
+        "motion_start_s": cert.motion_start + t0,
+        "motion_end_s": cert.motion_end + t0,
         "ends_at_rest": cert.ends_at_rest,
         "max_tilt_deg": None if cert.max_tilt is None else deg(cert.max_tilt),
         "warnings": list(cert.warnings),
