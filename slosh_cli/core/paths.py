@@ -81,3 +81,11 @@ def task_targets(waypoints: list[Waypoint], start: np.ndarray) -> np.ndarray:
             yaw = unwrap_near(wp.yaw, yaw)
         out.append([*np.asarray(wp.position, dtype=float), yaw])
     return np.array(out)
+
+
+def min_travel_time(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits) -> float:
+    """A lower bound of the time to visit ``waypoints`` from ``start`` (x, y, z, yaw): each leg
+    at least its largest per-axis distance over that axis's velocity limit, s."""
+    pts = np.vstack([np.asarray(start, dtype=float)[None, :4], task_targets(waypoints, start)])
+    legs = np.abs(np.diff(pts, axis=0)) / np.asarray(limits.velocity)[None, :]
+    return float(np.sum(np.max(legs, axis=1)))

@@ -159,6 +159,8 @@ def passage_fractions(points, velocity, acceleration, alpha_lim: float,
         return None
     out, start = [], 0
     for v in pts[1:-1]:
+        if start >= res.coords.shape[0]:   # more points than samples of the timing: no shares
+            return None
         k = start + int(np.argmin(np.linalg.norm(res.coords[start:, :3] - v[:3], axis=1)))
         out.append(res.t[k] / res.time)
         start = k + 1

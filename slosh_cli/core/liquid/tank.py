@@ -44,7 +44,10 @@ def cylinder_damping(radius_m: float, fill_m: float, nu_m2ps: float, g: float = 
     if not (math.isfinite(nu_m2ps) and nu_m2ps > 0):
         raise ModelError(f"kinematic viscosity must be > 0 m^2/s, got {nu_m2ps}")
     hr = fill_m / radius_m
-    corr = 1.0 + 0.318 / math.sinh(1.84 * hr) * (1.0 + (1.0 - hr) / math.cosh(1.84 * hr))
+    # 1/sinh and 1/cosh from exp(-x), which cannot overflow for a deep fill (h/R of 1e9)
+    e1, e2 = math.exp(-1.84 * hr), -math.expm1(-3.68 * hr)
+    csch, sech = 2.0 * e1 / e2, 2.0 * e1 / (2.0 - e2)
+    corr = 1.0 + 0.318 * csch * (1.0 + (1.0 - hr) * sech)
     return 4.98 / (2.0 * math.pi) * math.sqrt(nu_m2ps) * radius_m ** -0.75 * g ** -0.25 * corr
 
 

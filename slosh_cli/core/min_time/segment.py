@@ -204,6 +204,10 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
         raise ModelError(f"substeps must be an integer >= 1, got {substeps}")
     v_max, a_max = _as3(velocity, "velocity"), _as3(acceleration, "acceleration")
     j_max = None if jerk is None else _as3(jerk, "jerk")
+    if j_max is not None:
+        # |a_k+1 - a_k| <= 2 a_max already: a larger jerk limit cannot bind, but its huge
+        # coefficient (1e12 m/s^3 x dt) ruins the solver's scaling. The same problem, clipped.
+        j_max = np.minimum(j_max, 2.0 * np.asarray(a_max, dtype=float) / float(dt))
     if limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
         raise ModelError("limit_mode='norm' takes one scalar velocity and acceleration limit")
     alpha_lim = float(alpha_lim)

@@ -14,6 +14,28 @@ import numpy as np
 from slosh_cli.errors import InfeasibleError, ModelError
 
 
+_RESULT_TEXT = {
+    -1: "unclassified error",
+    -100: "invalid input (limits or state)",
+    -101: "the motion would take longer than the generator's numerical limit (limits far too "
+          "small for the distance?)",
+    -102: "positional limits exceeded",
+    -104: "a zero limit conflicts with the motion",
+    -110: "no time-optimal profile found (limits too small or too large for the move?)",
+    -111: "the axes could not be synchronised",
+}
+"""Ruckig's result codes (ruckig/result.hpp), for messages; the Python binding lacks some."""
+
+
+def _result_code(exc: ValueError) -> int | str:
+    """The integer code in ruckig's "-101 is not a valid Result" message."""
+    head = str(exc).split(" ", 1)[0]
+    try:
+        return int(head)
+    except ValueError:
+        return head
+
+
 @dataclass(frozen=True)
 class OtgSample:
     """Generator state one sample ahead: position, velocity, acceleration (4,) and whether the
@@ -62,8 +84,14 @@ class TaskOtg:
             res = self._otg.update(inp, out)
         except RuntimeError as exc:  # ruckig raises on invalid input
             raise InfeasibleError(f"trajectory generator failed: {exc}") from exc
+        except ValueError as exc:    # a result code the Python binding has no enum member for
+            code = _result_code(exc)
+            raise InfeasibleError(f"trajectory generator failed: {_RESULT_TEXT.get(code, exc)} "
+                                  f"(ruckig result {code}) from state {np.round(position, 4)} "
+                                  f"to target {np.round(target, 4)}") from exc
         if res not in (self._rk.Result.Working, self._rk.Result.Finished):
-            raise InfeasibleError(f"trajectory generator failed ({res}) from state "
+            raise InfeasibleError(f"trajectory generator failed: {_RESULT_TEXT.get(int(res), res)} "
+                                  f"(ruckig result {int(res)}) from state "
                                   f"{np.round(position, 4)} to target {np.round(target, 4)}")
         return OtgSample(np.array(out.new_position), np.array(out.new_velocity),
                          np.array(out.new_acceleration), res == self._rk.Result.Finished)

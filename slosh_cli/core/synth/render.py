@@ -62,23 +62,31 @@ class SynthConfig:
 
     def __post_init__(self) -> None:
         LiquidModel(self.omega_n, self.xi)  # validates omega_n, xi
-        checks = [
-            (self.duration > 0, "duration must be > 0 s"),
-            (0 < self.fps <= 1000, "fps must be in (0, 1000]"),
-            (0.3 <= self.distance <= 5.0, "distance must be 0.3-5 m"),
-            (0 <= self.camera_tilt_deg <= 60, "camera tilt must be 0-60 deg"),
-            (self.radius > 0 and self.fill > 0 and self.wall > 0, "radius, fill and wall must be > 0"),
-            (self.height > self.fill, "glass height must exceed the fill depth"),
-            (0 < self.amplitude_deg <= 20, "amplitude must be in (0, 20] deg"),
-            (self.still_s >= 0 and self.excite_cycles >= 1, "still >= 0 s, excite cycles >= 1"),
-            (self.noise_scale >= 0, "noise scale must be >= 0"),
-            (0 <= self.dropout < 0.5 and 0 <= self.flying <= 1, "dropout in [0, 0.5), flying in [0, 1]"),
-            (self.jitter_s >= 0 and self.jitter_s < 0.25 / self.fps, "jitter must be < a quarter frame"),
-            (0 <= self.drop_frames < 0.5, "drop-frame probability must be in [0, 0.5)"),
+        checks = [  # (parameter, valid?, what is valid); lazily, each may need the ones before
+            ("duration", lambda: self.duration > 0, "duration must be > 0 s"),
+            ("fps", lambda: 0 < self.fps <= 1000, "fps must be in (0, 1000]"),
+            ("distance", lambda: 0.3 <= self.distance <= 5.0, "distance must be 0.3-5 m"),
+            ("camera_tilt_deg", lambda: 0 <= self.camera_tilt_deg <= 60,
+             "camera tilt must be 0-60 deg"),
+            ("radius", lambda: self.radius > 0, "radius must be > 0 m"),
+            ("fill", lambda: self.fill > 0, "fill must be > 0 m"),
+            ("wall", lambda: self.wall > 0, "wall must be > 0 m"),
+            ("height", lambda: self.height > self.fill, "glass height must exceed the fill depth"),
+            ("amplitude_deg", lambda: 0 < self.amplitude_deg <= 20,
+             "amplitude must be in (0, 20] deg"),
+            ("still_s", lambda: self.still_s >= 0, "still must be >= 0 s"),
+            ("excite_cycles", lambda: self.excite_cycles >= 1, "excite cycles must be >= 1"),
+            ("noise_scale", lambda: self.noise_scale >= 0, "noise scale must be >= 0"),
+            ("dropout", lambda: 0 <= self.dropout < 0.5, "dropout must be in [0, 0.5)"),
+            ("flying", lambda: 0 <= self.flying <= 1, "flying must be in [0, 1]"),
+            ("jitter_s", lambda: 0 <= self.jitter_s < 0.25 / self.fps,
+             "jitter must be >= 0 and < a quarter frame"),
+            ("drop_frames", lambda: 0 <= self.drop_frames < 0.5,
+             "drop-frame probability must be in [0, 0.5)"),
         ]
-        for ok, msg in checks:
-            if not ok:
-                raise ModelError(msg)
+        for param, ok, msg in checks:
+            if not ok():
+                raise ModelError(msg, param=param)
 
 
 @dataclass(frozen=True)
