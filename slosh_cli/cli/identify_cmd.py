@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
 import click
 import numpy as np
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
 from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import IdentificationError, InputError
@@ -81,8 +83,15 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     """
     from slosh_cli.io.frame_fit import FramePool
 
-    if jobs is not None and jobs < 1:
-        raise InputError(f"--jobs must be >= 1, got {jobs}", field="--jobs")
+    max_jobs = 4 * (os.cpu_count() or 1)
+    if jobs is not None and not 1 <= jobs <= max_jobs:
+        raise InputError(f"--jobs must be 1-{max_jobs} (4 per core), got {jobs}", field="--jobs")
+    for name, val in (("--start", start), ("--end", end)):
+        if val is not None and val < 0:   # before the first frame: the shake would be fitted
+            raise InputError(f"{name} must be >= 0 s (seconds after the first frame), got "
+                             f"{val:g}", field=name)
+    if not min_cycles > 0:
+        raise InputError(f"--min-cycles must be > 0, got {min_cycles:g}", field="--min-cycles")
     roi_given = _roi_flag(roi_text)
     for name, val in (("--radius", radius), ("--fill", fill)):
         if val is not None and not val > 0:
@@ -121,6 +130,9 @@ def _run(pool, clock, recording, intrinsics_path, depth_scale, roi_given, start,
         items = list(rec.files)
     t = rec.t
     n = len(items)
+    budget.check_frames(n, "the recording", path=rec.path)
+    if end is not None and end <= 0:
+        raise InputError(f"--end must be > 0 s after the first frame, got {end:g}", field="--end")
     if start is not None and start >= t[-1] - t[0]:
         raise InputError(f"--start {start:g} s is at or after the end of the record "
                          f"({t[-1] - t[0]:.2f} s after the first frame)", field="--start")

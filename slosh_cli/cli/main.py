@@ -69,7 +69,16 @@ class SloshGroup(click.Group):
             hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
             _fail(f"{exc.format_message()}{hint}", EXIT_INPUT, debug)
         except (click.Abort, KeyboardInterrupt):
-            _fail("aborted", EXIT_ABORTED, False)
+            if args is not None:       # in-process (tests): an ordinary exit
+                _fail("aborted", EXIT_ABORTED, False)
+            # CPython ends a process whose Ctrl-C interrupted an import by killing itself with
+            # SIGINT at exit, whatever sys.exit said; the outputs are discarded and the pool
+            # stopped by now, so the process ends here, with its own code
+            click.echo("error: aborted", err=True)
+            with contextlib.suppress(Exception):
+                sys.stdout.flush()
+                sys.stderr.flush()
+            os._exit(EXIT_ABORTED)
         except SloshError as exc:
             _fail(str(exc), EXIT_INPUT, debug)
         except click.ClickException as exc:
@@ -103,8 +112,12 @@ def quiet_libraries(debug: bool) -> None:
     """No library chatter on stderr: Python warnings (scipy, numpy RuntimeWarnings) are shown
     only with --debug; OpenCV's own log is off (set before cv2 is imported; the readers report
     unreadable images themselves)."""
-    if not debug:
+    if debug:
+        os.environ["SLOSH_DEBUG"] = "1"   # child processes keep their stderr (io/pool_child.py)
+    else:
         warnings.simplefilter("ignore")
+        # the same in the processes multiprocessing starts (resource tracker, workers)
+        os.environ.setdefault("PYTHONWARNINGS", "ignore")
     os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
 
 

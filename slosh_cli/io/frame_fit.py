@@ -9,8 +9,10 @@ or not of the intrinsics' size is an input error.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
+import signal
 import threading
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -54,6 +56,9 @@ _STATE: dict = {}
 
 
 def _worker_init() -> None:
+    # Ctrl-C reaches the whole process group; only the parent handles it (it shuts the pool down
+    # cleanly), so a worker must not die with a KeyboardInterrupt traceback of its own
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         import cv2
 
@@ -80,20 +85,41 @@ class FramePool:
         self.jobs = max(1, jobs or os.cpu_count() or 1)
         self._ex: ProcessPoolExecutor | None = None
         self._starter: threading.Thread | None = None
+        self._started = threading.Event()       # the starter thread has finished
+        self._start_error: BaseException | None = None
 
     def __enter__(self) -> "FramePool":
         if self.jobs > 1:
             self._starter = threading.Thread(target=self._start, daemon=True)
             self._starter.start()
-        else:   # in-process: single-threaded RANSAC too, so results match the workers' exactly
+        else:
+            self._started.set()   # in-process: single-threaded RANSAC too, so results match the workers' exactly
             _worker_init()
         return self
 
     def _start(self) -> None:
+        try:
+            self._start_pool()
+        except BaseException as exc:   # raised in the main thread by _ready, not printed here
+            self._start_error = exc
+        finally:
+            self._started.set()
+
+    def _start_pool(self) -> None:
+        # SIGINT blocked in this (starter) thread: the forkserver it spawns inherits the mask
+        # through exec and passes it to every worker, so neither the server while it imports
+        # open3d nor a worker before its initializer dies of a Ctrl-C meant for the parent.
+        # The resource tracker is started first: starting it unblocks SIGINT in the calling
+        # thread again (multiprocessing/resource_tracker.py, ensure_running).
+        from multiprocessing import resource_tracker
+
+        resource_tracker.ensure_running()
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         methods = mp.get_all_start_methods()
         if "forkserver" in methods:
             ctx = mp.get_context("forkserver")
-            ctx.set_forkserver_preload(["slosh_cli.io.frame_fit", "cv2", "open3d"])
+            ctx.set_forkserver_preload(["slosh_cli.io.pool_child", "slosh_cli.io.frame_fit",
+                                        "cv2", "open3d"])
         else:  # pragma: no cover - Windows/macOS without forkserver
             ctx = mp.get_context("spawn")
         self._ex = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init)
@@ -101,15 +127,46 @@ class FramePool:
             self._ex.submit(_noop, 0)
 
     def _ready(self) -> None:
-        if self._starter is not None:
-            self._starter.join()
-            self._starter = None
+        # an Event, not Thread.join: a join interrupted by Ctrl-C marks the thread as stopped
+        # although it still runs (threading.py, _wait_for_tstate_lock), and _abort must know
+        self._started.wait()
+        if self._start_error is not None:
+            err, self._start_error = self._start_error, None
+            raise err
 
-    def __exit__(self, *exc) -> bool:
-        self._ready()
-        if self._ex is not None:
-            self._ex.shutdown(wait=True, cancel_futures=True)
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self._ready()
+            if self._ex is not None:
+                self._ex.shutdown(wait=True)
+        else:
+            self._abort()
         return False
+
+    def _abort(self) -> None:
+        """Stop the pool at once (Ctrl-C, an error): nothing waits for chunks already queued,
+        nor for a pool still starting (the starter thread may be waiting for the forkserver's
+        imports while holding the executor's lock): the forkserver and the workers are
+        terminated (the workers ignore SIGINT, see _worker_init; SIGTERM ends them); a starter
+        still blocked is left behind (a daemon thread; the interpreter exits without it)."""
+        from multiprocessing import forkserver
+
+        starting = not self._started.is_set()
+        server = getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
+        if starting and server:
+            with contextlib.suppress(OSError):
+                os.kill(server, signal.SIGTERM)
+        procs = list((getattr(self._ex, "_processes", None) or {}).values())
+        for proc in procs:
+            with contextlib.suppress(Exception):
+                proc.terminate()
+        if starting and not self._started.wait(timeout=1.0):
+            return
+        self._start_error = None
+        if self._ex is not None:
+            self._ex.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.join(timeout=10)
 
     def call(self, fn, *args):
         """Run ``fn(*args)`` in a worker (keeps heavy imports out of the parent)."""

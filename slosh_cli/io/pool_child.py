@@ -1,0 +1,15 @@
+"""Imported first by the frame pool's forkserver (io/frame_fit.py), and only there.
+
+The pool's processes say nothing on the terminal: their results and errors travel back to the
+parent, which reports them in its one line. Their stderr goes to /dev/null, so that neither
+library chatter (OpenCV, Open3D) nor the traceback of a worker started while the parent is
+already exiting (Ctrl-C during start-up) reaches the user. ``slosh --debug`` keeps it
+(``SLOSH_DEBUG`` in the environment).
+"""
+
+import os
+
+if not os.environ.get("SLOSH_DEBUG"):
+    _null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(_null, 2)
+    os.close(_null)
