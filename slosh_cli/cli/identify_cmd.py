@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
 import click
 import numpy as np
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
+from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError
 
 
@@ -40,20 +43,21 @@ def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
 @click.argument("recording", type=click.Path())
 @click.option("--intrinsics", "intrinsics_path", default=None, metavar="FILE",
               help="Open3D PinholeCameraIntrinsic JSON (overrides the recording's).")
-@click.option("--depth-scale", type=float, default=None,
+@click.option("--depth-scale", type=NUMBER, default=None,
               help="Depth units per metre (default: metadata, 1000; TUM 5000).")
 @click.option("--roi", "roi_text", default=None, metavar="CX,CY,R",
               help="Disc of liquid surface in pixels (default: metadata, else automatic).")
-@click.option("--start", type=float, default=None, help="Start of the free decay, s after the first frame.")
-@click.option("--end", type=float, default=None, help="End of the free decay, s after the first frame.")
-@click.option("--radius", type=float, default=None, help="Container radius, m (for tank theory).")
-@click.option("--fill", type=float, default=None, help="Fill depth, m (for tank theory).")
-@click.option("--min-cycles", type=float, default=5.0, show_default=True,
+@click.option("--start", type=NUMBER, default=None, help="Start of the free decay, s after the first frame.")
+@click.option("--end", type=NUMBER, default=None, help="End of the free decay, s after the first frame.")
+@click.option("--radius", type=NUMBER, default=None, help="Container radius, m (for tank theory).")
+@click.option("--fill", type=NUMBER, default=None, help="Fill depth, m (for tank theory).")
+@click.option("--min-cycles", type=NUMBER, default=5.0, show_default=True,
               help="Fewest free-decay cycles accepted.")
-@click.option("-o", "--output", default=None, metavar="MODEL.yaml", help="Write the model file.")
-@click.option("--alpha-out", default=None, metavar="CSV", help="Per-frame tilt components (deg).")
-@click.option("--plot", "plot_path", default=None, metavar="PNG", help="Measured vs fitted plot.")
-@click.option("--preview", default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
+@click.option("-o", "--output", type=OutputFile(), default=None, metavar="MODEL.yaml",
+              help="Write the model file.")
+@click.option("--alpha-out", type=OutputFile(), default=None, metavar="CSV", help="Per-frame tilt components (deg).")
+@click.option("--plot", "plot_path", type=OutputFile(), default=None, metavar="PNG", help="Measured vs fitted plot.")
+@click.option("--preview", type=OutputFile(), default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
 @click.option("--stream-index", type=int, default=None,
               help="Which depth stream of a RealSense recording (if it has several).")
 @click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
@@ -72,24 +76,30 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     from slosh_cli.core.identify.pipeline import identify as identify_frames
     from slosh_cli.core.identify.pipeline import locate
     from slosh_cli.io.frame_fit import FramePool, pipeline_frames
+    from slosh_cli.io import outputs
     from slosh_cli.io.recording import open_recording
 
-    if jobs is not None and jobs < 1:
-        raise InputError(f"--jobs must be >= 1, got {jobs}", field="--jobs")
+    max_jobs = 4 * (os.cpu_count() or 1)
+    if jobs is not None and not 1 <= jobs <= max_jobs:
+        raise InputError(f"--jobs must be 1-{max_jobs} (4 per core), got {jobs}", field="--jobs")
+    for name, val in (("--start", start), ("--end", end)):
+        if val is not None and val < 0:   # before the first frame: the shake would be fitted
+            raise InputError(f"{name} must be >= 0 s (seconds after the first frame), got "
+                             f"{val:g}", field=name)
+    if not min_cycles > 0:
+        raise InputError(f"--min-cycles must be > 0, got {min_cycles:g}", field="--min-cycles")
     roi_given = _roi_flag(roi_text)
     for name, val in (("--radius", radius), ("--fill", fill)):
         if val is not None and not val > 0:
             raise InputError(f"{name} must be > 0 m, got {val:g}", field=name)
     if start is not None and end is not None and end <= start:
         raise InputError(f"--end ({end:g} s) must be after --start ({start:g} s)", field="--end")
-    for out in (output, alpha_out, plot_path, preview):
-        if out is not None and not Path(out).resolve().parent.is_dir():
-            raise InputError("output folder does not exist", path=out)
 
     started = time.perf_counter()
     _import_in_background("scipy.optimize", "scipy.signal")   # the decay fit's, while frames fit
     with FramePool(jobs) as pool:   # started first: see FramePool
         source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
+        _check_span(source, start, end)
         opts = _options(source, roi_given, start, end, min_cycles)
         frames = pipeline_frames(source, pool)
         located = locate(frames, opts)
@@ -130,6 +140,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
                      f"{name}: ROI ({res.roi.source}) {res.roi.short()}",
                      mask=None if auto is None else auto.mask,
                      ellipse=None if auto is None else auto.ellipse)
+    outputs.commit()
     for w in res.warnings:
         warn(w)
     if as_json:
@@ -259,3 +270,14 @@ def _human(summary: dict, res, container: dict, tank: float | None) -> str:
         f"ROI       {res.roi.describe()}, {res.roi.rays.size} pixels, {res.roi.source}",
     ]
     return "\n".join(lines)
+
+
+def _check_span(source, start, end) -> None:
+    """The recording's size within the work budget, and --start/--end inside the record."""
+    t = np.asarray(source.t, dtype=float)
+    budget.check_frames(len(source), "the recording", path=source.path)
+    if end is not None and end <= 0:
+        raise InputError(f"--end must be > 0 s after the first frame, got {end:g}", field="--end")
+    if start is not None and start >= t[-1] - t[0]:
+        raise InputError(f"--start {start:g} s is at or after the end of the record "
+                         f"({t[-1] - t[0]:.2f} s after the first frame)", field="--start")

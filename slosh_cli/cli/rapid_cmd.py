@@ -58,7 +58,8 @@ def _certificate_lines(tf) -> list[str]:
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=tf.path)
         lim = tf.meta_float("alpha_lim_deg")
-        cert, violations = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        fc = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        cert, violations = fc.cert, fc.violations
     except InputError as exc:
         warn(f"{tf.path}: not certified ({exc.message}); the module says so")
         return ["NOT CERTIFIED: " + exc.message]

@@ -94,7 +94,8 @@ def _certificate(tf, traj, uncertified: bool, quiet: bool):
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=traj)
         lim = tf.meta_float("alpha_lim_deg")
-        cert, violations = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        fc = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        cert, violations = fc.cert, fc.violations
     except InputError:
         if uncertified:
             warn(f"{traj}: streaming without a certificate (no model or robot in the metadata)")

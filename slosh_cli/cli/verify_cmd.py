@@ -2,28 +2,34 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import NamedTuple
 
 import click
 import numpy as np
 
+from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import liquid_options, resolve_liquid, robot_options
+from slosh_cli.cli.options import NUMBER, OutputFile, liquid_options, resolve_liquid, robot_options
 from slosh_cli.errors import InputError
 
 FK_MISMATCH_TOL = 1e-3
 """Position columns farther than this (m) from the joints' forward kinematics contradict them."""
 _AXES = "xyz"
 
+AFTER_PERIODS = 3.0
+"""Natural periods of free oscillation simulated after the motion (certify's default)."""
+
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
 @liquid_options
-@click.option("--alpha-lim", "alpha_lim", type=float, default=None,
+@click.option("--alpha-lim", "alpha_lim", type=NUMBER, default=None,
               help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; none: no pass/fail).")
 @robot_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="Write alpha(t) of both models against the limit as PNG.")
 @click.option("--measured", "measured_path", type=click.Path(dir_okay=False), default=None,
               help="A measured alpha CSV (t_s, alpha_deg; as 'slosh identify --alpha-out' writes) for the plot.")
@@ -45,25 +51,30 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     a model exceeds --alpha-lim, if the trajectory does not end at rest (also without a limit),
     or if joints leave the robot's limits; 2 if the columns contradict each other.
     """
+    from slosh_cli.io import outputs
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
     mf, model_source = resolve_liquid(model_path, omega_n, xi, tf.meta_float("omega_n"),
-                                      tf.meta_float("xi"), where=traj)
+                                      tf.meta_float("xi"), where=traj, meta_lines=tf.meta_lines)
     if alpha_lim is None:
         alpha_lim = tf.meta_float("alpha_lim_deg")
         lim_source = "metadata" if alpha_lim is not None else None
     else:
         lim_source = "flag"
     if alpha_lim is not None and not (math.isfinite(alpha_lim) and 0 < alpha_lim < 90):
-        raise InputError(f"alpha limit must be between 0 and 90 deg, got {alpha_lim}", field="alpha_lim")
+        msg = f"alpha limit must be between 0 and 90 deg, got {alpha_lim}"
+        if lim_source == "flag":
+            raise InputError(msg, field="--alpha-lim")
+        raise InputError(msg, path=traj, line=tf.meta_lines.get("alpha_lim_deg"),
+                         field="alpha_lim_deg")
     measured = None
     if measured_path is not None:
         from slosh_cli.io.alpha_csv import read_alpha_csv
         measured = read_alpha_csv(measured_path)
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
-    cert, violations = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period,
-                                    position_noise)
+    fc = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period, position_noise)
+    cert, violations = fc.cert, fc.violations
     for w in cert.warnings:
         warn(f"{traj}: {w}")
     for v in violations or ():
@@ -71,7 +82,8 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     if plot_path is not None:
         from slosh_cli.plots.verify_plot import plot_verify
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
-    result = _result_dict(cert, traj, mf, model_source, alpha_lim)
+        outputs.commit()
+    result = _result_dict(cert, traj, mf, model_source, alpha_lim, fc.t0)
     result["joint_limits"] = {"checked": violations is not None, "action": joint_limits,
                               "violations": [_violation_dict(v) for v in violations or ()]}
     joints_fail = bool(violations) and joint_limits == "fail"
@@ -82,7 +94,6 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     else:
         _print_table(result, lim_source)
     return EXIT_FAILED if (cert.passed is False or joints_fail) else EXIT_OK
-
 
 
 def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_per_period=50,
@@ -121,9 +132,23 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=tf.path, field="robot")
     _check_columns(tf, positions, position_noise)
-    cert = certify(t, model, lim_rad, positions=positions, rotations=rotations,
-                   points_per_period=points_per_period)
-    return cert, violations
+    budget.check_eval_points(t.t, model.period, points_per_period, AFTER_PERIODS, tf.path)
+    # time from the first sample: Unix-epoch stamps (1.7e9 s) leave the integrator no digits
+    t0 = float(t.t[0])
+    cert = certify(dataclasses.replace(t, t=t.t - t0), model, lim_rad, positions=positions,
+                   rotations=rotations, points_per_period=points_per_period,
+                   after_periods=AFTER_PERIODS)
+    return FileCertificate(cert, violations, t0)
+
+
+class FileCertificate(NamedTuple):
+    """What :func:`certify_file` gives: the certificate (its times from the file's first sample,
+    ``t0`` s), and the joint-limit violations (None: not checked)."""
+
+    cert: object
+    violations: list | None
+    t0: float
+
 
 def _check_fk(tf, fk_pos, robot_spec) -> None:
     """Position columns and joint columns that describe different motions: refuse."""
@@ -178,13 +203,13 @@ def _violation_dict(v) -> dict:
             "sample": v.index}
 
 
-def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
+def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -> dict:
     deg = math.degrees
     models = {}
     for name, m in cert.models.items():
         models[name] = {
             "alpha_max_deg": deg(m.alpha_max),
-            "t_max_s": m.t_max,
+            "t_max_s": m.t_max + t0,
             "phase": m.phase,
             "during_motion_max_deg": deg(m.during_bound),
             "after_motion_bound_deg": None if m.after_bound is None else deg(m.after_bound),
@@ -198,8 +223,8 @@ def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:
         "models": models,
         "alpha_lim_deg": alpha_lim_deg,
         "pass": cert.passed,
-        "motion_start_s": cert.motion_start,
-        "motion_end_s": cert.motion_end,
+        "motion_start_s": cert.motion_start + t0,
+        "motion_end_s": cert.motion_end + t0,
         "ends_at_rest": cert.ends_at_rest,
         "max_tilt_deg": None if cert.max_tilt is None else deg(cert.max_tilt),
         "warnings": list(cert.warnings),

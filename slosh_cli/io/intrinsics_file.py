@@ -6,21 +6,26 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 from slosh_cli.core.identify.camera import Intrinsics
-from slosh_cli.errors import InputError
+from slosh_cli.errors import InputError, shown
+from slosh_cli.io.input_file import read_text
 
 
 def read_intrinsics(path: str | Path) -> Intrinsics:
     """Read an Open3D PinholeCameraIntrinsic JSON file."""
     path = str(path)
+    text = read_text(path, "intrinsics file (Open3D PinholeCameraIntrinsic JSON: width, height, "
+                     "intrinsic_matrix)", 1024 * 1024)
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise InputError("intrinsics file not found (Open3D PinholeCameraIntrinsic JSON: width, "
-                         "height, intrinsic_matrix)", path=path) from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not a readable JSON file: {exc}", path=path) from exc
+        doc = json.loads(text, object_pairs_hook=_unique_keys)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno) from None
+    except ValueError as exc:
+        raise InputError(str(exc), path=path) from None
+    except RecursionError:
+        raise InputError("not accepted: nested too deeply", path=path) from None
     if not isinstance(doc, dict):
         raise InputError("expected a JSON object with width, height, intrinsic_matrix", path=path)
     for key in ("width", "height", "intrinsic_matrix"):
@@ -38,6 +43,26 @@ def read_intrinsics(path: str | Path) -> Intrinsics:
         return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
     except Exception as exc:  # ModelError from validation
         raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are unique (``json`` keeps the last of two silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key '{shown(key)}' is given twice; keep one")
+        out[key] = value
+    return out
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are unique (``json`` keeps the last of two silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key '{shown(key)}' is given twice; keep one")
+        out[key] = value
+    return out
 
 
 def intrinsics_json(k: Intrinsics) -> str:

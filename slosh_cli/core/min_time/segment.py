@@ -217,6 +217,10 @@ def _segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: floa
         raise ModelError(f"alpha_lim must be >= 0 rad (inf for no limit), got {alpha_lim}")
     v_max, a_max = _as3(velocity, "velocity"), _as3(acceleration, "acceleration")
     j_max = None if opts.jerk is None else _as3(opts.jerk, "jerk")
+    if j_max is not None:
+        # |a_k+1 - a_k| <= 2 a_max already: a larger jerk limit cannot bind, but its huge
+        # coefficient (1e12 m/s^3 x dt) ruins the solver's scaling. The same problem, clipped.
+        j_max = np.minimum(j_max, 2.0 * np.asarray(a_max, dtype=float) / float(dt))
     if opts.limit_mode == "norm" and (np.ptp(v_max) > 0 or np.ptp(a_max) > 0):
         raise ModelError("limit_mode='norm' takes one scalar velocity and acceleration limit")
     via = np.zeros((0, 3)) if opts.via is None else np.asarray(opts.via, dtype=float).reshape(-1, 3)
