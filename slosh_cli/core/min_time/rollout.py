@@ -33,9 +33,10 @@ def rollout(model, p0, acc, dt, substeps=20, s0=None, vertical=False):
     rate = np.zeros((n + 1, 2))
     tilt[0], rate[0] = s[0], s[1]
     amax_c = 0.0
+    per_sample = discs.many(acc[:, 2] if vertical else np.zeros(n))
     for k in range(n):
         a = acc[k, :2]
-        d, fine = discs(acc[k, 2] if vertical else 0.0)
+        d, fine = per_sample[k]
         for f in fine:
             amax_c = max(amax_c, float(np.linalg.norm(f.phi[0] @ s + f.gamma0[0] * a)))
         s = d.phi @ s + np.outer(d.gamma0, a)

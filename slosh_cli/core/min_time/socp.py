@@ -17,6 +17,7 @@ import scipy.sparse as sp
 
 from slosh_cli.core.conic import Block, clarabel_cones, primal_infeasible, solved, stack
 from slosh_cli.core.liquid.cone import ConeKind, socp_rows
+from slosh_cli.core.liquid.discretise_many import discretise_vertical
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.core.min_time import socp_blocks as fam
 from slosh_cli.errors import InfeasibleError, ModelError
@@ -50,6 +51,22 @@ class _Discs:
             sub = [discretise(m, self.dt * j / self.substeps) for j in range(1, self.substeps)]
             self._cache[key] = (d, sub)
         return self._cache[key]
+
+    def many(self, a_z: np.ndarray) -> list[tuple]:
+        """``[self(a) for a in a_z]``, with the vertical-acceleration values (each sample's own
+        in a moving profile) discretised together in closed form
+        (:func:`slosh_cli.core.liquid.discretise_many.discretise_vertical`) rather than by one
+        matrix exponential each; zero keeps the cached paper-model discretisation."""
+        a_z = np.asarray(a_z, dtype=float)
+        moving = a_z != 0.0
+        if not np.any(moving):
+            return [self(0.0)] * a_z.shape[0]
+        az_m = a_z[moving]
+        full = discretise_vertical(self.model, self.dt, az_m)
+        subs = [discretise_vertical(self.model, self.dt * j / self.substeps, az_m)
+                for j in range(1, self.substeps)]
+        it = iter([(d, [s[i] for s in subs]) for i, d in enumerate(full)])
+        return [next(it) if mv else self(0.0) for mv in moving]
 
 
 def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: float,
@@ -214,7 +231,7 @@ class SegmentSocp:
         if seg.vertical and seg.slosh:  # the vertical motion is fixed (planned first)
             out["vertical motion"] = fam.vertical_motion(lay, az)
         # per slosh model the discretisation of every sample (the second sees a_z)
-        steps = [[self.discs(az[k] if b else 0.0) for k in range(n)] for b in range(len(lay.slosh))]
+        steps = [self.discs.many(az if b else np.zeros(n)) for b in range(len(lay.slosh))]
         out["dynamics"] = fam.dynamics(lay, seg.dt, [[d for d, _ in st] for st in steps])
         if seg.limit_mode == "axis":
             out["box limits"] = fam.box_limits(lay, seg.v_max, seg.a_max)
