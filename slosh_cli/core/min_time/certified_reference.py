@@ -95,8 +95,8 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     and without the vertical acceleration at the samples and half-way); if the certificate
     exceeds it (the nonlinear pendulum tilts a little more at large angles), the legs are
     re-planned for a smaller angle (``alpha target / certified``, then the secant through the
-    last two tries; at most ``attempts`` builds), starting from the joint scaling the previous
-    build found. The QP's own cone, ``opts.alpha_plan``, is then above the reference. The
+    last two tries; at most ``attempts`` builds), starting from the joint scaling and the leg
+    lengths the previous build found. The QP's own cone, ``opts.alpha_plan``, is then above the reference. The
     result's ``certified`` holds the certified maximum (rad; nan without an angle limit) and
     ``planned_alpha`` the angle the legs were planned for.
 
@@ -112,10 +112,11 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     target = opts.alpha_plan * (1.0 - certify_opts.margin)
     alpha = target
     start_limits = None
+    hints = None
     tried: list[tuple[float, float]] = []  # (planned, certified)
     for _ in range(certify_opts.attempts):
         plan = plan_legs(waypoints, start, limits, liquid, alpha, leg_opts, robot=robot, q0=q0,
-                         start_limits=start_limits)
+                         start_limits=start_limits, hints=hints)
         if not np.isfinite(target):
             return plan
         cert = certify(reference_trajectory(plan), liquid)
@@ -126,6 +127,7 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
         tried.append((alpha, plan.certified))
         # the joint scaling found carries over (a smaller angle needs less)
         start_limits = plan.leg_limits
+        hints = tuple(leg.n for leg in plan.legs)  # a smaller angle needs a little longer
         alpha = _next_angle(tried, target)
     raise InfeasibleError(
         f"the optimal reference could not be made to certify below {np.degrees(target):.3f} deg "

@@ -149,7 +149,8 @@ def yaw_profile(y0: float, y1: float, duration: float, v_max: float, a_max: floa
 def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
               liquid: LiquidModel, alpha: float, opts: LegOptions, *,
               robot: RobotModel | None = None, q0: np.ndarray | None = None,
-              start_limits: tuple[LegLimits, ...] | None = None) -> OptimalPlan:
+              start_limits: tuple[LegLimits, ...] | None = None,
+              hints: tuple[int, ...] | None = None) -> OptimalPlan:
     """The legs along the waypoints for the planning angle ``alpha`` (rad, ``inf``: none).
 
     Args:
@@ -161,6 +162,9 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
             (:func:`slosh_cli.core.min_time.joint_fit.fit_leg`).
         start_limits: per leg, the limits to start from (``leg_limits`` of an earlier build,
             e.g. for a larger angle: the joint scaling found there carries over).
+        hints: per leg, its number of samples in an earlier build: the segment search starts
+            there (``SegmentOptions.n_hint``; the same legs, found with fewer SOCPs). Within a
+            leg's joint re-plans, each starts from the previous one's.
 
     Raises:
         InfeasibleError: a leg cannot be made to respect the joint limits.
@@ -185,8 +189,12 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         if start_limits is not None and start_limits[len(legs)].scale < 1.0:
             carried = start_limits[len(legs)]
 
-        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0) -> Leg:
-            return _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts)
+        last = [None if hints is None else hints[len(legs)]]
+
+        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last) -> Leg:
+            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, last[0])
+            last[0] = leg.n
+            return leg
 
         leg, ll, q = fit_leg(plan_one, limits, carried, robot, q, opts.dt, opts.fill,
                              waypoints[i].name)
@@ -202,7 +210,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
 
 def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
               limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
-              opts: LegOptions) -> Leg:
+              opts: LegOptions, n_hint: int | None = None) -> Leg:
     """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``."""
     vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                       np.asarray(limits.jerk))
@@ -216,7 +224,7 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                          substeps=opts.substeps, s0=s0,
                          min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
                          jerk=jerk[:3] if opts.use_jerk else None,
-                         sample_bound=cone_kind(opts.cone), vertical=True)
+                         sample_bound=cone_kind(opts.cone), vertical=True, n_hint=n_hint)
     sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
     yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
     # ZOH yaw acceleration of each sample interval: mean acceleration over it

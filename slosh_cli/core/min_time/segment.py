@@ -168,6 +168,11 @@ class SegmentOptions:
             previous segment could leave, so the time is a lower bound for a segment that
             follows another without waiting (``slosh bound``); ``s0`` is then ignored and the
             result's ``tilt[0]``, ``tilt_rate[0]`` are the chosen state. Not with ``vertical``.
+        n_hint: a guess of the smallest feasible N (e.g. the N of an earlier build of the same
+            move with slightly different limits): the search brackets outwards from it by
+            doubling steps instead of growing from the analytic minimum, which takes fewer SOCPs
+            when the guess is close. The result is the same smallest feasible N either way
+            (feasibility is monotone in N).
     """
 
     limit_mode: str = "axis"
@@ -182,6 +187,7 @@ class SegmentOptions:
     sample_bound: str | ConeKind = "tilt"
     vertical: bool = False
     s0_free: bool = False
+    n_hint: int | None = None
 
     def __post_init__(self) -> None:
         if self.limit_mode not in LIMIT_MODES:
@@ -286,16 +292,12 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             cache[n] = sol if sol is not None and feasible(seg, *sol, n) else None
         return cache[n]
 
-    # grow an upper bracket, then bisect
-    lo, hi = n_lo - 1, n_lo          # lo: known infeasible (or 0), hi: candidate
-    while solution(hi) is None:
-        lo = hi
-        if hi >= n_cap:
-            raise InfeasibleError(
-                f"no rest-to-rest motion of at most {opts.max_time} s from "
-                f"{np.round(seg.p0, 4).tolist()} to {np.round(seg.p1, 4).tolist()} keeps "
-                f"alpha <= {np.degrees(seg.alpha_lim):.3g} deg with these limits")
-        hi = min(n_cap, max(hi + 1, int(np.ceil(hi * 1.5))))
+    lo, hi = _bracket(solution, n_lo, n_cap, opts.n_hint)
+    if hi is None:
+        raise InfeasibleError(
+            f"no rest-to-rest motion of at most {opts.max_time} s from "
+            f"{np.round(seg.p0, 4).tolist()} to {np.round(seg.p1, 4).tolist()} keeps "
+            f"alpha <= {np.degrees(seg.alpha_lim):.3g} deg with these limits")
     while hi - lo > 1:
         mid = (lo + hi) // 2
         if solution(mid) is None:
@@ -313,3 +315,32 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                          alpha=alpha, tilt_rate=rate, alpha_free_max=free,
                          alpha_max_continuous=max(amax_c, float(alpha.max()), free),
                          lower_bound_time=t_lo, solve_time=solve_time, n_solves=len(cache))
+
+
+def _bracket(solution, n_lo: int, n_cap: int, hint: int | None) -> tuple[int, int | None]:
+    """(lo, hi): ``lo`` known infeasible (or below ``n_lo``), ``hi`` feasible (None: nothing up
+    to ``n_cap`` is). Without a hint: grow from ``n_lo`` by 1.5x; with one: step outwards from it
+    by 1, 2, 4, ... samples (down while feasible, up while not)."""
+    if hint is None or not n_lo <= hint <= n_cap:
+        lo, hi = n_lo - 1, n_lo
+        while solution(hi) is None:
+            lo = hi
+            if hi >= n_cap:
+                return lo, None
+            hi = min(n_cap, max(hi + 1, int(np.ceil(hi * 1.5))))
+        return lo, hi
+    step = 1
+    if solution(hint) is not None:
+        hi = hint
+        while True:
+            probe = max(n_lo - 1, hi - step)
+            if probe < n_lo or solution(probe) is None:
+                return probe, hi
+            hi, step = probe, 2 * step
+    lo = hint
+    while lo < n_cap:
+        probe = min(n_cap, lo + step)
+        if solution(probe) is not None:
+            return lo, probe
+        lo, step = probe, 2 * step
+    return lo, None
