@@ -147,7 +147,8 @@ def test_qp_infeasible_during_the_run_writes_nothing(tmp_path, monkeypatch):
 
     monkeypatch.setattr(controller.Controller, "_solve", failing)
     out = tmp_path / "t.csv"
-    r = run(["plan", STRAIGHT, "--mode", "paper", "-o", out, "--rapid", tmp_path / "t.mod"])
+    r = run(["plan", STRAIGHT, "--method", "reactive", "--mode", "paper", "-o", out, "--rapid",
+             tmp_path / "t.mod"])
     assert r.exit_code == 2 and "QP is infeasible" in r.stderr
     assert not out.exists() and not (tmp_path / "t.mod").exists()
 
@@ -178,3 +179,27 @@ def test_model_flag_overrides_the_path_files_liquid(tmp_path):
     assert float(tf.meta["omega_n"]) == 15.0 and float(tf.meta["xi"]) == 0.02
     r = run(["plan", STRAIGHT, "--model", tmp_path / "nope.yaml", "-o", tmp_path / "u.csv"])
     assert r.exit_code == 2 and "nope.yaml" in r.stderr and not (tmp_path / "u.csv").exists()
+
+
+def test_default_is_the_certified_optimal_method_with_a_progress_line_on_a_terminal(tmp_path,
+                                                                                   monkeypatch):
+    import json
+
+    from slosh_cli.cli import common
+
+    out = tmp_path / "t.csv"
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    assert summary["method"] == "optimal" and summary["cone"] == "tight"
+    assert summary["reference"]["certified_alpha_deg"] <= 15.0
+    assert "optimal reference, build" not in r.stderr  # stderr is not a terminal here
+    monkeypatch.setattr(common, "is_terminal", lambda: True)
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json"])
+    assert r.exit_code == 0, r.output
+    # one line rewritten in place (click drops the erase-line code when not writing to a tty)
+    assert "\rplanning: optimal reference, build 1" in r.stderr
+    assert "simulating the controller" in r.stderr and r.stderr.count("\r") >= 3
+    assert json.loads(r.stdout)["method"] == "optimal"  # stdout: the one JSON object only
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json", "--quiet"])
+    assert r.exit_code == 0 and "\r" not in r.stderr

@@ -20,7 +20,7 @@ from slosh_cli.core.reactive.planner import GEN_FILL
 from slosh_cli.io.path_file import read_path
 
 PATHS = Path(__file__).resolve().parents[1] / "bench" / "paths"
-CONSISTENT_ENVELOPE = RunOptions(mode="consistent", cone="envelope")
+CONSISTENT_ENVELOPE = RunOptions(mode="consistent", cone="envelope", method="reactive")
 ALPHA = 10.0
 VERIFY_TOL_DEG = 0.05
 

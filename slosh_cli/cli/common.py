@@ -68,6 +68,27 @@ def progress(iterable, length: int | None = None, label: str = "", quiet: bool =
     return click.progressbar(iterable, length=length, label=label, file=sys.stderr)
 
 
+class StatusLine:
+    """One progress line on stderr, rewritten in place while a long step runs (a terminal only:
+    nothing when stderr is redirected or with ``--quiet``, never on stdout). Call it with the
+    current state; :meth:`clear` erases it before the results are printed."""
+
+    def __init__(self, label: str, quiet: bool = False) -> None:
+        self.label = label
+        self.enabled = not quiet and is_terminal()
+        self._shown = False
+
+    def __call__(self, message: str) -> None:
+        if self.enabled:
+            click.echo(f"\r\x1b[K{self.label}{message}", err=True, nl=False)
+            self._shown = True
+
+    def clear(self) -> None:
+        if self._shown:
+            click.echo("\r\x1b[K", err=True, nl=False)
+            self._shown = False
+
+
 class _NullBar:
     def __init__(self, iterable):
         self._it = iterable

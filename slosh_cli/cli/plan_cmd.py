@@ -1,5 +1,6 @@
-"""``slosh plan``: simulate the reactive anti-spilling controller along a path, write the joint
-trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
+"""``slosh plan``: plan an anti-spilling motion along a path (by default the certified
+minimum-time reference tracked by the controller; ``--method reactive``: the paper's online
+scheme), write the joint trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import TYPE_CHECKING
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 
 if TYPE_CHECKING:
     from slosh_cli.core.plan_run import ReferenceReport
@@ -92,12 +93,15 @@ def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
               help="Time between RAPID points, s (default 0.048).")
 @click.option("--cone", type=click.Choice(["envelope", "tight"]), default=None,
               help="Anti-spill cone: the paper's envelope or the tight singular-value bound "
-                   "(default: envelope for --method reactive, tight for --method optimal).")
+                   "(default: tight for --method optimal, envelope for --method reactive).")
 @click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
               help="consistent: generator limits made consistent with the slosh and joint limits "
                    "(arrives without overshoot); paper: exactly as published.")
-@click.option("--method", type=click.Choice(["reactive", "optimal"]), default="reactive", show_default=True,
-              help="optimal: track the minimum-time container trajectory (see 'slosh bound').")
+@click.option("--method", type=click.Choice(["optimal", "reactive"]), default="optimal", show_default=True,
+              help="optimal: the fastest plan 'slosh verify' certifies (the minimum-time container "
+                   "trajectory, certified, then tracked; planned once before the robot moves). "
+                   "reactive: the paper's online scheme (generator + QP re-planned every cycle from "
+                   "the actual state; slower motions, for a controller that must react).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
@@ -108,9 +112,13 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
          as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
-    Simulates the reactive controller (ruckig generator + clarabel QP with the anti-spill cone)
-    every sample and writes the joint trajectory; `slosh verify OUT.csv` re-checks it with the
-    same models. Nothing is written if the run fails or breaks a limit (exit 2).
+    By default (--method optimal) plans the minimum-time container motion, re-planned until
+    `slosh verify`'s certificate passes, and simulates the controller (clarabel QP with the
+    anti-spill cone) tracking it: the fastest certified plan, for a motion planned before it
+    runs. --method reactive simulates the paper's online scheme (ruckig generator + the same QP
+    every sample): pick it to study or run a controller that reacts to the actual state every
+    cycle. Either way the joint trajectory is written and `slosh verify OUT.csv` re-checks it
+    with the same models. Nothing is written if the run fails or breaks a limit (exit 2).
     """
     from slosh_cli.io.atomic import atomic_write_text
     from slosh_cli.io.path_file import read_path
@@ -127,16 +135,21 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
 
         spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
     spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
-    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
+    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode {mode}, "
+         f"cone {cone}", quiet)
     from slosh_cli.core.plan_run import RunOptions, run_plan
     from slosh_cli.core.reactive.checks import check_plan
 
-    run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method))
+    status = StatusLine("planning: ", quiet)
+    try:
+        run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method, progress=status))
+    finally:
+        status.clear()
     res = run.plan
     check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                [w.name for w in spec.waypoints])
     meta = spec.meta()
-    meta["source"] = f"slosh plan {path_file} (mode {mode}, cone {cone})"
+    meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     meta["motion_end_s"] = f"{res.motion_time:.6f}"
     csv_text = trajectory_to_csv(res.trajectory, meta)
     rapid_text = None
@@ -152,9 +165,9 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if plot_path is not None:
         from slosh_cli.plots.plan_plot import plan_figure_png
 
-        # the unconstrained comparison: the reactive method without an angle limit
+        # the unconstrained comparison: the same method without an angle limit
         ref = res if not math.isfinite(spec.alpha_lim) else run_plan(
-            spec, RunOptions(mode=mode, cone=cone, alpha_lim=math.inf)).plan
+            spec, RunOptions(mode=mode, cone=cone, method=method, alpha_lim=math.inf)).plan
         png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
     # every output is rendered before the first is written: a failure leaves no partial set
     atomic_write_text(out, csv_text)

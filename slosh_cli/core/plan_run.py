@@ -1,5 +1,6 @@
-"""Plan a path with either method of ``slosh plan``: the reactive controller on its own generator
-(``reactive``), or tracking the certified minimum-time reference (``optimal``).
+"""Plan a path with either method of ``slosh plan``: tracking the certified minimum-time reference
+(``optimal``, the default: the fastest plan ``slosh verify`` certifies), or the reactive controller
+on its own generator (``reactive``, the paper's online scheme).
 
 :func:`run_plan` takes the path problem (what ``slosh_cli.io.path_file.read_path`` returns: the
 robot and its start, the waypoints, the task limits, the liquid, the sample time, the angle
@@ -10,8 +11,8 @@ if asked to (:func:`slosh_cli.core.min_time.certified_reference.certified_plan`)
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -64,14 +65,17 @@ class RunOptions:
     Attributes:
         mode: the planner's mode (``consistent`` or ``paper``).
         cone: the QP's cone (``envelope`` or ``tight``).
-        method: ``reactive`` or ``optimal``.
+        method: ``optimal`` (default) or ``reactive``.
         alpha_lim: overrides the problem's angle limit, rad (None: keep it).
+        progress: called with a short status text at each step of a long plan (the CLI shows
+            it on a terminal); None: silent.
     """
 
     mode: str = "consistent"
-    cone: str = "envelope"
-    method: str = "reactive"
+    cone: str = "tight"
+    method: str = "optimal"
     alpha_lim: float | None = None
+    progress: Callable[[str], None] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -144,13 +148,15 @@ def run_plan(problem: PlanProblem, opts: RunOptions = RunOptions()) -> PlanRun:
     """
     popts = planner_options(problem, opts)
     if opts.method != "optimal":
+        _say(opts, "simulating the reactive controller")
         res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
                    popts)
         return PlanRun(res)
     from slosh_cli.core.min_time.certified_reference import optimal_reference
 
     reference = optimal_reference(problem.robot, problem.q0, problem.waypoints, problem.limits,
-                                  problem.liquid, popts)
+                                  problem.liquid, popts, progress=opts.progress)
+    _say(opts, "simulating the controller along the reference")
     res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
                popts, reference=reference)
     legs = tuple(ReferenceLegRecord(leg.stop, leg.n * problem.dt, float(c))
@@ -159,3 +165,8 @@ def run_plan(problem: PlanProblem, opts: RunOptions = RunOptions()) -> PlanRun:
                              certified=reference.certified, time=reference.planned_time,
                              legs=legs, deviation=reference.max_deviation)
     return PlanRun(res, report)
+
+
+def _say(opts: RunOptions, message: str) -> None:
+    if opts.progress is not None:
+        opts.progress(message)

@@ -10,6 +10,7 @@ at large angles, nor its amplitude-dependent period over chained legs.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,7 +85,8 @@ def _next_angle(tried: list[tuple[float, float]], target: float) -> float:
 
 def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
                    limits: TaskLimits, liquid: LiquidModel, opts: PlanOptions,
-                   certify_opts: CertifyOptions = CertifyOptions()) -> OptimalPlan:
+                   certify_opts: CertifyOptions = CertifyOptions(),
+                   progress: Callable[[str], None] | None = None) -> OptimalPlan:
     """Joint-consistent legs from the robot at ``q0`` with the planner options' ``dt``, cone and
     ``max_time``, for a *certified* angle: the legs' own container motion, run
     through the certificate ``slosh verify`` issues (:func:`slosh_cli.core.certify.verify.certify`:
@@ -98,7 +100,8 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     last two tries; at most ``attempts`` builds), starting from the joint scaling and the leg
     lengths the previous build found. The QP's own cone, ``opts.alpha_plan``, is then above the reference. The
     result's ``certified`` holds the certified maximum (rad; nan without an angle limit) and
-    ``planned_alpha`` the angle the legs were planned for.
+    ``planned_alpha`` the angle the legs were planned for. ``progress`` (if given) is told each
+    build and leg.
 
     Raises:
         InfeasibleError: no build certifies below the target.
@@ -114,11 +117,14 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     start_limits = None
     hints = None
     tried: list[tuple[float, float]] = []  # (planned, certified)
-    for _ in range(certify_opts.attempts):
+    for build in range(certify_opts.attempts):
+        said = _builder(progress, build, alpha)
         plan = plan_legs(waypoints, start, limits, liquid, alpha, leg_opts, robot=robot, q0=q0,
-                         start_limits=start_limits, hints=hints)
+                         start_limits=start_limits, hints=hints, progress=said)
         if not np.isfinite(target):
             return plan
+        if said is not None:
+            said("certifying")
         cert = certify(reference_trajectory(plan), liquid)
         plan = dataclasses.replace(plan, certified=max(cert.linear.alpha_max,
                                                        cert.nonlinear.alpha_max))
@@ -134,10 +140,22 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
         f"(last: {np.degrees(plan.certified):.3f} deg planned for {np.degrees(alpha):.3f} deg)")
 
 
+def _builder(progress: Callable[[str], None] | None, build: int,
+             alpha: float) -> Callable[[str], None] | None:
+    """``progress`` with the build's number and angle in front (None stays None)."""
+    if progress is None:
+        return None
+    head = f"optimal reference, build {build + 1}"
+    if np.isfinite(alpha):
+        head += f" (planned for {np.degrees(alpha):.3f} deg)"
+    return lambda message: progress(f"{head}: {message}")
+
+
 def optimal_reference(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
                       limits: TaskLimits, liquid: LiquidModel, opts: PlanOptions,
-                      certify_opts: CertifyOptions = CertifyOptions()) -> OptimalReference:
+                      certify_opts: CertifyOptions = CertifyOptions(),
+                      progress: Callable[[str], None] | None = None) -> OptimalReference:
     """The reference for ``plan(..., reference=...)``: a fresh replay of :func:`certified_plan`
     with the planner options' arrival tolerance."""
     return OptimalReference(certified_plan(robot, q0, waypoints, limits, liquid, opts,
-                                           certify_opts), opts.tol)
+                                           certify_opts, progress), opts.tol)

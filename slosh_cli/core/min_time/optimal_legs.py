@@ -27,6 +27,7 @@ the limit; :class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` r
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,7 +151,8 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
               liquid: LiquidModel, alpha: float, opts: LegOptions, *,
               robot: RobotModel | None = None, q0: np.ndarray | None = None,
               start_limits: tuple[LegLimits, ...] | None = None,
-              hints: tuple[int, ...] | None = None) -> OptimalPlan:
+              hints: tuple[int, ...] | None = None,
+              progress: Callable[[str], None] | None = None) -> OptimalPlan:
     """The legs along the waypoints for the planning angle ``alpha`` (rad, ``inf``: none).
 
     Args:
@@ -165,6 +167,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         hints: per leg, its number of samples in an earlier build: the segment search starts
             there (``SegmentOptions.n_hint``; the same legs, found with fewer SOCPs). Within a
             leg's joint re-plans, each starts from the previous one's.
+        progress: told which leg is being planned (None: silent).
 
     Raises:
         InfeasibleError: a leg cannot be made to respect the joint limits.
@@ -181,6 +184,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
     s0 = np.zeros((2, 2))
     prev = start
     vias: list[int] = []
+    n_legs = sum(1 for w in waypoints if not w.pass_through)
     for i, wp in enumerate(targets):
         if waypoints[i].pass_through:
             vias.append(i)
@@ -190,6 +194,8 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
             carried = start_limits[len(legs)]
 
         last = [None if hints is None else hints[len(legs)]]
+        if progress is not None:
+            progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
 
         def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last) -> Leg:
             leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, last[0])
