@@ -28,7 +28,7 @@ the limit; :class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` r
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from slosh_cli.core.min_time.segment import (
 )
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
-from slosh_cli.errors import ModelError
+from slosh_cli.errors import InfeasibleError, ModelError
 
 
 @dataclass(frozen=True)
@@ -193,13 +193,18 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         if start_limits is not None and start_limits[len(legs)].scale < 1.0:
             carried = start_limits[len(legs)]
 
-        last = [None if hints is None else hints[len(legs)]]
+        built = None if hints is None else hints[len(legs)]
+        last: list = [built, None]  # the previous re-plan's length and limits
         if progress is not None:
             progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
 
-        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last) -> Leg:
-            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, last[0])
-            last[0] = leg.n
+        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last,
+                     built=built) -> Leg:
+            # a re-plan with lower limits lasts a little longer than the previous one; one with
+            # higher limits (a dropped joint scaling) is closer to the earlier build's leg
+            hint = last[0] if last[1] is None or _not_higher(lim, last[1]) else built
+            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint)
+            last[0], last[1] = leg.n, lim
             return leg
 
         leg, ll, q = fit_leg(plan_one, limits, carried, robot, q, opts.dt, opts.fill,
@@ -230,8 +235,11 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                          substeps=opts.substeps, s0=s0,
                          min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
                          jerk=jerk[:3] if opts.use_jerk else None,
-                         sample_bound=cone_kind(opts.cone), vertical=True, n_hint=n_hint)
-    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
+                         sample_bound=cone_kind(opts.cone), vertical=True)
+    if n_hint is None:
+        n_hint = _coarse_hint(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
+    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,
+                           replace(seg, n_hint=n_hint))
     yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
     # ZOH yaw acceleration of each sample interval: mean acceleration over it
     ya_zoh = np.append(np.diff(yv) / dt, 0.0)
@@ -242,6 +250,33 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                velocity=np.column_stack([sol.velocity, yv]),
                acceleration=np.column_stack([sol.acceleration, ya_zoh]),
                target=target, solution=sol, stop=stop)
+
+
+def _not_higher(a: TaskLimits, b: TaskLimits) -> bool:
+    """No limit of ``a`` above the same limit of ``b``."""
+    return all(np.all(np.asarray(x) <= np.asarray(y)) for x, y in
+               ((a.velocity, b.velocity), (a.acceleration, b.acceleration), (a.jerk, b.jerk)))
+
+
+COARSE = 4
+"""The first search of a leg starts from the same leg planned with this many times the sample
+time (a few cheap SOCPs a quarter the size): the fine search then brackets a few samples around
+it instead of growing from the analytic minimum, which at small angles is far below."""
+
+
+def _coarse_hint(p0, p1, liquid: LiquidModel, vel, acc, alpha: float, dt: float,
+                 seg: SegmentOptions) -> int | None:
+    """The leg's length in samples of ``dt`` as planned with ``COARSE dt`` (None: that failed;
+    the fine search then starts from the analytic minimum). Only a starting point: the fine
+    search finds its own smallest feasible N."""
+    if not np.isfinite(alpha):
+        return None
+    coarse = replace(seg, min_samples=int(np.ceil(seg.min_samples / COARSE)))
+    try:
+        sol = min_time_segment(p0, p1, liquid, vel, acc, alpha, COARSE * dt, coarse)
+    except InfeasibleError:
+        return None
+    return sol.n * COARSE
 
 
 def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
