@@ -15,7 +15,7 @@ For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit a
 * ``toppra``: TOPP-RA along the spline through each stop-to-stop segment's waypoints with the
   task limits and the quasi-static rule |a_xy| <= g tan(alpha_lim);
 * ``paper``: `slosh plan --mode paper` (generator + the one-sample envelope cone, as published);
-* ``reactive``: `slosh plan` (default: consistent generator limits, envelope cone);
+* ``reactive``: `slosh plan --method reactive` (consistent generator limits, envelope cone);
 * ``reactive_tight``: `slosh plan --cone tight`;
 * ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory).
 
@@ -64,7 +64,8 @@ from slosh_cli.io.path_file import read_path  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
 METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
-PLAN_ARGS = {"paper": ["--mode", "paper"], "reactive": [], "reactive_tight": ["--cone", "tight"],
+PLAN_ARGS = {"paper": ["--method", "reactive", "--mode", "paper"], "reactive": ["--method", "reactive"],
+             "reactive_tight": ["--method", "reactive", "--cone", "tight"],
              "optimal": ["--method", "optimal"]}
 MARGIN = 0.05
 
