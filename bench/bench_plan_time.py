@@ -10,7 +10,7 @@ and after: on a shared machine the wall clock is inflated, the CPU time much les
 Target: wall clock <= 10 s per run on an unloaded 2-core machine.
 
     .venv/bin/python bench/bench_plan_time.py --baseline /tmp/base
-    .venv/bin/python bench/bench_plan_time.py --paths arc,diagonal --alphas 10,5 --no-baseline
+    .venv/bin/python bench/bench_plan_time.py --paths arc,diagonal --alphas 10,5   # this tree only
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def run_once(tree: Path, path: str, alpha: str, timeout: float) -> dict:
         t0 = time.perf_counter()
         try:
             proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout,
-                                  cwd=tmp)
+                                  check=False, cwd=tmp)
         except subprocess.TimeoutExpired:
             return {"wall": time.perf_counter() - t0, "cpu": float("nan"), "motion": None,
                     "status": f"timeout {timeout:.0f} s"}
