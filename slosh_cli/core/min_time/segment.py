@@ -172,7 +172,9 @@ class SegmentOptions:
             move with slightly different limits): the search brackets outwards from it by
             doubling steps instead of growing from the analytic minimum, which takes fewer SOCPs
             when the guess is close. The result is the same smallest feasible N either way
-            (feasibility is monotone in N).
+            where feasibility is monotone in N; with via points (passed at sample
+            round(share N)) it is not exactly, and a search from elsewhere may end on another
+            feasible N (checked like any other by the exact rollout).
     """
 
     limit_mode: str = "axis"
