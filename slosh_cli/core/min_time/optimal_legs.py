@@ -27,7 +27,8 @@ the limit; :class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,7 +44,7 @@ from slosh_cli.core.min_time.segment import (
 )
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
-from slosh_cli.errors import ModelError
+from slosh_cli.errors import InfeasibleError, ModelError
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,9 @@ def yaw_profile(y0: float, y1: float, duration: float, v_max: float, a_max: floa
 def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
               liquid: LiquidModel, alpha: float, opts: LegOptions, *,
               robot: RobotModel | None = None, q0: np.ndarray | None = None,
-              start_limits: tuple[LegLimits, ...] | None = None) -> OptimalPlan:
+              start_limits: tuple[LegLimits, ...] | None = None,
+              hints: tuple[int, ...] | None = None,
+              progress: Callable[[str], None] | None = None) -> OptimalPlan:
     """The legs along the waypoints for the planning angle ``alpha`` (rad, ``inf``: none).
 
     Args:
@@ -161,6 +164,10 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
             (:func:`slosh_cli.core.min_time.joint_fit.fit_leg`).
         start_limits: per leg, the limits to start from (``leg_limits`` of an earlier build,
             e.g. for a larger angle: the joint scaling found there carries over).
+        hints: per leg, its number of samples in an earlier build: the segment search starts
+            there (``SegmentOptions.n_hint``; the same legs, found with fewer SOCPs). Within a
+            leg's joint re-plans, each starts from the previous one's.
+        progress: told which leg is being planned (None: silent).
 
     Raises:
         InfeasibleError: a leg cannot be made to respect the joint limits.
@@ -177,6 +184,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
     s0 = np.zeros((2, 2))
     prev = start
     vias: list[int] = []
+    n_legs = sum(1 for w in waypoints if not w.pass_through)
     for i, wp in enumerate(targets):
         if waypoints[i].pass_through:
             vias.append(i)
@@ -185,8 +193,19 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         if start_limits is not None and start_limits[len(legs)].scale < 1.0:
             carried = start_limits[len(legs)]
 
-        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0) -> Leg:
-            return _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts)
+        built = None if hints is None else hints[len(legs)]
+        last: list = [built, None]  # the previous re-plan's length and limits
+        if progress is not None:
+            progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
+
+        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last,
+                     built=built) -> Leg:
+            # a re-plan with lower limits lasts a little longer than the previous one; one with
+            # higher limits (a dropped joint scaling) is closer to the earlier build's leg
+            hint = last[0] if last[1] is None or _not_higher(lim, last[1]) else built
+            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint)
+            last[0], last[1] = leg.n, lim
+            return leg
 
         leg, ll, q = fit_leg(plan_one, limits, carried, robot, q, opts.dt, opts.fill,
                              waypoints[i].name)
@@ -202,7 +221,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
 
 def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
               limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
-              opts: LegOptions) -> Leg:
+              opts: LegOptions, n_hint: int | None = None) -> Leg:
     """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``."""
     vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                       np.asarray(limits.jerk))
@@ -217,7 +236,10 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                          min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
                          jerk=jerk[:3] if opts.use_jerk else None,
                          sample_bound=cone_kind(opts.cone), vertical=True)
-    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
+    if n_hint is None:
+        n_hint = _coarse_hint(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
+    sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,
+                           replace(seg, n_hint=n_hint))
     yp, yv, _ = yaw_profile(prev[3], wp[3], sol.time, vel[3], acc[3], sol.t)
     # ZOH yaw acceleration of each sample interval: mean acceleration over it
     ya_zoh = np.append(np.diff(yv) / dt, 0.0)
@@ -228,6 +250,33 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                velocity=np.column_stack([sol.velocity, yv]),
                acceleration=np.column_stack([sol.acceleration, ya_zoh]),
                target=target, solution=sol, stop=stop)
+
+
+def _not_higher(a: TaskLimits, b: TaskLimits) -> bool:
+    """No limit of ``a`` above the same limit of ``b``."""
+    return all(np.all(np.asarray(x) <= np.asarray(y)) for x, y in
+               ((a.velocity, b.velocity), (a.acceleration, b.acceleration), (a.jerk, b.jerk)))
+
+
+COARSE = 4
+"""The first search of a leg starts from the same leg planned with this many times the sample
+time (a few cheap SOCPs a quarter the size): the fine search then brackets a few samples around
+it instead of growing from the analytic minimum, which at small angles is far below."""
+
+
+def _coarse_hint(p0, p1, liquid: LiquidModel, vel, acc, alpha: float, dt: float,
+                 seg: SegmentOptions) -> int | None:
+    """The leg's length in samples of ``dt`` as planned with ``COARSE dt`` (None: that failed;
+    the fine search then starts from the analytic minimum). Only a starting point: the fine
+    search finds its own smallest feasible N."""
+    if not np.isfinite(alpha):
+        return None
+    coarse = replace(seg, min_samples=int(np.ceil(seg.min_samples / COARSE)))
+    try:
+        sol = min_time_segment(p0, p1, liquid, vel, acc, alpha, COARSE * dt, coarse)
+    except InfeasibleError:
+        return None
+    return sol.n * COARSE
 
 
 def _via_samples(sol: MinTimeResult, vias: np.ndarray) -> list[int]:
