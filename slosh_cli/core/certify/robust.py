@@ -1,0 +1,307 @@
+"""The robust certificate: a bound of the sloshing angle for every liquid in a box of (omega_n, xi).
+
+Why a bound between parameter points holds (linear model, paper eq. 10). For a liquid p = (w, xi)
+and the box cell's centre c = (w_c, xi_c), driven by the same pivot acceleration a(t) from rest,
+
+    tau_p'' + 2 xi w tau_p' + w^2 tau_p = w^2 a / g,
+    tau_c'' + 2 xi_c w_c tau_c' + w_c^2 tau_c = w_c^2 a / g.
+
+Their difference e = tau_p - tau_c starts at rest and obeys the p-system driven by
+
+    f(t) = (w^2 - w_c^2) (a / g - tau_c) - (2 xi w - 2 xi_c w_c) tau_c',
+
+so e = g_p * f with g_p the impulse response of 1 / (s^2 + 2 xi w s + w^2), and for every t
+
+    |e(t)| <= ||g_p||_1 sup|f| <= ||g_p||_1 (|dW2| (A / g + T_c) + |dC| D_c),
+
+A = sup|a_xy|, T_c = sup|tau_c|, D_c = sup|tau_c'| (over all time, after rest included), and
+||g_p||_1 = coth(pi xi / (2 sqrt(1 - xi^2))) / w^2 (the integral of exp(-s t)|sin(w_d t)| / w_d),
+which decreases in w and in xi: its largest value on a cell is at the cell's lowest (w, xi).
+|dW2| and |dC| are bounded by their values at the cell's far corner. Hence every liquid of the
+cell has ``alpha_lin <= T_c + E(cell)``, a bound that shrinks linearly with the cell. A branch
+and bound splits the cell with the largest bound until it is within ``rel_tol`` of the largest
+value attained at an evaluated liquid (a true lower bound of the worst case).
+
+T_c and D_c are obtained the way :func:`slosh_cli.core.certify.verify.certify` bounds the linear
+model: exact simulation at an evaluation grid, the chord-plus-curvature margin between grid points
+(:func:`slosh_cli.core.liquid.bounds.between_samples_bound`, same convention), and for all time
+after rest the free oscillation's largest singular value (tau' obeys the same free equation). The
+argument needs xi > 0 on the whole box (for xi = 0, ||g_p||_1 is infinite).
+
+The nonlinear model is not bounded over the box: it is certified by ``certify`` at the liquid
+where the linear model is worst (and reported as such).
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.core.certify.pivot import acc_on_grid, evaluation_grid, pivot_motion
+from slosh_cli.core.certify.verify import END_SPEED_TOL, Certificate, certify
+from slosh_cli.core.liquid.cone import sigma_bound
+from slosh_cli.core.liquid.model import G, LiquidModel
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.errors import ModelError
+
+
+@dataclass(frozen=True)
+class ParamBox:
+    """A box of liquids: omega_n in [omega_lo, omega_hi] rad/s, xi in [xi_lo, xi_hi]."""
+
+    omega_lo: float
+    omega_hi: float
+    xi_lo: float
+    xi_hi: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.omega_lo) and 0 < self.omega_lo <= self.omega_hi < np.inf):
+            raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo}:{self.omega_hi}")
+        if not (0 < self.xi_lo <= self.xi_hi < 1):
+            raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo}:{self.xi_hi} "
+                             "(an undamped liquid has no bound between parameter points)")
+
+    @classmethod
+    def around(cls, model: LiquidModel, omega_rel: float, xi_rel: float) -> ParamBox:
+        """omega_n * (1 +- omega_rel), xi * (1 +- xi_rel)."""
+        return cls(model.omega_n * (1 - omega_rel), model.omega_n * (1 + omega_rel),
+                   model.xi * (1 - xi_rel), model.xi * (1 + xi_rel))
+
+    @property
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        return tuple((w, z) for w in (self.omega_lo, self.omega_hi) for z in (self.xi_lo, self.xi_hi))
+
+
+@dataclass(frozen=True)
+class RobustCertificate:
+    """Result over a box. Angles in rad.
+
+    Attributes:
+        linear_bound: bound of the linear model's angle for every liquid of the box, all time.
+        linear_worst: the largest angle attained at an evaluated liquid (a lower bound of the
+            true worst case), at ``omega_worst``, ``xi_worst``.
+        corner_worst: the largest attained at the box's four corners.
+        cells: number of liquids evaluated by the branch and bound.
+        converged: the bound is within the requested tolerance of ``linear_worst``.
+        at_worst: the full certificate (both models) at the worst liquid.
+    """
+
+    box: ParamBox
+    linear_bound: float
+    linear_worst: float
+    omega_worst: float
+    xi_worst: float
+    corner_worst: float
+    cells: int
+    converged: bool
+    at_worst: Certificate
+    alpha_lim: float | None
+
+    @property
+    def passed(self) -> bool | None:
+        """The linear bound over the box and the nonlinear model at the worst liquid within the limit."""
+        if self.alpha_lim is None:
+            return None
+        return bool(self.at_worst.ends_at_rest and self.linear_bound <= self.alpha_lim
+                    and self.at_worst.nonlinear.alpha_max <= self.alpha_lim)
+
+
+def impulse_l1(omega, xi):
+    """||g||_1 of the impulse response of 1 / (s^2 + 2 xi w s + w^2), s^2 (closed form)."""
+    beta = np.sqrt(1.0 - xi * xi)
+    return 1.0 / np.tanh(np.pi * xi / (2.0 * beta)) / omega**2
+
+
+@dataclass(frozen=True)
+class _Evals:
+    """Per liquid of a batch: upper (sup |tau| bound), lower (max |tau| at the grid points,
+    attained) and rate (sup |tau'| bound)."""
+
+    upper: np.ndarray
+    lower: np.ndarray
+    rate: np.ndarray
+
+
+def _free_bound(omega: np.ndarray, xi: np.ndarray, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
+    """sigma_max bound of the free oscillation from (x, x') (K, 2) for K liquids (see cone.py)."""
+    wd = omega * np.sqrt(1.0 - xi * xi)
+    c = np.stack([x, (xi * omega / wd)[:, None] * x + x_dot / wd[:, None]], axis=-1)
+    return sigma_bound(c)
+
+
+def _discretise_batch(omega: np.ndarray, xi: np.ndarray, dt: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Phi, Gamma0, Gamma1 of :func:`slosh_cli.core.liquid.model.discretise` for K liquids and
+    U step lengths at once, shapes (U, K, 2, 2), (U, K, 2), (U, K, 2).
+
+    Closed forms (a 2x2 A with eigenvalues -s +- i w_d, Cayley-Hamilton):
+    ``Phi = exp(-s dt) (cos(w_d dt) I + sin(w_d dt) / w_d (A + s I))``; the input integrals
+    ``Gamma0 = A^-1 (Phi - I) B`` and, for an input rising linearly over the step,
+    ``Gamma1 = A^-1 (Gamma0 / dt - B)``. scipy's expm would loop over the batch in Python; the
+    test suite checks these against ``discretise``.
+    """
+    w, z = omega[None, :], xi[None, :]
+    h = dt[:, None]
+    s, wd = z * w, w * np.sqrt(1.0 - z * z)
+    ex, co, si = np.exp(-s * h), np.cos(wd * h), np.sin(wd * h) / wd
+    phi = np.empty(np.broadcast(w, h).shape + (2, 2))
+    phi[..., 0, 0] = ex * (co + si * s)
+    phi[..., 0, 1] = ex * si
+    phi[..., 1, 0] = -ex * si * w * w
+    phi[..., 1, 1] = ex * (co - si * s)
+    b1 = w * w / G                                     # B = (0, b1)
+    inv_a = np.empty_like(phi)                         # A^-1 = [[-2 s, -1], [w^2, 0]] / w^2
+    inv_a[..., 0, 0] = -2 * s / (w * w)
+    inv_a[..., 0, 1] = -1.0 / (w * w)
+    inv_a[..., 1, 0] = 1.0
+    inv_a[..., 1, 1] = 0.0
+    pb = (phi - np.eye(2))[..., :, 1] * b1[..., None]  # (Phi - I) B
+    g0 = np.einsum("...ij,...j->...i", inv_a, pb)
+    rhs = g0 / h[..., None]
+    rhs[..., 1] -= b1
+    g1 = np.einsum("...ij,...j->...i", inv_a, rhs)
+    return phi, g0, g1
+
+
+class _LinearResponse:
+    """The linear model's response to one trajectory, for a batch of liquids (shared grid, input)."""
+
+    def __init__(self, traj: Trajectory, positions: np.ndarray, omega_max: float,
+                 points_per_period: int) -> None:
+        motion = pivot_motion(traj, positions)
+        self.ends_at_rest = bool(np.linalg.norm(motion.v_end) <= END_SPEED_TOL)
+        self.hold = motion.hold
+        self.grid = evaluation_grid(traj.t, 2 * np.pi / omega_max / points_per_period)
+        a_r, a_l = acc_on_grid(motion, self.grid)
+        self.a_r, self.a_l = a_r[:, :2], a_l[:, :2]
+        self.a_max = float(max(np.max(np.linalg.norm(self.a_r, axis=1)),
+                               np.max(np.linalg.norm(self.a_l, axis=1))))
+        self.h = np.diff(self.grid)
+        self.slope = np.linalg.norm(self.a_l[1:] - self.a_r[:-1], axis=1) / self.h  # |a'| per interval
+        self.dts, self.step_kind = np.unique(np.round(self.h, 12), return_inverse=True)
+        self.da = np.zeros_like(self.a_r[:-1]) if self.hold == "zoh" else self.a_r[1:] - self.a_r[:-1]
+
+    def simulate(self, omega: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        """States (K, N, 2, 2) of K liquids: the exact discretisation of
+        :func:`slosh_cli.core.liquid.model.discretise` (closed-form, batched), its
+        recurrence run for the whole batch at once."""
+        k = omega.size
+        phi, g0, g1 = _discretise_batch(omega, xi, self.dts)
+        out = np.zeros((k, self.grid.size, 2, 2))
+        s = out[:, 0]
+        for i, u in enumerate(self.step_kind):
+            s = phi[u] @ s + g0[u][:, :, None] * self.a_r[i] + g1[u][:, :, None] * self.da[i]
+            out[:, i + 1] = s
+        return out
+
+    def evaluate(self, omega: np.ndarray, xi: np.ndarray) -> _Evals:
+        omega, xi = np.atleast_1d(np.asarray(omega, float)), np.atleast_1d(np.asarray(xi, float))
+        s = self.simulate(omega, xi)
+        tau, tau_d = s[:, :, 0, :], s[:, :, 1, :]
+        w2, cd = (omega**2)[:, None, None], (2 * xi * omega)[:, None, None]
+        inv_l = w2 / G
+        dd_r = self.a_r * inv_l - cd * tau_d - w2 * tau
+        dd_l = self.a_l * inv_l - cd * tau_d - w2 * tau
+        mag = np.linalg.norm(tau, axis=-1)
+        dd = np.maximum(np.linalg.norm(dd_r, axis=-1), np.linalg.norm(dd_l, axis=-1))
+        h2 = self.h * self.h / 8.0 * 2.0   # the safety factor of between_samples_bound
+        t_up = np.max(np.maximum(mag[:, :-1], mag[:, 1:]) + h2 * np.maximum(dd[:, :-1], dd[:, 1:]), axis=1)
+        # tau' between grid points: chord + h^2/8 * 2 max|tau'''|, tau''' = a'/L - cd tau'' - w2 tau'
+        vel = np.linalg.norm(tau_d, axis=-1)
+        w2s, cds = w2[:, :, 0], cd[:, :, 0]
+        ddd = (self.slope * w2s / G + cds * np.maximum(dd[:, :-1], dd[:, 1:])
+               + w2s * np.maximum(vel[:, :-1], vel[:, 1:]))
+        d_up = np.max(np.maximum(vel[:, :-1], vel[:, 1:]) + h2 * ddd, axis=1)
+        if self.ends_at_rest:
+            # the input is zero after the last sample; tau' obeys the same free equation as tau
+            x, xd = tau[:, -1], tau_d[:, -1]
+            t_up = np.maximum(t_up, _free_bound(omega, xi, x, xd))
+            d_up = np.maximum(d_up, _free_bound(omega, xi, xd, -cd[:, 0] * xd - w2[:, 0] * x))
+        return _Evals(t_up, np.max(mag, axis=1), d_up)
+
+
+def cell_margins(a_max: float, upper: np.ndarray, rate: np.ndarray, wc: np.ndarray, zc: np.ndarray,
+                 dw: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bound E of |tau_p - tau_c| over cells (centre wc, zc; half-widths dw, dz), split into
+    its omega and xi shares (the module docstring's inequality)."""
+    gl1 = impulse_l1(wc - dw, zc - dz)
+    d_w2 = 2 * wc * dw + dw * dw
+    d_c = 2 * ((zc + dz) * (wc + dw) - zc * wc)
+    return gl1 * d_w2 * (a_max / G + upper), gl1 * d_c * rate
+
+
+class _BranchAndBound:
+    """Cells of the box in a heap ordered by their bound; the best attained angle so far."""
+
+    def __init__(self, resp: _LinearResponse) -> None:
+        self.resp = resp
+        self.heap: list[tuple[float, float, float, float, float, float, float]] = []
+        self.best = (-1.0, 0.0, 0.0)
+        self.cells = 0
+
+    def attained(self, w: np.ndarray, z: np.ndarray) -> _Evals:
+        ev = self.resp.evaluate(w, z)
+        self.cells += w.size
+        k = int(np.argmax(ev.lower))
+        if ev.lower[k] > self.best[0]:
+            self.best = (float(ev.lower[k]), float(w[k]), float(z[k]))
+        return ev
+
+    def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
+        ev = self.attained(w, z)
+        e_w, e_c = cell_margins(self.resp.a_max, ev.upper, ev.rate, w, z, dw, dz)
+        for item in zip(-(ev.upper + e_w + e_c), w, z, dw, dz, e_w, e_c):
+            heapq.heappush(self.heap, tuple(float(x) for x in item))
+
+    def refine(self, rel_tol: float, max_cells: int, batch: int = 32) -> None:
+        """Split the cells with the largest bounds until the top one is within rel_tol."""
+        while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+            kids = []
+            while self.heap and len(kids) < batch and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+                _, wc, zc, dw, dz, e_w, e_c = heapq.heappop(self.heap)
+                split_w, split_z = e_w >= 0.5 * e_c, e_c >= 0.5 * e_w
+                hw, hz = (dw / 2 if split_w else dw), (dz / 2 if split_z else dz)
+                for w in ((wc - hw, wc + hw) if split_w else (wc,)):
+                    for z in ((zc - hz, zc + hz) if split_z else (zc,)):
+                        kids.append((w, z, hw, hz))
+            self.push(*(np.array(c) for c in zip(*kids)))
+
+    @property
+    def bound(self) -> float:
+        return max(-self.heap[0][0], self.best[0])
+
+
+def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = None,
+                   positions: np.ndarray | None = None, rotations: np.ndarray | None = None,
+                   points_per_period: int = 50, rel_tol: float = 0.005,
+                   max_cells: int = 20000) -> RobustCertificate:
+    """Certify the trajectory for every liquid of ``box`` (see the module docstring).
+
+    Args:
+        traj, alpha_lim, positions, rotations, points_per_period: as for ``certify``.
+        box: the liquids.
+        rel_tol: stop when the bound is within this fraction above the worst attained angle.
+        max_cells: the most liquids evaluated (the bound stays valid, only looser, if reached).
+    """
+    pos = traj.position if positions is None else np.asarray(positions, dtype=float)
+    if pos is None or pos.shape != (traj.n, 3):
+        raise ModelError("robust_certify needs container positions (N, 3)")
+    if not rel_tol > 0:
+        raise ModelError(f"rel_tol must be > 0, got {rel_tol}")
+    bb = _BranchAndBound(_LinearResponse(traj, pos, box.omega_hi, points_per_period))
+    cw, cz = (np.array(c) for c in zip(*box.corners))
+    corner_worst = float(np.max(bb.attained(cw, cz).lower))
+    n_w, n_z = 8, 2
+    dw0, dz0 = (box.omega_hi - box.omega_lo) / (2 * n_w), (box.xi_hi - box.xi_lo) / (2 * n_z)
+    w0, z0 = np.meshgrid(box.omega_lo + (2 * np.arange(n_w) + 1) * dw0,
+                         box.xi_lo + (2 * np.arange(n_z) + 1) * dz0)
+    bb.push(w0.ravel(), z0.ravel(), np.full(w0.size, dw0), np.full(w0.size, dz0))
+    bb.refine(rel_tol, max_cells)
+    best, w_best, z_best = bb.best
+    at_worst = certify(traj, LiquidModel(w_best, z_best), alpha_lim, positions=pos,
+                       rotations=rotations, points_per_period=points_per_period)
+    return RobustCertificate(box=box, linear_bound=bb.bound, linear_worst=best, omega_worst=w_best,
+                             xi_worst=z_best, corner_worst=corner_worst, cells=bb.cells,
+                             converged=bool(bb.bound <= best * (1 + rel_tol)), at_worst=at_worst,
+                             alpha_lim=alpha_lim)
