@@ -1,0 +1,103 @@
+"""The robust certificate: a bound for every liquid of a box, checked against dense grids."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from slosh_cli.core.certify.robust import (
+    ParamBox,
+    _discretise_batch,
+    impulse_l1,
+    robust_certify,
+)
+from slosh_cli.core.liquid.model import LiquidModel, discretise, simulate_linear
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.errors import ModelError
+
+DT = 0.004
+
+
+def shaken(omega_e: float, cycles: int = 3, amp: float = 0.001, rest: float = 1.0,
+           planar: bool = False) -> Trajectory:
+    """The container shaken at omega_e for whole cycles (ends at rest), then held."""
+    t_move = cycles * 2 * np.pi / omega_e
+    t = np.arange(0.0, t_move + rest, DT)
+    on = t <= t_move
+    x = np.where(on, amp * (1 - np.cos(omega_e * t)), 0.0)
+    y = np.where(on, 0.5 * amp * (1 - np.cos(omega_e * t)) ** 2, 0.0) if planar else 0 * t
+    return Trajectory(t=t, position=np.column_stack([x, y, 0.3 + 0 * t]))
+
+
+def dense_grid_max(traj: Trajectory, box: ParamBox, n_w: int = 40, n_z: int = 10,
+                   tail: float = 3.0) -> tuple[float, float, float]:
+    """Max |tau| over an n_w x n_z grid of liquids, each simulated independently by
+    ``simulate_linear`` on a 4x finer time grid (spline acceleration) padded with rest."""
+    from scipy.interpolate import CubicSpline
+
+    spline = CubicSpline(traj.t, traj.position, bc_type=((1, np.zeros(3)), (1, np.zeros(3))), axis=0)
+    t = np.arange(0.0, traj.t[-1] + tail, DT / 4)
+    acc = np.where((t <= traj.t[-1])[:, None], spline(np.minimum(t, traj.t[-1]), 2), 0.0)[:, :2]
+    best = (0.0, 0.0, 0.0)
+    for w in np.linspace(box.omega_lo, box.omega_hi, n_w):
+        for z in np.linspace(box.xi_lo, box.xi_hi, n_z):
+            a = float(np.max(np.linalg.norm(simulate_linear(LiquidModel(w, z), t, acc)[:, 0], axis=1)))
+            best = max(best, (a, w, z))
+    return best
+
+
+def test_batched_discretisation_matches_expm():
+    w, z, dt = np.array([22.7, 3.0, 60.0]), np.array([0.008, 0.9, 0.3]), np.array([0.004, 0.3])
+    phi, g0, g1 = _discretise_batch(w, z, dt)
+    for u in range(dt.size):
+        for k in range(w.size):
+            d = discretise(LiquidModel(w[k], z[k]), dt[u])
+            np.testing.assert_allclose(phi[u, k], d.phi, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(g0[u, k], d.gamma0, rtol=1e-10, atol=1e-15)
+            np.testing.assert_allclose(g1[u, k], d.gamma1, rtol=1e-10, atol=1e-15)
+
+
+@pytest.mark.parametrize("w, z", [(22.7, 0.008), (5.0, 0.3), (10.0, 0.9)])
+def test_impulse_l1_is_the_integral(w, z):
+    wd = w * np.sqrt(1 - z * z)
+    f = lambda t: np.exp(-z * w * t) * abs(np.sin(wd * t)) / wd  # noqa: E731
+    periods = 2 * np.pi / wd
+    n = int(np.ceil(40.0 / (z * w) / periods))
+    ref = sum(quad(f, k * periods / 2, (k + 1) * periods / 2)[0] for k in range(2 * n))
+    assert impulse_l1(w, z) == pytest.approx(ref, rel=1e-6)
+
+
+def test_box_around_a_resonance_is_bounded_and_tight():
+    # shaken at the nominal frequency: alpha peaks inside the omega range, not at a corner
+    model = LiquidModel(20.0, 0.02)
+    traj = shaken(20.0, cycles=10, amp=0.0003)
+    box = ParamBox.around(model, 0.05, 0.3)
+    rc = robust_certify(traj, box, np.radians(12))
+    ref, w_ref, _ = dense_grid_max(traj, box)
+    assert rc.converged
+    assert rc.linear_bound >= ref
+    assert rc.linear_bound <= 1.01 * ref
+    assert box.omega_lo < rc.omega_worst < box.omega_hi       # an interior worst case ...
+    assert rc.corner_worst < 0.8 * rc.linear_worst            # ... that the corners miss
+    assert abs(rc.omega_worst - w_ref) < 2 * (box.omega_hi - box.omega_lo) / 39
+    assert rc.xi_worst == pytest.approx(box.xi_lo, rel=0.05)  # less damping, more slosh
+    # the certificate at the worst liquid is certify's, and the box bound is above it
+    assert rc.at_worst.linear.alpha_max <= rc.linear_bound * (1 + 1e-9)
+    assert rc.passed is False                                  # 14 deg > 12 deg
+    assert rc.at_worst.model_passed("linear") is False
+
+
+def test_planar_motion_off_resonance_box():
+    # a 2-D motion, the box below the excitation: the worst case sits on the box's edge
+    model = LiquidModel(15.0, 0.05)
+    traj = shaken(19.0, cycles=2, planar=True)
+    box = ParamBox.around(model, 0.1, 0.3)
+    rc = robust_certify(traj, box)
+    ref, _, _ = dense_grid_max(traj, box, n_w=20, n_z=20)
+    assert ref <= rc.linear_bound <= 1.01 * ref
+
+
+def test_an_undamped_box_is_refused():
+    with pytest.raises(ModelError, match="undamped"):
+        ParamBox(20.0, 21.0, 0.0, 0.01)
+    with pytest.raises(ModelError, match="omega_n"):
+        ParamBox(21.0, 20.0, 0.01, 0.02)
