@@ -59,7 +59,7 @@ def test_batched_discretisation_matches_expm():
 @pytest.mark.parametrize("w, z", [(22.7, 0.008), (5.0, 0.3), (10.0, 0.9)])
 def test_impulse_l1_is_the_integral(w, z):
     wd = w * np.sqrt(1 - z * z)
-    f = lambda t: np.exp(-z * w * t) * abs(np.sin(wd * t)) / wd  # noqa: E731
+    f = lambda t: np.exp(-z * w * t) * abs(np.sin(wd * t)) / wd
     periods = 2 * np.pi / wd
     n = int(np.ceil(40.0 / (z * w) / periods))
     ref = sum(quad(f, k * periods / 2, (k + 1) * periods / 2)[0] for k in range(2 * n))
