@@ -8,7 +8,14 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import liquid_options, resolve_liquid, robot_options
+from slosh_cli.cli.options import resolve_liquid, robot_options
+from slosh_cli.cli.robust_opts import (
+    liquid_range_options,
+    print_robust,
+    resolve_box,
+    robust_dict,
+    split_ranges,
+)
 from slosh_cli.errors import InputError
 
 FK_MISMATCH_WARN = 1e-3
@@ -17,7 +24,7 @@ FK_MISMATCH_WARN = 1e-3
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
-@liquid_options
+@liquid_range_options
 @click.option("--alpha-lim", "alpha_lim", type=float, default=None,
               help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; none: no pass/fail).")
 @robot_options
@@ -28,7 +35,7 @@ FK_MISMATCH_WARN = 1e-3
               help="A measured alpha CSV (t_s, alpha_deg; as 'slosh identify --alpha-out' writes) for the plot.")
 @click.option("--points-per-period", default=50, show_default=True, type=click.IntRange(8, 10000),
               help="Evaluation points per natural period (the samples are always included).")
-def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_json, plot_path,
+def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, tool, as_json, plot_path,
            measured_path, points_per_period):
     """Certify the maximum sloshing angle of the trajectory TRAJ (CSV).
 
@@ -41,8 +48,10 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
+    omega_n, xi, ranges = split_ranges(omega_n, xi)
     mf, model_source = resolve_liquid(model_path, omega_n, xi, tf.meta_float("omega_n"),
                                       tf.meta_float("xi"), where=traj)
+    box = resolve_box(mf, ranges, robust_k)
     if alpha_lim is None:
         alpha_lim = tf.meta_float("alpha_lim_deg")
         lim_source = "metadata" if alpha_lim is not None else None
@@ -84,11 +93,19 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
         from slosh_cli.plots.verify_plot import plot_verify
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
     result = _result_dict(cert, traj, mf, model_source, alpha_lim)
+    rc = None
+    if box is not None:
+        from slosh_cli.core.certify.robust import robust_certify
+        rc = robust_certify(t, box, lim_rad, positions=positions, rotations=rotations,
+                            points_per_period=points_per_period)
+        result["robust"] = robust_dict(rc)
     if as_json:
         emit_json(result)
     else:
         _print_table(result, lim_source)
-    return EXIT_FAILED if cert.passed is False else EXIT_OK
+        if rc is not None:
+            print_robust(result["robust"])
+    return EXIT_FAILED if cert.passed is False or (rc is not None and rc.passed is False) else EXIT_OK
 
 
 def _result_dict(cert, traj, mf, model_source, alpha_lim_deg) -> dict:

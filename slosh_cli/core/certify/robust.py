@@ -164,6 +164,11 @@ def _discretise_batch(omega: np.ndarray, xi: np.ndarray, dt: np.ndarray) -> tupl
     return phi, g0, g1
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """|x| over the last axis of length 2 (hypot: much faster than linalg.norm on big batches)."""
+    return np.hypot(x[..., 0], x[..., 1])
+
+
 class _LinearResponse:
     """The linear model's response to one trajectory, for a batch of liquids (shared grid, input)."""
 
@@ -203,12 +208,12 @@ class _LinearResponse:
         inv_l = w2 / G
         dd_r = self.a_r * inv_l - cd * tau_d - w2 * tau
         dd_l = self.a_l * inv_l - cd * tau_d - w2 * tau
-        mag = np.linalg.norm(tau, axis=-1)
-        dd = np.maximum(np.linalg.norm(dd_r, axis=-1), np.linalg.norm(dd_l, axis=-1))
+        mag = _norm(tau)
+        dd = np.maximum(_norm(dd_r), _norm(dd_l))
         h2 = self.h * self.h / 8.0 * 2.0   # the safety factor of between_samples_bound
         t_up = np.max(np.maximum(mag[:, :-1], mag[:, 1:]) + h2 * np.maximum(dd[:, :-1], dd[:, 1:]), axis=1)
         # tau' between grid points: chord + h^2/8 * 2 max|tau'''|, tau''' = a'/L - cd tau'' - w2 tau'
-        vel = np.linalg.norm(tau_d, axis=-1)
+        vel = _norm(tau_d)
         w2s, cds = w2[:, :, 0], cd[:, :, 0]
         ddd = (self.slope * w2s / G + cds * np.maximum(dd[:, :-1], dd[:, 1:])
                + w2s * np.maximum(vel[:, :-1], vel[:, 1:]))
@@ -254,7 +259,7 @@ class _BranchAndBound:
         for item in zip(-(ev.upper + e_w + e_c), w, z, dw, dz, e_w, e_c):
             heapq.heappush(self.heap, tuple(float(x) for x in item))
 
-    def refine(self, rel_tol: float, max_cells: int, batch: int = 32) -> None:
+    def refine(self, rel_tol: float, max_cells: int, batch: int = 256) -> None:
         """Split the cells with the largest bounds until the top one is within rel_tol."""
         while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
             kids = []

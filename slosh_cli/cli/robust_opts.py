@@ -1,0 +1,129 @@
+"""``verify``'s robust options: ``--omega-n LO:HI --xi LO:HI`` and ``--robust K``, and the report.
+
+The box of liquids (:class:`slosh_cli.core.certify.robust.ParamBox`):
+
+* ``--omega-n LO:HI --xi LO:HI``: the ranges as given (a single number is a zero-width range);
+  the point model of the ordinary certificate is the box's centre.
+* ``--robust K``: omega_n +- K omega_n_std and xi +- K xi_std from the model file's standard
+  errors (``slosh identify`` writes them). A tank-theory model (``xi_is_estimate``, as
+  ``slosh model`` writes) has no standard errors: its documented spreads, omega_n +- 2 % and
+  xi +- 30 %, are used as the box whatever K (they are ranges, not standard errors).
+"""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from slosh_cli.errors import InputError
+
+TANK_OMEGA_REL = 0.02
+"""Spread of a tank-theory omega_n (first-mode formula of an upright cylinder), relative."""
+TANK_XI_REL = 0.30
+"""Spread of the Mikishev-Dorozhkin damping estimate, relative (NASA SP-106)."""
+
+
+class NumberOrRange(click.ParamType):
+    """A number ``W`` or a range ``LO:HI``: a float or a (lo, hi) tuple."""
+
+    name = "W|LO:HI"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (float, tuple)):
+            return value
+        text = str(value)
+        try:
+            if ":" in text:
+                lo, hi = (float(x) for x in text.split(":"))
+                if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                    raise ValueError
+                return (lo, hi)
+            return float(text)
+        except ValueError:
+            self.fail(f"expected a number or a range LO:HI with LO <= HI, got {text!r}", param, ctx)
+
+
+def liquid_range_options(f):
+    """--model / --omega-n W|LO:HI / --xi W|LO:HI / --robust K."""
+    f = click.option("--robust", "robust_k", type=click.FloatRange(min=0.0), default=None, metavar="K",
+                     help="Certify every liquid within K standard errors of the model file's omega_n "
+                          "and xi (a tank-theory model: omega_n +-2 %, xi +-30 %).")(f)
+    f = click.option("--xi", type=NumberOrRange(), default=None,
+                     help="Damping ratio, or a range LO:HI to certify every value of.")(f)
+    f = click.option("--omega-n", "omega_n", type=NumberOrRange(), default=None,
+                     help="Natural frequency, rad/s, or a range LO:HI to certify every value of.")(f)
+    f = click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
+                     help="Model file (model.yaml) with omega_n and xi.")(f)
+    return f
+
+
+def split_ranges(omega_n, xi):
+    """(omega_n, xi, ranges): the point values for the model and ((lo, hi), (lo, hi)) or None."""
+    if not isinstance(omega_n, tuple) and not isinstance(xi, tuple):
+        return omega_n, xi, None
+    if omega_n is None or xi is None:
+        raise click.UsageError("--omega-n and --xi go together")
+    w = omega_n if isinstance(omega_n, tuple) else (omega_n, omega_n)
+    z = xi if isinstance(xi, tuple) else (xi, xi)
+    return 0.5 * (w[0] + w[1]), 0.5 * (z[0] + z[1]), (w, z)
+
+
+def resolve_box(mf, ranges, robust_k):
+    """The ParamBox of the flags, or None when neither ranges nor --robust were given."""
+    from slosh_cli.core.certify.robust import ParamBox
+    from slosh_cli.errors import ModelError
+
+    if ranges is not None and robust_k is not None:
+        raise click.UsageError("give either --omega-n LO:HI --xi LO:HI or --robust K, not both")
+    if ranges is None and robust_k is None:
+        return None
+    if ranges is not None:
+        (w_lo, w_hi), (z_lo, z_hi) = ranges
+    else:
+        m = mf.model
+        if mf.omega_n_std is not None and mf.xi_std is not None:
+            dw, dz = robust_k * mf.omega_n_std, robust_k * mf.xi_std
+        elif mf.xi_is_estimate:
+            dw, dz = TANK_OMEGA_REL * m.omega_n, TANK_XI_REL * m.xi
+        else:
+            raise InputError("--robust needs a model file with omega_n_std and xi_std (slosh identify "
+                             "writes them) or a tank-theory model; or give --omega-n LO:HI --xi LO:HI",
+                             field="robust")
+        w_lo, w_hi, z_lo, z_hi = m.omega_n - dw, m.omega_n + dw, m.xi - dz, m.xi + dz
+    try:
+        return ParamBox(w_lo, w_hi, z_lo, z_hi)
+    except ModelError as exc:
+        raise InputError(str(exc), field="omega_n/xi") from exc
+
+
+def robust_dict(rc) -> dict:
+    deg = math.degrees
+    b = rc.box
+    return {
+        "omega_n_range": [b.omega_lo, b.omega_hi],
+        "xi_range": [b.xi_lo, b.xi_hi],
+        "linear_bound_deg": deg(rc.linear_bound),
+        "linear_worst_deg": deg(rc.linear_worst),
+        "worst_omega_n": rc.omega_worst,
+        "worst_xi": rc.xi_worst,
+        "corner_worst_deg": deg(rc.corner_worst),
+        "nonlinear_at_worst_deg": deg(rc.at_worst.nonlinear.alpha_max),
+        "liquids_evaluated": rc.cells,
+        "converged": rc.converged,
+        "pass": rc.passed,
+    }
+
+
+def print_robust(r: dict) -> None:
+    w, z = r["omega_n_range"], r["xi_range"]
+    click.echo(f"  robust: every liquid with omega_n in [{w[0]:.3f}, {w[1]:.3f}] rad/s, "
+               f"xi in [{z[0]:.4f}, {z[1]:.4f}]")
+    click.echo(f"    linear model: <= {r['linear_bound_deg']:.3f} deg for all of them (worst found "
+               f"{r['linear_worst_deg']:.3f} deg at omega_n {r['worst_omega_n']:.3f}, xi "
+               f"{r['worst_xi']:.4f}; corners {r['corner_worst_deg']:.3f} deg)")
+    click.echo(f"    nonlinear model at that liquid: {r['nonlinear_at_worst_deg']:.3f} deg")
+    if not r["converged"]:
+        click.echo("    (the bound did not reach its tolerance within the evaluation budget; it still holds)")
+    res = {True: "PASS", False: "FAIL", None: "no limit"}[r["pass"]]
+    click.echo(f"    robust result: {res}")
