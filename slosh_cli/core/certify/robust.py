@@ -22,6 +22,12 @@ cell has ``alpha_lin <= T_c + E(cell)``, a bound that shrinks linearly with the 
 and bound splits the cell with the largest bound until it is within ``rel_tol`` of the largest
 value attained at an evaluated liquid (a true lower bound of the worst case).
 
+A second bound of the same cell (:func:`cell_bounds`) expands tau_p around the centre to first
+order in (dW2, dC) with the centre's exact sensitivities (complex-step through the exact
+recurrence) and bounds the remainder with the same L1 argument; after the last sample it uses
+each liquid's own free-oscillation bound. Both hold for every liquid of the cell, so the smaller
+is kept.
+
 T_c and D_c are obtained the way :func:`slosh_cli.core.certify.verify.certify` bounds the linear
 model: exact simulation at an evaluation grid, the chord-plus-curvature margin between grid points
 (:func:`slosh_cli.core.liquid.bounds.between_samples_bound`, same convention), and for all time
@@ -145,7 +151,7 @@ def _discretise_batch(omega: np.ndarray, xi: np.ndarray, dt: np.ndarray) -> tupl
     h = dt[:, None]
     s, wd = z * w, w * np.sqrt(1.0 - z * z)
     ex, co, si = np.exp(-s * h), np.cos(wd * h), np.sin(wd * h) / wd
-    phi = np.empty(np.broadcast(w, h).shape + (2, 2))
+    phi = np.empty(np.broadcast(w, h).shape + (2, 2), dtype=np.result_type(w, h, float))
     phi[..., 0, 0] = ex * (co + si * s)
     phi[..., 0, 1] = ex * si
     phi[..., 1, 0] = -ex * si * w * w
@@ -193,16 +199,16 @@ class _LinearResponse:
         recurrence run for the whole batch at once."""
         k = omega.size
         phi, g0, g1 = _discretise_batch(omega, xi, self.dts)
-        out = np.zeros((k, self.grid.size, 2, 2))
+        out = np.zeros((k, self.grid.size, 2, 2), dtype=phi.dtype)
         s = out[:, 0]
         for i, u in enumerate(self.step_kind):
             s = phi[u] @ s + g0[u][:, :, None] * self.a_r[i] + g1[u][:, :, None] * self.da[i]
             out[:, i + 1] = s
         return out
 
-    def evaluate(self, omega: np.ndarray, xi: np.ndarray) -> _Evals:
+    def evaluate(self, omega: np.ndarray, xi: np.ndarray, s: np.ndarray | None = None) -> _Evals:
         omega, xi = np.atleast_1d(np.asarray(omega, float)), np.atleast_1d(np.asarray(xi, float))
-        s = self.simulate(omega, xi)
+        s = self.simulate(omega, xi) if s is None else s
         tau, tau_d = s[:, :, 0, :], s[:, :, 1, :]
         w2, cd = (omega**2)[:, None, None], (2 * xi * omega)[:, None, None]
         inv_l = w2 / G
@@ -224,6 +230,86 @@ class _LinearResponse:
             t_up = np.maximum(t_up, _free_bound(omega, xi, x, xd))
             d_up = np.maximum(d_up, _free_bound(omega, xi, xd, -cd[:, 0] * xd - w2[:, 0] * x))
         return _Evals(t_up, np.max(mag, axis=1), d_up)
+
+    def sensitivities(self, omega: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """d s / d(w^2) at fixed 2 xi w, and d s / d(2 xi w) at fixed w^2, (K, N, 2, 2), by
+        complex-step differentiation of the exact recurrence (exact to rounding: no difference
+        quotient; Squire & Trapp, SIAM Review 40, 1998)."""
+        w2, c = omega**2, 2 * xi * omega
+        h1, h2 = 1e-20 * w2, 1e-20 * c
+        wz = np.sqrt(w2 + 1j * h1)
+        s1 = self.simulate(wz, 0.5 * c / wz).imag / h1[:, None, None, None]
+        s2 = self.simulate(omega + 0j, (c + 1j * h2) / (2 * omega)).imag / h2[:, None, None, None]
+        return s1, s2
+
+
+def _interval_bound(x: np.ndarray, xdd: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Per-interval upper bound of |x(t)| (K, N-1): chord + h^2/8 * 2 max|x''| (between_samples_bound)."""
+    mag, dd = _norm(x), xdd
+    return np.maximum(mag[:, :-1], mag[:, 1:]) + h * h / 4.0 * np.maximum(dd[:, :-1], dd[:, 1:])
+
+
+def _coef_map_norms(omega: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Entries (xi w / w_d, 1 / w_d) of the coefficient map M of cone.py."""
+    beta = np.sqrt(1.0 - xi * xi)
+    return xi / beta, 1.0 / (omega * beta)
+
+
+def cell_bounds(resp: _LinearResponse, wc: np.ndarray, zc: np.ndarray, dw: np.ndarray,
+                dz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Bound of the linear angle for every liquid of K cells (centre wc, zc; half-widths dw, dz).
+
+    For a liquid p of the cell, with dW2 = w_p^2 - w_c^2 and dC = 2 xi_p w_p - 2 xi_c w_c,
+    tau_p = tau_c + dW2 v1 + dC v2 + r exactly, where v1, v2 are the centre's sensitivities
+    (:meth:`_LinearResponse.sensitivities`) and r = (g_p - g_c) * f is second order:
+    g_p - g_c = g_p * (-dW2 g_c - dC g_c'), so ||r||_inf <= ||g_p||_1 (|dW2| ||g_c||_1 +
+    |dC| ||g_c'||_1) sup|f| (the module docstring's f; ||g'||_1 <= 1 / (xi w sqrt(1 - xi^2))).
+    Up to the last sample: the sum of the three terms' between-grid bounds, plus r. After it
+    (input zero): the liquid's own free-oscillation bound sigma(M_p s_p(T)), with s_p(T) split
+    the same way and M_p - M_c bounded at the cell's corners (M's entries are monotone).
+
+    Returns:
+        bound (K,), attained max |tau_c| at the grid points (K,), and the omega / xi shares of
+        the first-order margin (K,) that decide along which axis a cell is split.
+    """
+    s = resp.simulate(wc, zc)
+    ev = resp.evaluate(wc, zc, s)
+    s1, s2 = resp.sensitivities(wc, zc)
+    w2, c = (wc**2)[:, None, None], (2 * zc * wc)[:, None, None]
+    tau, tau_d, v1, v1_d, v2, v2_d = s[:, :, 0], s[:, :, 1], s1[:, :, 0], s1[:, :, 1], s2[:, :, 0], s2[:, :, 1]
+    dd_t = np.maximum(_norm(w2 * resp.a_r / G - c * tau_d - w2 * tau), _norm(w2 * resp.a_l / G - c * tau_d - w2 * tau))
+    dd_1 = np.maximum(_norm(resp.a_r / G - tau - c * v1_d - w2 * v1), _norm(resp.a_l / G - tau - c * v1_d - w2 * v1))
+    dd_2 = _norm(-tau_d - c * v2_d - w2 * v2)
+    d_w2 = (2 * wc * dw + dw * dw)[:, None]
+    d_c = (2 * ((zc + dz) * (wc + dw) - zc * wc))[:, None]
+    b1, b2 = d_w2 * _interval_bound(v1, dd_1, resp.h), d_c * _interval_bound(v2, dd_2, resp.h)
+    during = np.max(_interval_bound(tau, dd_t, resp.h) + b1 + b2, axis=1)
+    # the second-order remainder r and r' (for all time)
+    w_lo, z_lo, z_hi = wc - dw, zc - dz, zc + dz
+    g_c, g_p = impulse_l1(wc, zc), impulse_l1(w_lo, z_lo)
+    gd_c = 1.0 / (zc * wc * np.sqrt(1 - zc**2))
+    gd_p = 1.0 / (w_lo * np.minimum(z_lo * np.sqrt(1 - z_lo**2), z_hi * np.sqrt(1 - z_hi**2)))
+    f_sup = d_w2[:, 0] * (resp.a_max / G + ev.upper) + d_c[:, 0] * ev.rate
+    inner = d_w2[:, 0] * g_c + d_c[:, 0] * gd_c
+    r, r_d = g_p * inner * f_sup, gd_p * inner * f_sup
+    bound = during + r
+    if resp.ends_at_rest:
+        m10, m11 = _coef_map_norms(wc, zc)
+        m_c = np.sqrt(1 + m10**2 + m11**2)                       # ||M_c||_F
+        corners = [_coef_map_norms(wc + sw * dw, zc + sz * dz) for sw in (-1, 1) for sz in (-1, 1)]
+        dm = np.sqrt(np.max([np.abs(a - m10) for a, _ in corners], axis=0) ** 2
+                     + np.max([np.abs(b - m11) for _, b in corners], axis=0) ** 2)
+        x_c = np.sqrt(np.sum(s[:, -1] ** 2, axis=(1, 2)))
+        dx = (d_w2[:, 0] * np.sqrt(np.sum(s1[:, -1] ** 2, axis=(1, 2)))
+              + d_c[:, 0] * np.sqrt(np.sum(s2[:, -1] ** 2, axis=(1, 2))) + np.hypot(r, r_d))
+        own = _free_bound(wc, zc, tau[:, -1], tau_d[:, -1])
+        bound = np.maximum(bound, own + m_c * dx + dm * (x_c + dx))
+    # the first-order bound of the module docstring holds as well: keep the smaller
+    e_w, e_c = cell_margins(resp.a_max, ev.upper, ev.rate, wc, zc, dw, dz)
+    first = ev.upper + e_w + e_c
+    use_first = first < bound
+    return (np.where(use_first, first, bound), ev.lower, np.where(use_first, e_w, np.max(b1, axis=1)),
+            np.where(use_first, e_c, np.max(b2, axis=1)))
 
 
 def cell_margins(a_max: float, upper: np.ndarray, rate: np.ndarray, wc: np.ndarray, zc: np.ndarray,
@@ -254,12 +340,15 @@ class _BranchAndBound:
         return ev
 
     def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
-        ev = self.attained(w, z)
-        e_w, e_c = cell_margins(self.resp.a_max, ev.upper, ev.rate, w, z, dw, dz)
-        for item in zip(-(ev.upper + e_w + e_c), w, z, dw, dz, e_w, e_c):
+        bound, lower, e_w, e_c = cell_bounds(self.resp, w, z, dw, dz)
+        self.cells += w.size
+        k = int(np.argmax(lower))
+        if lower[k] > self.best[0]:
+            self.best = (float(lower[k]), float(w[k]), float(z[k]))
+        for item in zip(-bound, w, z, dw, dz, e_w, e_c):
             heapq.heappush(self.heap, tuple(float(x) for x in item))
 
-    def refine(self, rel_tol: float, max_cells: int, batch: int = 256) -> None:
+    def refine(self, rel_tol: float, max_cells: int, batch: int = 64) -> None:
         """Split the cells with the largest bounds until the top one is within rel_tol."""
         while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
             kids = []
