@@ -4,12 +4,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from slosh_cli.core.certify.robust import (
-    ParamBox,
-    _discretise_batch,
-    impulse_l1,
-    robust_certify,
-)
+from slosh_cli.core.certify.robust import ParamBox, robust_certify
+from slosh_cli.core.certify.robust_cells import _discretise_batch, impulse_l1
 from slosh_cli.core.liquid.model import LiquidModel, discretise, simulate_linear
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
