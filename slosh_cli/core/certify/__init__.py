@@ -23,16 +23,16 @@ from slosh_cli.core.certify.verify import (
 )
 
 __all__ = [
-    "END_SPEED_TOL",
-    "MAX_FREE_PERIODS",
-    "REST_ACC",
-    "REST_SPEED",
-    "TILT_WARN",
-    "Certificate",
-    "ModelCertificate",
     "PivotMotion",
-    "acc_on_grid",
-    "certify",
-    "evaluation_grid",
     "pivot_motion",
+    "evaluation_grid",
+    "acc_on_grid",
+    "REST_SPEED",
+    "REST_ACC",
+    "ModelCertificate",
+    "Certificate",
+    "certify",
+    "END_SPEED_TOL",
+    "TILT_WARN",
+    "MAX_FREE_PERIODS",
 ]
