@@ -11,7 +11,14 @@ import numpy as np
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import NUMBER, OutputFile, liquid_options, resolve_liquid, robot_options
+from slosh_cli.cli.options import NUMBER, OutputFile, resolve_liquid, robot_options
+from slosh_cli.cli.robust_opts import (
+    liquid_range_options,
+    print_robust,
+    resolve_box,
+    robust_dict,
+    split_ranges,
+)
 from slosh_cli.errors import InputError
 
 FK_MISMATCH_TOL = 1e-3
@@ -24,7 +31,7 @@ AFTER_PERIODS = 3.0
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
-@liquid_options
+@liquid_range_options
 @click.option("--alpha-lim", "alpha_lim", type=NUMBER, default=None,
               help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; none: no pass/fail).")
 @robot_options
@@ -42,7 +49,7 @@ AFTER_PERIODS = 3.0
               show_default=True, help="Standard deviation of the position columns' noise, m (widens "
               "the check of velocity/acceleration columns against them; default: exact to their "
               "printed digits).")
-def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_json, plot_path,
+def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, tool, as_json, plot_path,
            measured_path, points_per_period, joint_limits, position_noise):
     """Certify the maximum sloshing angle of the trajectory TRAJ (CSV).
 
@@ -55,8 +62,10 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
+    omega_n, xi, ranges = split_ranges(omega_n, xi)
     mf, model_source = resolve_liquid(model_path, omega_n, xi, tf.meta_float("omega_n"),
                                       tf.meta_float("xi"), where=traj, meta_lines=tf.meta_lines)
+    box = resolve_box(mf, ranges, robust_k)
     if alpha_lim is None:
         alpha_lim = tf.meta_float("alpha_lim_deg")
         lim_source = "metadata" if alpha_lim is not None else None
@@ -89,11 +98,22 @@ def verify(traj, model_path, omega_n, xi, alpha_lim, robot, flange, tool, as_jso
     joints_fail = bool(violations) and joint_limits == "fail"
     if joints_fail:
         result["pass"] = False
+    rc = None
+    if box is not None:
+        from slosh_cli.core.certify.robust import robust_certify
+        rc = robust_certify(fc.traj, box, lim_rad, positions=fc.positions,
+                            rotations=fc.rotations, points_per_period=points_per_period)
+        result["robust"] = robust_dict(rc)
+        if rc.passed is False:
+            result["pass"] = False
     if as_json:
         emit_json(result)
     else:
         _print_table(result, lim_source)
-    return EXIT_FAILED if (cert.passed is False or joints_fail) else EXIT_OK
+        if rc is not None:
+            print_robust(result["robust"])
+    robust_fail = rc is not None and rc.passed is False
+    return EXIT_FAILED if (cert.passed is False or joints_fail or robust_fail) else EXIT_OK
 
 
 def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_per_period=50,
@@ -135,19 +155,23 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     budget.check_eval_points(t.t, model.period, points_per_period, AFTER_PERIODS, tf.path)
     # time from the first sample: Unix-epoch stamps (1.7e9 s) leave the integrator no digits
     t0 = float(t.t[0])
-    cert = certify(dataclasses.replace(t, t=t.t - t0), model, lim_rad, positions=positions,
+    shifted = dataclasses.replace(t, t=t.t - t0)
+    cert = certify(shifted, model, lim_rad, positions=positions,
                    rotations=rotations, points_per_period=points_per_period,
                    after_periods=AFTER_PERIODS)
-    return FileCertificate(cert, violations, t0)
+    return FileCertificate(cert, violations, t0, shifted, positions, rotations)
 
 
 class FileCertificate(NamedTuple):
     """What :func:`certify_file` gives: the certificate (its times from the file's first sample,
-    ``t0`` s), and the joint-limit violations (None: not checked)."""
+    ``t0`` s), the joint-limit violations (None: not checked), and the input it certified."""
 
     cert: object
     violations: list | None
     t0: float
+    traj: object            # the file's trajectory, times from its first sample
+    positions: np.ndarray   # container positions certified (from the columns or the kinematics)
+    rotations: np.ndarray | None
 
 
 def _check_fk(tf, fk_pos, robot_spec) -> None:
