@@ -44,7 +44,7 @@ def sample(tmp_path_factory):
     path = d / "glass.yaml"
     path.write_text(yaml.safe_dump(doc))
     out, mod = d / "traj.csv", d / "glass_move.mod"
-    r = invoke("plan", path, "-o", out, "--rapid", mod, "--json", "--quiet")
+    r = invoke("plan", path, "-o", out, "--rapid", mod, "--json", "--quiet", "--method", "reactive")
     assert r.exit_code == 0, r.output
     return out, mod, json.loads(r.stdout), r.stderr
 

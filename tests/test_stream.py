@@ -49,7 +49,10 @@ def short_traj(tmp_path_factory):
 @pytest.fixture(scope="module")
 def sample_plan(tmp_path_factory):
     out = tmp_path_factory.mktemp("plan") / "traj.csv"
-    r = invoke("plan", ROOT / "data" / "sample_path.yaml", "-o", out, "--quiet")
+    # the reactive plan (5 % planning margin): the optimal plan is certified within 0.5 % of the
+    # limit, less than the simulated controller's tracking adds (README, "Executing a plan")
+    r = invoke("plan", ROOT / "data" / "sample_path.yaml", "-o", out, "--quiet", "--method",
+               "reactive")
     assert r.exit_code == 0, r.output
     return out
 
