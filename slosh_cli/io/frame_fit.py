@@ -59,6 +59,10 @@ def _worker_init() -> None:
     # Ctrl-C reaches the whole process group; only the parent handles it (it shuts the pool down
     # cleanly), so a worker must not die with a KeyboardInterrupt traceback of its own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _single_threaded()
+
+
+def _single_threaded() -> None:
     try:
         import cv2
 
@@ -92,9 +96,9 @@ class FramePool:
         if self.jobs > 1:
             self._starter = threading.Thread(target=self._start, daemon=True)
             self._starter.start()
-        else:
-            self._started.set()   # in-process: single-threaded RANSAC too, so results match the workers' exactly
-            _worker_init()
+        else:   # in-process (keeping its Ctrl-C): single-threaded RANSAC too, so results match
+            self._started.set()   # the workers' exactly
+            _single_threaded()
         return self
 
     def _start(self) -> None:
