@@ -1,4 +1,4 @@
-"""The benchmark suite against baselines (issue 5): every row is a real run, certified by `slosh verify`.
+"""The benchmark suite against baselines: every row is a real run, certified by `slosh verify`.
 
 For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit alpha_lim:
 
@@ -15,7 +15,7 @@ For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit a
 * ``toppra``: TOPP-RA along the spline through each stop-to-stop segment's waypoints with the
   task limits and the quasi-static rule |a_xy| <= g tan(alpha_lim);
 * ``paper``: `slosh plan --mode paper` (generator + the one-sample envelope cone, as published);
-* ``reactive``: `slosh plan` (default: consistent generator limits, envelope cone);
+* ``reactive``: `slosh plan --method reactive` (consistent generator limits, envelope cone);
 * ``reactive_tight``: `slosh plan --cone tight`;
 * ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory).
 
@@ -54,6 +54,7 @@ sys.path.insert(0, str(ROOT))
 from slosh_cli.cli.main import main as slosh  # noqa: E402
 from slosh_cli.core.baselines.shaping import shape_trajectory, zv, zvd  # noqa: E402
 from slosh_cli.core.baselines.toppra import toppra_segment  # noqa: E402
+from slosh_cli.core.liquid.bounds import linear_after_rest_bound  # noqa: E402
 from slosh_cli.core.liquid.model import simulate_linear  # noqa: E402
 from slosh_cli.core.reactive.planner import task_targets  # noqa: E402
 from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference  # noqa: E402
@@ -63,7 +64,8 @@ from slosh_cli.io.path_file import read_path  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
 METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
-PLAN_ARGS = {"paper": ["--mode", "paper"], "reactive": [], "reactive_tight": ["--cone", "tight"],
+PLAN_ARGS = {"paper": ["--method", "reactive", "--mode", "paper"], "reactive": ["--method", "reactive"],
+             "reactive_tight": ["--method", "reactive", "--cone", "tight"],
              "optimal": ["--method", "optimal"]}
 MARGIN = 0.05
 
@@ -119,9 +121,8 @@ def predicted_alpha(model, traj: Trajectory) -> float:
     """Linear-model maximum over the motion and the free oscillation after it (tight bound)."""
     st = simulate_linear(model, traj.t, traj.acceleration[:, :2], hold="linear")
     s = st[-1]
-    c = np.stack([s[0], (s[1] + model.xi * model.omega_n * s[0]) / model.omega_d], axis=-1)
     return max(float(np.linalg.norm(st[:, 0, :], axis=1).max()),
-               float(np.linalg.svd(c, compute_uv=False)[0]))
+               linear_after_rest_bound(model, s[0], s[1]))
 
 
 def shaped(spec, make, alpha: float):

@@ -1,6 +1,5 @@
 """File formats: round trips, and bad input rejected with file/line/field."""
 
-import math
 
 import numpy as np
 import pytest

@@ -10,7 +10,7 @@ import yaml
 from click.testing import CliRunner
 
 from slosh_cli.cli.main import main
-from slosh_cli.io.rapid import parse_rapid
+from slosh_cli.io.rapid import parse_replay
 from slosh_cli.io.traj_csv import read_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,18 +75,18 @@ def test_plan_csv_carries_the_simulated_container_motion(planned):
 
 
 def test_rapid_module_matches_the_csv(planned):
+    """plan --rapid: the replay's points are samples of the CSV, its times add up to theirs
+    (the module's own structure is tested in test_rapid.py)."""
     _, out, mod, _ = planned
     text = mod.read_text()
     lines = [ln.strip() for ln in text.strip().splitlines()]
-    assert lines[0].startswith("MODULE ") and lines[-1] == "ENDMODULE"
-    moves = [ln for ln in lines if ln.startswith("MoveAbsJ")]
-    assert moves[0].endswith("fine, tool0;") and moves[-1].endswith("fine, tool0;")
-    assert "\\T:=" in moves[1] and "\\T:=" in moves[-1]
-    q, dur = parse_rapid(text)
-    assert len(q) == len(dur) and int(re.search(r"n_points := (\d+);", text).group(1)) == len(q)
+    assert lines[0] == "MODULE slosh_traj_mod" and lines[-1] == "ENDMODULE"
+    d = parse_replay(text)
+    q, dur, dwell = d["jt"], d["dur"], d["dwell"]
+    assert len(q) == len(dur) == len(dwell) and int(re.search(r"n_points := (\d+);", text).group(1)) == len(q)
     tf = read_trajectory(out)
-    t = np.cumsum(dur)
-    assert np.all(dur[1:] > 0) and np.max(dur) <= 0.048 + 1e-9
+    t = np.cumsum(dur) + np.concatenate([[0.0], np.cumsum(dwell)[:-1]])
+    assert np.all(dur[1:] > 0) and np.max(dur) <= 0.048 + 0.024 + 1e-9
     k = np.round(t / float(tf.meta["sample_time"])).astype(int)
     assert np.allclose(tf.traj.t[k], t, atol=1e-6)
     assert np.allclose(np.degrees(tf.traj.q[k]), q, atol=1e-4)
@@ -147,7 +147,8 @@ def test_qp_infeasible_during_the_run_writes_nothing(tmp_path, monkeypatch):
 
     monkeypatch.setattr(controller.Controller, "_solve", failing)
     out = tmp_path / "t.csv"
-    r = run(["plan", STRAIGHT, "--mode", "paper", "-o", out, "--rapid", tmp_path / "t.mod"])
+    r = run(["plan", STRAIGHT, "--method", "reactive", "--mode", "paper", "-o", out, "--rapid",
+             tmp_path / "t.mod"])
     assert r.exit_code == 2 and "QP is infeasible" in r.stderr
     assert not out.exists() and not (tmp_path / "t.mod").exists()
 
@@ -178,3 +179,27 @@ def test_model_flag_overrides_the_path_files_liquid(tmp_path):
     assert float(tf.meta["omega_n"]) == 15.0 and float(tf.meta["xi"]) == 0.02
     r = run(["plan", STRAIGHT, "--model", tmp_path / "nope.yaml", "-o", tmp_path / "u.csv"])
     assert r.exit_code == 2 and "nope.yaml" in r.stderr and not (tmp_path / "u.csv").exists()
+
+
+def test_default_is_the_certified_optimal_method_with_a_progress_line_on_a_terminal(tmp_path,
+                                                                                   monkeypatch):
+    import json
+
+    from slosh_cli.cli import common
+
+    out = tmp_path / "t.csv"
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    assert summary["method"] == "optimal" and summary["cone"] == "tight"
+    assert summary["reference"]["certified_alpha_deg"] <= 15.0
+    assert "optimal reference, build" not in r.stderr  # stderr is not a terminal here
+    monkeypatch.setattr(common, "is_terminal", lambda: True)
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json"])
+    assert r.exit_code == 0, r.output
+    # one line rewritten in place (click drops the erase-line code when not writing to a tty)
+    assert "\rplanning: optimal reference, build 1" in r.stderr
+    assert "simulating the controller" in r.stderr and r.stderr.count("\r") >= 3
+    assert json.loads(r.stdout)["method"] == "optimal"  # stdout: the one JSON object only
+    r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json", "--quiet"])
+    assert r.exit_code == 0 and "\r" not in r.stderr

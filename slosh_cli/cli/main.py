@@ -15,7 +15,7 @@ import click
 
 from slosh_cli import __version__
 from slosh_cli.cli.common import EXIT_ABORTED, EXIT_INPUT, EXIT_INTERNAL
-from slosh_cli.errors import SloshError
+from slosh_cli.errors import InternalCheckError, SloshError
 
 # name -> module:attribute. Modules are imported only when their command runs (or for --help),
 # so `slosh --help` and `slosh --version` stay fast and import no heavy library.
@@ -26,6 +26,10 @@ _COMMANDS = {
     "plan": ("slosh_cli.cli.plan_cmd", "plan", "Plan an anti-spilling joint trajectory along a path."),
     "bound": ("slosh_cli.cli.bound_cmd", "bound", "Minimum rest-to-rest time of each path segment."),
     "verify": ("slosh_cli.cli.verify_cmd", "verify", "Certify the maximum sloshing angle of a trajectory."),
+    "rapid": ("slosh_cli.cli.rapid_cmd", "rapid", "Write a RAPID module: a cell-ready replay, or the EGM side."),
+    "ros": ("slosh_cli.cli.ros_cmd", "ros", "Export a joint trajectory as ROS JointTrajectory (YAML, MCAP)."),
+    "stream": ("slosh_cli.cli.stream_cmd", "stream", "Execute a trajectory on an IRC5 over EGM (4 ms), log it."),
+    "egm-sim": ("slosh_cli.cli.egm_sim_cmd", "egm_sim", "A SIMULATED IRC5 EGM peer on 127.0.0.1 (tests, demos)."),
 }
 
 
@@ -79,6 +83,9 @@ class SloshGroup(click.Group):
                 sys.stdout.flush()
                 sys.stderr.flush()
             os._exit(EXIT_ABORTED)
+        except InternalCheckError as exc:  # a bug found by a check of our own results
+            _fail(f"internal error: {exc} (a bug: please report it with the output of "
+                  "--debug)", EXIT_INTERNAL, debug)
         except SloshError as exc:
             _fail(str(exc), EXIT_INPUT, debug)
         except click.ClickException as exc:

@@ -1,62 +1,66 @@
-"""``slosh plan``: simulate the reactive anti-spilling controller along a path, write the joint
-trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
+"""``slosh plan``: plan an anti-spilling motion along a path (by default the certified
+minimum-time reference tracked by the controller; ``--method reactive``: the paper's online
+scheme), write the joint trajectory (CSV for ``slosh verify``, optional RAPID module and plot)."""
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF, OutputFile
 
-OPTIMAL_MARGIN = 0.005
-"""Planning margin of ``--method optimal`` (the QP's cone at alpha_lim (1 - 0.5 %)), unless the path sets one."""
+if TYPE_CHECKING:
+    from slosh_cli.core.plan_run import ReferenceReport
+    from slosh_cli.core.reactive.plan_result import LegRecord, PlanResult, StopRecord
 
 
-def run_plan(spec, mode: str, cone: str, alpha_lim: float | None = None, method: str = "reactive"):
-    """Plan a PathSpec (io.path_file) with the given mode/cone; alpha_lim (rad) overrides the spec's.
-
-    ``method="optimal"``: the QP tracks the min-time container trajectory
-    (core.optimal_reference); ``res.reference_deviation`` is then the largest distance (m)
-    between the container and that reference."""
-    from slosh_cli.core.reactive.planner import PlanOptions, plan
-
-    settings = dict(spec.settings)
-    if method == "optimal":
-        # the reference is certified below alpha_plan (1 - 0.5 %): the QP's cone only needs a
-        # small margin (the reactive generator's 5 % covers what it cannot predict)
-        settings.setdefault("margin", OPTIMAL_MARGIN)
-    opts = PlanOptions(dt=spec.dt, alpha_lim=spec.alpha_lim if alpha_lim is None else alpha_lim,
-                       mode=mode, cone=cone, **settings)
-    reference = None
-    if method == "optimal":
-        from slosh_cli.core.min_time.certified_reference import optimal_reference
-
-        reference = optimal_reference(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
-    res = plan(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts, reference=reference)
-    res.reference_deviation = None if reference is None else reference.max_deviation
-    res.reference = None
-    if reference is not None:
-        deg = math.degrees
-        res.reference = {
-            "planned_alpha_deg": deg(reference.planned_alpha),
-            "certified_alpha_deg": deg(reference.certified) if math.isfinite(reference.certified) else None,
-            "time_s": reference.planned_time,
-            "legs": [{"to": spec.waypoints[leg.stop].name, "waypoint": leg.stop,
-                      "duration_s": leg.n * spec.dt, "joint_time_scale": float(c),
-                      "joint_limited": bool(c < 1.0)}
-                     for leg, c in zip(reference.legs, reference.scales)],
-        }
-    return res
+def _stop_dict(stop: StopRecord, names: list[str]) -> dict:
+    """A stop record as the JSON object of ``--json``."""
+    out = {"waypoint": stop.waypoint, "arrived": stop.arrived}
+    if stop.time is not None:
+        out.update(time_s=stop.time, error_m=stop.error, overshoot_m=stop.overshoot)
+    out["name"] = names[stop.waypoint]
+    return out
 
 
-def summary(res, spec, mode: str, cone: str) -> dict:
+def _leg_dict(leg: LegRecord) -> dict:
+    """A planner leg record (consistent mode) as the JSON object of ``--json``."""
+    sh = leg.shaping
+    out = {"leg": sh.leg, "acc_scale": sh.acc_scale}
+    if sh.jerk_mode is not None:
+        out.update(jerk_mode=sh.jerk_mode, acceleration=float(sh.limits.acceleration[0]),
+                   jerk=float(sh.limits.jerk[0]), dry_run_time_s=sh.dry_run_time,
+                   dry_run_bound_deg=float(np.degrees(sh.dry_run_bound)))
+    out.update(time_scale=leg.time_scale, joint_velocity_ratio=leg.joint_velocity_ratio,
+               joint_acceleration_ratio=leg.joint_acceleration_ratio)
+    return out
+
+
+def _reference_dict(ref: ReferenceReport, names: list[str]) -> dict:
+    """The optimal reference's report as the JSON object of ``--json``."""
     deg = math.degrees
+    return {
+        "planned_alpha_deg": deg(ref.planned_alpha),
+        "certified_alpha_deg": deg(ref.certified) if math.isfinite(ref.certified) else None,
+        "time_s": ref.time,
+        "legs": [{"to": names[leg.waypoint], "waypoint": leg.waypoint,
+                  "duration_s": leg.duration, "joint_time_scale": leg.joint_time_scale,
+                  "joint_limited": leg.joint_limited}
+                 for leg in ref.legs],
+    }
+
+
+def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
+    """The plan's figures as the JSON object of ``--json`` (without the method's parts)."""
+    deg = math.degrees
+    names = [w.name for w in spec.waypoints]
     ct = res.cycle_times * 1e3
     st = res.solve_times * 1e3
-    cpu = res.cycle_cpu_times * 1e3 if res.cycle_cpu_times is not None else ct
+    cpu = res.cycle_cpu_times * 1e3
     return {
         "path": spec.path, "mode": mode, "cone": cone,
         "alpha_lim_deg": float(f"{deg(spec.alpha_lim):.9g}") if math.isfinite(spec.alpha_lim) else None,
@@ -72,8 +76,9 @@ def summary(res, spec, mode: str, cone: str) -> dict:
                          "max": float(cpu.max())},
         "fallbacks": res.fallbacks, "generator_restarts": res.restarts,
         "tilt_max_deg": deg(res.tilt_max),
-        "stops": [{**s, "name": spec.waypoints[s["waypoint"]].name} for s in res.stops],
-        "legs": res.leg_scales, "samples": res.trajectory.n, "sample_time_s": spec.dt,
+        "stops": [_stop_dict(s, names) for s in res.stops],
+        "legs": [_leg_dict(leg) for leg in res.legs], "samples": res.trajectory.n,
+        "sample_time_s": spec.dt,
     }
 
 
@@ -102,12 +107,15 @@ def _check_work(spec, method: str) -> None:
               help="Time between RAPID points, s (default 0.048).")
 @click.option("--cone", type=click.Choice(["envelope", "tight"]), default=None,
               help="Anti-spill cone: the paper's envelope or the tight singular-value bound "
-                   "(default: envelope for --method reactive, tight for --method optimal).")
+                   "(default: tight for --method optimal, envelope for --method reactive).")
 @click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
               help="consistent: generator limits made consistent with the slosh and joint limits "
                    "(arrives without overshoot); paper: exactly as published.")
-@click.option("--method", type=click.Choice(["reactive", "optimal"]), default="reactive", show_default=True,
-              help="optimal: track the minimum-time container trajectory (see 'slosh bound').")
+@click.option("--method", type=click.Choice(["optimal", "reactive"]), default="optimal", show_default=True,
+              help="optimal: the fastest plan 'slosh verify' certifies (the minimum-time container "
+                   "trajectory, certified, then tracked; planned once before the robot moves). "
+                   "reactive: the paper's online scheme (generator + QP re-planned every cycle from "
+                   "the actual state; slower motions, for a controller that must react).")
 @click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
@@ -118,14 +126,17 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
          as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
-    Simulates the reactive controller (ruckig generator + clarabel QP with the anti-spill cone)
-    every sample and writes the joint trajectory; `slosh verify OUT.csv` re-checks it with the
-    same models. Nothing is written if the run fails or breaks a limit (exit 2).
+    By default (--method optimal) plans the minimum-time container motion, re-planned until
+    `slosh verify`'s certificate passes, and simulates the controller (clarabel QP with the
+    anti-spill cone) tracking it: the fastest certified plan, for a motion planned before it
+    runs. --method reactive simulates the paper's online scheme (ruckig generator + the same QP
+    every sample): pick it to study or run a controller that reacts to the actual state every
+    cycle. Either way the joint trajectory is written and `slosh verify OUT.csv` re-checks it
+    with the same models. Nothing is written if the run fails or breaks a limit (exit 2).
     """
     from slosh_cli.io import outputs
     from slosh_cli.io.atomic import atomic_write_text
     from slosh_cli.io.path_file import read_path
-    from slosh_cli.io.rapid import DEFAULT_SPACING, rapid_module
     from slosh_cli.io.traj_csv import trajectory_to_csv
 
     if cone is None:
@@ -138,31 +149,35 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
 
         spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
     _check_work(spec, method)
-    spacing = DEFAULT_SPACING if rapid_spacing is None else rapid_spacing
-    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, mode {mode}, cone {cone}", quiet)
-    res = run_plan(spec, mode, cone, method=method)
+    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode {mode}, "
+         f"cone {cone}", quiet)
+    from slosh_cli.core.plan_run import RunOptions, run_plan
     from slosh_cli.core.reactive.checks import check_plan
 
+    status = StatusLine("planning: ", quiet)
+    try:
+        run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method, progress=status))
+    finally:
+        status.clear()
+    res = run.plan
     check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                [w.name for w in spec.waypoints])
     meta = spec.meta()
-    meta["source"] = f"slosh plan {path_file} (mode {mode}, cone {cone})"
+    meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     meta["motion_end_s"] = f"{res.motion_time:.6f}"
     csv_text = trajectory_to_csv(res.trajectory, meta)
     rapid_text = None
     if rapid_path is not None:
-        k_end = int(round(res.motion_time / spec.dt))
-        keep = [int(round(s["time_s"] / spec.dt)) for s in res.stops if "time_s" in s]
-        rapid_text = rapid_module(res.trajectory, spacing=spacing, keep=keep, end=k_end, name="SloshTraj",
-                                  comments=[f"generated by slosh plan from {path_file}",
-                                            f"robot {spec.robot_label}, tool {meta['tool']}",
-                                            f"mode {mode}, cone {cone}, alpha_lim_deg "
-                                            f"{meta.get('alpha_lim_deg', 'none')}"])
+        from slosh_cli.cli.rapid_cmd import rapid_for_plan
+
+        rapid_text = rapid_for_plan(res.trajectory, meta, path_file, rapid_path, rapid_spacing)
     png = None
     if plot_path is not None:
         from slosh_cli.plots.plan_plot import plan_figure_png
 
-        ref = res if not math.isfinite(spec.alpha_lim) else run_plan(spec, mode, cone, alpha_lim=math.inf)
+        # the unconstrained comparison: the same method without an angle limit
+        ref = res if not math.isfinite(spec.alpha_lim) else run_plan(
+            spec, RunOptions(mode=mode, cone=cone, method=method, alpha_lim=math.inf)).plan
         png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
     atomic_write_text(out, csv_text)
     if rapid_text is not None:
@@ -174,16 +189,15 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method
-    if res.reference is not None:
-        result["reference"] = res.reference
-        slow = [leg for leg in res.reference["legs"] if leg["joint_limited"]]
-        for leg in slow:
-            warn(f"joint limits bind on the leg to {leg['to']}: the optimal reference is slowed to "
-                 f"{leg['joint_time_scale']:.3f} of its speed there")
-    if res.reference_deviation is not None:
-        result["reference_deviation_m"] = res.reference_deviation
-        if res.reference_deviation > 1e-3:
-            warn(f"the QP deviated up to {1000 * res.reference_deviation:.1f} mm from the optimal "
+    if run.reference is not None:
+        result["reference"] = _reference_dict(run.reference, [w.name for w in spec.waypoints])
+        for leg in run.reference.legs:
+            if leg.joint_limited:
+                warn(f"joint limits bind on the leg to {spec.waypoints[leg.waypoint].name}: the "
+                     f"optimal reference is slowed to {leg.joint_time_scale:.3f} of its speed there")
+        result["reference_deviation_m"] = run.reference.deviation
+        if run.reference.deviation > 1e-3:
+            warn(f"the QP deviated up to {1000 * run.reference.deviation:.1f} mm from the optimal "
                  "reference (joint limits or the cone bind)")
     result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
     if as_json:

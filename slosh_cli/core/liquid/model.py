@@ -11,7 +11,7 @@ Conventions (used throughout slosh)
 * The sloshing angle is ``alpha = arccos(n_z)``; in the linear model ``alpha = |tau|``
   (paper eq. 8).
 
-Linear model, per horizontal axis (paper eq. 10 with mu = 1/g, ERRATA point 2)::
+Linear model, per horizontal axis (paper eq. 10 with mu = 1/g; docs/physics-notes.md, section 2)::
 
     tau'' + 2 xi omega_n tau' + omega_n^2 tau = (omega_n^2 / g) a = a / L,   L = g / omega_n^2
 
@@ -186,21 +186,3 @@ def _simulate_uniform(d: Discretisation, acc: np.ndarray, hold: str) -> np.ndarr
     a0 = acc[:1]
     return run(d.gamma1, acc - a0) + run(np.zeros(2), np.broadcast_to(a0, acc.shape))
 
-
-def free_response_coefficients(model: LiquidModel, tau: np.ndarray,
-                               tau_dot: np.ndarray) -> np.ndarray:
-    """Coefficients of the free oscillation from a state, input zero from then on.
-
-    ``tau(t) = exp(-xi w t) (C[:, 0] cos(w_d t) + C[:, 1] sin(w_d t))``.
-
-    Args:
-        tau, tau_dot: tilt and its rate, shape (k,) (k axes).
-
-    Returns:
-        C, shape (k, 2): rows = axes, columns = (cos, sin) coefficients.
-    """
-    tau = np.asarray(tau, dtype=float)
-    tau_dot = np.asarray(tau_dot, dtype=float)
-    a = tau
-    b = (tau_dot + model.xi * model.omega_n * tau) / model.omega_d
-    return np.stack([a, b], axis=-1)

@@ -1,0 +1,192 @@
+"""The robust certificate: a bound of the sloshing angle for every liquid in a box of (omega_n, xi).
+
+Why a bound between parameter points holds (linear model, paper eq. 10). For a liquid p = (w, xi)
+and the box cell's centre c = (w_c, xi_c), driven by the same pivot acceleration a(t) from rest,
+
+    tau_p'' + 2 xi w tau_p' + w^2 tau_p = w^2 a / g,
+    tau_c'' + 2 xi_c w_c tau_c' + w_c^2 tau_c = w_c^2 a / g.
+
+Their difference e = tau_p - tau_c starts at rest and obeys the p-system driven by
+
+    f(t) = (w^2 - w_c^2) (a / g - tau_c) - (2 xi w - 2 xi_c w_c) tau_c',
+
+so e = g_p * f with g_p the impulse response of 1 / (s^2 + 2 xi w s + w^2), and for every t
+
+    |e(t)| <= ||g_p||_1 sup|f| <= ||g_p||_1 (|dW2| (A / g + T_c) + |dC| D_c),
+
+A = sup|a_xy|, T_c = sup|tau_c|, D_c = sup|tau_c'| (over all time, after rest included), and
+||g_p||_1 = coth(pi xi / (2 sqrt(1 - xi^2))) / w^2 (the integral of exp(-s t)|sin(w_d t)| / w_d),
+which decreases in w and in xi: its largest value on a cell is at the cell's lowest (w, xi).
+|dW2| and |dC| are bounded by their values at the cell's far corner. Hence every liquid of the
+cell has ``alpha_lin <= T_c + E(cell)``, a bound that shrinks linearly with the cell. A branch
+and bound splits the cell with the largest bound until it is within ``rel_tol`` of the largest
+value attained at an evaluated liquid (a true lower bound of the worst case).
+
+A second bound of the same cell (:func:`cell_bounds`) expands tau_p around the centre to first
+order in (dW2, dC) with the centre's exact sensitivities (complex-step through the exact
+recurrence) and bounds the remainder with the same L1 argument; after the last sample it uses
+each liquid's own free-oscillation bound. Both hold for every liquid of the cell, so the smaller
+is kept.
+
+T_c and D_c are obtained the way :func:`slosh_cli.core.certify.verify.certify` bounds the linear
+model: exact simulation at an evaluation grid, the chord-plus-curvature margin between grid points
+(:func:`slosh_cli.core.liquid.bounds.between_samples_bound`, same convention), and for all time
+after rest the free oscillation's largest singular value (tau' obeys the same free equation). The
+argument needs xi > 0 on the whole box (for xi = 0, ||g_p||_1 is infinite).
+
+The nonlinear model is not bounded over the box: it is certified by ``certify`` at the liquid
+where the linear model is worst (and reported as such).
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import numpy as np
+
+from slosh_cli.core.certify.robust_cells import Evals, LinearResponse, cell_bounds
+from slosh_cli.core.certify.verify import Certificate, certify
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.errors import ModelError
+
+
+@dataclass(frozen=True)
+class ParamBox:
+    """A box of liquids: omega_n in [omega_lo, omega_hi] rad/s, xi in [xi_lo, xi_hi]."""
+
+    omega_lo: float
+    omega_hi: float
+    xi_lo: float
+    xi_hi: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.omega_lo) and 0 < self.omega_lo <= self.omega_hi < np.inf):
+            raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo}:{self.omega_hi}")
+        if not (0 < self.xi_lo <= self.xi_hi < 1):
+            raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo}:{self.xi_hi} "
+                             "(an undamped liquid has no bound between parameter points)")
+
+    @classmethod
+    def around(cls, model: LiquidModel, omega_rel: float, xi_rel: float) -> ParamBox:
+        """omega_n * (1 +- omega_rel), xi * (1 +- xi_rel)."""
+        return cls(model.omega_n * (1 - omega_rel), model.omega_n * (1 + omega_rel),
+                   model.xi * (1 - xi_rel), model.xi * (1 + xi_rel))
+
+    @property
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        return tuple((w, z) for w in (self.omega_lo, self.omega_hi) for z in (self.xi_lo, self.xi_hi))
+
+
+@dataclass(frozen=True)
+class RobustCertificate:
+    """Result over a box. Angles in rad.
+
+    Attributes:
+        linear_bound: bound of the linear model's angle for every liquid of the box, all time.
+        linear_worst: the largest angle attained at an evaluated liquid (a lower bound of the
+            true worst case), at ``omega_worst``, ``xi_worst``.
+        corner_worst: the largest attained at the box's four corners.
+        cells: number of liquids evaluated by the branch and bound.
+        converged: the bound is within the requested tolerance of ``linear_worst``.
+        at_worst: the full certificate (both models) at the worst liquid.
+    """
+
+    box: ParamBox
+    linear_bound: float
+    linear_worst: float
+    omega_worst: float
+    xi_worst: float
+    corner_worst: float
+    cells: int
+    converged: bool
+    at_worst: Certificate
+    alpha_lim: float | None
+
+    @property
+    def passed(self) -> bool | None:
+        """The linear bound over the box and the nonlinear model at the worst liquid within the limit."""
+        if self.alpha_lim is None:
+            return None
+        return bool(self.at_worst.ends_at_rest and self.linear_bound <= self.alpha_lim
+                    and self.at_worst.nonlinear.alpha_max <= self.alpha_lim)
+
+
+class _BranchAndBound:
+    """Cells of the box in a heap ordered by their bound; the best attained angle so far."""
+
+    def __init__(self, resp: LinearResponse) -> None:
+        self.resp = resp
+        self.heap: list[tuple[float, float, float, float, float, float, float]] = []
+        self.best = (-1.0, 0.0, 0.0)
+        self.cells = 0
+
+    def attained(self, w: np.ndarray, z: np.ndarray) -> Evals:
+        ev = self.resp.evaluate(w, z)
+        self.cells += w.size
+        k = int(np.argmax(ev.lower))
+        if ev.lower[k] > self.best[0]:
+            self.best = (float(ev.lower[k]), float(w[k]), float(z[k]))
+        return ev
+
+    def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
+        bound, lower, e_w, e_c = cell_bounds(self.resp, w, z, dw, dz)
+        self.cells += w.size
+        k = int(np.argmax(lower))
+        if lower[k] > self.best[0]:
+            self.best = (float(lower[k]), float(w[k]), float(z[k]))
+        for item in zip(-bound, w, z, dw, dz, e_w, e_c):
+            heapq.heappush(self.heap, tuple(float(x) for x in item))
+
+    def refine(self, rel_tol: float, max_cells: int, batch: int = 64) -> None:
+        """Split the cells with the largest bounds until the top one is within rel_tol."""
+        while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+            kids = []
+            while self.heap and len(kids) < batch and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+                _, wc, zc, dw, dz, e_w, e_c = heapq.heappop(self.heap)
+                split_w, split_z = e_w >= 0.5 * e_c, e_c >= 0.5 * e_w
+                hw, hz = (dw / 2 if split_w else dw), (dz / 2 if split_z else dz)
+                for w in ((wc - hw, wc + hw) if split_w else (wc,)):
+                    for z in ((zc - hz, zc + hz) if split_z else (zc,)):
+                        kids.append((w, z, hw, hz))
+            self.push(*(np.array(c) for c in zip(*kids)))
+
+    @property
+    def bound(self) -> float:
+        return max(-self.heap[0][0], self.best[0])
+
+
+def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = None,
+                   positions: np.ndarray | None = None, rotations: np.ndarray | None = None,
+                   points_per_period: int = 50, rel_tol: float = 0.005,
+                   max_cells: int = 20000) -> RobustCertificate:
+    """Certify the trajectory for every liquid of ``box`` (see the module docstring).
+
+    Args:
+        traj, alpha_lim, positions, rotations, points_per_period: as for ``certify``.
+        box: the liquids.
+        rel_tol: stop when the bound is within this fraction above the worst attained angle.
+        max_cells: the most liquids evaluated (the bound stays valid, only looser, if reached).
+    """
+    pos = traj.position if positions is None else np.asarray(positions, dtype=float)
+    if pos is None or pos.shape != (traj.n, 3):
+        raise ModelError("robust_certify needs container positions (N, 3)")
+    if not rel_tol > 0:
+        raise ModelError(f"rel_tol must be > 0, got {rel_tol}")
+    bb = _BranchAndBound(LinearResponse(traj, pos, box.omega_hi, points_per_period))
+    cw, cz = (np.array(c) for c in zip(*box.corners))
+    corner_worst = float(np.max(bb.attained(cw, cz).lower))
+    n_w, n_z = 8, 2
+    dw0, dz0 = (box.omega_hi - box.omega_lo) / (2 * n_w), (box.xi_hi - box.xi_lo) / (2 * n_z)
+    w0, z0 = np.meshgrid(box.omega_lo + (2 * np.arange(n_w) + 1) * dw0,
+                         box.xi_lo + (2 * np.arange(n_z) + 1) * dz0)
+    bb.push(w0.ravel(), z0.ravel(), np.full(w0.size, dw0), np.full(w0.size, dz0))
+    bb.refine(rel_tol, max_cells)
+    best, w_best, z_best = bb.best
+    at_worst = certify(traj, LiquidModel(w_best, z_best), alpha_lim, positions=pos,
+                       rotations=rotations, points_per_period=points_per_period)
+    return RobustCertificate(box=box, linear_bound=bb.bound, linear_worst=best, omega_worst=w_best,
+                             xi_worst=z_best, corner_worst=corner_worst, cells=bb.cells,
+                             converged=bool(bb.bound <= best * (1 + rel_tol)), at_worst=at_worst,
+                             alpha_lim=alpha_lim)
