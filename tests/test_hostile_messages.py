@@ -1,0 +1,152 @@
+"""Class D of hostile input: every failure is one clear line, and --debug changes no exit code.
+
+Library chatter (urdfdom's ``Error:`` lines, Python warnings), a UTF-8 byte-order mark, range
+errors without the flag or the line, a Unix-epoch time column. Each test fails on the code
+before the fix.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import invoke
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "data"
+
+
+def _cli(*args, cwd=None):
+    """The real CLI in a subprocess: what a library writes to fd 2 itself is seen too."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "slosh_cli", *map(str, args)], capture_output=True,
+                          text=True, env=env, cwd=cwd, timeout=120)
+
+
+def _only_error_line(stderr: str) -> str:
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
+    return lines[0]
+
+
+# ----------------------------------------------------------------------------- chatter
+def test_urdfdom_parse_errors_become_part_of_the_one_line(tmp_path):
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text('<robot name="x"><link name="a"/><joint name="j" type="revolute">'
+                    '<parent link="a"/><child link="b"/></joint></robot>')
+    traj = tmp_path / "j.csv"
+    traj.write_text("t_s,q1_deg\n0,0\n1,0\n")
+    r = _cli("verify", traj, "--robot", urdf, "--flange", "tool0", "--omega-n", 22, "--xi", 0.01)
+    line = _only_error_line(r.stderr)
+    assert r.returncode == 2 and "urdfdom: Joint [j] is of type REVOLUTE" in line
+
+
+def test_python_warnings_are_silent_unless_debug(tmp_path):
+    """A trajectory that is one long rest: scipy and numpy are asked nothing that warns, yet a
+    library warning anywhere would print two lines; the filter is checked directly."""
+    import warnings
+
+    from slosh_cli.cli.main import quiet_libraries
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        quiet_libraries(debug=False)
+        warnings.warn("chatter", RuntimeWarning)
+    assert seen == []
+
+
+# ----------------------------------------------------------------------------- BOM
+def test_a_byte_order_mark_is_ignored_in_every_text_format(tmp_path):
+    rec = tmp_path / "rec"
+    shutil.copytree(DATA / "sample_recording", rec)
+    for name in ("frames.csv", "intrinsics.json"):
+        f = rec / name
+        f.write_bytes(b"\xef\xbb\xbf" + f.read_bytes())
+    from slosh_cli.io.recording import open_recording
+
+    assert len(open_recording(rec)) > 100            # "header must be 't,file', got 't,file'"
+    for src in ("sample_traj.csv", "sample_path.yaml", "sample_model.yaml"):
+        f = tmp_path / src
+        f.write_bytes(b"\xef\xbb\xbf" + (DATA / src).read_bytes())
+    r = invoke("verify", tmp_path / "sample_traj.csv", "--model", tmp_path / "sample_model.yaml")
+    assert r.exit_code in (0, 1), r.stderr
+    from slosh_cli.io.path_file import read_path
+
+    assert read_path(tmp_path / "sample_path.yaml").dt == 0.004
+
+
+# ----------------------------------------------------------------------------- flags and lines
+def test_model_fill_far_too_shallow_names_the_flag():
+    """Reported as "xi must satisfy 0 <= xi < 1, got 69234665" without a flag."""
+    r = invoke("model", "--radius", "0.035", "--fill", "1e-12")
+    line = _only_error_line(r.stderr)
+    assert r.exit_code == 2 and "--fill" in line and "--radius" in line
+
+
+def test_metadata_range_errors_carry_the_line(tmp_path):
+    lines = (DATA / "sample_traj.csv").read_text().splitlines()
+    assert lines[2].startswith("# xi:")
+    lines[2] = "# xi: 5"
+    t = tmp_path / "t.csv"
+    t.write_text("\n".join(lines) + "\n")
+    r = invoke("verify", t)
+    assert r.exit_code == 2 and f"{t}:3, field 'xi'" in _only_error_line(r.stderr)
+
+
+def test_flag_range_errors_name_the_flag():
+    r = invoke("verify", DATA / "sample_traj.csv", "--omega-n", "22", "--xi", "1.5")
+    assert r.exit_code == 2 and "field '--xi'" in _only_error_line(r.stderr)
+
+
+def test_model_file_range_errors_carry_the_line(tmp_path):
+    m = tmp_path / "m.yaml"
+    m.write_text("# a model\nomega_n: 22.7\n\nxi: 1.5\n")
+    r = invoke("verify", DATA / "sample_traj.csv", "--model", m)
+    assert r.exit_code == 2 and f"{m}:4, field 'xi'" in _only_error_line(r.stderr)
+
+
+# ----------------------------------------------------------------------------- --debug
+def test_debug_keeps_the_exit_code_of_a_failed_limit():
+    r = _cli("--debug", "verify", DATA / "sample_traj.csv", "--alpha-lim", "5")
+    assert r.returncode == 1 and "FAIL" in r.stdout
+
+
+def test_debug_keeps_the_exit_code_of_a_usage_error():
+    r = _cli("--debug", "verify", DATA / "sample_traj.csv", "--no-such-flag")
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith("error: ")
+
+
+def test_debug_keeps_the_exit_code_of_an_input_error(tmp_path):
+    r = _cli("--debug", "verify", tmp_path / "missing.csv")
+    assert r.returncode == 2 and "Traceback" in r.stderr
+    assert r.stderr.strip().splitlines()[-1].startswith("error: ")
+
+
+# ----------------------------------------------------------------------------- epoch time
+def test_unix_epoch_timestamps_give_the_same_certificate(tmp_path):
+    lines = (DATA / "sample_traj.csv").read_text().splitlines()
+    k0 = next(i for i, ln in enumerate(lines) if ln.startswith("t_s"))
+    shifted = lines[:k0 + 1]
+    for ln in lines[k0 + 1:]:
+        cells = ln.split(",")
+        cells[0] = f"{float(cells[0]) + 1.7e9:.6f}"
+        shifted.append(",".join(cells))
+    t = tmp_path / "epoch.csv"
+    t.write_text("\n".join(shifted) + "\n")
+    import json
+
+    ref = json.loads(invoke("verify", DATA / "sample_traj.csv", "--json").stdout)
+    r = invoke("verify", t, "--json")
+    assert r.exit_code == 0, r.stderr
+    got = json.loads(r.stdout)
+    for name in ("linear", "nonlinear"):
+        assert got["models"][name]["alpha_max_deg"] == pytest.approx(
+            ref["models"][name]["alpha_max_deg"], abs=1e-3)
+        assert got["models"][name]["t_max_s"] == pytest.approx(
+            ref["models"][name]["t_max_s"] + 1.7e9, abs=1e-3)
+    assert got["motion_end_s"] == pytest.approx(ref["motion_end_s"] + 1.7e9, abs=1e-3)
