@@ -125,11 +125,13 @@ class _Tracker:
         ys = sol(ts)
         al = self.angle(ys)
         k = int(np.argmax(al))
-        cand = [k]
-        # local maxima within 1e-3 of the running best are refined too
-        inner = np.nonzero((al[1:-1] >= al[:-2]) & (al[1:-1] >= al[2:]))[0] + 1
+        # the largest sample and the local maxima within 1e-3 of the running best are refined
+        # on the dense output (the others cannot become the maximum)
         thr = max(self.best, al[k]) * (1 - 1e-3)
-        cand += [int(i) for i in inner if al[i] >= thr]
+        if al[k] < thr:
+            return
+        inner = np.nonzero((al[1:-1] >= al[:-2]) & (al[1:-1] >= al[2:]))[0] + 1
+        cand = [k] + [int(i) for i in inner if al[i] >= thr]
         for i in set(cand):
             lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
             val, tv = al[i], ts[i]
@@ -142,6 +144,21 @@ class _Tracker:
                 self.best, self.t_best = float(val), float(tv)
 
 
+def merge_pieces(pieces):
+    """Consecutive pieces that are one polynomial (no kink between them: rest, a constant hold)
+    joined, so that one solve_ivp call covers them."""
+    out = []
+    for p in pieces:
+        if out:
+            q = out[-1]
+            cont = q.a0 + q.slope * (q.t1 - q.t0)
+            if np.array_equal(q.slope, p.slope) and np.allclose(cont, p.a0, rtol=0, atol=1e-15):
+                out[-1] = Piece(q.t0, p.t1, q.a0, q.slope)
+                continue
+        out.append(p)
+    return out
+
+
 def _run(liq: Liquid, pieces, kind: str, max_tail_periods: float, min_tail_periods: float):
     rhs_of = _nl_rhs if kind == "nonlinear" else _lin_rhs
     angle = _nl_angle if kind == "nonlinear" else _lin_angle
@@ -149,7 +166,7 @@ def _run(liq: Liquid, pieces, kind: str, max_tail_periods: float, min_tail_perio
     tr = _Tracker(angle)
     period = 2 * math.pi / liq.omega_n
     per_period = 400
-    for p in pieces:
+    for p in merge_pieces(pieces):
         sol = solve_ivp(rhs_of(liq, p), (p.t0, p.t1), y, method="DOP853", rtol=RTOL, atol=ATOL,
                         dense_output=True)
         assert sol.success, sol.message

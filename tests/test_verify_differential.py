@@ -53,7 +53,7 @@ def _times(draw, duration, kind):
         dt = draw(st.sampled_from([0.05, 0.08, 0.1]))
     else:
         dt = draw(st.sampled_from([0.004, 0.008, 0.012]))
-    n = max(4, round(duration / dt))
+    n = min(max(4, round(duration / dt)), 160)  # at most 160 samples: the reference is slow
     t = np.arange(n + 1) * dt
     if draw(st.booleans()):  # non-uniform steps: each within +-40 % of dt
         seed = draw(st.integers(0, 2**31 - 1))

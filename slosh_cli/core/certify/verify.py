@@ -138,22 +138,15 @@ def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
     return not msgs, [m + ": nothing can be certified after the trajectory" for m in msgs]
 
 
-def _both_sides(a_start: np.ndarray, a_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Input at each grid point from the right (the next interval) and from the left."""
-    right = np.vstack([a_start, a_end[-1:]])
-    left = np.vstack([a_start[:1], a_end])
-    return right, left
-
-
 def _linear(model: LiquidModel, grid, a_start, a_end, after_from: float | None):
     from slosh_cli.core.certify.linear_response import linear_on_grid
 
     states = linear_on_grid(model, grid, a_start[:, :2], a_end[:, :2])
     tau, tau_d = states[:, 0, :], states[:, 1, :]
     w2, cd, inv_l = model.omega_n**2, 2 * model.xi * model.omega_n, 1.0 / model.length
-    right, left = _both_sides(a_start[:, :2], a_end[:, :2])
-    dd = np.maximum(np.linalg.norm(right * inv_l - cd * tau_d - w2 * tau, axis=1),
-                    np.linalg.norm(left * inv_l - cd * tau_d - w2 * tau, axis=1))
+    # tau'' on each interval at its two ends, from the interval's own input (one-sided values)
+    dd = np.stack([np.linalg.norm(a_start[:, :2] * inv_l - cd * tau_d[:-1] - w2 * tau[:-1], axis=1),
+                   np.linalg.norm(a_end[:, :2] * inv_l - cd * tau_d[1:] - w2 * tau[1:], axis=1)], axis=1)
     mag = np.linalg.norm(tau, axis=1)
     upper, margin = between_samples_bound(mag, dd, grid)
     after = after_margin = None
@@ -164,10 +157,11 @@ def _linear(model: LiquidModel, grid, a_start, a_end, after_from: float | None):
     return mag, upper, margin, after, after_margin
 
 
-def _nonlinear_upper(model: LiquidModel, y, right, left, grid):
+def _nonlinear_upper(model: LiquidModel, y, a_start, a_end, grid):
+    """Angle bounds per interval, n'' at each interval's ends from its own input."""
     n, nd = y[:, :3], y[:, 3:]
-    n_dd = np.maximum(np.abs(acceleration_rhs(model, n, nd, right)),
-                      np.abs(acceleration_rhs(model, n, nd, left)))
+    n_dd = np.stack([acceleration_rhs(model, n[:-1], nd[:-1], a_start),
+                     acceleration_rhs(model, n[1:], nd[1:], a_end)], axis=1)
     return angle_between_samples_bound(n, n_dd, grid)
 
 
@@ -187,7 +181,7 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
     bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
     chunk = chunk_periods * model.period
     grid = np.linspace(0.0, chunk, int(np.ceil(chunk / h)) + 1)
-    zero = np.zeros((grid.size, 3))
+    zero = np.zeros((grid.size - 1, 3))
     rest = PPoly(np.zeros((1, 1, 3)), np.array([0.0, chunk]))
     periods = 0.0
     while bound > best and periods < MAX_FREE_PERIODS:
@@ -260,7 +254,7 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     # -- nonlinear model (full 3-D pivot acceleration)
     y = simulate_nonlinear(model, acc, grid)
     alpha = sloshing_angle(y[:, :3])
-    up_alpha, nl_margin = _nonlinear_upper(model, y, *_both_sides(a_start, a_end), grid)
+    up_alpha, nl_margin = _nonlinear_upper(model, y, a_start, a_end, grid)
     after_nl = after_nl_margin = None
     if ends_at_rest:
         simulated = float(np.max(up_alpha[grid[:-1] >= motion_end - 1e-12], initial=0.0))

@@ -116,7 +116,9 @@ def angle_between_samples_bound(n: np.ndarray, n_dd: np.ndarray, t: np.ndarray,
     |n_xy| below its own chord bound. The smaller one is returned.
 
     Args:
-        n: (M, 3) the vector at the points (normalised here); n_dd: (M, 3) its second derivative.
+        n: (M, 3) the vector at the points (normalised here).
+        n_dd: (M, 3) its second derivative at the points; or (M-1, 2, 3) per interval, the
+            one-sided values at its start and end.
         t: (M,) the points.
 
     Returns:
@@ -125,12 +127,12 @@ def angle_between_samples_bound(n: np.ndarray, n_dd: np.ndarray, t: np.ndarray,
     """
     nu = n / np.linalg.norm(n, axis=1, keepdims=True)
     h2 = np.diff(t) ** 2 / 8.0 * safety
-    z_dd = np.abs(n_dd[:, 2])
-    z_lo = np.minimum(nu[:-1, 2], nu[1:, 2]) - h2 * np.maximum(z_dd[:-1], z_dd[1:])
+    n_dd = np.abs(np.asarray(n_dd, dtype=float))
+    per = n_dd if n_dd.ndim == 3 else np.stack([n_dd[:-1], n_dd[1:]], axis=1)  # (M-1, 2, 3)
+    z_lo = np.minimum(nu[:-1, 2], nu[1:, 2]) - h2 * per[:, :, 2].max(axis=1)
     by_z = np.arccos(np.clip(z_lo, -1.0, 1.0))
     s = np.linalg.norm(nu[:, :2], axis=1)
-    s_dd = np.linalg.norm(n_dd[:, :2], axis=1)
-    s_up, _ = between_samples_bound(s, s_dd, t, safety)
+    s_up, _ = between_samples_bound(s, np.linalg.norm(per[:, :, :2], axis=2), t, safety)
     by_s = np.where(z_lo > 0.0, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)
     upper = np.minimum(by_z, by_s)
     alpha = np.arctan2(s, nu[:, 2])
@@ -149,12 +151,15 @@ def between_samples_bound(mag: np.ndarray, dd_mag: np.ndarray, t: np.ndarray,
 
     Args:
         mag: |s| at the points, (M,).
-        dd_mag: |s''| at the points, (M,).
+        dd_mag: |s''| at the points, (M,); or per interval, (M-1, 2), its one-sided values at the
+            interval's start and end (they differ where the input jumps at a point).
         t: the points, (M,).
 
     Returns:
         per-interval upper bounds (M-1,), and the largest correction term added.
     """
     h = np.diff(t)
-    corr = h * h / 8.0 * safety * np.maximum(dd_mag[:-1], dd_mag[1:])
+    dd_mag = np.asarray(dd_mag, dtype=float)
+    ends = dd_mag.max(axis=1) if dd_mag.ndim == 2 else np.maximum(dd_mag[:-1], dd_mag[1:])
+    corr = h * h / 8.0 * safety * ends
     return np.maximum(mag[:-1], mag[1:]) + corr, float(np.max(corr, initial=0.0))
