@@ -43,7 +43,9 @@ def sh(*args, code: str | None = None) -> dict:
     """Run the CLI (of ``code``, a source folder put first on the path, if given)."""
     cmd = [SLOSH] if code is None else [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"]
     env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
-    r = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, env=env)
+    # run from the code's folder: `python -m` puts the working folder first on the path
+    r = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, env=env,
+                       cwd=None if code is None else str(code))
     if r.returncode != 0:
         return {"error": r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"}
     return json.loads(r.stdout) if r.stdout.strip().startswith("{") else {}
