@@ -59,6 +59,23 @@ def check_min_path_time(t_min: float, max_time: float, what: str, path: str | No
                       "(velocity in m/s, yaw_velocity_deg in deg/s)", field, path, line)
 
 
+def check_slosh_time(distances, liquid, alpha_lim: float, max_up_acc: float, max_time: float,
+                     path: str | None = None, what: str = "the path",
+                     flag: str = "alpha_lim_deg") -> None:
+    """A sloshing limit so small that the liquid itself cannot travel the stops' distances
+    within ``max_time`` (core/liquid/bounds.py min_move_time: its pendulum accelerates at about
+    g tan(alpha_lim) at most)."""
+    from slosh_cli.core.liquid.bounds import min_move_time
+
+    g_eff = liquid.g + max(0.0, max_up_acc)
+    t_min = sum(min_move_time(liquid, d, alpha_lim, g_eff) for d in distances)
+    if t_min > max_time:
+        raise _refuse(f"alpha limit {math.degrees(alpha_lim):.3g} deg: the liquid cannot travel "
+                      f"{what} in less than {t_min:.4g} s (its pendulum accelerates at most at "
+                      f"about g tan(alpha_lim)), more than the {max_time:g} s planned: raise the "
+                      "limit (--alpha-lim, deg)", flag, path)
+
+
 def check_segment_samples(max_time: float, dt: float) -> None:
     """``bound`` searches up to ``max_time / dt`` samples per segment."""
     n = max_time / dt

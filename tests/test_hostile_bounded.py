@@ -253,3 +253,29 @@ def test_a_4_mb_header_line_is_read_in_linear_time(tmp_path):
 def test_empty_and_folder_outputs_are_refused_before_the_work(tmp_path, out, needle):
     r = _timed("identify", DATA / "sample_recording", "-o", out)
     _refused(r, needle, "--output")
+
+
+@pytest.mark.parametrize("xi", [0.008, 0.2])
+def test_the_sloshing_time_bound_is_below_the_minimum_time(xi):
+    """min_move_time against the minimum-time SOCP of the same move (no jerk, fast limits: the
+    sloshing limit alone decides): a lower bound, and at least half of it."""
+    from slosh_cli.core.liquid.bounds import min_move_time
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.core.min_time.segment import min_time_segment
+
+    model = LiquidModel(22.7, xi)
+    for deg in (1.0, 5.0, 15.0):
+        best = min_time_segment(np.zeros(3), np.array([0.5, 0.0, 0.0]), model, 20.0, 200.0,
+                                np.radians(deg), 0.005, jerk=None).time
+        tight = min_move_time(model, 0.5, np.radians(deg), slack=1.0)
+        assert 0.5 * best < min_move_time(model, 0.5, np.radians(deg)) < tight <= best
+
+
+def test_a_sloshing_limit_too_small_to_move_is_refused_at_once(tmp_path):
+    """plan --alpha-lim 0.0001 searched for minutes before giving up (optimal method)."""
+    out = tmp_path / "o.csv"
+    out.write_text("good\n")
+    _refused(_timed("plan", DATA / "sample_path.yaml", "-o", out, "--alpha-lim", "0.0001"),
+             "cannot travel")
+    _refused(_timed("bound", DATA / "sample_path.yaml", "--alpha-lim", "0.0001"), "cannot travel")
+    assert out.read_text() == "good\n"

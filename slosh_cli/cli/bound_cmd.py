@@ -45,6 +45,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     trapezoid time. See docs/bound.md.
     """
     from slosh_cli.core.min_time.path_bound import path_bounds
+    from slosh_cli.core.paths import stop_distances
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):
@@ -55,6 +56,11 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     budget.check_pass_through(spec.waypoints, spec.path)
+    fs0 = spec.robot.frame_state(spec.q0)
+    for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
+        budget.check_slosh_time([d], spec.liquid, spec.alpha_lim,
+                                float(spec.limits.acceleration[2]), max_time, spec.path,
+                                what="a segment", flag="--alpha-lim")
     lim = spec.alpha_lim
     fs = spec.robot.frame_state(spec.q0)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)

@@ -85,12 +85,15 @@ def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
 def _check_work(spec, method: str) -> None:
     """Refuse, before planning, a path that asks for more than the planner may do (budget.py)."""
     from slosh_cli import budget
-    from slosh_cli.core.paths import min_travel_time
+    from slosh_cli.core.paths import min_travel_time, stop_distances
     from slosh_cli.core.reactive.planner import PlanOptions
 
     fs = spec.robot.frame_state(spec.q0)
-    t_min = min_travel_time(spec.waypoints, np.array([*fs.position, fs.yaw]), spec.limits)
+    start = np.array([*fs.position, fs.yaw])
+    t_min = min_travel_time(spec.waypoints, start, spec.limits)
     budget.check_min_path_time(t_min, PlanOptions.max_time, "the path", spec.path)
+    budget.check_slosh_time(stop_distances(spec.waypoints, start), spec.liquid, spec.alpha_lim,
+                            float(spec.limits.acceleration[2]), PlanOptions.max_time, spec.path)
     if method == "optimal":
         budget.check_pass_through(spec.waypoints, spec.path)
 

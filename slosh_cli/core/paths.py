@@ -89,3 +89,11 @@ def min_travel_time(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLi
     pts = np.vstack([np.asarray(start, dtype=float)[None, :4], task_targets(waypoints, start)])
     legs = np.abs(np.diff(pts, axis=0)) / np.asarray(limits.velocity)[None, :]
     return float(np.sum(np.max(legs, axis=1)))
+
+
+def stop_distances(waypoints: list[Waypoint], start: np.ndarray) -> list[float]:
+    """Straight-line distances (m) from stop to stop (the start pose first), pass-through
+    waypoints skipped."""
+    pts = np.vstack([np.asarray(start, dtype=float)[None, :3],
+                     [np.asarray(w.position, dtype=float) for w in waypoints if not w.pass_through]])
+    return [float(d) for d in np.linalg.norm(np.diff(pts, axis=0), axis=1)]

@@ -158,3 +158,29 @@ def between_samples_bound(mag: np.ndarray, dd_mag: np.ndarray, t: np.ndarray,
     h = np.diff(t)
     corr = h * h / 8.0 * safety * np.maximum(dd_mag[:-1], dd_mag[1:])
     return np.maximum(mag[:-1], mag[1:]) + corr, float(np.max(corr, initial=0.0))
+
+
+def min_move_time(model: LiquidModel, distance: float, alpha_lim: float,
+                  g_eff: float | None = None, slack: float = 2.0) -> float:
+    """A lower bound of the time of any stop-to-stop move of ``distance`` (m) during which the
+    linear model's tilt stays within ``alpha_lim`` (rad), s; 0 without a limit.
+
+    The pendulum's bob y = x - L tau (container x, tilt vector tau) accelerates at
+    y'' = g tau + 2 xi w L tau' (paper eq. 10 with w^2 L = g), so with |tau| <= s:
+    |y'(t)| <= g s t + 4 xi w L s + |y'(0)|, and at a stop y' = -L tau' is at most
+    (1 + xi) w L s (a free oscillation within the limit); the same holds from the end. The bob
+    covers at least distance - 2 L s, so (g s / 4) T^2 + (1 + 5 xi) w L s T >= distance - 2 L s.
+    ``s = slack tan(alpha_lim)`` covers the tilt between the samples a planner constrains and
+    the convention of the angle (sin, tan or the angle itself); ``g_eff`` the gravity plus the
+    largest upward acceleration (default g).
+    """
+    if not np.isfinite(alpha_lim) or alpha_lim <= 0:
+        return 0.0
+    s = slack * np.tan(min(alpha_lim, np.radians(60.0)))
+    g = model.g if g_eff is None else float(g_eff)
+    length, w, xi = model.length, model.omega_n, model.xi
+    reach = distance - 2.0 * length * s
+    if reach <= 0:
+        return 0.0
+    c = (1.0 + 5.0 * xi) * w * length * s
+    return float((-c + np.sqrt(c * c + g * s * reach)) / (g * s / 2.0))
