@@ -180,11 +180,16 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
     y = np.asarray(y_end, dtype=float)
     bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
     chunk = chunk_periods * model.period
-    grid = np.linspace(0.0, chunk, int(np.ceil(chunk / h)) + 1)
-    zero = np.zeros((grid.size - 1, 3))
     rest = PPoly(np.zeros((1, 1, 3)), np.array([0.0, chunk]))
+    w = model.omega_n
     periods = 0.0
-    while bound > best and periods < MAX_FREE_PERIODS:
+    while (bound > best or periods == 0.0) and periods < MAX_FREE_PERIODS:
+        # the arc per step at most w h: a swing of energy eps (per L^2) moves at most
+        # sqrt(2 eps) (near the top up to 2 w, twice a small swing's speed)
+        eps = 0.5 * float(y[3:] @ y[3:]) + w * w * (1.0 - y[2] / np.linalg.norm(y[:3]))
+        step = h * min(1.0, w / np.sqrt(max(2.0 * eps, 1e-300)))
+        grid = np.linspace(0.0, chunk, int(np.ceil(chunk / step)) + 1)
+        zero = np.zeros((grid.size - 1, 3))
         ys = simulate_nonlinear(model, rest, grid, state0=y)
         best = max(best, float(np.max(_nonlinear_upper(model, ys, zero, zero, grid)[0])))
         y = ys[-1]
@@ -254,11 +259,17 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     # -- nonlinear model (full 3-D pivot acceleration)
     y = simulate_nonlinear(model, acc, grid)
     alpha = sloshing_angle(y[:, :3])
-    up_alpha, nl_margin = _nonlinear_upper(model, y, a_start, a_end, grid)
+    up_alpha, _ = _nonlinear_upper(model, y, a_start, a_end, grid)
+    used = grid[1:] <= t_last + 1e-12  # after the last sample the free swing is simulated again
+    nl_margin = float(np.max((up_alpha - np.maximum(alpha[:-1], alpha[1:]))[used], initial=0.0))
     after_nl = after_nl_margin = None
     if ends_at_rest:
-        simulated = float(np.max(up_alpha[grid[:-1] >= motion_end - 1e-12], initial=0.0))
-        after_nl, after_nl_margin = _nonlinear_free_bound(model, y[-1], simulated, h)
+        # simulated up to the last sample on the grid; from there the free swing is simulated
+        # again with a step that also resolves a fast large swing (the grid's tail is for the curve)
+        k_last = int(np.searchsorted(grid, t_last - 1e-12))
+        rest_iv = (grid[:-1] >= motion_end - 1e-12) & (grid[1:] <= t_last + 1e-12)
+        simulated = float(np.max(up_alpha[rest_iv], initial=0.0))
+        after_nl, after_nl_margin = _nonlinear_free_bound(model, y[k_last], simulated, h)
     nl = _finish("nonlinear", grid, alpha, up_alpha, nl_margin, motion_end, after_nl, after_nl_margin)
     return Certificate(linear=lin, nonlinear=nl, alpha_lim=alpha_lim, motion_start=motion.motion_start,
                        motion_end=motion_end, ends_at_rest=ends_at_rest, max_tilt=max_tilt,
