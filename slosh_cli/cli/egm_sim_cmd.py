@@ -7,6 +7,7 @@ import math
 import click
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, info
+from slosh_cli.cli.options import NUMBER
 from slosh_cli.errors import InputError
 
 
@@ -16,13 +17,13 @@ from slosh_cli.errors import InputError
 @click.option("--at-start-of", "traj", type=click.Path(dir_okay=False), default=None,
               help="Put the simulated robot at the first sample of this trajectory CSV.")
 @click.option("--start-deg", default=None, metavar="Q1,..,Q6", help="Start joints, deg (instead of --at-start-of).")
-@click.option("--duration", default=30.0, show_default=True, type=float, help="s after which it stops by itself.")
+@click.option("--duration", default=30.0, show_default=True, type=NUMBER, help="s after which it stops by itself.")
 @click.option("--drop", default=0.0, show_default=True, type=click.FloatRange(0.0, 0.99),
               help="Share of messages lost each way (seeded).")
 @click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--silent-after", default=None, type=float, help="s after which it stops answering.")
-@click.option("--kp", default=20.0, show_default=True, type=float, help="Position correction gain, 1/s.")
-@click.option("--lp-hz", default=100.0, show_default=True, type=float, help="Speed command filter bandwidth, Hz.")
+@click.option("--silent-after", default=None, type=NUMBER, help="s after which it stops answering.")
+@click.option("--kp", default=20.0, show_default=True, type=NUMBER, help="Position correction gain, 1/s.")
+@click.option("--lp-hz", default=100.0, show_default=True, type=NUMBER, help="Speed command filter bandwidth, Hz.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout at the end.")
 def egm_sim(port, traj, start_deg, duration, drop, seed, silent_after, kp, lp_hz, as_json):
     """Run a SIMULATED IRC5 EGM controller (joint mode) on 127.0.0.1 for --duration seconds.

@@ -75,8 +75,8 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     """
     from slosh_cli.core.identify.pipeline import identify as identify_frames
     from slosh_cli.core.identify.pipeline import locate
-    from slosh_cli.io.frame_fit import FramePool, pipeline_frames
     from slosh_cli.io import outputs
+    from slosh_cli.io.frame_fit import FramePool, pipeline_frames
     from slosh_cli.io.recording import open_recording
 
     max_jobs = 4 * (os.cpu_count() or 1)

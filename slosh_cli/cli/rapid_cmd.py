@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import click
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, info, warn
+from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError
 
 STREAM_HOLDS_S = 0.1 + 2.0
@@ -138,11 +139,11 @@ def rapid_for_plan(traj, meta: dict, path_file: str, out_path: str, spacing: flo
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="RAPID module to write (.mod).")
+@click.option("-o", "--output", "out", required=True, type=OutputFile(), help="RAPID module to write (.mod).")
 @click.option("--egm", is_flag=True, help="The EGM module that hands the robot to 'slosh stream' (instead of a MoveAbsJ replay).")
 @click.option("--name", default=None, help="Procedure name (default: slosh_ + the output file's stem).")
-@click.option("--spacing", type=float, default=None, help="s between replayed points (default 0.048).")
-@click.option("--min-segment", type=float, default=None, help="s, the shortest move emitted (default 0.024).")
+@click.option("--spacing", type=NUMBER, default=None, help="s between replayed points (default 0.048).")
+@click.option("--min-segment", type=NUMBER, default=None, help="s, the shortest move emitted (default 0.024).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
 def rapid(traj, out, egm, name, spacing, min_segment, as_json, quiet):
@@ -153,6 +154,7 @@ def rapid(traj, out, egm, name, spacing, min_segment, as_json, quiet):
     that refuses to start away from the first point). --egm: the EGM joint-streaming module for
     'slosh stream' (RobotWare option 689-1).
     """
+    from slosh_cli.io import outputs
     from slosh_cli.io.atomic import atomic_write_text
     from slosh_cli.io.traj_csv import read_trajectory
 
@@ -160,6 +162,7 @@ def rapid(traj, out, egm, name, spacing, min_segment, as_json, quiet):
     text, summary = module_text(tf, out, ModuleSpec(egm=egm, name=name, spacing=spacing, min_segment=min_segment),
                                 f"slosh rapid {traj}" + (" --egm" if egm else ""))
     atomic_write_text(out, text)
+    outputs.commit()
     summary["output"] = out
     if as_json:
         emit_json(summary)

@@ -5,13 +5,14 @@ from __future__ import annotations
 import click
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, info
+from slosh_cli.cli.options import OutputFile
 
 
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
-@click.option("--yaml", "yaml_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--yaml", "yaml_path", type=OutputFile(), default=None,
               help="Write the message as YAML (the layout of 'ros2 topic echo').")
-@click.option("--mcap", "mcap_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--mcap", "mcap_path", type=OutputFile(), default=None,
               help="Write a one-file rosbag2 (MCAP storage) with the message on /slosh/joint_trajectory.")
 @click.option("--frame-id", default="", help="header.frame_id of the message.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
@@ -23,6 +24,7 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
     Execute it as it is (e.g. with a joint trajectory controller): MoveIt's time
     parameterisation (TOTG, Ruckig smoothing) would re-time it and void the certificate.
     """
+    from slosh_cli.io import outputs
     from slosh_cli.io.ros_export import joint_trajectory, write_mcap, write_yaml
     from slosh_cli.io.traj_csv import read_trajectory
 
@@ -40,6 +42,7 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
                                    "execute as is: re-timing (MoveIt TOTG, Ruckig smoothing) voids the certificate")
     if mcap_path:
         write_mcap(mcap_path, msg)
+    outputs.commit()
     summary = {"points": len(msg["points"]), "joint_names": msg["joint_names"],
                "duration_s": float(tf.traj.t[-1] - tf.traj.t[0]), "yaml": yaml_path, "mcap": mcap_path}
     if as_json:

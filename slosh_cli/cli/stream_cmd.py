@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, info, warn
+from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError
 
 EXIT_INTERRUPTED = 130
@@ -24,21 +25,21 @@ _KEEP_META = ("robot", "flange", "tool", "tool_mass_kg", "tool_cog_m", "omega_n"
 @click.option("--bind", "host", default="0.0.0.0", show_default=True,
               help="Local address to listen on: the PC's address on the robot's network "
                    "(127.0.0.1 for a simulated controller on this machine).")
-@click.option("--start-tol", "start_tol_deg", default=0.1, show_default=True, type=float,
+@click.option("--start-tol", "start_tol_deg", default=0.1, show_default=True, type=NUMBER,
               help="deg: start only when every fed-back joint is this close to the first sample.")
-@click.option("--start-hold", default=0.1, show_default=True, type=float,
+@click.option("--start-hold", default=0.1, show_default=True, type=NUMBER,
               help="s the first sample is held once the robot matches it (covers EGMRunJoint \\RampInTime).")
-@click.option("--end-hold", default=2.0, show_default=True, type=float,
+@click.option("--end-hold", default=2.0, show_default=True, type=NUMBER,
               help="s the last sample is held after the motion, or until the robot ends the session.")
-@click.option("--max-deviation", "max_dev_deg", default=3.0, show_default=True, type=float,
+@click.option("--max-deviation", "max_dev_deg", default=3.0, show_default=True, type=NUMBER,
               help="deg: stop (and hold) if a fed-back joint is farther than this from the reference.")
-@click.option("--silence-ms", default=200.0, show_default=True, type=float,
+@click.option("--silence-ms", default=200.0, show_default=True, type=NUMBER,
               help="ms without a message after which the robot counts as having stopped answering.")
-@click.option("--wait-robot", default=30.0, show_default=True, type=float,
+@click.option("--wait-robot", default=30.0, show_default=True, type=NUMBER,
               help="s to wait for the robot's first message.")
-@click.option("--wait-start", default=10.0, show_default=True, type=float,
+@click.option("--wait-start", default=10.0, show_default=True, type=NUMBER,
               help="s to wait for the robot to be at the first sample.")
-@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--log", "log_path", type=OutputFile(), default=None,
               help="Trajectory CSV of the fed-back joints (plan time t_s, q1_deg..): 'slosh verify' it.")
 @click.option("--uncertified", is_flag=True,
               help="Stream even without a passing certificate (no model, no limit, or a failed verify).")
@@ -69,8 +70,6 @@ def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, s
         raise click.UsageError(str(exc)) from exc
     if not (silence_ms > 0 and wait_robot > 0):
         raise click.UsageError("--silence-ms and --wait-robot must be > 0")
-    if log_path is not None and not (Path(log_path).parent if str(Path(log_path).parent) else Path(".")).is_dir():
-        raise InputError(f"output folder '{Path(log_path).parent}' does not exist", path=log_path)
     cert = _certificate(tf, traj, uncertified, quiet)
     plan = JointPlan.from_trajectory(tf.traj)
     result = _run(plan, opts, host, port, silence_ms / 1000.0, wait_robot, quiet)

@@ -98,15 +98,28 @@ class OutputSet:
                           "destroy the input: give another file", field=t.flag)
 
     # ------------------------------------------------------------------ claims
-    def claim(self, path: str | os.PathLike, flag: str = "output") -> _Target:
-        """Check an output target now (see the module docstring); returns its record."""
-        t = self._resolve(os.fspath(path), flag, folder=False)
-        return self._register(t)
+    def claim(self, path: str | os.PathLike, flag: str | None = None) -> _Target:
+        """Check an output target now (see the module docstring); returns its record. Without
+        ``flag`` (a writer making sure of its target) a target already claimed is returned."""
+        return self._claim(os.fspath(path), flag, folder=False)
 
-    def claim_folder(self, path: str | os.PathLike, flag: str = "output") -> _Target:
+    def claim_folder(self, path: str | os.PathLike, flag: str | None = None) -> _Target:
         """Check a folder output: it must not exist or be an empty folder."""
-        t = self._resolve(os.fspath(path), flag, folder=True)
-        return self._register(t)
+        return self._claim(os.fspath(path), flag, folder=True)
+
+    def _claim(self, path: str, flag: str | None, folder: bool) -> _Target:
+        if flag is None:
+            known = self._lookup(path)
+            if known is not None:
+                return known
+        return self._register(self._resolve(path, flag or "output", folder=folder))
+
+    def _lookup(self, path: str) -> _Target | None:
+        real = os.path.realpath(path) if path else path
+        for t in self._targets:
+            if t.path == path or (not t.special and t.dest == real):
+                return t
+        return None
 
     def _register(self, t: _Target) -> _Target:
         for other in self._targets:
@@ -168,11 +181,7 @@ class OutputSet:
                        owner=(st.st_uid, st.st_gid))
 
     def _find(self, path: str, flag: str | None, folder: bool) -> _Target:
-        real = os.path.realpath(path) if path else path
-        for t in self._targets:
-            if t.path == path or (not t.special and t.dest == real):
-                return t
-        return self.claim_folder(path, flag or "output") if folder else self.claim(path, flag or "output")
+        return self._lookup(path) or self._claim(path, flag, folder)
 
     # ------------------------------------------------------------------ staging
     def stage(self, path: str | os.PathLike, data: bytes, flag: str | None = None) -> None:
@@ -309,8 +318,10 @@ def current() -> OutputSet | None:
     return _CURRENT.get()
 
 
-def claim(path: str | os.PathLike, flag: str = "output", folder: bool = False) -> None:
-    """Claim an output of the current run (checked now); a no-op check outside a run."""
+def claim(path: str | os.PathLike, flag: str | None = None, folder: bool = False) -> None:
+    """Claim an output of the current run (checked now; a check only outside a run). Writers
+    call it without ``flag`` to check their target before the work (a no-op if the command
+    line claimed it already)."""
     outs = _CURRENT.get() or OutputSet()
     (outs.claim_folder if folder else outs.claim)(path, flag)
 

@@ -14,8 +14,6 @@ re-time it and void the certificate.
 
 from __future__ import annotations
 
-import os
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -24,6 +22,7 @@ import yaml
 
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError
+from slosh_cli.io import outputs
 from slosh_cli.io.atomic import atomic_write_text
 
 TOPIC = "/slosh/joint_trajectory"
@@ -77,21 +76,16 @@ def write_mcap(path: str | Path, msg: dict) -> None:
     """One MCAP file (rosbag2, storage mcap) holding the message on TOPIC; written atomically."""
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"output folder '{folder}' does not exist", path=str(path))
+    outputs.claim(path)
     store = _typestore()
     data = store.serialize_cdr(_message(store, msg), MSGTYPE)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=folder))
-    try:
-        bag = tmp / "bag"
+    with tempfile.TemporaryDirectory(prefix="slosh-mcap-") as tmp:   # rosbags writes a folder
+        bag = Path(tmp) / "bag"
         with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
             conn = writer.add_connection(TOPIC, MSGTYPE, typestore=store)
             writer.write(conn, 0, data)
-        os.replace(bag / "bag.mcap", path)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        # staged with the command's other outputs (io/outputs.py)
+        outputs.write_bytes(path, (bag / "bag.mcap").read_bytes())
 
 
 def read_mcap(path: str | Path) -> dict:
