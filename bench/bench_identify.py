@@ -39,6 +39,50 @@ HAND = (0.08, 5)  # hand shake: the glass moved by up to 8 cm, for 5 periods
 TARGET_W, TARGET_XI = 0.5, 10.0   # %
 
 
+def _tree_cpu(root: int, seen: dict[int, float]) -> None:
+    """Record the CPU time (user + system, s) of ``root`` and its live descendants in ``seen``
+    (Linux /proc; a process's last sample before it exits is kept)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    stack = [root]
+    while stack:
+        pid = stack.pop()
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            seen[pid] = (int(fields[11]) + int(fields[12])) / tick
+            for task in os.listdir(f"/proc/{pid}/task"):
+                with open(f"/proc/{pid}/task/{task}/children") as f:
+                    stack += [int(c) for c in f.read().split()]
+        except (OSError, IndexError, ValueError):
+            continue
+
+
+def timed(cmd: list[str], env=None, cwd=None) -> tuple[float, float, str, str, int]:
+    """Run ``cmd``: wall clock s, CPU s of its whole process tree (sampled every 10 ms: the
+    worker processes are not the command's children, so its rusage misses them), stdout,
+    stderr, exit code."""
+    import threading
+
+    seen: dict[int, float] = {}
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, cwd=cwd)
+    done = threading.Event()
+
+    def sample() -> None:
+        while not done.is_set():
+            _tree_cpu(proc.pid, seen)
+            done.wait(0.01)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    out, err = proc.communicate()
+    wall = time.perf_counter() - t0
+    done.set()
+    sampler.join()
+    return wall, sum(seen.values()), out, err, proc.returncode
+
+
 def sh(*args, code: str | None = None) -> dict:
     """Run the CLI (of ``code``, a source folder put first on the path, if given)."""
     cmd = [SLOSH] if code is None else [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"]
@@ -157,23 +201,30 @@ def speed(frames: int, baseline: str | None, repeats: int = 3) -> int:
             best: dict = {}
             for _ in range(repeats):   # interleaved: both codes see the same load
                 for name, code in codes:
-                    t0 = time.perf_counter()
-                    r = sh("identify", rec, "--json", "--quiet", *extra, code=code)
-                    wall = time.perf_counter() - t0
-                    if "error" in r:
-                        best[name] = (float("nan"), r)
+                    cmd = ([SLOSH] if code is None else
+                           [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"])
+                    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
+                    wall, cpu, out, err, rc = timed(
+                        [*cmd, "identify", str(rec), "--json", "--quiet", *extra], env=env,
+                        cwd=None if code is None else str(code))
+                    if rc != 0:
+                        best[name] = (float("nan"), float("nan"), err.strip().splitlines()[-1])
                     elif name not in best or not wall >= best[name][0]:
-                        best[name] = (wall, r)
+                        best[name] = (wall, cpu, json.loads(out))
+                    best.setdefault(f"{name} cpu", []).append(cpu)
             for name, _ in codes:
-                wall, r = best[name]
-                if "error" in r:
-                    print(f"speed {kind:6s} ({label}, {name}): {r['error']}")
+                wall, cpu, r = best[name]
+                if isinstance(r, str):
+                    print(f"speed {kind:6s} ({label}, {name}): {r}")
                     continue
+                cpus = sorted(best[f"{name} cpu"])
                 print(f"speed {kind:6s} ({label}, {name}): {n} frames 512x424 in {wall:.2f} s "
                       f"wall = {n / wall:.0f} frames/s end to end (process start included, best "
-                      f"of {repeats}); internal {r['timing_s']['frames_per_s']:.0f} frames/s; "
-                      f"phases {json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
-                      f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+                      f"of {repeats}); CPU of the process tree {cpus[len(cpus) // 2]:.2f} s "
+                      f"(median; {1e3 * cpus[len(cpus) // 2] / n:.1f} ms per frame); internal "
+                      f"{r['timing_s']['frames_per_s']:.0f} frames/s; phases "
+                      f"{json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
+                      f"load average {os.getloadavg()[0]:.1f}")
     subprocess.run(["rm", "-rf", str(tmp)])
     return 0
 
