@@ -139,7 +139,9 @@ def test_human_table(path_file):
 def test_infeasible_and_bad_input_exit_2(path_file, tmp_path):
     r = run(path_file, "--alpha-lim", "1", "--max-time", "1")
     assert r.exit_code == 2
-    assert r.stderr.startswith("error: no rest-to-rest motion") and r.stderr.count("\n") == 1
+    # refused before planning (the work budget names the flag) or by the search itself
+    assert r.stderr.startswith("error: ") and r.stderr.count("\n") == 1
+    assert "no rest-to-rest motion" in r.stderr or "--alpha-lim" in r.stderr
     r = run(path_file, "--dt", "0")
     assert r.exit_code == 2 and "--dt" in r.stderr
     r = run(str(tmp_path / "missing.yaml"))

@@ -214,7 +214,9 @@ def _session_processes(sid: int) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("delay, jobs", [(0.4, 2), (2.5, 2), (2.5, 1)])
+# the late interrupts race the run to its end on a loaded machine: slow (make test-all)
+@pytest.mark.parametrize("delay, jobs", [(0.4, 2), pytest.param(2.5, 2, marks=pytest.mark.slow),
+                                         pytest.param(2.5, 1, marks=pytest.mark.slow)])
 def test_ctrl_c_during_identify_exits_130_with_one_line_and_no_orphans(tmp_path, delay, jobs):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     err_path = tmp_path.parent / f"{tmp_path.name}.err"
