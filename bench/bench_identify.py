@@ -173,7 +173,8 @@ def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
               "error and the mean sd of s^2 (J^T J)^-1 alone (iid)")
         for key, vals in groups.items():
             v = np.array(vals)
-            print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} shake={key[3]} roi={key[4]}: omega_n "
+            print(f"#   d={key[0]} xi={key[1]} tilt={key[2]:.0f} shake={key[3]} roi={key[4]}: "
+                  "omega_n "
                   f"{v[:, 0].mean():+.3f} / {v[:, 0].std():.3f} / {v[:, 1].mean():.3f}; xi "
                   f"{v[:, 2].mean():+.1f} / {v[:, 2].std():.1f} / {v[:, 3].mean():.1f}, RMS "
                   f"{np.sqrt(np.mean(v[:, 2] ** 2)):.1f}, iid {v[:, 4].mean():.1f} (n={len(v)})")
@@ -189,8 +190,8 @@ def speed(frames: int, baseline: str | None, repeats: int = 3) -> int:
     dur = (frames - 1) / 30.0
     recs = {}
     for kind, name in (("folder", "rec"), ("db3", "rec.db3")):
-        summ = sh("synth", tmp / name, "--omega-n", OMEGA, "--xi", 0.01, "--duration", round(dur, 3),
-                  "--drop-frames", 0, "--json", "--quiet")
+        summ = sh("synth", tmp / name, "--omega-n", OMEGA, "--xi", 0.01, "--duration",
+                  round(dur, 3), "--drop-frames", 0, "--json", "--quiet")
         if "error" in summ:
             print(f"speed: cannot write the {kind} recording: {summ['error']}")
             continue

@@ -65,9 +65,9 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     """Identify the natural frequency omega_n and damping ratio xi of a liquid.
 
     RECORDING is a project folder (frames.csv, intrinsics.json, optional recording.yaml), a TUM
-    RGB-D folder (depth.txt) or a RealSense recording (.bag, .db3). The liquid must be opaque to the depth camera
-    (milk, dyed water; clear water is invisible to IR sensors). The camera needs no extrinsic
-    calibration: the rest normal is estimated from the data.
+    RGB-D folder (depth.txt) or a RealSense recording (.bag, .db3). The liquid must be opaque to
+    the depth camera (milk, dyed water; clear water is invisible to IR sensors). The camera needs
+    no extrinsic calibration: the rest normal is estimated from the data.
     """
     from slosh_cli.core.identify.pipeline import identify as identify_frames
     from slosh_cli.core.identify.pipeline import locate

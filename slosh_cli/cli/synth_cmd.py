@@ -58,9 +58,9 @@ def _crop(text: str | None):
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
-def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill, glass_height,
-          amplitude_deg, still, shake_cycles, shake_move, noise_scale, dropout, jitter_ms, drop_frames, crop, with_roi,
-          with_colour, seed, as_json, quiet) -> int:
+def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill,
+          glass_height, amplitude_deg, still, shake_cycles, shake_move, noise_scale, dropout,
+          jitter_ms, drop_frames, crop, with_roi, with_colour, seed, as_json, quiet) -> int:
     """Render a synthetic depth recording of a glass of opaque liquid into OUT.
 
     A Kinect-v2-like depth camera looks down at an upright glass on a table; the glass is shaken

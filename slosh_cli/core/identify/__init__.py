@@ -39,6 +39,7 @@ from slosh_cli.core.identify.plane_fit import (
     tilt_components,
 )
 from slosh_cli.core.identify.roi import AutoRoi, find_surface, reference_image
+from slosh_cli.core.identify.screening import ScreenParams, moving_frames, screen_surface
 
 __all__ = [
     "Intrinsics",
@@ -70,4 +71,7 @@ __all__ = [
     "Identification",
     "locate",
     "identify",
+    "ScreenParams",
+    "screen_surface",
+    "moving_frames",
 ]

@@ -232,8 +232,8 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     cycles = (t1 - t0) / period if t1 > t0 else 0.0
     if cycles < min_cycles or n_reg < 12:
         raise IdentificationError(
-            f"record too short to fit: the free decay ({t0 - origin:.2f}-{t1 - origin:.2f} s after the "
-            f"first frame) covers {max(cycles, 0):.1f} cycles of {w_all / (2 * np.pi):.2f} Hz; "
+            f"record too short to fit: the free decay ({t0 - origin:.2f}-{t1 - origin:.2f} s after "
+            f"the first frame) covers {max(cycles, 0):.1f} cycles of {w_all / (2 * np.pi):.2f} Hz; "
             f"need at least {min_cycles:g} cycles ({min_cycles * period:.1f} s)")
     tr, yr = t[region], y[region]
     s = tr - t0

@@ -227,7 +227,6 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
         IdentificationError: an empty ROI, too few frames with a plane, or a failed decay fit
             (the message names the ROI).
     """
-    n = len(frames)
     k = frames.intrinsics
     loc = locate(frames, opts) if located is None else located
     roi = loc.roi
@@ -240,20 +239,10 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     t_rel = frames.t - frames.t[0]
     span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
         t_rel <= (np.inf if opts.end is None else opts.end))
-    share = planes.n_inliers / np.maximum(planes.n_points, 1)
-    screened = screen_surface(planes.normals, planes.centroids, planes.rms, share, span,
-                              opts.screen)
-    reasons = [a or b for a, b in zip(planes.reasons, screened)]
-    ok = planes.ok & np.array([not r for r in screened])
-    n_ok = int(ok.sum())
-    need = max(12, opts.min_usable_fraction * n)
-    if n_ok < need:
-        detail = ", ".join(f"{v} {k_}" for k_, v in reason_counts(reasons).items()) or "none"
-        raise IdentificationError(f"too few usable frames: {n_ok} of {n} gave a surface plane "
-                                  f"(rejected: {detail}); need at least {math.ceil(need)}")
-    ref_ring = loc.reference_m[ring.rows, ring.cols]
+    ok, reasons = _accepted(planes, span, opts)
     moving = None if planes.ring is None else moving_frames(
-        planes.ring / frames.depth_scale, ref_ring, opts.screen.jump_m, opts.screen)
+        planes.ring / frames.depth_scale, loc.reference_m[ring.rows, ring.cols],
+        opts.screen.jump_m, opts.screen)
     window = still_window(t_rel, moving)
     warns = _motion_warnings(t_rel, moving, opts)
     search = ok & span & (True if window is None else (t_rel >= window[0]) & (t_rel <= window[1]))
@@ -268,6 +257,24 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     stamps["fit"] = time.perf_counter()
     return Identification(roi, loc.reference_m, planes, t_rel, ok, reasons, moving, window, fit,
                           rest, tilt, stamps, tuple(fit.warnings) + warns)
+
+
+def _accepted(planes: FrameResults, span: np.ndarray, opts: IdentifyOptions
+              ) -> tuple[np.ndarray, list[str]]:
+    """The frames whose plane is the liquid surface, and why each other one is not; an
+    IdentificationError if fewer than the options require are left."""
+    share = planes.n_inliers / np.maximum(planes.n_points, 1)
+    screened = screen_surface(planes.normals, planes.centroids, planes.rms, share, span,
+                              opts.screen)
+    reasons = [a or b for a, b in zip(planes.reasons, screened)]
+    ok = planes.ok & np.array([not r for r in screened])
+    n, n_ok = ok.size, int(ok.sum())
+    need = max(12, opts.min_usable_fraction * n)
+    if n_ok < need:
+        detail = ", ".join(f"{v} {k_}" for k_, v in reason_counts(reasons).items()) or "none"
+        raise IdentificationError(f"too few usable frames: {n_ok} of {n} gave a surface plane "
+                                  f"(rejected: {detail}); need at least {math.ceil(need)}")
+    return ok, reasons
 
 
 def _motion_warnings(t_rel: np.ndarray, moving: np.ndarray | None,
