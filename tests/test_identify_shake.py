@@ -45,6 +45,20 @@ def shaken(tmp_path_factory):
     return out, truth
 
 
+@pytest.fixture(scope="module")
+def put_down_elsewhere(tmp_path_factory):
+    """A hand shake (6 cm, 6 periods, to 2.28 s) after which the glass stands 3.6 cm from where
+    it stood: before the shake a ROI where it finally stands holds rim and table. The code
+    before the checks refused it with the automatic ROI ("no oscillation found") and, with the
+    true ROI given, returned omega_n 9.3 rad/s, xi 0.61."""
+    out = tmp_path_factory.mktemp("drift") / "glass"
+    r = run("synth", out, "--omega-n", W, "--xi", XI, "--duration", 7, "--shake-move", 0.06,
+            "--shake-cycles", 6, "--shake-end", "0.03,-0.02", "--camera-tilt-deg", 30,
+            "--crop", "156,125,200,160", "--seed", 21, "--quiet")
+    assert r.exit_code == 0, r.stderr
+    return out, yaml.safe_load((out / "recording.yaml").read_text())["truth"]
+
+
 def identify(rec, *extra):
     r = run("identify", rec, "--json", "--quiet", "--jobs", 2, *extra)
     assert r.exit_code == 0, r.stderr
@@ -67,6 +81,18 @@ def test_hand_shake_identified(shaken, roi, tmp_path):
     assert sum(s["reject_reasons"].values()) == s["frames_rejected"]
     assert len(read_alpha_csv(alpha).t) == s["frames_with_plane"] == s["frames_total"] - s[
         "frames_rejected"]
+
+
+@pytest.mark.parametrize("roi", ["given", "auto"])
+def test_glass_put_down_elsewhere(put_down_elsewhere, roi):
+    rec, truth = put_down_elsewhere
+    extra = ["--roi", ",".join(map(str, truth["roi_circle"]))] if roi == "given" else []
+    s = identify(rec, *extra)
+    assert s["omega_n"] == pytest.approx(W, rel=0.005)
+    assert s["xi"] == pytest.approx(XI, rel=0.10)
+    assert s["fit_region_s"][0] >= truth["excitation_end_s"]
+    # displaced before the shake, moving during it: the still stretch is the one after
+    assert s["still_window_s"][0] > 1.5 and s["frames_moving"] >= 40
 
 
 def test_start_past_the_shake(shaken):
@@ -164,6 +190,18 @@ def test_still_window_takes_the_longest_stretch_after_a_motion():
 def test_screen_params_validated():
     with pytest.raises(Exception):
         ScreenParams(max_tilt_deg=120)
+
+
+def test_synth_put_down_elsewhere():
+    c = SynthConfig(omega_n=W, xi=XI, duration=3, shake_move=0.05, shake_end_xy=(0.03, -0.02),
+                    seed=2)
+    sc = prepare(c)
+    assert np.allclose(sc.glass_xy[sc.t > sc.excite_end], [0.03, -0.02], atol=1e-12)
+    assert np.allclose(sc.glass_xy[sc.t < c.still_s], 0.0)
+    with pytest.raises(Exception):
+        SynthConfig(omega_n=W, xi=XI, shake_end_xy=(0.6, 0.0))
+    r = run("synth", "unused", "--omega-n", W, "--xi", XI, "--shake-end", "0.1")
+    assert r.exit_code == 2 and "--shake-end must be DX,DY" in r.stderr
 
 
 def test_synth_hand_shake():

@@ -22,6 +22,18 @@ def _crop(text: str | None):
     return vals
 
 
+def _pair(text: str | None) -> tuple[float, float]:
+    if text is None:
+        return (0.0, 0.0)
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"--shake-end must be DX,DY in metres, got '{text}'", field="--shake-end")
+    return (vals[0], vals[1])
+
+
 @click.command("synth")
 @click.argument("out_dir", metavar="OUT", type=click.Path())
 @click.option("--omega-n", type=float, required=True, help="Natural frequency, rad/s.")
@@ -43,6 +55,8 @@ def _crop(text: str | None):
               help="Length of the shake, periods of omega_n.")
 @click.option("--shake-move", type=float, default=0.0, show_default=True,
               help="A hand shake: the glass moved to and fro by up to this much, m.")
+@click.option("--shake-end", "shake_end", default=None, metavar="DX,DY",
+              help="Where the shake puts the glass down, m from where it stood (world x, y).")
 @click.option("--noise-scale", type=float, default=1.0, show_default=True,
               help="Multiplies the Kinect-v2 depth noise model.")
 @click.option("--dropout", type=float, default=0.005, show_default=True,
@@ -59,7 +73,8 @@ def _crop(text: str | None):
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill,
-          glass_height, amplitude_deg, still, shake_cycles, shake_move, noise_scale, dropout,
+          glass_height, amplitude_deg, still, shake_cycles, shake_move, shake_end, noise_scale,
+          dropout,
           jitter_ms, drop_frames, crop, with_roi, with_colour, seed, as_json, quiet) -> int:
     """Render a synthetic depth recording of a glass of opaque liquid into OUT.
 
@@ -88,6 +103,7 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
                           camera_tilt_deg=camera_tilt_deg, radius=radius, fill=fill,
                           height=glass_height, amplitude_deg=amplitude_deg, still_s=still,
                           excite_cycles=shake_cycles, shake_move=shake_move,
+                          shake_end_xy=_pair(shake_end),
                           noise_scale=noise_scale, dropout=dropout, jitter_s=jitter_ms * 1e-3,
                           drop_frames=drop_frames, seed=seed)
     except ModelError as exc:
@@ -108,7 +124,8 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
         "container": {"radius": radius, "fill": fill},
         "truth": {"omega_n": omega_n, "xi": xi, "excitation_end_s": round(scene.excite_end, 6),
                   "roi_circle": [round(v, 3) for v in roi], "camera_tilt_deg": camera_tilt_deg,
-                  "distance_m": distance, "shake_move_m": shake_move, "seed": seed},
+                  "distance_m": distance, "shake_move_m": shake_move,
+                  "shake_end_m": list(_pair(shake_end)), "seed": seed},
     }
     if with_roi:
         meta["roi"] = {"circle": [round(v, 3) for v in roi]}

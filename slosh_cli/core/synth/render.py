@@ -17,7 +17,10 @@ A hand shake (``shake_move`` > 0, metres): the glass is moved to and fro along
 (it starts and ends at rest where it stood), scaled so that its largest excursion is
 ``shake_move``; the liquid is driven by ``x''`` (the tilt at the end of the shake again scaled to
 ``amplitude_deg``). The glass then crosses the image: a fixed region of interest sees its rim,
-wall or the table for a while.
+wall or the table for a while. ``shake_end_xy`` (m) puts the glass down elsewhere: it drifts
+there over the shake (smoothstep), so before the shake a region of interest chosen where it
+finally stands holds rim or table; the drift's acceleration, some thousandths of the shake's,
+is left out of the liquid's input.
 
 Camera: pinhole, Kinect-v2-like by default (512x424, fx = fy = 365), at ``distance`` from the
 centre of the surface, looking at it, tilted by ``camera_tilt_deg`` from the vertical (about the
@@ -65,6 +68,7 @@ class SynthConfig:
     jitter_s: float = 0.002
     drop_frames: float = 0.02
     shake_move: float = 0.0
+    shake_end_xy: tuple[float, float] = (0.0, 0.0)
     seed: int = 0
     intrinsics: Intrinsics = KINECT_V2
 
@@ -84,6 +88,7 @@ class SynthConfig:
             (self.jitter_s >= 0 and self.jitter_s < 0.25 / self.fps, "jitter must be < a quarter frame"),
             (0 <= self.drop_frames < 0.5, "drop-frame probability must be in [0, 0.5)"),
             (0 <= self.shake_move <= 0.5, "shake move must be 0-0.5 m"),
+            (float(np.hypot(*self.shake_end_xy)) <= 0.5, "the glass must end within 0.5 m"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -177,6 +182,9 @@ def prepare(c: SynthConfig) -> Scene:
     tau = np.stack([np.interp(t_cap, grid, tau_grid[:, j]) for j in range(2)], axis=1)
     gpos = np.interp(t_cap, grid, pos)
     glass_xy = gpos[:, None] * u[None, :]
+    if any(c.shake_end_xy):
+        r = np.clip((t_cap - t_exc0) / (t_exc1 - t_exc0), 0.0, 1.0)
+        glass_xy = glass_xy + (r * r * (3 - 2 * r))[:, None] * np.asarray(c.shake_end_xy)[None, :]
     cam_pos, cam_rot = _camera(c)
     scene = Scene(c, cam_pos, cam_rot, t_cap, glass_xy, tau, float(t_exc1))
     table_depth, table_cos = _table(scene)
