@@ -6,8 +6,8 @@
 
 accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
 without and with a hand shake that moves the glass across the image (`slosh synth --shake-move`:
-8 cm, 5 periods), each identified with the ROI given (the renderer's true disc where the glass
-finally stands) and found automatically; targets omega_n within 0.5 %, xi within 10 %. Decay
+8 cm, 5 periods, then put down 3.6 cm from where it stood), each identified with the ROI given
+(the renderer's true disc where the glass finally stands) and found automatically; targets omega_n within 0.5 %, xi within 10 %. Decay
 length: 2 time constants 2/(xi omega_n), 6-20 s. --quick: 0.8 m, xi 0.02 only.
 speed: end-to-end frames/s of the `slosh identify` command (process start, decode, ROI, planes,
 fit) on 512x424 frames at 30 fps, as a folder of PNGs and as a RealSense .db3 (written by
@@ -35,7 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SLOSH = str(ROOT / ".venv" / "bin" / "slosh")
 OMEGA = 21.2326   # tank theory for the default glass (R = 40 mm, h = 80 mm)
-HAND = (0.08, 5)  # hand shake: the glass moved by up to 8 cm, for 5 periods
+HAND = (0.08, 5, "0.03,-0.02")  # hand shake: up to 8 cm for 5 periods, put down 3.6 cm away
 TARGET_W, TARGET_XI = 0.5, 10.0   # %
 
 
@@ -120,7 +120,7 @@ def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
         hand = []
         excite = 2
         if shake:
-            hand = ["--shake-move", HAND[0], "--shake-cycles", HAND[1]]
+            hand = ["--shake-move", HAND[0], "--shake-cycles", HAND[1], "--shake-end", HAND[2]]
             excite = HAND[1]
         summ = sh("synth", rec, "--omega-n", OMEGA, "--xi", z, "--distance", d, "--camera-tilt-deg",
                   tl, "--duration", round(decay + 1.1 + (excite - 2) * 2 * math.pi / OMEGA, 2),
@@ -277,9 +277,11 @@ def main() -> int:
     ap.add_argument("--baseline", default=None, metavar="DIR",
                     help="speed: also time the code in DIR (a source checkout)")
     ap.add_argument("--no-shake", action="store_true", help="accuracy: only the unshaken renders")
+    ap.add_argument("--shake-only", action="store_true", help="accuracy: only the hand shakes")
     a = ap.parse_args()
     if a.what == "accuracy":
-        return accuracy(a.quick, a.seeds, [False] if a.no_shake else [False, True])
+        shakes = [False] if a.no_shake else [True] if a.shake_only else [False, True]
+        return accuracy(a.quick, a.seeds, shakes)
     if a.what == "speed":
         for n in a.frames:
             speed(n, a.baseline)
