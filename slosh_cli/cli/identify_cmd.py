@@ -108,11 +108,22 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         tank = cylinder_frequency(container["radius"], container["fill"])
     summary = _summary(source, res, container, tank, started)
     # outputs, all after the fit succeeded (nothing is written on an error)
-    name = Path(source.path).name
     if output:
         _write_model(output, source, res, container, tank)
     if alpha_out:
         _write_alpha(alpha_out, source, res)
+    _plots(plot_path, preview, Path(source.path).name, res)
+    for w in res.warnings:
+        warn(w)
+    if as_json:
+        emit_json(summary)
+    else:
+        click.echo(_human(summary, res, container, tank))
+    return EXIT_OK
+
+
+def _plots(plot_path: str | None, preview: str | None, name: str, res) -> None:
+    """The measured-against-fitted plot and the ROI preview, as asked for."""
     fit = res.fit
     if plot_path:
         from slosh_cli.plots.identify_plot import plot_fit
@@ -130,13 +141,6 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
                      f"{name}: ROI ({res.roi.source}) {res.roi.short()}",
                      mask=None if auto is None else auto.mask,
                      ellipse=None if auto is None else auto.ellipse)
-    for w in res.warnings:
-        warn(w)
-    if as_json:
-        emit_json(summary)
-    else:
-        click.echo(_human(summary, res, container, tank))
-    return EXIT_OK
 
 
 def _import_in_background(*modules: str) -> None:
