@@ -1,4 +1,4 @@
-"""The hostile-input corpus: malformed, extreme and hostile inputs for all six commands.
+"""The hostile-input corpus: malformed, extreme and hostile inputs for every command.
 
 Each case is a command line, the files it needs (made from the shipped samples in ``data/``,
 edited), the exit codes it may end with, and which files it may write when it succeeds.
@@ -18,7 +18,7 @@ import json
 import os
 import shutil
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -205,49 +205,41 @@ def _verify_cases() -> list[Case]:
     bad_cells = {"nan": "nan", "inf": "-inf", "underscore": "0_450", "arabic": "\u0661\u0662",
                  "fullwidth": "\uff11", "word": "abc", "huge": "1e308", "empty_cell": ""}
     for key, val in bad_cells.items():
-        c.append(Case(f"verify_cell_{key}", TRAJ, (BAD,), _traj(_cell(50, 2, val)), quick=True))
+        c.append(Case(f"verify_cell_{key}", TRAJ, (BAD,), _traj(_cell(50, 2, val))))
     c += [
-        Case("verify_ragged_row", TRAJ, (BAD,), _traj(lambda ls: ls[:20] + [ls[20] + ",1"] + ls[21:]),
-             quick=True),
-        Case("verify_time_decreasing", TRAJ, (BAD,), _traj(_cell(30, 0, "0.001")), quick=True),
-        Case("verify_time_repeated", TRAJ, (BAD,), _traj(_cell(31, 0, "0.120000")), quick=True),
-        Case("verify_unknown_column", TRAJ, (BAD,), _traj(_add_column("w_m", lambda r: "0")),
-             quick=True),
-        Case("verify_unknown_unit", TRAJ, (BAD,), _traj(_add_column("alpha_grad", lambda r: "0")),
-             quick=True),
-        Case("verify_duplicate_column", TRAJ, (BAD,), _traj(_add_column("x_m", lambda r: r[1])),
-             quick=True),
+        Case("verify_ragged_row", TRAJ, (BAD,), _traj(lambda ls: ls[:20] + [ls[20] + ",1"] + ls[21:])),
+        Case("verify_time_decreasing", TRAJ, (BAD,), _traj(_cell(30, 0, "0.001"))),
+        Case("verify_time_repeated", TRAJ, (BAD,), _traj(_cell(31, 0, "0.120000"))),
+        Case("verify_unknown_column", TRAJ, (BAD,), _traj(_add_column("w_m", lambda r: "0"))),
+        Case("verify_unknown_unit", TRAJ, (BAD,), _traj(_add_column("alpha_grad", lambda r: "0"))),
+        Case("verify_duplicate_column", TRAJ, (BAD,), _traj(_add_column("x_m", lambda r: r[1]))),
         Case("verify_two_units_of_y", TRAJ, (BAD,),
              _traj(_add_column("y_mm", lambda r: f"{float(r[2]) * 1000 + 500:.6f}"))),
         Case("verify_two_units_of_t", TRAJ, (BAD,),
              _traj(_add_column("t_ms", lambda r: f"{float(r[0]) * 2000:.3f}"))),
         Case("verify_header_4mb", TRAJ, (BAD,),
-             _write("t.csv", ",".join(f"c{i}_m" for i in range(400_000)) + ",c7_m\n0,1\n"),
-             quick=True),
-        Case("verify_gap_1e6_s", TRAJ, (BAD,), _traj(_shift_time(450, 1e6)), quick=True),
+             _write("t.csv", ",".join(f"c{i}_m" for i in range(400_000)) + ",c7_m\n0,1\n")),
+        Case("verify_gap_1e6_s", TRAJ, (BAD,), _traj(_shift_time(450, 1e6))),
         Case("verify_epoch_time", TRAJ, (OK,), _traj(_shift_time(0, 1.7e9))),
-        Case("verify_omega_1e6", TRAJ, (BAD,), _traj(_meta("omega_n", "1e6")), quick=True),
-        Case("verify_omega_1e-9", TRAJ, (BAD,), _traj(_meta("omega_n", "1e-9")), quick=True),
-        Case("verify_xi_5", TRAJ, (BAD,), _traj(_meta("xi", "5")), quick=True),
-        Case("verify_alpha_lim_meta_200", TRAJ, (BAD,), _traj(_meta("alpha_lim_deg", "200")),
-             quick=True),
-        Case("verify_metadata_twice", TRAJ, (BAD,), _traj(lambda ls: ["# xi: 0.5"] + ls),
-             quick=True),
+        Case("verify_omega_1e6", TRAJ, (BAD,), _traj(_meta("omega_n", "1e6"))),
+        Case("verify_omega_1e-9", TRAJ, (BAD,), _traj(_meta("omega_n", "1e-9"))),
+        Case("verify_xi_5", TRAJ, (BAD,), _traj(_meta("xi", "5"))),
+        Case("verify_alpha_lim_meta_200", TRAJ, (BAD,), _traj(_meta("alpha_lim_deg", "200"))),
+        Case("verify_metadata_twice", TRAJ, (BAD,), _traj(lambda ls: ["# xi: 0.5"] + ls)),
         Case("verify_bom", TRAJ, (OK,), _write("t.csv", b"\xef\xbb\xbf" + _text(
             "sample_traj.csv").encode())),
         Case("verify_crlf", TRAJ, (OK,), _write("t.csv", _text("sample_traj.csv").replace(
             "\n", "\r\n"))),
-        Case("verify_empty_file", TRAJ, (BAD,), _write("t.csv", ""), quick=True),
-        Case("verify_header_only", TRAJ, (BAD,), _traj(lambda ls: ls[:_header_index(ls) + 1]),
-             quick=True),
-        Case("verify_binary_file", TRAJ, (BAD,), _write("t.csv", NOISE), quick=True),
-        Case("verify_nul_bytes", TRAJ, (BAD,), _write("t.csv", "t_s,x_m\n0,\0\n"), quick=True),
-        Case("verify_folder_as_input", ("verify", "{d}"), (BAD,), quick=True),
-        Case("verify_missing_file", ("verify", "{d}/nothing.csv"), (BAD,), quick=True),
+        Case("verify_empty_file", TRAJ, (BAD,), _write("t.csv", "")),
+        Case("verify_header_only", TRAJ, (BAD,), _traj(lambda ls: ls[:_header_index(ls) + 1])),
+        Case("verify_binary_file", TRAJ, (BAD,), _write("t.csv", NOISE)),
+        Case("verify_nul_bytes", TRAJ, (BAD,), _write("t.csv", "t_s,x_m\n0,\0\n")),
+        Case("verify_folder_as_input", ("verify", "{d}"), (BAD,)),
+        Case("verify_missing_file", ("verify", "{d}/nothing.csv"), (BAD,)),
         Case("verify_plot_is_input", (*TRAJ, "--plot", "{d}/t.csv"), (BAD,),
-             _write("t.csv", _text("sample_traj.csv")), quick=True),
+             _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_plot_missing_folder", (*TRAJ, "--plot", "{d}/no/a.png"), (BAD,),
-             _write("t.csv", _text("sample_traj.csv")), quick=True),
+             _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_plot_dev_null", (*TRAJ, "--plot", "/dev/null"), (OK,),
              _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_plot_symlink", (*TRAJ, "--plot", "{d}/link.png"), (OK,),
@@ -255,15 +247,15 @@ def _verify_cases() -> list[Case]:
                   _symlink("link.png", "real.png")), written=("real.png",)),
         Case("verify_plot_kept_on_bad_model", (*TRAJ, "--plot", "{d}/a.png", "--omega-n", "22",
                                                 "--xi", "1.5"), (BAD,),
-             _all(_write("t.csv", _text("sample_traj.csv")), _write("a.png", GOOD)), quick=True),
+             _all(_write("t.csv", _text("sample_traj.csv")), _write("a.png", GOOD))),
         Case("verify_limit_exceeded", (*TRAJ, "--alpha-lim", "5"), (LIMIT,),
              _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_debug_limit_exceeded", ("--debug", *TRAJ, "--alpha-lim", "5"), (LIMIT,),
              _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_alpha_lim_nan", (*TRAJ, "--alpha-lim", "nan"), (BAD,),
-             _write("t.csv", _text("sample_traj.csv")), quick=True),
+             _write("t.csv", _text("sample_traj.csv"))),
         Case("verify_joints_without_robot", TRAJ, (BAD,),
-             _write("t.csv", "# omega_n: 22\n# xi: 0.01\nt_s,q1_deg\n0,0\n1,0\n"), quick=True),
+             _write("t.csv", "# omega_n: 22\n# xi: 0.01\nt_s,q1_deg\n0,0\n1,0\n")),
         Case("verify_binary_urdf", (*TRAJ, "--robot", "{d}/r.urdf", "--flange", "tool0"), (BAD,),
              _all(_write("t.csv", "# omega_n: 22\n# xi: 0.01\nt_s,q1_deg\n0,0\n1,0\n"),
                   _write("r.urdf", NOISE))),
@@ -271,15 +263,13 @@ def _verify_cases() -> list[Case]:
              (BAD,), _all(_write("t.csv", "# omega_n: 22\n# xi: 0.01\nt_s,q1_deg\n0,0\n1,0\n"),
                           _write("r.urdf", '<robot name="x"><link name="a"></robot>'))),
         Case("verify_measured_garbage", (*TRAJ, "--measured", "{d}/m.csv", "--plot", "{d}/a.png"),
-             (BAD,), _all(_write("t.csv", _text("sample_traj.csv")), _write("m.csv", NOISE)),
-             quick=True),
+             (BAD,), _all(_write("t.csv", _text("sample_traj.csv")), _write("m.csv", NOISE))),
         Case("verify_model_dup_key", (*TRAJ, "--model", "{d}/m.yaml"), (BAD,),
              _all(_write("t.csv", _text("sample_traj.csv")),
-                  _write("m.yaml", "omega_n: 22.7\nxi: 0.01\nomega_n: 2.27\n")), quick=True),
+                  _write("m.yaml", "omega_n: 22.7\nxi: 0.01\nomega_n: 2.27\n"))),
         Case("verify_model_python_tag", (*TRAJ, "--model", "{d}/m.yaml"), (BAD,),
              _all(_write("t.csv", _text("sample_traj.csv")),
-                  _write("m.yaml", "omega_n: !!python/object/apply:os.system ['true']\nxi: 0\n")),
-             quick=True),
+                  _write("m.yaml", "omega_n: !!python/object/apply:os.system ['true']\nxi: 0\n"))),
     ]
     return c
 
@@ -288,23 +278,21 @@ def _plan_cases() -> list[Case]:
     limits2 = ("limits: {velocity: 50.0, acceleration: 250.0, jerk: 5000.0, yaw_velocity_deg: 90, "
                "yaw_acceleration_deg: 360}\n")
     return [
-        Case("plan_limits_twice", PLAN, (BAD,), _path(extra=limits2), quick=True),
+        Case("plan_limits_twice", PLAN, (BAD,), _path(extra=limits2)),
         Case("plan_liquid_key_twice", PLAN, (BAD,),
              _path("liquid: {omega_n: 22.7, xi: 0.008}", "liquid: {omega_n: 22.7, xi: 0.008, "
-                   "omega_n: 2.27}"), quick=True),
+                   "omega_n: 2.27}")),
         Case("plan_alias_bomb", PLAN, (BAD,),
              _path("  - {xyz: [0.45, -0.25, 0.40]}",
-                   f"  - {{xyz: [0.45, -0.25, 0.40], name: {_alias_bomb()}}}"), quick=True),
+                   f"  - {{xyz: [0.45, -0.25, 0.40], name: {_alias_bomb()}}}")),
         Case("plan_recursive_alias", PLAN, (BAD,), _path("start_deg: [0, 20, 10, 0, 60, 0]",
-                                                         "start_deg: &s [0, *s]"), quick=True),
-        Case("plan_deep_nesting", PLAN, (BAD,), _write("p.yaml", "a: " + "[" * 5000 + "]" * 5000),
-             quick=True),
+                                                         "start_deg: &s [0, *s]")),
+        Case("plan_deep_nesting", PLAN, (BAD,), _write("p.yaml", "a: " + "[" * 5000 + "]" * 5000)),
         Case("plan_python_tag", PLAN, (BAD,), _path("robot: irb140",
-                                                    "robot: !!python/object/apply:os.getcwd []"),
-             quick=True),
-        Case("plan_not_a_mapping", PLAN, (BAD,), _write("p.yaml", "- 1\n- 2\n"), quick=True),
-        Case("plan_empty", PLAN, (BAD,), _write("p.yaml", ""), quick=True),
-        Case("plan_binary", PLAN, (BAD,), _write("p.yaml", NOISE), quick=True),
+                                                    "robot: !!python/object/apply:os.getcwd []")),
+        Case("plan_not_a_mapping", PLAN, (BAD,), _write("p.yaml", "- 1\n- 2\n")),
+        Case("plan_empty", PLAN, (BAD,), _write("p.yaml", "")),
+        Case("plan_binary", PLAN, (BAD,), _write("p.yaml", NOISE)),
         Case("plan_bom", PLAN, (OK,), _write("p.yaml", b"\xef\xbb\xbf" + _text(
             "sample_path.yaml").encode()), written=("out.csv",)),
         Case("plan_sample_time_1e-6", PLAN, (BAD,), _path("sample_time: 0.004",
@@ -312,9 +300,8 @@ def _plan_cases() -> list[Case]:
         Case("plan_settle_1e6", PLAN, (BAD,), _path(extra="settle_time: 1.0e6\n")),
         Case("plan_velocity_1e-6", PLAN, (BAD,), _path("limits: {velocity: 1.0",
                                                        "limits: {velocity: 1.0e-6")),
-        Case("plan_omega_1e-9", PLAN, (BAD,), _path("omega_n: 22.7", "omega_n: 1.0e-9"),
-             quick=True),
-        Case("plan_omega_1e6", PLAN, (BAD,), _path("omega_n: 22.7", "omega_n: 1e6"), quick=True),
+        Case("plan_omega_1e-9", PLAN, (BAD,), _path("omega_n: 22.7", "omega_n: 1.0e-9")),
+        Case("plan_omega_1e6", PLAN, (BAD,), _path("omega_n: 22.7", "omega_n: 1e6")),
         Case("plan_jerk_1e12", PLAN, (OK, BAD), _path("jerk: 100.0", "jerk: 1.0e12"),
              written=("out.csv",), max_s=120),
         Case("plan_pass_yes", PLAN, (BAD,), _path("  - {xyz: [0.45, -0.25, 0.40]}",
@@ -323,8 +310,7 @@ def _plan_cases() -> list[Case]:
         Case("plan_waypoint_unreachable", PLAN, (BAD,), _path("[0.45, -0.25, 0.40]",
                                                               "[3.0, 0, 0.4]")),
         Case("plan_start_nan", PLAN, (BAD,), _path("start_deg: [0, 20, 10, 0, 60, 0]",
-                                                   "start_deg: [0, .nan, 10, 0, 60, 0]"),
-             quick=True),
+                                                   "start_deg: [0, .nan, 10, 0, 60, 0]")),
         Case("plan_tool_huge", PLAN, (BAD,), _path("xyz: [0, 0, 0.10]", "xyz: [0, 0, 1e308]")),
         Case("plan_999_pass_through_optimal", (*PLAN, "--method", "optimal"), (BAD,),
              _write("p.yaml", _many_pass_through(999))),
@@ -332,29 +318,27 @@ def _plan_cases() -> list[Case]:
         Case("plan_output_is_model", ("plan", "{d}/p.yaml", "-o", "{d}/m.yaml"), (BAD,),
              _all(_path("liquid: {omega_n: 22.7, xi: 0.008}", "model: m.yaml"),
                   _write("m.yaml", _text("sample_model.yaml")))),
-        Case("plan_two_outputs_one_file", (*PLAN, "--plot", "{d}/out.csv"), (BAD,), _path(),
-             quick=True),
+        Case("plan_two_outputs_one_file", (*PLAN, "--plot", "{d}/out.csv"), (BAD,), _path()),
         Case("plan_rapid_missing_folder", (*PLAN, "--rapid", "{d}/no/t.mod"), (BAD,),
-             _all(_path(), _write("out.csv", GOOD)), quick=True),
-        Case("plan_output_empty", ("plan", "{d}/p.yaml", "-o", ""), (BAD,), _path(), quick=True),
-        Case("plan_output_folder", ("plan", "{d}/p.yaml", "-o", "{d}"), (BAD,), _path(),
-             quick=True),
+             _all(_path(), _write("out.csv", GOOD))),
+        Case("plan_output_empty", ("plan", "{d}/p.yaml", "-o", ""), (BAD,), _path()),
+        Case("plan_output_folder", ("plan", "{d}/p.yaml", "-o", "{d}"), (BAD,), _path()),
         Case("plan_output_trailing_slash", ("plan", "{d}/p.yaml", "-o", "{d}/new/"), (BAD,),
-             _path(), quick=True),
+             _path()),
         Case("plan_output_dev_null", ("plan", "{d}/p.yaml", "-o", "/dev/null"), (OK,), _path()),
         Case("plan_alpha_lim_tiny_keeps_outputs", (*PLAN, "--rapid", "{d}/t.mod", "--alpha-lim",
                                                    "0.0001"), (BAD,),
              _all(_path(), _write("out.csv", GOOD), _write("t.mod", GOOD))),
-        Case("plan_alpha_lim_minus", (*PLAN, "--alpha-lim", "-3"), (BAD,), _path(), quick=True),
+        Case("plan_alpha_lim_minus", (*PLAN, "--alpha-lim", "-3"), (BAD,), _path()),
     ]
 
 
 def _bound_cases() -> list[Case]:
     b = ("bound", "{d}/p.yaml")
     return [
-        Case("bound_dt_1e-5", (*b, "--dt", "1e-5"), (BAD,), _path(), quick=True),
-        Case("bound_dt_zero", (*b, "--dt", "0"), (BAD,), _path(), quick=True),
-        Case("bound_max_time_nan", (*b, "--max-time", "nan"), (BAD,), _path(), quick=True),
+        Case("bound_dt_1e-5", (*b, "--dt", "1e-5"), (BAD,), _path()),
+        Case("bound_dt_zero", (*b, "--dt", "0"), (BAD,), _path()),
+        Case("bound_max_time_nan", (*b, "--max-time", "nan"), (BAD,), _path()),
         Case("bound_999_pass_through", b, (BAD,), _write("p.yaml", _many_pass_through(999))),
         Case("bound_jerk_1e12", b, (OK,), _path("jerk: 100.0", "jerk: 1.0e12"), max_s=120),
         Case("bound_velocity_1e-6", b, (BAD,), _path("limits: {velocity: 1.0",
@@ -367,44 +351,38 @@ def _bound_cases() -> list[Case]:
 def _model_cases() -> list[Case]:
     m = ("model",)
     return [
-        Case("model_radius_1e-9", (*m, "--radius", "1e-9", "--fill", "0.08"), (BAD,), quick=True),
-        Case("model_fill_1e-12", (*m, "--radius", "0.035", "--fill", "1e-12"), (BAD,), quick=True),
-        Case("model_radius_nan", (*m, "--radius", "nan", "--fill", "0.08"), (BAD,), quick=True),
-        Case("model_radius_negative", (*m, "--radius", "-1", "--fill", "0.08"), (BAD,),
-             quick=True),
-        Case("model_nu_zero", (*m, "--radius", "0.035", "--fill", "0.08", "--nu", "0"), (BAD,),
-             quick=True),
+        Case("model_radius_1e-9", (*m, "--radius", "1e-9", "--fill", "0.08"), (BAD,)),
+        Case("model_fill_1e-12", (*m, "--radius", "0.035", "--fill", "1e-12"), (BAD,)),
+        Case("model_radius_nan", (*m, "--radius", "nan", "--fill", "0.08"), (BAD,)),
+        Case("model_radius_negative", (*m, "--radius", "-1", "--fill", "0.08"), (BAD,)),
+        Case("model_nu_zero", (*m, "--radius", "0.035", "--fill", "0.08", "--nu", "0"), (BAD,)),
         Case("model_out_dev_full", (*m, "--radius", "0.035", "--fill", "0.08", "-o", "/dev/full"),
-             (BAD,), quick=True),
-        Case("model_out_empty", (*m, "--radius", "0.035", "--fill", "0.08", "-o", ""), (BAD,),
-             quick=True),
-        Case("model_out_folder", (*m, "--radius", "0.035", "--fill", "0.08", "-o", "{d}"), (BAD,),
-             quick=True),
+             (BAD,)),
+        Case("model_out_empty", (*m, "--radius", "0.035", "--fill", "0.08", "-o", ""), (BAD,)),
+        Case("model_out_folder", (*m, "--radius", "0.035", "--fill", "0.08", "-o", "{d}"), (BAD,)),
         Case("model_out_symlink_loop", (*m, "--radius", "0.035", "--fill", "0.08", "-o",
                                         "{d}/loop"), (BAD,),
-             _all(_symlink("loop", "loop2"), _symlink("loop2", "loop")), quick=True),
+             _all(_symlink("loop", "loop2"), _symlink("loop2", "loop"))),
         Case("model_out_dangling_symlink", (*m, "--radius", "0.035", "--fill", "0.08", "-o",
                                             "{d}/link.yaml"), (OK,),
-             _symlink("link.yaml", "target.yaml"), written=("target.yaml",), quick=True),
+             _symlink("link.yaml", "target.yaml"), written=("target.yaml",)),
         Case("model_out_existing", (*m, "--radius", "0.035", "--fill", "0.08", "-o",
                                     "{d}/m.yaml"), (OK,), _write("m.yaml", GOOD),
-             written=("m.yaml",), quick=True),
+             written=("m.yaml",)),
     ]
 
 
 def _synth_cases() -> list[Case]:
     s = ("synth", "{d}/out", "--omega-n", "22", "--xi", "0.01")
     return [
-        Case("synth_fps_zero", (*s, "--fps", "0"), (BAD,), quick=True),
-        Case("synth_duration_1e7", (*s, "--duration", "1e7"), (BAD,), quick=True),
-        Case("synth_omega_1e6", ("synth", "{d}/out", "--omega-n", "1e6", "--xi", "0.01"), (BAD,),
-             quick=True),
-        Case("synth_jitter_huge", (*s, "--jitter-ms", "1e6"), (BAD,), quick=True),
+        Case("synth_fps_zero", (*s, "--fps", "0"), (BAD,)),
+        Case("synth_duration_1e7", (*s, "--duration", "1e7"), (BAD,)),
+        Case("synth_omega_1e6", ("synth", "{d}/out", "--omega-n", "1e6", "--xi", "0.01"), (BAD,)),
+        Case("synth_jitter_huge", (*s, "--jitter-ms", "1e6"), (BAD,)),
         Case("synth_crop_outside", (*s, "--crop", "500,400,100,100"), (BAD,)),
-        Case("synth_out_not_empty", s, (BAD,), _write("out/keep.txt", GOOD), quick=True),
-        Case("synth_out_is_file", s, (BAD,), _write("out", GOOD), quick=True),
-        Case("synth_out_empty", ("synth", "", "--omega-n", "22", "--xi", "0.01"), (BAD,),
-             quick=True),
+        Case("synth_out_not_empty", s, (BAD,), _write("out/keep.txt", GOOD)),
+        Case("synth_out_is_file", s, (BAD,), _write("out", GOOD)),
+        Case("synth_out_empty", ("synth", "", "--omega-n", "22", "--xi", "0.01"), (BAD,)),
         Case("synth_small", (*s, "--duration", "0.3", "--crop", "200,150,40,40", "--quiet"), (OK,),
              written=("out",)),
     ]
@@ -448,9 +426,9 @@ def _identify_cases() -> list[Case]:
         Case("identify_start_negative", (*i, "--start", "-5"), (BAD,), rec),
         Case("identify_end_zero", (*i, "--end", "0"), (BAD,), rec),
         Case("identify_start_after_end", (*i, "--start", "1e6"), (BAD,), rec),
-        Case("identify_jobs_huge", (*i[:2], "--jobs", "100000"), (BAD,), rec, quick=True),
-        Case("identify_out_folder", (*i, "-o", "{d}"), (BAD,), rec, quick=True),
-        Case("identify_out_empty", (*i, "-o", ""), (BAD,), rec, quick=True),
+        Case("identify_jobs_huge", (*i[:2], "--jobs", "100000"), (BAD,), rec),
+        Case("identify_out_folder", (*i, "-o", "{d}"), (BAD,), rec),
+        Case("identify_out_empty", (*i, "-o", ""), (BAD,), rec),
         Case("identify_out_into_recording", (*i, "-o", "{d}/rec/frames.csv"), (BAD,), rec),
         Case("identify_plot_to_proc_keeps_model", (*i, "-o", "{d}/m.yaml", "--plot",
                                                    "/proc/p.png"), (BAD,),
@@ -477,23 +455,47 @@ def _identify_cases() -> list[Case]:
     ]
 
 
+def _export_cases() -> list[Case]:
+    planned = _write("j.csv", "# robot: irb140\n# tool: 0,0,0.1,180,0,0\n# omega_n: 22.7\n# xi: 0.008\n"
+                     "t_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n"
+                     + "".join(f"{k * 0.004:.3f},0,20,10,0,60,0\n" for k in range(50)))
+    return [
+        Case("rapid_output_is_input", ("rapid", "{d}/j.csv", "-o", "{d}/j.csv"), (BAD,), planned),
+        Case("rapid_output_empty", ("rapid", "{d}/j.csv", "-o", ""), (BAD,), planned),
+        Case("rapid_spacing_nan", ("rapid", "{d}/j.csv", "-o", "{d}/m.mod", "--spacing", "nan"),
+             (BAD,), planned),
+        Case("ros_yaml_and_mcap_same_file", ("ros", "{d}/j.csv", "--yaml", "{d}/x", "--mcap",
+                                             "{d}/x"), (BAD,), planned),
+        Case("ros_yaml_dev_full", ("ros", "{d}/j.csv", "--yaml", "/dev/full"), (BAD,), planned),
+        Case("ros_mcap_folder", ("ros", "{d}/j.csv", "--mcap", "{d}"), (BAD,), planned),
+        Case("stream_log_empty", ("stream", "{d}/j.csv", "--log", ""), (BAD,), planned),
+        Case("egm_sim_duration_nan", ("egm-sim", "--duration", "nan"), (BAD,)),
+    ]
+
+
 def _cli_cases() -> list[Case]:
     return [
-        Case("cli_unknown_command", ("fly",), (BAD,), quick=True),
-        Case("cli_debug_usage_error", ("--debug", "verify", "--no-such-flag", "x"), (BAD,),
-             quick=True),
-        Case("cli_debug_input_error", ("--debug", "verify", "{d}/missing.csv"), (BAD,),
-             quick=True),
+        Case("cli_unknown_command", ("fly",), (BAD,)),
+        Case("cli_debug_usage_error", ("--debug", "verify", "--no-such-flag", "x"), (BAD,)),
+        Case("cli_debug_input_error", ("--debug", "verify", "{d}/missing.csv"), (BAD,)),
     ]
+
+
+QUICK = {"verify_cell_underscore", "verify_header_4mb", "verify_gap_1e6_s", "verify_plot_is_input",
+         "plan_limits_twice", "plan_alias_bomb", "plan_rapid_missing_folder", "bound_dt_1e-5",
+         "model_fill_1e-12", "model_out_dev_full", "synth_duration_1e7",
+         "ros_yaml_and_mcap_same_file"}
+"""A sample of the classes for the default test run (refusals before any heavy work)."""
 
 
 def cases() -> list[Case]:
     """Every case of the corpus."""
     out = (_verify_cases() + _plan_cases() + _bound_cases() + _model_cases() + _synth_cases()
-           + _identify_cases() + _cli_cases())
+           + _identify_cases() + _export_cases() + _cli_cases())
     names = [c.name for c in out]
     assert len(names) == len(set(names)), "case names must be unique"
-    return out
+    assert QUICK <= set(names)
+    return [replace(c, quick=c.name in QUICK) for c in out]
 
 
 def materialise(case: Case, folder: Path) -> list[str]:
