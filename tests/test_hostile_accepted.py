@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import invoke
 
 from slosh_cli.errors import InputError
-from conftest import invoke
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import invoke
+
 from slosh_cli.errors import InputError
 
 DATA = Path(__file__).resolve().parents[1] / "data"

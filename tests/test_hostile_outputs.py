@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 import pytest
-
 from conftest import invoke
+
 from slosh_cli.errors import InputError
 from slosh_cli.io import outputs
 

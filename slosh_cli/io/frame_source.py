@@ -22,7 +22,6 @@ import numpy as np
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
 
-
 Window = tuple[int, int, int, int]     # rows y0:y1, columns x0:x1 of an image
 
 

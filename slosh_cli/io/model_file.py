@@ -22,12 +22,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
-from slosh_cli.io.yaml_doc import read_yaml_doc
+from slosh_cli.io.yaml_doc import dump_yaml, read_yaml_doc
 
 _KNOWN = ("omega_n", "xi", "omega_n_std", "xi_std", "source", "xi_is_estimate", "frequency_hz")
 
@@ -129,7 +127,7 @@ def model_to_yaml(mf: ModelFile) -> str:
     doc.update(mf.extra)
     header = ("# slosh liquid model: equivalent spherical pendulum of the first sloshing mode\n"
               "# omega_n: natural frequency (rad/s); xi: damping ratio (-); *_std: standard errors\n")
-    return header + yaml.safe_dump(doc, sort_keys=False)
+    return header + dump_yaml(doc)
 
 
 def write_model(path: str | Path, mf: ModelFile) -> None:

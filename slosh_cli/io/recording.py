@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
-import yaml
 
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError, shown
@@ -36,7 +35,7 @@ from slosh_cli.io.csv_table import parse_number
 from slosh_cli.io.frame_source import FrameSource, PngFrames, check_increasing, read_depth_png
 from slosh_cli.io.input_file import read_text, require_regular
 from slosh_cli.io.intrinsics_file import intrinsics_json, read_intrinsics
-from slosh_cli.io.yaml_doc import read_yaml
+from slosh_cli.io.yaml_doc import dump_yaml, read_yaml
 
 
 # ----------------------------------------------------------------------------- PNG frames
@@ -236,7 +235,7 @@ def _fill_recording(tmp: Path, intrinsics: Intrinsics, frames: Iterable[tuple[fl
     (tmp / "frames.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
     (tmp / "intrinsics.json").write_text(intrinsics_json(intrinsics), encoding="utf-8")
     header = "# slosh recording metadata (depth_scale: units per metre; roi in pixels; m)\n"
-    (tmp / "recording.yaml").write_text(header + yaml.safe_dump(meta, sort_keys=False),
+    (tmp / "recording.yaml").write_text(header + dump_yaml(meta),
                                         encoding="utf-8")
     return n
 

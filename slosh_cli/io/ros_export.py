@@ -18,12 +18,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError
 from slosh_cli.io import outputs
 from slosh_cli.io.atomic import atomic_write_text
+from slosh_cli.io.yaml_doc import dump_yaml
 
 TOPIC = "/slosh/joint_trajectory"
 MSGTYPE = "trajectory_msgs/msg/JointTrajectory"
@@ -50,7 +50,7 @@ def joint_trajectory(traj: Trajectory, frame_id: str = "") -> dict:
 
 def write_yaml(path: str | Path, msg: dict, comment: str) -> None:
     text = "".join(f"# {line}\n" for line in comment.splitlines())
-    atomic_write_text(path, text + yaml.safe_dump(msg, sort_keys=False, default_flow_style=None, width=120))
+    atomic_write_text(path, text + dump_yaml(msg, default_flow_style=None, width=120))
 
 
 def _typestore():

@@ -169,14 +169,19 @@ def read_yaml_doc(path: str | Path, what: str) -> YamlDoc:
     """
     path = str(path)
     text = read_text(path, what, MAX_BYTES)
-    loader = _StrictLoader(text)
+    loader = None
     try:
+        loader = _StrictLoader(text)     # checks the characters already (ReaderError)
         root = loader.get_single_node()
         if root is not None:
             _expanded_size(root, MAX_VALUES)
             data = loader.construct_document(root)
         else:
             data = None
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        raise InputError(f"not valid YAML: character #x{exc.character:04x} is not allowed in "
+                         "YAML text", path=path, line=line) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)
@@ -187,8 +192,28 @@ def read_yaml_doc(path: str | Path, what: str) -> YamlDoc:
     except RecursionError:
         raise InputError(f"not accepted: the {what} is nested too deeply", path=path) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     return YamlDoc(path, text, data, root)
+
+
+class _StrictDumper(yaml.SafeDumper):
+    """SafeDumper that quotes every string a YAML 1.1 *or* a YAML 1.2 reader would take for
+    something else (``1e3``, ``yes``, ``1_000``): what the tool writes reads back as written,
+    here and in other tools."""
+
+
+_StrictDumper.yaml_implicit_resolvers = {
+    ch: list(yaml.SafeDumper.yaml_implicit_resolvers.get(ch, []))
+    + list(_StrictLoader.yaml_implicit_resolvers.get(ch, []))
+    for ch in set(yaml.SafeDumper.yaml_implicit_resolvers) | set(_StrictLoader.yaml_implicit_resolvers)}
+
+
+def dump_yaml(data: Any, **kwargs) -> str:
+    """YAML text of ``data`` that :func:`read_yaml_doc` (and a YAML 1.1 reader) reads back equal.
+    ``kwargs`` go to ``yaml.dump`` (default ``sort_keys=False``)."""
+    kwargs.setdefault("sort_keys", False)
+    return yaml.dump(data, Dumper=_StrictDumper, **kwargs)
 
 
 def read_yaml(path: str | Path, what: str) -> tuple[str, Any]:
