@@ -329,6 +329,8 @@ def _plan_cases() -> list[Case]:
         Case("plan_alpha_lim_tiny_keeps_outputs", (*PLAN, "--rapid", "{d}/t.mod", "--alpha-lim",
                                                    "0.0001"), (BAD,),
              _all(_path(), _write("out.csv", GOOD), _write("t.mod", GOOD))),
+        Case("plan_ctrl_c", PLAN, (ABORTED, OK), _all(_path(), _write("out.csv", GOOD)),
+             written=("out.csv",), interrupt_after=2.0),
         Case("plan_alpha_lim_minus", (*PLAN, "--alpha-lim", "-3"), (BAD,), _path()),
     ]
 
@@ -383,6 +385,8 @@ def _synth_cases() -> list[Case]:
         Case("synth_out_not_empty", s, (BAD,), _write("out/keep.txt", GOOD)),
         Case("synth_out_is_file", s, (BAD,), _write("out", GOOD)),
         Case("synth_out_empty", ("synth", "", "--omega-n", "22", "--xi", "0.01"), (BAD,)),
+        Case("synth_ctrl_c", (*s, "--duration", "30", "--quiet"), (ABORTED,),
+             interrupt_after=2.0),
         Case("synth_small", (*s, "--duration", "0.3", "--crop", "200,150,40,40", "--quiet"), (OK,),
              written=("out",)),
     ]
@@ -450,8 +454,9 @@ def _identify_cases() -> list[Case]:
             lambda r: (r / "recording.yaml").write_text("depth_scale: 1000\ndepth_scale: 1\n"))),
         Case("identify_empty_listing", i, (BAD,),
              _recording(lambda r: (r / "frames.csv").write_text("t,file\n"))),
-        Case("identify_ctrl_c", (*i, "-o", "{d}/m.yaml"), (ABORTED,), _all(rec, _write(
-            "m.yaml", GOOD)), interrupt_after=2.5),
+        # the sample takes a few seconds; a run that ends before the signal must still be clean
+        Case("identify_ctrl_c", (*i, "-o", "{d}/m.yaml"), (ABORTED, OK), _all(rec, _write(
+            "m.yaml", GOOD)), written=("m.yaml",), interrupt_after=1.0),
     ]
 
 

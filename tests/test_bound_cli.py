@@ -138,7 +138,10 @@ def test_human_table(path_file):
 
 def test_infeasible_and_bad_input_exit_2(path_file, tmp_path):
     r = run(path_file, "--alpha-lim", "1", "--max-time", "1")
-    assert r.exit_code == 2
+    assert r.exit_code == 2          # refused before the search (budget.check_slosh_time)
+    assert "the liquid cannot travel a segment" in r.stderr and r.stderr.count("\n") == 1
+    r = run(path_file, "--alpha-lim", "1", "--max-time", "2.2")
+    assert r.exit_code == 2          # passes that lower bound, but no motion exists
     assert r.stderr.startswith("error: no rest-to-rest motion") and r.stderr.count("\n") == 1
     r = run(path_file, "--dt", "0")
     assert r.exit_code == 2 and "--dt" in r.stderr

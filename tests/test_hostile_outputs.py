@@ -200,6 +200,12 @@ def test_a_synth_folder_follows_the_umask(tmp_path):
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
+def _default_sigint() -> None:
+    """In the child before exec: a test runner's worker may ignore SIGINT (pytest-xdist), and a
+    Python started with SIGINT ignored keeps ignoring it; a terminal's slosh does not."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _session_processes(sid: int) -> list[str]:
     """Live (not zombie) processes of a session."""
     out = []
@@ -214,7 +220,7 @@ def _session_processes(sid: int) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("delay, jobs", [(0.4, 2), (2.5, 2), (2.5, 1)])
+@pytest.mark.parametrize("delay, jobs", [(0.4, 2), (1.2, 2), (1.2, 1)])
 def test_ctrl_c_during_identify_exits_130_with_one_line_and_no_orphans(tmp_path, delay, jobs):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     err_path = tmp_path.parent / f"{tmp_path.name}.err"
@@ -222,7 +228,8 @@ def test_ctrl_c_during_identify_exits_130_with_one_line_and_no_orphans(tmp_path,
         p = subprocess.Popen([sys.executable, "-m", "slosh_cli", "identify",   # descendant
                               DATA / "sample_recording", "--jobs", str(jobs), "-o",
                               tmp_path / "m.yaml"], stdout=subprocess.DEVNULL, stderr=err,
-                             env=env, start_new_session=True, cwd=tmp_path)
+                             env=env, start_new_session=True, cwd=tmp_path,
+                             preexec_fn=_default_sigint)
         time.sleep(delay)
         os.killpg(p.pid, signal.SIGINT)     # what a terminal's Ctrl-C does: the whole group
         try:

@@ -58,9 +58,11 @@ class SloshGroup(click.Group):
 
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
-        if args is None:          # a real process (not a test runner): SIGTERM like Ctrl-C
+        if args is None:          # a real process (not a test runner): see _interrupted
             with contextlib.suppress(ValueError):
-                signal.signal(signal.SIGTERM, _terminate)
+                for sig in (signal.SIGINT, signal.SIGTERM):
+                    if signal.getsignal(sig) is not signal.SIG_IGN:   # nohup, background jobs
+                        signal.signal(sig, _interrupted)
         try:
             with warnings.catch_warnings(), outputs.run():
                 quiet_libraries(debug)
@@ -128,9 +130,30 @@ def quiet_libraries(debug: bool) -> None:
     os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
 
 
-def _terminate(signum, frame):
-    """SIGTERM ends the run like Ctrl-C: staged outputs are removed, exit 130."""
-    raise KeyboardInterrupt
+def _interrupted(signum, frame):
+    """Ctrl-C or SIGTERM in a real process: the run ends here and now, without unwinding.
+
+    A KeyboardInterrupt raised into arbitrary code can leave an import half done and a module
+    lock held (identify imports scipy in a thread meanwhile: the main thread then waits for ever),
+    and is swallowed by any ``except BaseException``. Instead the staged outputs are removed (the
+    targets stay as they were), the frame pool's processes are terminated, one line is written
+    and the process exits 130. While the outputs are being committed the signal waits for the
+    renames (``KeyboardInterrupt`` after them)."""
+    from slosh_cli.io import outputs
+
+    run = outputs.current()
+    if run is not None and run.committing:
+        outputs.interrupt_after_commit()
+        return
+    if run is not None:
+        run.discard()
+    frame_fit = sys.modules.get("slosh_cli.io.frame_fit")
+    if frame_fit is not None:
+        with contextlib.suppress(Exception):
+            frame_fit.abort_all()
+    with contextlib.suppress(OSError):
+        os.write(2, b"error: aborted\n")
+    os._exit(EXIT_ABORTED)
 
 @click.group(cls=SloshGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="slosh")

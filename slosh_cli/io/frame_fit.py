@@ -15,7 +15,9 @@ import contextlib
 import multiprocessing as mp
 import os
 import signal
+import sys
 import threading
+import weakref
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from typing import Callable
@@ -27,6 +29,9 @@ from slosh_cli.core.identify.plane_fit import FrameResults, FrameTask, RoiRays, 
 from slosh_cli.core.identify.roi import find_surface
 from slosh_cli.errors import InputError
 from slosh_cli.io.frame_source import FrameSource
+
+_ACTIVE: "weakref.WeakSet[FramePool]" = weakref.WeakSet()
+"""The pools open in this process (for abort_all)."""
 
 
 def _worker_init() -> None:
@@ -53,6 +58,39 @@ def _noop(x):
     return x
 
 
+def _children_of(pid: int, command: str | None = None) -> list[int]:
+    """The live child processes of ``pid`` (Linux /proc; none known elsewhere), those whose
+    command line contains ``command`` if given."""
+    out = []
+    with contextlib.suppress(OSError):
+        for entry in os.listdir("/proc"):
+            if not entry.isdigit():
+                continue
+            try:
+                with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) != pid or fields[0] == "Z":
+                continue
+            if command is not None:
+                try:
+                    with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                        if command.encode() not in fh.read():
+                            continue
+                except OSError:
+                    continue
+            out.append(int(entry))
+    return out
+
+
+def abort_all() -> None:
+    """Terminate the processes of every pool of this process (the CLI's Ctrl-C handler, which
+    then ends the process: nothing is waited for)."""
+    for pool in list(_ACTIVE):
+        pool._abort(kill_only=True)
+
+
 class FramePool:
     """A process pool whose workers come from a clean process: the ``forkserver`` start method
     (a fresh server that imports open3d and OpenCV once, then forks the workers), so no worker
@@ -67,6 +105,7 @@ class FramePool:
         self._start_error: BaseException | None = None
 
     def __enter__(self) -> "FramePool":
+        _ACTIVE.add(self)
         if self.jobs > 1:
             self._starter = threading.Thread(target=self._start, daemon=True)
             self._starter.start()
@@ -113,6 +152,7 @@ class FramePool:
             raise err
 
     def __exit__(self, exc_type, exc, tb) -> bool:
+        _ACTIVE.discard(self)
         if exc_type is None:
             self._ready()
             if self._ex is not None:
@@ -121,23 +161,28 @@ class FramePool:
             self._abort()
         return False
 
-    def _abort(self) -> None:
+    def _abort(self, kill_only: bool = False) -> None:
         """Stop the pool at once (Ctrl-C, an error): nothing waits for chunks already queued,
         nor for a pool still starting (the starter thread may be waiting for the forkserver's
-        imports while holding the executor's lock): the forkserver and the workers are
-        terminated (the workers ignore SIGINT, see _worker_init; SIGTERM ends them); a starter
-        still blocked is left behind (a daemon thread; the interpreter exits without it)."""
-        from multiprocessing import forkserver
-
+        imports while holding the executor's lock). Every process the forkserver has forked is
+        terminated, registered with the executor or not yet (a worker blocks for ever on its
+        call queue once the parent is gone: the other workers hold that pipe open too), then
+        the forkserver itself; the workers ignore SIGINT (see _worker_init), SIGTERM ends them.
+        A starter still blocked is left behind (a daemon thread; the interpreter exits without
+        it). ``kill_only`` (from a signal handler, which may have interrupted this thread
+        inside the executor's lock): terminate the processes, wait for nothing, take no lock."""
+        forkserver = sys.modules.get("multiprocessing.forkserver")   # no import in a handler
         starting = not self._started.is_set()
         server = getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
-        if starting and server:
-            with contextlib.suppress(OSError):
-                os.kill(server, signal.SIGTERM)
+        servers = {server} if server else set()
+        servers |= set(_children_of(os.getpid(), "multiprocessing.forkserver"))  # pid not yet kept
         procs = list((getattr(self._ex, "_processes", None) or {}).values())
-        for proc in procs:
-            with contextlib.suppress(Exception):
-                proc.terminate()
+        doomed = {pid for s in servers for pid in _children_of(s)} | {p.pid for p in procs if p.pid}
+        for pid in doomed | servers:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGTERM)
+        if kill_only:
+            return
         if starting and not self._started.wait(timeout=1.0):
             return
         self._start_error = None

@@ -67,6 +67,7 @@ class OutputSet:
     """The outputs of one run and the inputs they must not replace."""
 
     def __init__(self) -> None:
+        self.committing = False                 # the renames are under way (see commit)
         self._targets: list[_Target] = []
         self._inputs: list[tuple[str, str, tuple[int, int]]] = []   # (path, realpath, ident)
         self._umask = _umask()
@@ -232,7 +233,9 @@ class OutputSet:
     # ------------------------------------------------------------------ commit
     def commit(self) -> None:
         """Replace every staged target: devices and FIFOs first (they may still fail, a full
-        device), then the renames. Everything not committed is discarded on a failure."""
+        device), then the renames. Everything not committed is discarded on a failure.
+        A Ctrl-C meanwhile (cli/main.py) waits for the renames, then raises KeyboardInterrupt."""
+        self.committing = True
         try:
             for t in self._targets:
                 if t.special and t.data is not None:
@@ -259,7 +262,11 @@ class OutputSet:
                     finally:
                         os.close(fd)
         finally:
+            self.committing = False
             self.discard()
+        if _INTERRUPT["pending"]:
+            _INTERRUPT["pending"] = False
+            raise KeyboardInterrupt
 
     @staticmethod
     def _write_special(t: _Target) -> None:
@@ -311,6 +318,14 @@ def run() -> Iterator[OutputSet]:
         raise
     finally:
         _CURRENT.reset(token)
+
+
+_INTERRUPT = {"pending": False}
+
+
+def interrupt_after_commit() -> None:
+    """A Ctrl-C arrived during a commit: raise KeyboardInterrupt once the renames are done."""
+    _INTERRUPT["pending"] = True
 
 
 def current() -> OutputSet | None:

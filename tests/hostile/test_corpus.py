@@ -57,6 +57,12 @@ def _snapshot(folder: Path) -> dict[str, str]:
     return out
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT as a terminal gives it (a pytest-xdist worker ignores it, and a
+    Python started with SIGINT ignored never raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _session_alive(sid: int) -> list[int]:
     pids = []
     for d in os.listdir("/proc"):
@@ -80,7 +86,7 @@ def _run(argv: list[str], cwd: Path, case) -> tuple[int, str, str, float, float]
     with open(out_path, "wb") as out, open(err_path, "wb") as err:
         proc = subprocess.Popen([sys.executable, "-m", "slosh_cli", *argv], stdout=out,
                                 stderr=err, stdin=subprocess.DEVNULL, cwd=cwd, env=env,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=_default_sigint)
         killer = threading.Timer(case.max_s, lambda: os.killpg(proc.pid, signal.SIGKILL))
         killer.start()
         if case.interrupt_after is not None:
