@@ -1,7 +1,7 @@
 """Soundness and looseness of `slosh verify` against the independent reference, over generated
 trajectories (the generator and reference of tests/test_verify_differential.py).
 
-Run: .venv/bin/python bench/bench_verify_reference.py [N]     (default N = 1000; ~1 s per case)
+Run: .venv/bin/python bench/bench_verify_reference.py [N]     (default N = 300; ~2 s per case)
 Prints: the number of model certificates checked, how many are below the reference by more than
 0.001 deg (the target: none) and the worst difference, and the looseness (certified / truth - 1)
 for trajectories ending at rest: worst, 99th percentile and median, with the worst case's shape.
@@ -25,7 +25,7 @@ from slosh_cli.core.certify.verify import certify
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 300
     rows = []
 
     @settings(max_examples=n, derandomize=True, deadline=None, database=None,
