@@ -12,7 +12,7 @@ if asked to (:func:`slosh_cli.core.min_time.certified_reference.certified_plan`)
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -69,6 +69,8 @@ class RunOptions:
         alpha_lim: overrides the problem's angle limit, rad (None: keep it).
         progress: called with a short status text at each step of a long plan (the CLI shows
             it on a terminal); None: silent.
+        box: a box of liquids (``slosh_cli.core.certify.robust.ParamBox``) the plan must pass
+            the robust certificate for (``optimal`` only; docs/robust.md, "Plans").
     """
 
     mode: str = "consistent"
@@ -76,10 +78,13 @@ class RunOptions:
     method: str = "optimal"
     alpha_lim: float | None = None
     progress: Callable[[str], None] | None = field(default=None, compare=False, repr=False)
+    box: object | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ModelError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.box is not None and self.method != "optimal":
+            raise ModelError("a plan for a box of liquids needs the optimal method")
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,8 @@ class ReferenceReport:
         time: its motion time if tracked exactly, s.
         legs: one record per leg.
         deviation: the largest distance between the container and the reference, m.
+        liquids: the further liquids it was planned for (a robust plan's grid).
+        robust: its robust certificate (``RobustCertificate``; a robust plan), else None.
     """
 
     planned_alpha: float
@@ -118,6 +125,8 @@ class ReferenceReport:
     time: float
     legs: tuple[ReferenceLegRecord, ...]
     deviation: float
+    liquids: tuple[LiquidModel, ...] = ()
+    robust: object | None = None
 
 
 @dataclass(frozen=True)
@@ -152,18 +161,22 @@ def run_plan(problem: PlanProblem, opts: RunOptions = RunOptions()) -> PlanRun:
         res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
                    popts)
         return PlanRun(res)
-    from slosh_cli.core.min_time.certified_reference import optimal_reference
+    from slosh_cli.core.min_time.certified_reference import CertifyOptions, optimal_reference
 
     reference = optimal_reference(problem.robot, problem.q0, problem.waypoints, problem.limits,
-                                  problem.liquid, popts, progress=opts.progress)
+                                  problem.liquid, popts, CertifyOptions(box=opts.box),
+                                  progress=opts.progress)
     _say(opts, "simulating the controller along the reference")
+    # the QP's cone guards the liquids the reference was planned for (a robust plan's grid)
+    popts = replace(popts, liquids=reference.plan.liquids)
     res = plan(problem.robot, problem.q0, problem.waypoints, problem.limits, problem.liquid,
                popts, reference=reference)
     legs = tuple(ReferenceLegRecord(leg.stop, leg.n * problem.dt, float(c))
                  for leg, c in zip(reference.legs, reference.scales))
     report = ReferenceReport(planned_alpha=reference.planned_alpha,
                              certified=reference.certified, time=reference.planned_time,
-                             legs=legs, deviation=reference.max_deviation)
+                             legs=legs, deviation=reference.max_deviation,
+                             liquids=reference.plan.liquids, robust=reference.plan.robust)
     return PlanRun(res, report)
 
 

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.min_time.liquid_grid import liquid_grid, unique
 from slosh_cli.core.min_time.optimal_legs import LegOptions, OptimalPlan, plan_legs
 from slosh_cli.core.min_time.optimal_reference import OptimalReference
-from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.paths import TaskLimits, Waypoint, min_travel_time
 from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.trajectory import Trajectory
@@ -38,17 +39,28 @@ STEP_DOWN_MAX = 0.8
 otherwise jump far down)."""
 
 
+ROBUST_ATTEMPTS = 10
+"""Builds at most for a robust plan (each failed robust certificate adds a liquid or lowers the
+angle)."""
+HORIZON_FACTOR = 2.0
+"""A robust plan's first grid is spaced for a motion this many times the path's kinematic
+minimum time (a rebuild re-spaces it for the time planned)."""
+
+
 @dataclass(frozen=True)
 class CertifyOptions:
     """How the angle is picked (see :func:`certified_plan`).
 
     Attributes:
         margin: relative margin of the certified maximum under the planning angle.
-        attempts: builds at most.
+        attempts: builds at most (a robust plan: at least ``ROBUST_ATTEMPTS``).
+        box: a box of liquids (``slosh_cli.core.certify.robust.ParamBox``): plan for every
+            liquid in it (a robust plan, docs/robust.md "Plans"); None: the model only.
     """
 
     margin: float = REF_MARGIN
     attempts: int = ATTEMPTS
+    box: object | None = None
 
 
 def reference_trajectory(plan: OptimalPlan) -> Trajectory:
@@ -106,38 +118,82 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     Raises:
         InfeasibleError: no build certifies below the target.
     """
-    from slosh_cli.core.certify.verify import certify
-
     fs = robot.frame_state(np.asarray(q0, dtype=float))
     start = np.array([*fs.position, fs.yaw])
     cone = "envelope" if opts.mode == "paper" else opts.cone
-    leg_opts = LegOptions(dt=opts.dt, cone=cone, max_time=opts.max_time)
+    box = certify_opts.box
+    cuts: tuple[LiquidModel, ...] = ()
+    liquids = () if box is None else _grid(box, liquid, HORIZON_FACTOR * min_travel_time(
+        waypoints, start, limits))
+    leg_opts = LegOptions(dt=opts.dt, cone=cone, max_time=opts.max_time, liquids=liquids)
     target = opts.alpha_plan * (1.0 - certify_opts.margin)
     alpha = target
     start_limits = None
     hints = None
     tried: list[tuple[float, float]] = []  # (planned, certified)
-    for build in range(certify_opts.attempts):
+    attempts = certify_opts.attempts if box is None else max(certify_opts.attempts, ROBUST_ATTEMPTS)
+    for build in range(attempts):
         said = _builder(progress, build, alpha)
         plan = plan_legs(waypoints, start, limits, liquid, alpha, leg_opts, robot=robot, q0=q0,
                          start_limits=start_limits, hints=hints, progress=said)
         if not np.isfinite(target):
             return plan
         if said is not None:
-            said("certifying")
-        cert = certify(reference_trajectory(plan), liquid)
-        plan = dataclasses.replace(plan, certified=max(cert.linear.alpha_max,
-                                                       cert.nonlinear.alpha_max))
+            said("certifying" + ("" if box is None else f" over the box ({len(liquids) + 1} "
+                                 "liquids planned for)"))
+        plan, worst = _certified(plan, liquid, box, target)
         if plan.certified <= target:
             return plan
-        tried.append((alpha, plan.certified))
         # the joint scaling found carries over (a smaller angle needs less)
         start_limits = plan.leg_limits
         hints = tuple(leg.n for leg in plan.legs)  # a smaller angle needs a little longer
+        if worst is not None and unique([worst], without=(liquid, *liquids), rel=CUT_REL):
+            # the box's worst liquid is off the grid: plan for it too (same angle)
+            cuts = (*cuts, worst)
+            liquids = _grid(box, liquid, plan.planned_time, cuts)
+            leg_opts = dataclasses.replace(leg_opts, liquids=liquids)
+            tried = []
+            continue
+        tried.append((alpha, plan.certified))
         alpha = _next_angle(tried, target)
     raise InfeasibleError(
         f"the optimal reference could not be made to certify below {np.degrees(target):.3f} deg "
         f"(last: {np.degrees(plan.certified):.3f} deg planned for {np.degrees(alpha):.3f} deg)")
+
+
+CUT_EXCESS = 0.005
+"""A robust plan adds the box's worst liquid to its grid when the angle attained there exceeds
+the target by more than this (relative); below it, the excess is what the grid liquids
+themselves show between samples, which a smaller angle removes."""
+CUT_REL = 1e-3
+"""A worst liquid within this (relative, in omega_n and xi) of a grid liquid is on the grid."""
+
+
+def _grid(box, nominal: LiquidModel, horizon: float,
+          cuts: tuple[LiquidModel, ...] = ()) -> tuple[LiquidModel, ...]:
+    """The liquids a robust plan is constrained at besides the model (``liquid_grid``)."""
+    return unique(liquid_grid(box, horizon, cuts), without=(nominal,))
+
+
+def _certified(plan: OptimalPlan, liquid: LiquidModel, box, target: float):
+    """The plan with its certified maximum (the point certificate, and with a box the robust
+    one: its bound over the box and the nonlinear model at its worst liquid), and the box's
+    worst liquid if the angle attained there exceeds ``target`` (else None: what exceeds is the
+    bound's margin over the liquids evaluated, or the nonlinear model; a smaller angle helps)."""
+    from slosh_cli.core.certify.verify import certify
+
+    traj = reference_trajectory(plan)
+    cert = certify(traj, liquid)
+    value = max(cert.linear.alpha_max, cert.nonlinear.alpha_max)
+    if box is None:
+        return dataclasses.replace(plan, certified=value), None
+    from slosh_cli.core.certify.robust import robust_certify
+
+    rc = robust_certify(traj, box, target)
+    value = max(value, rc.linear_bound, rc.at_worst.nonlinear.alpha_max)
+    worst = (LiquidModel(rc.omega_worst, rc.xi_worst)
+             if rc.linear_worst > target * (1.0 + CUT_EXCESS) else None)
+    return dataclasses.replace(plan, certified=value, robust=rc), worst
 
 
 def _builder(progress: Callable[[str], None] | None, build: int,

@@ -36,6 +36,7 @@ from slosh_cli.core.liquid.cone import cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.joint_fit import JOINT_FILL, LegLimits, fit_leg
 from slosh_cli.core.min_time.passage import passage_fractions
+from slosh_cli.core.min_time.rollout import rollout
 from slosh_cli.core.min_time.segment import (
     MinTimeResult,
     SegmentOptions,
@@ -60,6 +61,9 @@ class LegOptions:
             keeps the reference trackable within the joint acceleration limits.
         max_time: give up planning a leg longer than this, s.
         fill: share of the joint limits a leg may use (with the robot given).
+        liquids: further liquids every leg must keep within the angle too (a robust plan's
+            grid, :mod:`slosh_cli.core.min_time.liquid_grid`), each starting a leg from the
+            state the previous legs leave in it.
     """
 
     dt: float
@@ -68,6 +72,7 @@ class LegOptions:
     use_jerk: bool = True
     max_time: float = 60.0
     fill: float = JOINT_FILL
+    liquids: tuple[LiquidModel, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -98,7 +103,10 @@ class OptimalPlan:
         leg_limits: per leg, the limits it was planned with (an earlier build's, passed as
             ``start_limits``, lets a later one start from the joint scaling found).
         planned_alpha: the angle the legs were planned for.
-        certified: the certified maximum of the legs' motion (nan: not certified).
+        certified: the certified maximum of the legs' motion (nan: not certified); for a
+            robust plan over every liquid of the box.
+        liquids: the further liquids the legs were constrained at (a robust plan's grid).
+        robust: the robust certificate of the legs' motion (a robust plan), else None.
     """
 
     targets: np.ndarray
@@ -107,6 +115,8 @@ class OptimalPlan:
     leg_limits: tuple[LegLimits, ...]
     planned_alpha: float
     certified: float = float("nan")
+    liquids: tuple[LiquidModel, ...] = ()
+    robust: object | None = None
 
     @property
     def scales(self) -> list[float]:
@@ -182,6 +192,7 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
     legs: list[Leg] = []
     leg_limits: list[LegLimits] = []
     s0 = np.zeros((2, 2))
+    s_extra = tuple(np.zeros((2, 2)) for _ in opts.liquids)
     prev = start
     vias: list[int] = []
     n_legs = sum(1 for w in waypoints if not w.pass_through)
@@ -199,11 +210,12 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
             progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
 
         def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last,
-                     built=built) -> Leg:
+                     built=built, s_extra=s_extra) -> Leg:
             # a re-plan with lower limits lasts a little longer than the previous one; one with
             # higher limits (a dropped joint scaling) is closer to the earlier build's leg
             hint = last[0] if last[1] is None or _not_higher(lim, last[1]) else built
-            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint)
+            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint,
+                            s_extra)
             last[0], last[1] = leg.n, lim
             return leg
 
@@ -213,15 +225,19 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         leg_limits.append(ll)
         sol = leg.solution
         s0 = np.array([sol.tilt[-1], sol.tilt_rate[-1]])
+        s_extra = tuple(rollout(m, sol.position[0], sol.acceleration[:-1], opts.dt, substeps=1,
+                                s0=s)[4] for m, s in zip(opts.liquids, s_extra))
         prev = wp
         vias = []
     return OptimalPlan(targets=targets, dt=float(opts.dt), legs=tuple(legs),
-                       leg_limits=tuple(leg_limits), planned_alpha=float(alpha))
+                       leg_limits=tuple(leg_limits), planned_alpha=float(alpha),
+                       liquids=tuple(opts.liquids))
 
 
 def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
               limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
-              opts: LegOptions, n_hint: int | None = None) -> Leg:
+              opts: LegOptions, n_hint: int | None = None,
+              s_extra: tuple[np.ndarray, ...] = ()) -> Leg:
     """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``."""
     vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                       np.asarray(limits.jerk))
@@ -235,7 +251,8 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                          substeps=opts.substeps, s0=s0,
                          min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
                          jerk=jerk[:3] if opts.use_jerk else None,
-                         sample_bound=cone_kind(opts.cone), vertical=True)
+                         sample_bound=cone_kind(opts.cone), vertical=True,
+                         liquids=opts.liquids, liquids_s0=s_extra)
     if n_hint is None:
         n_hint = _coarse_hint(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
     sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,

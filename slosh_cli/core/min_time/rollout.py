@@ -49,8 +49,11 @@ def free_max(model: LiquidModel, s: np.ndarray) -> float:
     return float(ConeKind.TIGHT.bound(state_coefficients(model, s)))
 
 
-def feasible(seg: Segment, acc: np.ndarray, s0: np.ndarray, n: int) -> bool:
-    """The solver's answer checked by an exact rollout (a solver tolerance is not a certificate)."""
+def feasible(seg: Segment, acc: np.ndarray, s0: np.ndarray, n: int,
+             liquids_s0: tuple[np.ndarray, ...] = ()) -> bool:
+    """The solver's answer checked by an exact rollout (a solver tolerance is not a certificate);
+    the slosh constraints for the model and for each further liquid of a robust plan (its
+    initial state in ``liquids_s0``)."""
     model, dt, tol = seg.model, seg.dt, FEAS_TOL
     if seg.free_start and free_max(model, s0) > seg.alpha_lim * (1 + tol):
         return False
@@ -75,18 +78,27 @@ def feasible(seg: Segment, acc: np.ndarray, s0: np.ndarray, n: int) -> bool:
         return False
     if not seg.slosh:
         return True
+    cases = [(model, False, s0)] + ([(model, True, s0)] if seg.vertical else [])
+    cases += [(m, False, s) for m, s in zip(seg.liquids, liquids_s0 or seg.liquids_s0)]
+    return all(_slosh_ok(seg, acc, *c) for c in cases)
+
+
+def _slosh_ok(seg: Segment, acc: np.ndarray, model: LiquidModel, vertical: bool,
+              s0: np.ndarray) -> bool:
+    """One liquid's slosh constraints on the exact rollout: tilt at the samples, free
+    oscillation at arrival and (``sample_bound``) after every sample."""
     lim = seg.alpha_lim
-    atol = tol * max(lim, 1e-3)
-    for vert in (False, True) if seg.vertical else (False,):
-        if vert:
-            _, _, tilt, rate, s, _ = rollout(model, seg.p0, acc, dt, substeps=1, s0=s0,
-                                             vertical=True)
-        if np.max(np.linalg.norm(tilt[1:], axis=1)) > lim + atol:
+    atol = FEAS_TOL * max(lim, 1e-3)
+    if seg.free_start and free_max(model, s0) > lim + atol:
+        return False
+    _, _, tilt, rate, s, _ = rollout(model, seg.p0, acc, seg.dt, substeps=1, s0=s0,
+                                     vertical=vertical)
+    if np.max(np.linalg.norm(tilt[1:], axis=1)) > lim + atol:
+        return False
+    if free_max(model, s) > lim + atol:
+        return False
+    if seg.sample_bound is not None:
+        c = free_response_coefficients(model, tilt[1:], rate[1:])
+        if np.max(seg.sample_bound.bound(c)) > lim + atol:
             return False
-        if free_max(model, s) > lim + atol:
-            return False
-        if seg.sample_bound is not None:
-            c = free_response_coefficients(model, tilt[1:], rate[1:])
-            if np.max(seg.sample_bound.bound(c)) > lim + atol:
-                return False
     return True

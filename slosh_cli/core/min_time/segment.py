@@ -175,6 +175,12 @@ class SegmentOptions:
             where feasibility is monotone in N; with via points (passed at sample
             round(share N)) it is not exactly, and a search from elsewhere may end on another
             feasible N (checked like any other by the exact rollout).
+        liquids: further liquids (a robust plan's or bound's grid of (omega_n, xi)) whose
+            tilt and free-oscillation constraints must hold too, each with its own slosh state
+            (paper model, no vertical acceleration); the time is then the minimum for all of
+            them at once.
+        liquids_s0: their initial slosh states (default: rest; with ``s0_free`` each is free
+            within its own free-oscillation cone).
     """
 
     limit_mode: str = "axis"
@@ -190,6 +196,8 @@ class SegmentOptions:
     vertical: bool = False
     s0_free: bool = False
     n_hint: int | None = None
+    liquids: tuple[LiquidModel, ...] = ()
+    liquids_s0: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.limit_mode not in LIMIT_MODES:
@@ -248,11 +256,18 @@ def _segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: floa
     if s0.shape != (2, 2) or not np.all(np.isfinite(s0)):
         raise ModelError("s0 must be a finite (2, 2) slosh state [[tau_x, tau_y], [tau_x', tau_y']]")
     sample = None if opts.sample_bound == "tilt" else cone_kind(opts.sample_bound, MIN_TIME_KINDS)
+    liquids = tuple(opts.liquids)
+    extra_s0 = (tuple(np.zeros((2, 2)) for _ in liquids) if opts.liquids_s0 is None
+                else tuple(np.asarray(x, dtype=float) for x in opts.liquids_s0))
+    if len(extra_s0) != len(liquids) or any(x.shape != (2, 2) or not np.all(np.isfinite(x))
+                                            for x in extra_s0):
+        raise ModelError("liquids_s0 must hold one finite (2, 2) slosh state per liquid")
     return Segment(p0=p0, p1=p1, model=model, v_max=v_max, a_max=a_max, j_max=j_max,
                    alpha_lim=float(alpha_lim), dt=float(dt), limit_mode=opts.limit_mode,
                    terminal=cone_kind(opts.terminal, MIN_TIME_KINDS), sample_bound=sample,
                    substeps=int(opts.substeps), via=via, via_fractions=fractions, s0=s0,
-                   vertical=bool(opts.vertical), s0_free=bool(opts.s0_free))
+                   vertical=bool(opts.vertical), s0_free=bool(opts.s0_free),
+                   liquids=liquids, liquids_s0=extra_s0)
 
 
 def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
@@ -295,7 +310,8 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
     def solution(n: int):
         if n not in cache:
             sol = socp.solve(n)
-            cache[n] = sol if sol is not None and feasible(seg, *sol, n) else None
+            cache[n] = sol if sol is not None and feasible(seg, sol[0], sol[1], n, sol[2]) \
+                else None
         return cache[n]
 
     lo, hi = _bracket(solution, n_lo, n_cap, opts.n_hint)
@@ -310,7 +326,7 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
             lo = mid
         else:
             hi = mid
-    acc, s0 = cache[hi]
+    acc, s0, _ = cache[hi]
     solve_time = _time.perf_counter() - t_start
     pos, vel, tilt, rate, s, amax_c = rollout(model, seg.p0, acc, seg.dt, s0=s0)
     free = free_max(model, s)

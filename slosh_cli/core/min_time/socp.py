@@ -133,6 +133,8 @@ class Segment:
     s0: np.ndarray
     vertical: bool
     s0_free: bool
+    liquids: tuple[LiquidModel, ...] = ()
+    liquids_s0: tuple[np.ndarray, ...] = ()
 
     @property
     def slosh(self) -> bool:
@@ -142,6 +144,20 @@ class Segment:
     def free_start(self) -> bool:
         """The initial slosh state is a variable (only meaningful with a slosh limit)."""
         return self.s0_free and self.slosh
+
+    def blocks(self) -> tuple[tuple[LiquidModel, bool, np.ndarray], ...]:
+        """Per slosh state block of the SOCP: its liquid, whether it sees the vertical
+        acceleration, and its initial state: the model (and with ``vertical`` the model with
+        a_z), then each further liquid of a robust plan (``liquids``, paper model: the slosh
+        dynamics are linear in the state for each fixed (omega_n, xi), so every copy keeps the
+        problem convex; docs/robust.md, "Plans")."""
+        if not self.slosh:
+            return ()
+        out = [(self.model, False, self.s0)]
+        if self.vertical:
+            out.append((self.model, True, self.s0))
+        out += [(m, False, s) for m, s in zip(self.liquids, self.liquids_s0)]
+        return tuple(out)
 
     def via_indices(self, n: int) -> list[int]:
         """Sample index at which each via point is passed: round(fraction * n), in [1, n-1]."""
@@ -167,7 +183,7 @@ class Layout:
     def of(cls, seg: Segment, n: int) -> Layout:
         ia, iv, ip = 0, 3 * n, 3 * n + 3 * (n + 1)
         is_ = ip + 3 * (n + 1)
-        n_blocks = (2 if seg.vertical else 1) if seg.slosh else 0
+        n_blocks = len(seg.blocks())
         slosh = tuple(is_ + 4 * (n + 1) * b for b in range(n_blocks))
         it = is_ + 4 * (n + 1) * n_blocks
         n_aux = 0
@@ -175,7 +191,7 @@ class Layout:
             n_aux = seg.terminal.n_aux if seg.sample_bound is None else n * seg.sample_bound.n_aux
         aux = tuple(it + n_aux * b for b in range(n_blocks))
         i_free = it + n_aux * n_blocks
-        nvar = i_free + (ConeKind.TIGHT.n_aux if seg.free_start else 0)
+        nvar = i_free + (ConeKind.TIGHT.n_aux * n_blocks if seg.free_start else 0)
         return cls(n, ia, iv, ip, slosh, aux, i_free, nvar)
 
     def a(self, k, i):
@@ -207,6 +223,13 @@ class SegmentSocp:
     def __init__(self, seg: Segment) -> None:
         self.seg = seg
         self.discs = _Discs(seg.model, seg.dt, seg.substeps)
+        self._discs = {seg.model: self.discs}
+
+    def discs_of(self, model: LiquidModel) -> _Discs:
+        """The (cached) discretisations of one liquid of the segment."""
+        if model not in self._discs:
+            self._discs[model] = _Discs(model, self.seg.dt, self.seg.substeps)
+        return self._discs[model]
 
     def _az(self, n: int) -> np.ndarray | None:
         """The vertical acceleration per sample the second slosh model sees (None: no motion)."""
@@ -227,11 +250,12 @@ class SegmentSocp:
         out = {"boundary": fam.boundary(lay, seg.p0, seg.p1),
                "via": fam.via(lay, seg.via_indices(n), seg.via)}
         if not seg.free_start:
-            out["initial slosh"] = fam.initial_slosh(lay, seg.s0)
+            out["initial slosh"] = fam.initial_slosh(lay, [s0 for _, _, s0 in seg.blocks()])
         if seg.vertical and seg.slosh:  # the vertical motion is fixed (planned first)
             out["vertical motion"] = fam.vertical_motion(lay, az)
-        # per slosh model the discretisation of every sample (the second sees a_z)
-        steps = [self.discs.many(az if b else np.zeros(n)) for b in range(len(lay.slosh))]
+        # per slosh block the discretisation of every sample (a vertical block sees a_z)
+        steps = [self.discs_of(m).many(az if vert else np.zeros(n))
+                 for m, vert, _ in seg.blocks()]
         out["dynamics"] = fam.dynamics(lay, seg.dt, [[d for d, _ in st] for st in steps])
         if seg.limit_mode == "axis":
             out["box limits"] = fam.box_limits(lay, seg.v_max, seg.a_max)
@@ -256,15 +280,17 @@ class SegmentSocp:
         """Free-oscillation cones of slosh model b (the paper model's free response: a_z is zero
         once the acceleration is)."""
         seg, n = self.seg, lay.n
+        model = seg.blocks()[b][0]
         out = []
 
         def cones(kind: ConeKind, ks: np.ndarray, aux0: int) -> Block:
             states = lay.s(b, np.asarray(ks)[:, None], np.arange(4)[None, :])
             aux = aux0 + np.arange(len(ks) * kind.n_aux).reshape(len(ks), kind.n_aux)
-            return socp_rows(kind, seg.model, seg.alpha_lim, states, aux, lay.nvar)
+            return socp_rows(kind, model, seg.alpha_lim, states, aux, lay.nvar)
 
         if seg.free_start:  # any state a previous segment may leave: free oscillation <= lim
-            out.append(cones(ConeKind.TIGHT, np.array([0]), lay.i_free))
+            # (per liquid independently: a relaxation of the states one motion leaves in all)
+            out.append(cones(ConeKind.TIGHT, np.array([0]), lay.i_free + b * ConeKind.TIGHT.n_aux))
         if seg.sample_bound is None:
             out.append(cones(seg.terminal, np.array([n]), lay.aux[b]))
         else:  # the free-oscillation bound after every sample (implies the terminal one)
@@ -272,16 +298,19 @@ class SegmentSocp:
         return out
 
     def solve(self, n: int):
-        """The held accelerations (n, 3) and the initial slosh state (2, 2) (the given one, or
-        the solver's choice with ``s0_free``), or None if infeasible."""
+        """The held accelerations (n, 3), the initial slosh state (2, 2) of the model and those
+        of the further liquids (the given ones, or the solver's choice with ``s0_free``), or
+        None if infeasible."""
         socp = self.build(n)
         x = None if socp is None else solve_socp(socp)
         if x is None:
             return None
-        lay, s0 = socp.layout, self.seg.s0
-        if self.seg.free_start:  # [tau_x, tau_x', tau_y, tau_y'] -> [[tau], [tau']]
-            s0 = x[lay.slosh[0]:lay.slosh[0] + 4].reshape(2, 2).T.copy()
-        return x[lay.ia:lay.ia + 3 * n].reshape(n, 3), s0
+        lay, seg = socp.layout, self.seg
+        s0, extra = seg.s0, tuple(seg.liquids_s0)
+        if seg.free_start:  # [tau_x, tau_x', tau_y, tau_y'] -> [[tau], [tau']]
+            states = [x[c:c + 4].reshape(2, 2).T.copy() for c in lay.slosh]
+            s0, extra = states[0], tuple(states[len(states) - len(seg.liquids):])
+        return x[lay.ia:lay.ia + 3 * n].reshape(n, 3), s0, extra
 
 
 def _smoothness(n: int, a_max: np.ndarray, nvar: int) -> sp.csc_matrix:

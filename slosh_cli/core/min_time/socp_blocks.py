@@ -47,11 +47,12 @@ def via(lay, ks: list[int], points: np.ndarray) -> Block:
     return _fixed(cols, np.asarray(points).reshape(-1)[:cols.size], lay.nvar)
 
 
-def initial_slosh(lay, s0: np.ndarray) -> Block:
-    """The given initial slosh state (2, 2) [[tau_x, tau_y], [tau_x', tau_y']] in every model."""
+def initial_slosh(lay, s0: list[np.ndarray]) -> Block:
+    """The given initial slosh states (2, 2) [[tau_x, tau_y], [tau_x', tau_y']], one per slosh
+    block (a robust plan's liquids each start from their own)."""
     cols = [lay.s(b, 0, 2 * ax + m) for b in range(len(lay.slosh)) for ax in range(2)
             for m in range(2)]
-    vals = [s0[m, ax] for _ in lay.slosh for ax in range(2) for m in range(2)]
+    vals = [s0[b][m, ax] for b in range(len(lay.slosh)) for ax in range(2) for m in range(2)]
     return _fixed(cols, vals, lay.nvar)
 
 

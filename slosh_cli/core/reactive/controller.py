@@ -62,6 +62,9 @@ class ControllerConfig:
         yaw_weight: weight of the yaw rows relative to the position rows (rad vs m).
         tilt_time_constant: time constant of the upright drift correction, s.
         reg: Tikhonov regularisation of H (relative), picks the smallest u in a null space.
+        liquids: further liquids whose cone must hold too (a robust plan's grid,
+            core/min_time/liquid_grid.py): one cone and one slosh state each, linear for each
+            fixed (omega_n, xi), so the QP stays convex.
     """
 
     dt: float
@@ -72,6 +75,7 @@ class ControllerConfig:
     yaw_weight: float = 1.0
     tilt_time_constant: float = 0.08
     reg: float = 1e-7
+    liquids: tuple[LiquidModel, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -108,6 +112,14 @@ def _padded(a: np.ndarray, nx: int) -> np.ndarray:
         return a
     out = np.zeros((a.shape[0], nx))
     out[:, :a.shape[1]] = a
+    return out
+
+
+def _placed(a: np.ndarray, n: int, off: int, nx: int) -> np.ndarray:
+    """A cone's rows over [u, its aux] with its auxiliaries moved to columns ``off..``."""
+    out = np.zeros((a.shape[0], nx), dtype=a.dtype)
+    out[:, :n] = a[:, :n]
+    out[:, off:off + a.shape[1] - n] = a[:, n:]
     return out
 
 
@@ -166,6 +178,10 @@ class Controller:
         self.disc = discretise(liquid, config.dt)
         self.cone = (SloshCone(liquid, config.dt, config.alpha, config.cone)
                      if np.isfinite(config.alpha) else None)
+        # a robust plan's further liquids: their own cone and slosh state each
+        self.extra_cones = ([SloshCone(m, config.dt, config.alpha, config.cone)
+                             for m in config.liquids] if self.cone is not None else [])
+        self.extra_slosh = [np.zeros((2, 2)) for _ in self.extra_cones]
         self.q = np.asarray(q0, dtype=float).copy()
         self.qd = np.zeros(robot.nq)
         self.slosh = np.zeros((2, 2))
@@ -198,7 +214,9 @@ class Controller:
         """The fixed sparsity of A and P (the union of the blocks' patterns), so that every cycle
         only updates the data vectors of one clarabel solver."""
         n = self.robot.nq
-        self._nx = nx = n + (0 if self.cone is None else self.cone.n_aux)
+        cones = [] if self.cone is None else [self.cone, *self.extra_cones]
+        self._aux0 = list(n + np.cumsum([0] + [c.n_aux for c in cones])[:-1])
+        self._nx = nx = n + sum(c.n_aux for c in cones)
         u_cols = np.zeros((1, nx), dtype=bool)
         u_cols[0, :n] = True
         joints = np.zeros((2 * n, nx), dtype=bool)
@@ -206,8 +224,8 @@ class Controller:
         patterns = [np.repeat(u_cols, 2, axis=0),     # upright: J_dw
                     joints,                            # joints: +-I
                     np.repeat(u_cols, 16, axis=0)]     # task velocity and acceleration: +-J_up
-        if self.cone is not None:
-            patterns.append(self.cone.pattern(n))
+        for cone, off in zip(cones, self._aux0):
+            patterns.append(_placed(cone.pattern(n), n, off, nx))
         a_mask = np.vstack(patterns)
         p_mask = np.zeros((nx, nx), dtype=bool)
         p_mask[:n, :n] = np.triu(np.ones((n, n), dtype=bool))
@@ -248,7 +266,10 @@ class Controller:
                   task_rows(ju, vu + dt * jdqu, jdqu, self.limits if with_task_rows else None,
                             dt, nx)]
         if self.cone is not None:
-            blocks.append(self.cone.rows(self.slosh, jdq[:2], jac[:2]))
+            states = [self.slosh, *self.extra_slosh]
+            for cone, st, off in zip([self.cone, *self.extra_cones], states, self._aux0):
+                r = cone.rows(st, jdq[:2], jac[:2])
+                blocks.append(Block(_placed(r.a, n, off, nx), r.b, r.cones))
         return QpData(p=p, q=q, rows=stack(blocks), u_inf=u_inf, u_sup=u_sup)
 
     def _solve(self, ref_pos: np.ndarray, ref_vel: np.ndarray, with_task_rows: bool):
@@ -288,8 +309,9 @@ class Controller:
         fs0, dt = self.fs, self.dt
         bound, active = 0.0, False
         if self.cone is not None:
-            c = self.cone.coefficients(self.slosh, fs0.jdot_qdot[:2] + fs0.jacobian[:2] @ u)
-            bound = self.cone.bound(c)
+            a_pred = fs0.jdot_qdot[:2] + fs0.jacobian[:2] @ u
+            bound = max(cone.bound(cone.coefficients(st, a_pred)) for cone, st in
+                        zip([self.cone, *self.extra_cones], [self.slosh, *self.extra_slosh]))
             active = bound >= self.cone.alpha * (1.0 - 1e-3)
         self.q = self.q + dt * self.qd + 0.5 * dt * dt * u
         self.qd = self.qd + dt * u
@@ -297,4 +319,6 @@ class Controller:
         self.yaw = unwrap_near(self.fs.yaw, self.yaw)
         a_xy = (self.fs.velocity[:2] - fs0.velocity[:2]) / dt
         self.slosh = self.disc.phi @ self.slosh + np.outer(self.disc.gamma0, a_xy)
+        self.extra_slosh = [cone.step(st, a_xy) for cone, st in
+                            zip(self.extra_cones, self.extra_slosh)]
         return StepInfo(u=u, cone_active=active, solve_s=solve_s, fallback=fallback, bound=bound)

@@ -72,6 +72,7 @@ class PlanOptions:
         settle_time: simulated hold after the last stop, s (in the trajectory).
         max_time: give up (not arrived) after this simulated time, s.
         pass_radius, pass_speed: pass-through waypoint handling (see OtgReference).
+        liquids: further liquids the QP's cone guards too (a robust plan's grid).
     """
 
     dt: float = 0.004
@@ -84,6 +85,7 @@ class PlanOptions:
     pass_radius: float = 0.005
     pass_speed: float = 0.5
     tol: ArrivalTolerance = ArrivalTolerance()
+    liquids: tuple[LiquidModel, ...] = ()
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -229,7 +231,8 @@ def plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: T
         raise ModelError("the last waypoint must be a stop (pass: false)")
     dt = opts.dt
     cone = "envelope" if opts.mode == "paper" else opts.cone
-    ctrl = Controller(robot, liquid, limits, ControllerConfig(dt=dt, alpha=opts.alpha_plan, cone=cone), q0)
+    ctrl = Controller(robot, liquid, limits, ControllerConfig(dt=dt, alpha=opts.alpha_plan, cone=cone,
+                                                              liquids=tuple(opts.liquids)), q0)
     start = ctrl.task_position()
     targets = task_targets(waypoints, start)
     pass_through = [w.pass_through for w in waypoints]
