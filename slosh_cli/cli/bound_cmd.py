@@ -10,6 +10,7 @@ import numpy as np
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF
+from slosh_cli.cli.robust_opts import bound_liquids, box_dict, box_options, spec_with_box
 from slosh_cli.errors import InputError
 
 
@@ -30,8 +31,10 @@ from slosh_cli.errors import InputError
                    "bound that lets the acceleration jump.")
 @click.option("--max-time", type=NUMBER, default=60.0, show_default=True,
               help="Give up on a segment that needs longer than this, s.")
+@box_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
+def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, box_xi, robust_k,
+          as_json):
     """Minimum rest-to-rest time of each segment of PATH.yaml (stop to stop).
 
     For the container under the linear slosh model, the path's task velocity, acceleration and
@@ -55,6 +58,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
                          field="--max-time")
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    spec, box = spec_with_box(spec, None, box_omega_n, box_xi, robust_k)
     budget.check_pass_through(spec.waypoints, spec.path)
     fs0 = spec.robot.frame_state(spec.q0)
     for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
@@ -65,10 +69,12 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     fs = spec.robot.frame_state(spec.q0)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
     jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
+    liquids = () if box is None else bound_liquids(box, spec, fs)
     segs = path_bounds(np.array([*fs.position, fs.yaw]), spec.waypoints, spec.liquid, spec.limits,
                        lim, dt, terminal=terminal, use_jerk=use_jerk, max_time=max_time,
                        on_segment=lambda g: info(f"segment {g.start} -> {g.end}: {g.time:.3f} s "
-                                                 f"({g.solve_time:.2f} s to solve)", quiet=as_json))
+                                                 f"({g.solve_time:.2f} s to solve)", quiet=as_json),
+                       liquids=liquids)
     rows = [{
         "from": g.start, "to": g.end, "waypoint": g.waypoint, "distance_m": g.distance,
         "time_s": g.time, "translation_time_s": g.translation_time, "samples": g.samples,
@@ -96,6 +102,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
                        "yaw_acceleration_deg": math.degrees(acc[3]), "semantics": "per axis"},
             "segments": rows, "total_time_s": total, "total_time_from_rest_s": total_rest,
             "total_through_waypoints_time_s": total_via,
+            "robust": None if box is None else box_dict(box, liquids),
         })
         return EXIT_OK
     lim_txt = "none" if not math.isfinite(lim) else f"{math.degrees(lim):g} deg"
@@ -111,6 +118,11 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
                    + (f"  ({r['pass_through_ignored']} pass-through ignored; through them "
                       f"{r['through_waypoints_time_s']:.3f} s)" if r["pass_through_ignored"] else ""))
     click.echo(f"{'total':<28} {'':>7} {total:>8.3f} {total_rest:>9.3f}")
+    if box is not None:
+        click.echo(f"robust: every liquid with omega_n in [{box.omega_lo:.3f}, {box.omega_hi:.3f}] "
+                   f"rad/s, xi in [{box.xi_lo:.4f}, {box.xi_hi:.4f}] (constrained at "
+                   f"{len(liquids) + 1} of them: a lower bound for any motion that passes the "
+                   "robust certificate)")
     if len(rows) > 1 and math.isfinite(lim):
         click.echo("bound: a segment after the first starts from the best slosh state a previous "
                    "segment may leave (free oscillation <= alpha_lim); from rest: liquid at rest there")

@@ -12,6 +12,7 @@ import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF, OutputFile
+from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
 
 if TYPE_CHECKING:
     from slosh_cli.core.plan_run import ReferenceReport
@@ -123,10 +124,11 @@ def _check_work(spec, method: str) -> None:
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Liquid model file (e.g. from slosh identify); overrides the path file's liquid/model.")
+@box_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
 def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, plot_path, model_path,
-         as_json, quiet):
+         box_omega_n, box_xi, robust_k, as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
     By default (--method optimal) plans the minimum-time container motion, re-planned until
@@ -145,12 +147,15 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if cone is None:
         cone = "tight" if method == "optimal" else "envelope"
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
+    mf = None
     if model_path is not None:
-        import dataclasses
-
         from slosh_cli.io.model_file import read_model
 
-        spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
+        mf = read_model(model_path)
+    spec, box = spec_with_box(spec, mf, box_omega_n, box_xi, robust_k)
+    if box is not None and method != "optimal":
+        raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
+                               "needs --method optimal")
     _check_work(spec, method)
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode {mode}, "
          f"cone {cone}", quiet)
@@ -159,7 +164,8 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
 
     status = StatusLine("planning: ", quiet)
     try:
-        run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method, progress=status))
+        run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method, progress=status,
+                                        box=box))
     finally:
         status.clear()
     res = run.plan
@@ -167,6 +173,9 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
                [w.name for w in spec.waypoints])
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
+    if box is not None:
+        meta["source"] += (f", for omega_n {box.omega_lo:.6g}:{box.omega_hi:.6g} xi "
+                           f"{box.xi_lo:.6g}:{box.xi_hi:.6g}")
     meta["motion_end_s"] = f"{res.motion_time:.6f}"
     csv_text = trajectory_to_csv(res.trajectory, meta)
     rapid_text = None
@@ -202,6 +211,8 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         if run.reference.deviation > 1e-3:
             warn(f"the QP deviated up to {1000 * run.reference.deviation:.1f} mm from the optimal "
                  "reference (joint limits or the cone bind)")
+    if box is not None:
+        result["robust"] = plan_robust(box, run.reference)
     result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
     if as_json:
         emit_json(result)
@@ -229,6 +240,8 @@ def _print(r: dict) -> None:
                    f"certified {fmt(ref['certified_alpha_deg'], '.3f')} deg; deviation "
                    f"{1000 * r.get('reference_deviation_m', float('nan')):.4f} mm")
         click.echo(f"  legs: {legs}")
+    if r.get("robust") is not None:
+        print_plan_robust(r["robust"])
     for s in r["stops"]:
         click.echo(f"  {s['name']}: at {fmt(s.get('time_s'))} s, error {1000 * s.get('error_m', float('nan')):.3f} mm, "
                    f"overshoot {1000 * s.get('overshoot_m', float('nan')):.3f} mm")

@@ -127,3 +127,90 @@ def print_robust(r: dict) -> None:
         click.echo("    (the bound did not reach its tolerance within the evaluation budget; it still holds)")
     res = {True: "PASS", False: "FAIL", None: "no limit"}[r["pass"]]
     click.echo(f"    robust result: {res}")
+
+
+# -- plan / bound: a plan or bound for every liquid of a box ----------------------------------------
+def box_options(f):
+    """--robust K / --omega-n LO:HI / --xi LO:HI for ``slosh plan`` and ``slosh bound``."""
+    f = click.option("--robust", "robust_k", type=click.FloatRange(min=0.0), default=None,
+                     metavar="K",
+                     help="Plan for every liquid within K standard errors of the model's omega_n "
+                          "and xi (a tank-theory model: omega_n +-2 %, xi +-30 %); the plan passes "
+                          "'slosh verify --robust K'. See docs/robust.md.")(f)
+    f = click.option("--xi", "box_xi", type=NumberOrRange(), default=None,
+                     help="Damping ratio, or a range LO:HI to plan for every value of "
+                          "(with --omega-n).")(f)
+    f = click.option("--omega-n", "box_omega_n", type=NumberOrRange(), default=None,
+                     help="Natural frequency, rad/s, or a range LO:HI to plan for every value of "
+                          "(with --xi).")(f)
+    return f
+
+
+def spec_with_box(spec, model_file, omega_n, xi, robust_k):
+    """(spec, box): the path problem with the liquid of the flags (``model_file``: a ``--model``
+    file, else the path's own liquid) and the box of liquids to plan for (None: the model only).
+
+    ``--omega-n/--xi`` replace the liquid (ranges: by the box's centre, as ``slosh verify``
+    does); ``--robust K`` takes the box from the model's standard errors (:func:`resolve_box`).
+    """
+    import dataclasses
+
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.io.model_file import ModelFile, liquid_problem
+
+    if (omega_n is None) != (xi is None):
+        raise click.UsageError("--omega-n and --xi go together")
+    w, z, ranges = split_ranges(omega_n, xi)
+    if omega_n is not None:
+        if model_file is not None:
+            raise click.UsageError("give either --model or --omega-n/--xi, not both")
+        if ranges is None:
+            problem = liquid_problem(w, z)
+            if problem is not None:
+                raise InputError(problem[1], field="--" + problem[0].replace("_", "-"))
+            model_file = ModelFile(model=LiquidModel(w, z), source="from flags")
+    mf = model_file if model_file is not None else (spec.liquid_file or ModelFile(spec.liquid))
+    box = resolve_box(mf, ranges, robust_k)
+    liquid = mf.model if ranges is None else LiquidModel(w, z)
+    return dataclasses.replace(spec, liquid=liquid), box
+
+
+def box_dict(box, liquids) -> dict:
+    """The box and the liquids a plan or bound was constrained at, for ``--json``."""
+    return {"omega_n_range": [box.omega_lo, box.omega_hi], "xi_range": [box.xi_lo, box.xi_hi],
+            "liquids": [[m.omega_n, m.xi] for m in liquids]}
+
+
+def plan_robust(box, reference) -> dict:
+    """A robust plan's part of ``slosh plan --json``: the box, the liquids its reference was
+    planned for (besides the model) and that reference's robust certificate."""
+    out = box_dict(box, reference.liquids)
+    if reference.robust is not None:
+        out["certificate"] = robust_dict(reference.robust)
+    return out
+
+
+def print_plan_robust(r: dict) -> None:
+    w, z = r["omega_n_range"], r["xi_range"]
+    line = (f"robust             every liquid with omega_n in [{w[0]:.3f}, {w[1]:.3f}] rad/s, xi in "
+            f"[{z[0]:.4f}, {z[1]:.4f}]: planned at {len(r['liquids']) + 1} of them")
+    c = r.get("certificate")
+    if c is not None:
+        line += (f"; reference <= {c['linear_bound_deg']:.3f} deg over the box (linear), "
+                 f"{c['nonlinear_at_worst_deg']:.3f} deg nonlinear at its worst liquid")
+    click.echo(line)
+
+
+def bound_liquids(box, spec, frame_state) -> tuple:
+    """The liquids ``slosh bound`` constrains besides the model: the plan's first grid
+    (spaced for twice the path's kinematic minimum time; any liquids of the box keep the
+    bound a lower bound, more of them make it tighter)."""
+    import numpy as np
+
+    from slosh_cli.core.min_time.certified_reference import HORIZON_FACTOR
+    from slosh_cli.core.min_time.liquid_grid import grid_besides
+    from slosh_cli.core.paths import min_travel_time
+
+    start = np.array([*frame_state.position, frame_state.yaw])
+    horizon = HORIZON_FACTOR * min_travel_time(spec.waypoints, start, spec.limits)
+    return grid_besides(box, spec.liquid, horizon)

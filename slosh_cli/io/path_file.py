@@ -46,7 +46,7 @@ from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.errors import InputError, KinematicsError
-from slosh_cli.io.model_file import model_from_mapping, read_model
+from slosh_cli.io.model_file import ModelFile, model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
 from slosh_cli.io.yaml_doc import read_yaml
 
@@ -76,6 +76,8 @@ class PathSpec:
     path: str = ""
     tool_mass: float | None = None
     tool_cog: tuple[float, float, float] | None = None
+    liquid_file: ModelFile | None = None
+    """The liquid with its standard errors and provenance (``--robust K`` reads them)."""
 
     def meta(self) -> dict[str, str]:
         """Trajectory CSV metadata so that ``slosh verify`` re-checks with the same models."""
@@ -249,7 +251,7 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
                          line=lines.top.get("liquid") or lines.top.get("model"), field="liquid")
     if "liquid" in doc:
         try:
-            liquid = model_from_mapping(doc["liquid"], path).model
+            liquid_file = model_from_mapping(doc["liquid"], path)
         except InputError as exc:
             raise InputError(exc.message, path=path, line=lines.sub.get(("liquid", exc.field or ""))
                              or lines.top.get("liquid"), field=f"liquid.{exc.field}" if exc.field else "liquid") from exc
@@ -258,7 +260,8 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         if not isinstance(mpath, str):
             raise err_for("model")("model must be the path of a model file (model.yaml)")
         mp = Path(mpath)
-        liquid = read_model(mp if mp.is_absolute() else base / mp).model
+        liquid_file = read_model(mp if mp.is_absolute() else base / mp)
+    liquid = liquid_file.model
 
     # alpha limit
     if alpha_lim_deg is not None:
@@ -326,4 +329,4 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
                          line=lines.item("waypoints", len(wdoc) - 1), field=f"waypoints[{len(wdoc)}]")
     return PathSpec(robot=robot, robot_label=rlabel, flange=flange, tool=tool, q0=q0, waypoints=waypoints,
                     limits=limits, dt=dt, liquid=liquid, alpha_lim=math.radians(a_deg), settings=settings,
-                    path=path, tool_mass=tool_mass, tool_cog=tool_cog)
+                    path=path, tool_mass=tool_mass, tool_cog=tool_cog, liquid_file=liquid_file)

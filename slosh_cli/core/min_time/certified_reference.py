@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.liquid_grid import liquid_grid, unique
+from slosh_cli.core.min_time.liquid_grid import grid_besides, unique
 from slosh_cli.core.min_time.optimal_legs import LegOptions, OptimalPlan, plan_legs
 from slosh_cli.core.min_time.optimal_reference import OptimalReference
 from slosh_cli.core.paths import TaskLimits, Waypoint, min_travel_time
@@ -123,7 +123,7 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
     cone = "envelope" if opts.mode == "paper" else opts.cone
     box = certify_opts.box
     cuts: tuple[LiquidModel, ...] = ()
-    liquids = () if box is None else _grid(box, liquid, HORIZON_FACTOR * min_travel_time(
+    liquids = () if box is None else grid_besides(box, liquid, HORIZON_FACTOR * min_travel_time(
         waypoints, start, limits))
     leg_opts = LegOptions(dt=opts.dt, cone=cone, max_time=opts.max_time, liquids=liquids)
     target = opts.alpha_plan * (1.0 - certify_opts.margin)
@@ -150,7 +150,7 @@ def certified_plan(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint],
         if worst is not None and unique([worst], without=(liquid, *liquids), rel=CUT_REL):
             # the box's worst liquid is off the grid: plan for it too (same angle)
             cuts = (*cuts, worst)
-            liquids = _grid(box, liquid, plan.planned_time, cuts)
+            liquids = grid_besides(box, liquid, plan.planned_time, cuts)
             leg_opts = dataclasses.replace(leg_opts, liquids=liquids)
             tried = []
             continue
@@ -167,12 +167,6 @@ the target by more than this (relative); below it, the excess is what the grid l
 themselves show between samples, which a smaller angle removes."""
 CUT_REL = 1e-3
 """A worst liquid within this (relative, in omega_n and xi) of a grid liquid is on the grid."""
-
-
-def _grid(box, nominal: LiquidModel, horizon: float,
-          cuts: tuple[LiquidModel, ...] = ()) -> tuple[LiquidModel, ...]:
-    """The liquids a robust plan is constrained at besides the model (``liquid_grid``)."""
-    return unique(liquid_grid(box, horizon, cuts), without=(nominal,))
 
 
 def _certified(plan: OptimalPlan, liquid: LiquidModel, box, target: float):

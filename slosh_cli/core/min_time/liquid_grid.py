@@ -60,6 +60,12 @@ def liquid_grid(box, horizon: float, extra: tuple[LiquidModel, ...] = (),
     return unique(out)
 
 
+def grid_besides(box, nominal: LiquidModel, horizon: float,
+                 extra: tuple[LiquidModel, ...] = ()) -> tuple[LiquidModel, ...]:
+    """The grid without the nominal model (which the SOCP and the controller hold anyway)."""
+    return unique(liquid_grid(box, horizon, extra), without=(nominal,))
+
+
 def unique(liquids, without: tuple[LiquidModel, ...] = (),
            rel: float = SAME_REL) -> tuple[LiquidModel, ...]:
     """``liquids`` in order without (near-)duplicates, and without those in ``without``

@@ -64,15 +64,21 @@ class SegmentBound:
 def path_bounds(start: np.ndarray, waypoints: list[Waypoint], liquid: LiquidModel,
                 limits: TaskLimits, alpha_lim: float, dt: float, *, terminal: str = "tight",
                 use_jerk: bool = True, max_time: float = 60.0,
-                on_segment: Callable[[SegmentBound], None] | None = None) -> list[SegmentBound]:
+                on_segment: Callable[[SegmentBound], None] | None = None,
+                liquids: tuple[LiquidModel, ...] = ()) -> list[SegmentBound]:
     """The bound of every segment of the path from ``start`` (x, y, z, yaw) through ``waypoints``.
 
-    ``on_segment`` is called with each segment as soon as it is done (progress).
+    ``on_segment`` is called with each segment as soon as it is done (progress). ``liquids``:
+    further liquids whose constraints must hold too (``slosh bound --robust``: a grid of the
+    box, :mod:`slosh_cli.core.min_time.liquid_grid`). A motion that keeps every liquid of a box
+    within the limit keeps these, so the time stays a lower bound for it; each liquid's initial
+    swing of a later segment is chosen on its own (a relaxation: still a lower bound).
     """
     targets = task_targets(waypoints, np.asarray(start, dtype=float))
     vel, acc = np.asarray(limits.velocity), np.asarray(limits.acceleration)
     base = SegmentOptions(terminal=terminal, max_time=max_time,
-                          jerk=np.asarray(limits.jerk)[:3] if use_jerk else None)
+                          jerk=np.asarray(limits.jerk)[:3] if use_jerk else None,
+                          liquids=tuple(liquids))
 
     def solve(p0, p1, **changes):
         return min_time_segment(p0, p1, liquid, vel[:3], acc[:3], alpha_lim, dt,
