@@ -25,6 +25,11 @@ MAX_PASS_THROUGH = 50
 """Pass-through waypoints between two stops for the minimum-time problems (``bound``, ``plan
 --method optimal``): each adds a constraint block to every SOCP of the search."""
 
+MAX_MIN_TIME_SEGMENTS = 50
+"""Stop-to-stop segments of one path for the minimum-time problems (``bound``, ``plan --method
+optimal``): each is its own search of SOCPs (about a second of CPU each), so the work grows with
+their number; the reactive planner (one QP per cycle) has only the cycle limit."""
+
 MAX_EVAL_POINTS = 2_000_000
 """Evaluation points of ``verify`` (16 MB per array of them; 60 s of a 250 Hz trajectory needs
 about 26 000)."""
@@ -96,6 +101,17 @@ def check_pass_through(waypoints, path: str | None = None) -> None:
         raise _refuse(f"{worst} pass-through waypoints between two stops; the minimum-time "
                       f"problems take at most {MAX_PASS_THROUGH} (each adds constraints to every "
                       "problem of the search): make some of them stops, or thin them out",
+                      "waypoints", path)
+
+
+def check_segments(waypoints, path: str | None = None, alternative: str = "") -> None:
+    """The number of stop-to-stop segments, for the minimum-time problems."""
+    n = sum(1 for w in waypoints if not w.pass_through)
+    if n > MAX_MIN_TIME_SEGMENTS:
+        raise _refuse(f"{n} stops; the minimum-time problems take at most "
+                      f"{MAX_MIN_TIME_SEGMENTS} stop-to-stop segments per path (each is a search "
+                      f"of its own, about a second of CPU): split the path into several files, "
+                      f"or make some of the waypoints pass-through (pass: true){alternative}",
                       "waypoints", path)
 
 

@@ -116,13 +116,14 @@ def test_bound_dt_of_ten_microseconds_is_refused():
     _refused(_timed("bound", DATA / "sample_path.yaml", "--dt", "1e-5"), "--dt", "samples")
 
 
-def _many_pass_through(tmp_path, n: int) -> Path:
+def _many_pass_through(tmp_path, n: int, stops: bool = False) -> Path:
     text = (DATA / "sample_path.yaml").read_text().splitlines()
     out, skip = [], False
     for ln in text:
         if ln.startswith("waypoints:"):
             out.append("waypoints:")
-            out += [f"  - {{xyz: [0.45, {0.25 - 0.5 * (i + 1) / n:.6f}, 0.40], pass: true}}"
+            flag = "" if stops else ", pass: true"
+            out += [f"  - {{xyz: [0.45, {0.25 - 0.5 * (i + 1) / n:.6f}, 0.40]{flag}}}"
                     for i in range(n - 1)]
             out.append("  - {xyz: [0.45, -0.25, 0.40]}")
             skip = True
@@ -141,6 +142,24 @@ def test_999_pass_through_waypoints_are_refused_by_bound_and_optimal(tmp_path):
     _refused(_timed("bound", p), "998 pass-through waypoints")
     _refused(_timed("plan", p, "-o", tmp_path / "o.csv", "--method", "optimal"),
              "998 pass-through waypoints")
+
+
+def test_999_stops_are_refused_by_bound_and_optimal(tmp_path):
+    """Each stop-to-stop segment is its own minimum-time search: 999 stops took more than 300 s
+    (plan) and 120 s (bound) before the segment budget."""
+    p = _many_pass_through(tmp_path, 999, stops=True)
+    _refused(_timed("bound", p), "999 stops", "split the path")
+    _refused(_timed("plan", p, "-o", tmp_path / "o.csv"), "999 stops", "--method reactive")
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_segment_budget_counts_stops_only():
+    from slosh_cli import budget
+    from slosh_cli.core.paths import Waypoint
+
+    budget.check_segments([Waypoint(np.zeros(3), pass_through=(i % 2 == 0)) for i in range(100)])
+    with pytest.raises(InputError, match="51 stops"):
+        budget.check_segments([Waypoint(np.zeros(3))] * 51)
 
 
 def test_pass_through_budget_counts_the_longest_run():

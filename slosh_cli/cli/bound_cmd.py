@@ -56,6 +56,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, as_json):
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     budget.check_pass_through(spec.waypoints, spec.path)
+    budget.check_segments(spec.waypoints, spec.path)
     fs0 = spec.robot.frame_state(spec.q0)
     for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
         budget.check_slosh_time([d], spec.liquid, spec.alpha_lim,

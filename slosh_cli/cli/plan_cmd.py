@@ -96,6 +96,7 @@ def _check_work(spec, method: str) -> None:
                             float(spec.limits.acceleration[2]), PlanOptions.max_time, spec.path)
     if method == "optimal":
         budget.check_pass_through(spec.waypoints, spec.path)
+        budget.check_segments(spec.waypoints, spec.path, alternative=", or --method reactive")
 
 
 @click.command()
