@@ -2,11 +2,14 @@
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from slosh_cli.core.certify.robust import ParamBox, robust_certify
-from slosh_cli.core.certify.robust_cells import _discretise_batch, impulse_l1
-from slosh_cli.core.liquid.model import LiquidModel, discretise, simulate_linear
+from slosh_cli.core.certify.robust_cells import LinearResponse, cell_bounds
+from slosh_cli.core.certify.verify import certify
+from slosh_cli.core.liquid.discretise_many import closed_form
+from slosh_cli.core.liquid.model import G, LiquidModel, discretise, simulate_linear
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import ModelError
 
@@ -43,7 +46,7 @@ def dense_grid_max(traj: Trajectory, box: ParamBox, n_w: int = 40, n_z: int = 10
 
 def test_batched_discretisation_matches_expm():
     w, z, dt = np.array([22.7, 3.0, 60.0]), np.array([0.008, 0.9, 0.3]), np.array([0.004, 0.3])
-    phi, g0, g1 = _discretise_batch(w, z, dt)
+    phi, g0, g1 = closed_form((w * w)[None], (2 * z * w)[None], (w * w / G)[None], dt[:, None])
     for u in range(dt.size):
         for k in range(w.size):
             d = discretise(LiquidModel(w[k], z[k]), dt[u])
@@ -52,14 +55,42 @@ def test_batched_discretisation_matches_expm():
             np.testing.assert_allclose(g1[u, k], d.gamma1, rtol=1e-10, atol=1e-15)
 
 
-@pytest.mark.parametrize("w, z", [(22.7, 0.008), (5.0, 0.3), (10.0, 0.9)])
-def test_impulse_l1_is_the_integral(w, z):
-    wd = w * np.sqrt(1 - z * z)
-    f = lambda t: np.exp(-z * w * t) * abs(np.sin(wd * t)) / wd
-    periods = 2 * np.pi / wd
-    n = int(np.ceil(40.0 / (z * w) / periods))
-    ref = sum(quad(f, k * periods / 2, (k + 1) * periods / 2)[0] for k in range(2 * n))
-    assert impulse_l1(w, z) == pytest.approx(ref, rel=1e-6)
+def test_complex_step_derivatives_match_central_differences():
+    traj = shaken(20.0, cycles=2)
+    resp = LinearResponse(traj, traj.position, 25.0, 50)
+    w2, c = np.array([400.0, 30.0**2]), np.array([0.8, 3.0])
+    mats = resp.matrices(w2, c)
+    for m, (dw2, dc) in ((1, (1e-3, 0.0)), (2, (0.0, 1e-5))):
+        fd = (resp.matrices(w2 + dw2, c + dc)[:, :, 0] - resp.matrices(w2 - dw2, c - dc)[:, :, 0]) \
+            / (2 * (dw2 + dc))
+        np.testing.assert_allclose(mats[:, :, m], fd, rtol=1e-5, atol=1e-9 * np.abs(fd).max())
+
+
+@settings(max_examples=12, deadline=None)
+@given(wc=st.floats(17.0, 23.0), rel_w=st.floats(0.0, 0.05), zc=st.floats(0.005, 0.05),
+       rel_z=st.floats(0.0, 0.5))
+def test_a_cell_bound_covers_every_liquid_of_the_cell(wc, rel_w, zc, rel_z):
+    # any cell, small or large: its bound is above the angle each liquid of a 7 x 7 grid in it
+    # reaches at the points of a 4x finer time grid (exact values: the same recurrence)
+    traj = shaken(20.0, cycles=6, amp=0.0003)
+    resp = LinearResponse(traj, traj.position, wc * 1.06, 50)
+    fine = LinearResponse(traj, traj.position, wc * 1.06, 200)
+    dw, dz = rel_w * wc, rel_z * zc
+    bound, lower, _, _ = cell_bounds(resp, np.array([wc]), np.array([zc]), np.array([dw]),
+                                     np.array([dz]))
+    w, z = (g.ravel() for g in np.meshgrid(np.linspace(wc - dw, wc + dw, 7),
+                                            np.linspace(zc - dz, zc + dz, 7)))
+    _, attained, _, _ = cell_bounds(fine, w, z, 0 * w, 0 * z)
+    assert bound[0] >= np.max(attained)
+
+
+@pytest.mark.parametrize("w, z", [(22.7, 0.0073), (20.0, 0.005), (24.0, 0.3)])
+def test_a_single_liquid_cell_is_verifys_certificate(w, z):
+    traj = shaken(21.0, cycles=4, planar=True)
+    resp = LinearResponse(traj, traj.position, w, 50)
+    bound, _, _, _ = cell_bounds(resp, np.array([w]), np.array([z]), np.zeros(1), np.zeros(1))
+    ref = certify(traj, LiquidModel(w, z), None).linear.alpha_max
+    assert bound[0] == pytest.approx(ref, rel=1e-9)
 
 
 def test_box_around_a_resonance_is_bounded_and_tight():

@@ -1,38 +1,14 @@
 """The robust certificate: a bound of the sloshing angle for every liquid in a box of (omega_n, xi).
 
-Why a bound between parameter points holds (linear model, paper eq. 10). For a liquid p = (w, xi)
-and the box cell's centre c = (w_c, xi_c), driven by the same pivot acceleration a(t) from rest,
-
-    tau_p'' + 2 xi w tau_p' + w^2 tau_p = w^2 a / g,
-    tau_c'' + 2 xi_c w_c tau_c' + w_c^2 tau_c = w_c^2 a / g.
-
-Their difference e = tau_p - tau_c starts at rest and obeys the p-system driven by
-
-    f(t) = (w^2 - w_c^2) (a / g - tau_c) - (2 xi w - 2 xi_c w_c) tau_c',
-
-so e = g_p * f with g_p the impulse response of 1 / (s^2 + 2 xi w s + w^2), and for every t
-
-    |e(t)| <= ||g_p||_1 sup|f| <= ||g_p||_1 (|dW2| (A / g + T_c) + |dC| D_c),
-
-A = sup|a_xy|, T_c = sup|tau_c|, D_c = sup|tau_c'| (over all time, after rest included), and
-||g_p||_1 = coth(pi xi / (2 sqrt(1 - xi^2))) / w^2 (the integral of exp(-s t)|sin(w_d t)| / w_d),
-which decreases in w and in xi: its largest value on a cell is at the cell's lowest (w, xi).
-|dW2| and |dC| are bounded by their values at the cell's far corner. Hence every liquid of the
-cell has ``alpha_lin <= T_c + E(cell)``, a bound that shrinks linearly with the cell. A branch
-and bound splits the cell with the largest bound until it is within ``rel_tol`` of the largest
-value attained at an evaluated liquid (a true lower bound of the worst case).
-
-A second bound of the same cell (:func:`cell_bounds`) expands tau_p around the centre to first
-order in (dW2, dC) with the centre's exact sensitivities (complex-step through the exact
-recurrence) and bounds the remainder with the same L1 argument; after the last sample it uses
-each liquid's own free-oscillation bound. Both hold for every liquid of the cell, so the smaller
-is kept.
-
-T_c and D_c are obtained the way :func:`slosh_cli.core.certify.verify.certify` bounds the linear
-model: exact simulation at an evaluation grid, the chord-plus-curvature margin between grid points
-(:func:`slosh_cli.core.liquid.bounds.between_samples_bound`, same convention), and for all time
-after rest the free oscillation's largest singular value (tau' obeys the same free equation). The
-argument needs xi > 0 on the whole box (for xi = 0, ||g_p||_1 is infinite).
+The linear model (paper eq. 10) is bounded for every liquid of the box, for all time, by a branch
+and bound over cells of the box: each cell's bound holds for every liquid in it
+(:mod:`slosh_cli.core.certify.robust_cells` states and proves it: the first-order expansion in
+(omega^2, 2 xi omega) around the cell's centre, maximised exactly over the cell at each time,
+plus a proven bound of the second-order remainder; after the last sample the free oscillation's
+bound). The cell with the largest bound is split (along omega, xi or both, by the size of the
+first-order swings) until the largest bound is within ``rel_tol`` of the largest angle attained
+at an evaluated liquid (a true lower bound of the worst case). The argument needs xi > 0 on the
+whole box (the remainder's filter decays at xi omega).
 
 The nonlinear model is not bounded over the box: it is certified by ``certify`` at the liquid
 where the linear model is worst (and reported as such).
@@ -45,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.robust_cells import Evals, LinearResponse, cell_bounds
+from slosh_cli.core.certify.robust_cells import LinearResponse, cell_bounds
 from slosh_cli.core.certify.verify import Certificate, certify
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory
@@ -122,13 +98,14 @@ class _BranchAndBound:
         self.best = (-1.0, 0.0, 0.0)
         self.cells = 0
 
-    def attained(self, w: np.ndarray, z: np.ndarray) -> Evals:
-        ev = self.resp.evaluate(w, z)
+    def attained(self, w: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The largest angle at the grid points of single liquids (zero-width cells)."""
+        _, lower, _, _ = cell_bounds(self.resp, w, z, 0 * w, 0 * z)
         self.cells += w.size
-        k = int(np.argmax(ev.lower))
-        if ev.lower[k] > self.best[0]:
-            self.best = (float(ev.lower[k]), float(w[k]), float(z[k]))
-        return ev
+        k = int(np.argmax(lower))
+        if lower[k] > self.best[0]:
+            self.best = (float(lower[k]), float(w[k]), float(z[k]))
+        return lower
 
     def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
         bound, lower, e_w, e_c = cell_bounds(self.resp, w, z, dw, dz)
@@ -176,7 +153,7 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
         raise ModelError(f"rel_tol must be > 0, got {rel_tol}")
     bb = _BranchAndBound(LinearResponse(traj, pos, box.omega_hi, points_per_period))
     cw, cz = (np.array(c) for c in zip(*box.corners))
-    corner_worst = float(np.max(bb.attained(cw, cz).lower))
+    corner_worst = float(np.max(bb.attained(cw, cz)))
     n_w, n_z = 8, 2
     dw0, dz0 = (box.omega_hi - box.omega_lo) / (2 * n_w), (box.xi_hi - box.xi_lo) / (2 * n_z)
     w0, z0 = np.meshgrid(box.omega_lo + (2 * np.arange(n_w) + 1) * dw0,

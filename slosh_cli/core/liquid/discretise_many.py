@@ -42,26 +42,39 @@ def discretise_vertical(model: LiquidModel, dt: float, a_z: np.ndarray) -> list[
     length = model.g / model.omega_n**2
     k = g_eff / length
     c = 2.0 * model.xi * model.omega_n
-    phi, g0, g1 = _closed_form(k, c, 1.0 / length, float(dt))
+    phi, g0, g1 = closed_form(k, c, 1.0 / length, float(dt))
     return [Discretisation(dt=float(dt), phi=phi[i], gamma0=g0[i], gamma1=g1[i])
             for i in range(k.shape[0])]
 
 
-def _closed_form(k: np.ndarray, c: float, b: float, h: float):
-    """Phi (K, 2, 2), Gamma0 (K, 2), Gamma1 (K, 2) of ``x' = [[0, 1], [-k, -c]] x + [0, b] u``."""
+def closed_form(k, c, b, h):
+    """Phi (..., 2, 2), Gamma0 (..., 2), Gamma1 (..., 2) of ``x' = [[0, 1], [-k, -c]] x + [0, b] u``
+    over steps ``h``; k, c, b, h broadcast together. Real inputs give real outputs (any damping);
+    complex ones are carried through unchanged (complex-step differentiation: the formulas use
+    only cosh(sqrt(d) h) and sinh(sqrt(d) h) / sqrt(d), entire functions of d, so the branch of
+    the square root does not matter)."""
+    k, c, b, h = np.broadcast_arrays(*(np.asarray(x) for x in (k, c, b, h)))
+    real = not any(np.iscomplexobj(x) for x in (k, c, b))
     m = -0.5 * c
-    d = (m * m - k).astype(complex)
-    s = np.sqrt(d)
-    ch = np.cosh(s * h).real
-    small = np.abs(s * h) < 1e-8
-    sh = np.where(small, h, np.sinh(s * h) / np.where(small, 1.0, s)).real
+    s = np.sqrt((m * m - k).astype(complex))
+    sh_arg = s * h
+    small = np.abs(sh_arg) < 1e-8
+    ch = np.cosh(sh_arg)
+    sh = np.where(small, h, np.sinh(sh_arg) / np.where(small, 1.0, s))
     e = np.exp(m * h)
-    n_mat = np.zeros((k.shape[0], 2, 2))
-    n_mat[:, 0, 0], n_mat[:, 0, 1], n_mat[:, 1, 0], n_mat[:, 1, 1] = -m, 1.0, -k, -c - m
-    phi = e * (ch[:, None, None] * np.eye(2) + sh[:, None, None] * n_mat)
-    inv = np.zeros_like(n_mat)  # A^-1 = [[-c, -1], [k, 0]] / k
-    inv[:, 0, 0], inv[:, 0, 1], inv[:, 1, 0] = -c / k, -1.0 / k, 1.0
-    bvec = np.array([0.0, b])
-    g0 = np.einsum("kij,kj->ki", inv, (phi - np.eye(2)) @ bvec)
-    g1 = g0 - np.einsum("kij,kj->ki", inv, phi @ bvec) + np.einsum("kij,kj->ki", inv, g0) / h
+    phi = np.empty(k.shape + (2, 2), dtype=complex)
+    phi[..., 0, 0] = e * (ch - m * sh)
+    phi[..., 0, 1] = e * sh
+    phi[..., 1, 0] = -e * sh * k
+    phi[..., 1, 1] = e * (ch + (-c - m) * sh)
+    pb = phi[..., :, 1] * b[..., None]                          # Phi B
+    g0 = _solve_a(k, c, pb - np.stack([0 * b, b], axis=-1))     # A^-1 (Phi - I) B
+    g1 = g0 - _solve_a(k, c, pb) + _solve_a(k, c, g0) / h[..., None]
+    if real:
+        return phi.real, g0.real, g1.real
     return phi, g0, g1
+
+
+def _solve_a(k, c, v):
+    """A^-1 v for A = [[0, 1], [-k, -c]]: A^-1 = [[-c, -1], [k, 0]] / k (k > 0)."""
+    return np.stack([-(c * v[..., 0] + v[..., 1]) / k, v[..., 0]], axis=-1)
