@@ -7,10 +7,13 @@ time of one single-model certify (both models) measured in the same run, the rob
 certificate's time and its ratio to it, the bound, the worst liquid found, the worst corner,
 and a dense 20 x 20 grid of liquids (each simulated independently by simulate_linear on a 4x
 finer time grid, padded with rest) that the bound must not be below and should be within 1 % of.
+Both certificates are warmed up first (imports, numba's compiled kernels loaded from its cache
+or compiled), so the timings are those of a warm process. The last line gives the load average.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -66,7 +69,10 @@ def main() -> None:
     print(f"{'trajectory':<12} {'box':>12} {'single cpu/wall s':>18} {'robust cpu/wall s':>18} "
           f"{'cpu x':>6} {'bound':>7} {'worst':>7} {'at w, xi':>15} {'corner':>7} {'dense':>7} "
           f"{'bound/dense':>11} {'liquids':>7}")
-    certify(sample_move(), GLASS, None)   # warm-up: imports and caches out of the timings
+    # warm-up: imports and compiled kernels out of the timings
+    certify(sample_move(), GLASS, None)
+    robust_certify(sample_move(), ParamBox.around(GLASS, 0.02, 0.3), None)
+    r0 = os.times()
     for name, traj in (("sample move", sample_move()), ("resonant", shaken())):
         for rel in (0.02, 0.05, 0.10):
             box = ParamBox.around(GLASS, rel, 0.30)
@@ -78,6 +84,9 @@ def main() -> None:
                   f"{deg(rc.linear_worst):7.3f} {f'{rc.omega_worst:.2f}, {rc.xi_worst:.4f}':>15} "
                   f"{deg(rc.corner_worst):7.3f} {deg(ref):7.3f} {rc.linear_bound / ref:11.4f} "
                   f"{rc.cells:7d}{'' if rc.converged else ' (budget reached)'}")
+    r1 = os.times()
+    print(f"process CPU {r1.user - r0.user + r1.system - r0.system:.1f} s (mostly the dense grids); "
+          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -76,21 +76,21 @@ def test_a_cell_bound_covers_every_liquid_of_the_cell(wc, rel_w, zc, rel_z):
     resp = LinearResponse(traj, traj.position, wc * 1.06, 50)
     fine = LinearResponse(traj, traj.position, wc * 1.06, 200)
     dw, dz = rel_w * wc, rel_z * zc
-    bound, lower, _, _ = cell_bounds(resp, np.array([wc]), np.array([zc]), np.array([dw]),
-                                     np.array([dz]))
+    cell = cell_bounds(resp, np.array([wc]), np.array([zc]), np.array([dw]), np.array([dz]))
     w, z = (g.ravel() for g in np.meshgrid(np.linspace(wc - dw, wc + dw, 7),
                                             np.linspace(zc - dz, zc + dz, 7)))
-    _, attained, _, _ = cell_bounds(fine, w, z, 0 * w, 0 * z)
-    assert bound[0] >= np.max(attained)
+    attained = cell_bounds(fine, w, z, 0 * w, 0 * z).lower
+    assert cell.bound[0] >= np.max(attained)
 
 
 @pytest.mark.parametrize("w, z", [(22.7, 0.0073), (20.0, 0.005), (24.0, 0.3)])
 def test_a_single_liquid_cell_is_verifys_certificate(w, z):
     traj = shaken(21.0, cycles=4, planar=True)
     resp = LinearResponse(traj, traj.position, w, 50)
-    bound, _, _, _ = cell_bounds(resp, np.array([w]), np.array([z]), np.zeros(1), np.zeros(1))
+    cell = cell_bounds(resp, np.array([w]), np.array([z]), np.zeros(1), np.zeros(1))
     ref = certify(traj, LiquidModel(w, z), None).linear.alpha_max
-    assert bound[0] == pytest.approx(ref, rel=1e-9)
+    assert cell.bound[0] == pytest.approx(ref, rel=1e-9)
+    assert cell.own[0] == pytest.approx(ref, rel=1e-9)
 
 
 def test_box_around_a_resonance_is_bounded_and_tight():

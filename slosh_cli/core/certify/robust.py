@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.robust_cells import LinearResponse, cell_bounds
+from slosh_cli.core.certify.robust_cells import CellBounds, LinearResponse, cell_bounds
 from slosh_cli.core.certify.verify import Certificate, certify
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory
@@ -64,8 +64,12 @@ class RobustCertificate:
         linear_worst: the largest angle attained at an evaluated liquid (a lower bound of the
             true worst case), at ``omega_worst``, ``xi_worst``.
         corner_worst: the largest attained at the box's four corners.
+        point_bound: the largest single-liquid certificate (``verify``'s linear bound) among
+            the evaluated liquids: the floor the time grid's between-sample margins put under
+            any bound.
         cells: number of liquids evaluated by the branch and bound.
-        converged: the bound is within the requested tolerance of ``linear_worst``.
+        converged: the bound is within the requested tolerance of ``linear_worst`` or of
+            ``point_bound``.
         at_worst: the full certificate (both models) at the worst liquid.
     """
 
@@ -75,6 +79,7 @@ class RobustCertificate:
     omega_worst: float
     xi_worst: float
     corner_worst: float
+    point_bound: float
     cells: int
     converged: bool
     at_worst: Certificate
@@ -90,37 +95,47 @@ class RobustCertificate:
 
 
 class _BranchAndBound:
-    """Cells of the box in a heap ordered by their bound; the best attained angle so far."""
+    """Cells of the box in a heap ordered by their bound; the best attained angle so far and
+    the largest single-liquid certificate (verify's bound of an evaluated liquid)."""
 
     def __init__(self, resp: LinearResponse) -> None:
         self.resp = resp
         self.heap: list[tuple[float, float, float, float, float, float, float]] = []
         self.best = (-1.0, 0.0, 0.0)
+        self.own = 0.0
         self.cells = 0
+
+    def _record(self, cb: CellBounds, w: np.ndarray, z: np.ndarray) -> None:
+        self.cells += w.size
+        k = int(np.argmax(cb.lower))
+        if cb.lower[k] > self.best[0]:
+            self.best = (float(cb.lower[k]), float(w[k]), float(z[k]))
+        self.own = max(self.own, float(np.max(cb.own)))
 
     def attained(self, w: np.ndarray, z: np.ndarray) -> np.ndarray:
         """The largest angle at the grid points of single liquids (zero-width cells)."""
-        _, lower, _, _ = cell_bounds(self.resp, w, z, 0 * w, 0 * z)
-        self.cells += w.size
-        k = int(np.argmax(lower))
-        if lower[k] > self.best[0]:
-            self.best = (float(lower[k]), float(w[k]), float(z[k]))
-        return lower
+        cb = cell_bounds(self.resp, w, z, 0 * w, 0 * z)
+        self._record(cb, w, z)
+        return cb.lower
 
     def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
-        bound, lower, e_w, e_c = cell_bounds(self.resp, w, z, dw, dz)
-        self.cells += w.size
-        k = int(np.argmax(lower))
-        if lower[k] > self.best[0]:
-            self.best = (float(lower[k]), float(w[k]), float(z[k]))
-        for item in zip(-bound, w, z, dw, dz, e_w, e_c):
+        cb = cell_bounds(self.resp, w, z, dw, dz)
+        self._record(cb, w, z)
+        for item in zip(-cb.bound, w, z, dw, dz, cb.swing_w, cb.swing_c):
             heapq.heappush(self.heap, tuple(float(x) for x in item))
 
+    def target(self, rel_tol: float) -> float:
+        """A cell whose bound is below this is not split: within rel_tol of the worst angle
+        attained, or within rel_tol / 5 of the largest single-liquid certificate (the time
+        grid's between-sample margins are a floor under any bound, the same as for ``verify``;
+        where they exceed rel_tol no refinement in (omega, xi) could reach it)."""
+        return max(self.best[0] * (1 + rel_tol), self.own * (1 + rel_tol / 5))
+
     def refine(self, rel_tol: float, max_cells: int, batch: int = 64) -> None:
-        """Split the cells with the largest bounds until the top one is within rel_tol."""
-        while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+        """Split the cells with the largest bounds until the top one is below the target."""
+        while self.cells < max_cells and -self.heap[0][0] > self.target(rel_tol):
             kids = []
-            while self.heap and len(kids) < batch and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+            while self.heap and len(kids) < batch and -self.heap[0][0] > self.target(rel_tol):
                 _, wc, zc, dw, dz, e_w, e_c = heapq.heappop(self.heap)
                 split_w, split_z = e_w >= 0.5 * e_c, e_c >= 0.5 * e_w
                 hw, hz = (dw / 2 if split_w else dw), (dz / 2 if split_z else dz)
@@ -131,7 +146,9 @@ class _BranchAndBound:
 
     @property
     def bound(self) -> float:
-        return max(-self.heap[0][0], self.best[0])
+        """The largest cell bound (valid for the box); never reported below an evaluated
+        liquid's own certificate (the larger of two valid bounds is valid)."""
+        return max(-self.heap[0][0], self.best[0], self.own)
 
 
 def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = None,
@@ -143,7 +160,8 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
     Args:
         traj, alpha_lim, positions, rotations, points_per_period: as for ``certify``.
         box: the liquids.
-        rel_tol: stop when the bound is within this fraction above the worst attained angle.
+        rel_tol: stop when the bound is within this fraction above the worst attained angle (or
+            above the largest single-liquid certificate, when the time grid's margins exceed it).
         max_cells: the most liquids evaluated (the bound stays valid, only looser, if reached).
     """
     pos = traj.position if positions is None else np.asarray(positions, dtype=float)
@@ -165,5 +183,6 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
                        rotations=rotations, points_per_period=points_per_period)
     return RobustCertificate(box=box, linear_bound=bb.bound, linear_worst=best, omega_worst=w_best,
                              xi_worst=z_best, corner_worst=corner_worst, cells=bb.cells,
-                             converged=bool(bb.bound <= best * (1 + rel_tol)), at_worst=at_worst,
+                             point_bound=bb.own,
+                             converged=bool(bb.bound <= bb.target(rel_tol)), at_worst=at_worst,
                              alpha_lim=alpha_lim)

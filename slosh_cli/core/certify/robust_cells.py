@@ -40,6 +40,8 @@ oscillation bound, as ``verify``) <= max over the corners of X and of M's entrie
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from slosh_cli.core.certify.pivot import (
@@ -101,32 +103,44 @@ def _pack(out: np.ndarray, m: int, mats: tuple[np.ndarray, ...], step) -> None:
 
 
 def cell_params(wc: np.ndarray, zc: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> np.ndarray:
-    """(K, 13) per cell: W_c, C_c, the (dW, dC) box, sigma_min, omega_d_min, beta_min and the
-    ranges of M's entries xi / beta and 1 / (omega beta) (robust_kernel.py's ``prm``)."""
+    """(K, 15) per cell: W_c, C_c, the (dW, dC) box, sigma_min, omega_d_min, beta_min, the
+    ranges of M's entries xi / beta and 1 / (omega beta), and their values at the centre
+    (robust_kernel.py's ``prm``)."""
     w_lo, w_hi, z_lo, z_hi = wc - dw, wc + dw, zc - dz, zc + dz
     w2, c = wc * wc, 2 * zc * wc
     b_lo, b_hi = np.sqrt(1 - z_lo**2), np.sqrt(1 - z_hi**2)      # beta at xi_lo, xi_hi
+    b_c = np.sqrt(1 - zc**2)
     return np.column_stack([
         w2, c, w_lo**2 - w2, w_hi**2 - w2, 2 * z_lo * w_lo - c, 2 * z_hi * w_hi - c,
         z_lo * w_lo, w_lo * b_hi, b_hi,
-        z_lo / b_lo, z_hi / b_hi, 1 / (w_hi * b_lo), 1 / (w_lo * b_hi)])
+        z_lo / b_lo, z_hi / b_hi, 1 / (w_hi * b_lo), 1 / (w_lo * b_hi), zc / b_c, 1 / (wc * b_c)])
+
+
+@dataclass(frozen=True)
+class CellBounds:
+    """Per cell (K,): ``bound`` for every liquid of the cell, all time; ``lower`` the largest
+    |tau| of the centre at the grid points (an angle a real liquid reaches); ``own`` the
+    centre's single-liquid certificate (``verify``'s bound, the floor the time grid's margins
+    put under any bound); ``swing_w``, ``swing_c`` the first-order swings dW_max max|v1| and
+    dC_max max|v2|, whose squares the bound's excess over the centre scales with (they decide
+    along which axis a cell is split)."""
+
+    bound: np.ndarray
+    lower: np.ndarray
+    own: np.ndarray
+    swing_w: np.ndarray
+    swing_c: np.ndarray
 
 
 def cell_bounds(resp: LinearResponse, wc: np.ndarray, zc: np.ndarray, dw: np.ndarray,
-                dz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Bound of the linear angle for every liquid of K cells (module docstring).
-
-    Returns:
-        bound (K,) for all time; the largest |tau| of the centre at the grid points (K,), an
-        angle attained by a real liquid; and the first-order swings dW_max max|v1|,
-        dC_max max|v2| (K,), whose squares the bound's excess over the centre scales with:
-        they decide along which axis a cell is split.
-    """
+                dz: np.ndarray) -> CellBounds:
+    """Bounds of the linear angle for every liquid of K cells (module docstring)."""
     from slosh_cli.core.certify.robust_kernel import cell_kernel
 
     wc, zc, dw, dz = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (wc, zc, dw, dz))
     prm = cell_params(wc, zc, dw, dz)
-    out = np.empty((wc.size, 4))
+    out = np.empty((wc.size, 5))
     cell_kernel(resp.kind, resp.h, resp.a_r, resp.a_l, resp.matrices(prm[:, 0], prm[:, 1]),
                 np.ascontiguousarray(prm), resp.ends_at_rest, out)
-    return out[:, 0], out[:, 1], out[:, 2], out[:, 3]
+    return CellBounds(bound=out[:, 0], lower=out[:, 1], own=out[:, 4], swing_w=out[:, 2],
+                      swing_c=out[:, 3])
