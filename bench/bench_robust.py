@@ -49,10 +49,16 @@ def shaken() -> Trajectory:
     return Trajectory(t=t, position=np.column_stack([x, 0.3 * x, 0.3 + 0 * t]))
 
 
-def timed(fn, *args):
-    c0, w0 = time.process_time(), time.perf_counter()
-    out = fn(*args)
-    return out, time.process_time() - c0, time.perf_counter() - w0
+def timed(fn, *args, repeat: int = 5):
+    """The result, and the smallest CPU and wall time of ``repeat`` runs (a shared machine's
+    load only ever adds time)."""
+    cpu, wall = [], []
+    for _ in range(repeat):
+        c0, w0 = time.process_time(), time.perf_counter()
+        out = fn(*args)
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    return out, min(cpu), min(wall)
 
 
 def dense(traj: Trajectory, box: ParamBox, n: int = 20, tail: float = 3.0) -> float:
@@ -79,14 +85,15 @@ def main() -> None:
             _, c1, w1 = timed(certify, traj, GLASS, None)
             rc, c2, w2 = timed(robust_certify, traj, box, None)
             ref = dense(traj, box)
-            print(f"{name:<12} {f'+-{rel:.0%}/30%':>12} {f'{c1:.2f}/{w1:.2f}':>18} "
-                  f"{f'{c2:.2f}/{w2:.2f}':>18} {c2 / c1:6.1f} {deg(rc.linear_bound):7.3f} "
+            print(f"{name:<12} {f'+-{rel:.0%}/30%':>12} {f'{c1:.3f}/{w1:.3f}':>18} "
+                  f"{f'{c2:.3f}/{w2:.3f}':>18} {c2 / c1:6.1f} {deg(rc.linear_bound):7.3f} "
                   f"{deg(rc.linear_worst):7.3f} {f'{rc.omega_worst:.2f}, {rc.xi_worst:.4f}':>15} "
                   f"{deg(rc.corner_worst):7.3f} {deg(ref):7.3f} {rc.linear_bound / ref:11.4f} "
                   f"{rc.cells:7d}{'' if rc.converged else ' (budget reached)'}")
     r1 = os.times()
-    print(f"process CPU {r1.user - r0.user + r1.system - r0.system:.1f} s (mostly the dense grids); "
-          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    cpu = r1.user - r0.user + r1.system - r0.system
+    print(f"process CPU {cpu:.1f} s (mostly the dense grids); load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":
