@@ -101,6 +101,9 @@ def test_box_around_a_resonance_is_bounded_and_tight():
     rc = robust_certify(traj, box, np.radians(12))
     ref, w_ref, _ = dense_grid_max(traj, box)
     assert rc.converged
+    # the cost (CPU time is proportional to the liquids evaluated, ~60 us each): a few hundred
+    # here, where the first-order bound through ||g||_1 needed over ten thousand
+    assert rc.cells <= 1000
     assert rc.linear_bound >= ref
     assert rc.linear_bound <= 1.01 * ref
     assert box.omega_lo < rc.omega_worst < box.omega_hi       # an interior worst case ...
