@@ -49,16 +49,13 @@ def shaken() -> Trajectory:
     return Trajectory(t=t, position=np.column_stack([x, 0.3 * x, 0.3 + 0 * t]))
 
 
-def timed(fn, *args, repeat: int = 5):
-    """The result, and the smallest CPU and wall time of ``repeat`` runs (a shared machine's
-    load only ever adds time)."""
-    cpu, wall = [], []
+def timed(fn, *args, repeat: int = 10):
+    """The result, and the mean CPU and wall time per run over ``repeat`` runs (the mean, not the
+    fastest: the kernel may account CPU time in scheduler ticks, so one short run can read low)."""
+    c0, w0 = time.process_time(), time.perf_counter()
     for _ in range(repeat):
-        c0, w0 = time.process_time(), time.perf_counter()
         out = fn(*args)
-        cpu.append(time.process_time() - c0)
-        wall.append(time.perf_counter() - w0)
-    return out, min(cpu), min(wall)
+    return out, (time.process_time() - c0) / repeat, (time.perf_counter() - w0) / repeat
 
 
 def dense(traj: Trajectory, box: ParamBox, n: int = 20, tail: float = 3.0) -> float:
