@@ -131,3 +131,24 @@ def test_an_undamped_box_is_refused():
         ParamBox(20.0, 21.0, 0.0, 0.01)
     with pytest.raises(ModelError, match="omega_n"):
         ParamBox(21.0, 20.0, 0.01, 0.02)
+
+
+def test_a_rough_motion_stops_at_the_time_grids_floor():
+    # the container stops dead mid-cycle and jumps 1 mm sideways: the spline's acceleration is
+    # rough at the grid's scale, so verify's own between-sample margin exceeds the 0.5 %
+    # tolerance; the branch and bound stops within 0.1 % of the largest single-liquid
+    # certificate instead of exhausting its budget
+    t = np.arange(0.0, 3.2, DT)
+    on = t <= 2.18
+    x = 0.0017 * (1 - np.cos(10.5 * np.minimum(t, 2.18)))
+    y = np.where(on, 0.75 * x, 0.0)
+    traj = Trajectory(t=t, position=np.column_stack([x, y, 0.3 + 0 * t]))
+    box = ParamBox(20.5, 23.6, 0.057, 0.10)
+    rc = robust_certify(traj, box)
+    fine = LinearResponse(traj, traj.position, box.omega_hi, 400)
+    w, z = (g.ravel() for g in np.meshgrid(np.linspace(20.5, 23.6, 20),
+                                            np.linspace(0.057, 0.1, 20)))
+    ref = np.max(cell_bounds(fine, w, z, 0 * w, 0 * z).lower)
+    assert rc.point_bound > 1.01 * rc.linear_worst          # the time grid's floor is above 1 %
+    assert rc.converged and rc.cells < 2000
+    assert ref <= rc.linear_bound <= rc.point_bound * (1 + 0.005 / 5) * (1 + 1e-12)
