@@ -137,7 +137,10 @@ class _BranchAndBound:
             kids = []
             while self.heap and len(kids) < batch and -self.heap[0][0] > self.target(rel_tol):
                 _, wc, zc, dw, dz, e_w, e_c = heapq.heappop(self.heap)
-                split_w, split_z = e_w >= 0.5 * e_c, e_c >= 0.5 * e_w
+                # along the axis with the larger first-order swing (both when comparable); a
+                # zero-width axis (a range given as one number) is never split
+                split_w = dw > 0 and (e_w >= 0.5 * e_c or dz == 0)
+                split_z = dz > 0 and (e_c >= 0.5 * e_w or dw == 0)
                 hw, hz = (dw / 2 if split_w else dw), (dz / 2 if split_z else dz)
                 for w in ((wc - hw, wc + hw) if split_w else (wc,)):
                     for z in ((zc - hz, zc + hz) if split_z else (zc,)):
