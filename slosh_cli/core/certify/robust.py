@@ -42,7 +42,7 @@ class ParamBox:
             raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo}:{self.omega_hi}")
         if not (0 < self.xi_lo <= self.xi_hi < 1):
             raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo}:{self.xi_hi} "
-                             "(an undamped liquid has no bound between parameter points)")
+                             "(an undamped liquid: the bound between liquids uses the decay)")
 
     @classmethod
     def around(cls, model: LiquidModel, omega_rel: float, xi_rel: float) -> ParamBox:
