@@ -7,10 +7,13 @@ time of one single-model certify (both models) measured in the same run, the rob
 certificate's time and its ratio to it, the bound, the worst liquid found, the worst corner,
 and a dense 20 x 20 grid of liquids (each simulated independently by simulate_linear on a 4x
 finer time grid, padded with rest) that the bound must not be below and should be within 1 % of.
+Both certificates are warmed up first (imports, numba's compiled kernels loaded from its cache
+or compiled), so the timings are those of a warm process. The last line gives the load average.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -46,10 +49,13 @@ def shaken() -> Trajectory:
     return Trajectory(t=t, position=np.column_stack([x, 0.3 * x, 0.3 + 0 * t]))
 
 
-def timed(fn, *args):
+def timed(fn, *args, repeat: int = 10):
+    """The result, and the mean CPU and wall time per run over ``repeat`` runs (the mean, not the
+    fastest: the kernel may account CPU time in scheduler ticks, so one short run can read low)."""
     c0, w0 = time.process_time(), time.perf_counter()
-    out = fn(*args)
-    return out, time.process_time() - c0, time.perf_counter() - w0
+    for _ in range(repeat):
+        out = fn(*args)
+    return out, (time.process_time() - c0) / repeat, (time.perf_counter() - w0) / repeat
 
 
 def dense(traj: Trajectory, box: ParamBox, n: int = 20, tail: float = 3.0) -> float:
@@ -66,18 +72,25 @@ def main() -> None:
     print(f"{'trajectory':<12} {'box':>12} {'single cpu/wall s':>18} {'robust cpu/wall s':>18} "
           f"{'cpu x':>6} {'bound':>7} {'worst':>7} {'at w, xi':>15} {'corner':>7} {'dense':>7} "
           f"{'bound/dense':>11} {'liquids':>7}")
-    certify(sample_move(), GLASS, None)   # warm-up: imports and caches out of the timings
+    # warm-up: imports and compiled kernels out of the timings
+    certify(sample_move(), GLASS, None)
+    robust_certify(sample_move(), ParamBox.around(GLASS, 0.02, 0.3), None)
+    r0 = os.times()
     for name, traj in (("sample move", sample_move()), ("resonant", shaken())):
         for rel in (0.02, 0.05, 0.10):
             box = ParamBox.around(GLASS, rel, 0.30)
             _, c1, w1 = timed(certify, traj, GLASS, None)
             rc, c2, w2 = timed(robust_certify, traj, box, None)
             ref = dense(traj, box)
-            print(f"{name:<12} {f'+-{rel:.0%}/30%':>12} {f'{c1:.2f}/{w1:.2f}':>18} "
-                  f"{f'{c2:.2f}/{w2:.2f}':>18} {c2 / c1:6.1f} {deg(rc.linear_bound):7.3f} "
+            print(f"{name:<12} {f'+-{rel:.0%}/30%':>12} {f'{c1:.3f}/{w1:.3f}':>18} "
+                  f"{f'{c2:.3f}/{w2:.3f}':>18} {c2 / c1:6.1f} {deg(rc.linear_bound):7.3f} "
                   f"{deg(rc.linear_worst):7.3f} {f'{rc.omega_worst:.2f}, {rc.xi_worst:.4f}':>15} "
                   f"{deg(rc.corner_worst):7.3f} {deg(ref):7.3f} {rc.linear_bound / ref:11.4f} "
                   f"{rc.cells:7d}{'' if rc.converged else ' (budget reached)'}")
+    r1 = os.times()
+    cpu = r1.user - r0.user + r1.system - r0.system
+    print(f"process CPU {cpu:.1f} s (mostly the dense grids); load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":
