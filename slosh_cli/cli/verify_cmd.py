@@ -23,6 +23,9 @@ from slosh_cli.errors import InputError
 
 FK_MISMATCH_TOL = 1e-3
 """Position columns farther than this (m) from the joints' forward kinematics contradict them."""
+FK_ROTATION_TOL = 1e-3
+"""Quaternion columns farther than this (rad) from the joints' forward kinematics contradict
+them (0.057 deg; the columns are printed to 1e-12)."""
 _AXES = "xyz"
 
 AFTER_PERIODS = 3.0
@@ -84,6 +87,13 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
     fc = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period, position_noise)
     cert, violations = fc.cert, fc.violations
+    if box is not None and cert.relative:
+        # the robust bound (core/certify/robust.py) is proven for the upright linear model only
+        raise InputError("the robust certificate (--robust, --omega-n LO:HI, --xi LO:HI) covers "
+                         f"upright containers only; this one tilts up to {math.degrees(cert.max_tilt):.3f} "
+                         "deg or turns: certify it at one liquid (--omega-n W --xi Z), e.g. at the "
+                         "box's corners", path=traj,
+                         field="--robust" if robust_k is not None else "--omega-n")
     for w in cert.warnings:
         warn(f"{traj}: {w}")
     for v in violations or ():
@@ -93,6 +103,7 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
         plot_verify(cert, plot_path, measured=measured, title=str(traj))
         outputs.commit()
     result = _result_dict(cert, traj, mf, model_source, alpha_lim, fc.t0)
+    result["orientation_source"] = _orientation_source(tf, fc)
     result["joint_limits"] = {"checked": violations is not None, "action": joint_limits,
                               "violations": [_violation_dict(v) for v in violations or ()]}
     joints_fail = bool(violations) and joint_limits == "fail"
@@ -131,7 +142,7 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
 
     t = tf.traj
     positions = t.position
-    rotations = None
+    rotations = t.rotation
     violations = None
     robot_spec = robot or tf.meta.get("robot")
     if t.q is not None and robot_spec:
@@ -142,11 +153,14 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
         if rob.nq != t.q.shape[1]:
             raise InputError(f"the file has {t.q.shape[1]} joint columns, robot '{robot_spec}' has "
                              f"{rob.nq} joints", path=tf.path, field="q")
-        fk_pos, rotations = rob.positions(t.q)
+        fk_pos, fk_rot = rob.positions(t.q)
         if positions is None:
             positions = fk_pos
         else:
             _check_fk(tf, fk_pos, robot_spec)
+        if rotations is not None:
+            _check_fk_rotation(tf, fk_rot, robot_spec)
+        rotations = fk_rot
         violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits)
     elif positions is None:
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
@@ -184,6 +198,19 @@ def _check_fk(tf, fk_pos, robot_spec) -> None:
                          f"kinematics of the joint columns on robot '{robot_spec}' at t = {tf.traj.t[k]:g} s "
                          f"(at most {FK_MISMATCH_TOL * 1000:g} mm); check --robot/--tool/--flange or the file",
                          path=tf.path, line=tf.line_of(k), field=tf.columns["x"])
+
+
+def _check_fk_rotation(tf, fk_rot, robot_spec) -> None:
+    """Quaternion columns and joint columns that describe different orientations: refuse."""
+    rel = np.einsum("kji,kjl->kil", tf.traj.rotation, fk_rot)
+    angle = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
+    k = int(np.argmax(angle))
+    if angle[k] > FK_ROTATION_TOL:
+        raise InputError(f"the orientation columns (qw, qx, qy, qz) are {math.degrees(angle[k]):.3f} deg "
+                         f"from the forward kinematics of the joint columns on robot '{robot_spec}' at "
+                         f"t = {tf.traj.t[k]:g} s (at most {math.degrees(FK_ROTATION_TOL):.3f} deg); "
+                         "check --robot/--tool/--flange or the file",
+                         path=tf.path, line=tf.line_of(k), field="qw")
 
 
 def _check_columns(tf, positions, position_noise) -> None:
@@ -227,12 +254,20 @@ def _violation_dict(v) -> dict:
             "sample": v.index}
 
 
+def _orientation_source(tf, fc) -> str | None:
+    if fc.rotations is None:
+        return None
+    return "forward kinematics" if tf.traj.q is not None and fc.rotations is not tf.traj.rotation \
+        else "qw,qx,qy,qz columns"
+
+
 def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -> dict:
     deg = math.degrees
     models = {}
     for name, m in cert.models.items():
         models[name] = {
             "alpha_max_deg": deg(m.alpha_max),
+            "alpha_rel_max_deg": deg(m.alpha_max),
             "t_max_s": m.t_max + t0,
             "phase": m.phase,
             "during_motion_max_deg": deg(m.during_bound),
@@ -251,6 +286,8 @@ def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -
         "motion_end_s": cert.motion_end + t0,
         "ends_at_rest": cert.ends_at_rest,
         "max_tilt_deg": None if cert.max_tilt is None else deg(cert.max_tilt),
+        "end_tilt_deg": None if cert.end_tilt is None else deg(cert.end_tilt),
+        "alpha_relative_to": "container_axis" if cert.relative else "vertical",
         "warnings": list(cert.warnings),
     }
 
@@ -263,7 +300,11 @@ def _print_table(r: dict, lim_source) -> None:
     rest = "at rest after it" if r["ends_at_rest"] else "NOT at rest at the end"
     click.echo(f"  motion: {r['motion_start_s']:.3f} s to {r['motion_end_s']:.3f} s, container {rest}")
     if r["max_tilt_deg"] is not None:
-        click.echo(f"  container tilt from vertical: max {r['max_tilt_deg']:.3f} deg")
+        click.echo(f"  container tilt from vertical: max {r['max_tilt_deg']:.3f} deg, "
+                   f"{r['end_tilt_deg']:.3f} deg at the end (orientation from the "
+                   f"{r.get('orientation_source') or 'file'})")
+    if r["alpha_relative_to"] == "container_axis":
+        click.echo("  alpha: the angle between the liquid surface and the container's axis (alpha_rel)")
     lim = r["alpha_lim_deg"]
     click.echo("")
     click.echo(f"  {'model':<10} {'alpha_max':>10} {'at t':>9} {'phase':>7} {'after-rest':>11} "

@@ -23,7 +23,10 @@ class Trajectory:
         acceleration: container acceleration, (N, 3), or None. How it is interpolated between
             samples is ``acc_hold``: ``"linear"`` or ``"zoh"`` (held from each sample to the next).
         alpha: a prediction of the sloshing angle at the samples (e.g. the planner's), (N,), rad.
-        tilt: container tilt from vertical, (N,), rad, if known.
+        tilt: container tilt from vertical, (N,), rad, if known (informational).
+        rotation: the container frame's orientation in the base frame, (N, 3, 3) rotation
+            matrices, if known (its z axis is the container's axis); what verify certifies
+            ``alpha_rel`` against.
     """
 
     t: np.ndarray
@@ -36,6 +39,7 @@ class Trajectory:
     alpha: np.ndarray | None = None
     tilt: np.ndarray | None = None
     acc_hold: str = "linear"
+    rotation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)
@@ -59,6 +63,11 @@ class Trajectory:
             if not np.all(np.isfinite(val)):
                 raise ModelError(f"trajectory '{name}' has non-finite values")
             object.__setattr__(self, name, val)
+        if self.rotation is not None:
+            rot = np.asarray(self.rotation, dtype=float)
+            if rot.shape != (n, 3, 3) or not np.all(np.isfinite(rot)):
+                raise ModelError(f"trajectory 'rotation' has shape {rot.shape}, expected ({n}, 3, 3)")
+            object.__setattr__(self, "rotation", rot)
         if self.position is None and self.q is None:
             raise ModelError("a trajectory needs container positions or joint positions")
         if self.acc_hold not in ("linear", "zoh"):

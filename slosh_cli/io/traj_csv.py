@@ -24,7 +24,13 @@ vx, vy, vz     mps, mmps                   container velocity (used for the end 
 ax, ay, az     mps2, mmps2                 container acceleration (used as the model input)
 alpha          deg, rad                    a predicted sloshing angle (informational)
 tilt           deg, rad                    container tilt from vertical (informational)
+qw,qx,qy,qz    (none: dimensionless)       orientation of the container frame in the base frame
 =============  ==========================  ==========================================
+
+The orientation is a unit quaternion, scalar first (``q`` and ``-q`` are the same rotation),
+the rotation of the container frame in the robot base frame; its z axis is the container's axis,
+pointing up out of the liquid when upright. All four columns or none; a row within
+``QUAT_NORM_TOL`` of unit norm is normalised, any other is refused with its line.
 
 A file needs ``t`` and either all of ``x, y, z`` or the joints ``q1 .. qN``. Metadata keys
 slosh knows: robot, flange, tool (x,y,z[,roll,pitch,yaw] in m and deg), omega_n (rad/s), xi,
@@ -56,6 +62,10 @@ _FIXED = {"t": "time", "x": "length", "y": "length", "z": "length", "yaw": "angl
           "vx": "vel", "vy": "vel", "vz": "vel", "ax": "acc", "ay": "acc", "az": "acc",
           "alpha": "angle", "tilt": "angle"}
 _JOINT = re.compile(r"^(q|qd)([1-9][0-9]*)$")
+_QUAT = ("qw", "qx", "qy", "qz")
+"""The orientation columns: dimensionless, written without a unit suffix."""
+QUAT_NORM_TOL = 1e-6
+"""A quaternion row whose norm is farther than this from 1 is refused (not normalised)."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +108,9 @@ def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
     """Column name -> (quantity name, factor to SI). Rejects unknown names and units."""
     out = {}
     for col in table.columns:
+        if col in _QUAT:
+            out[col] = (col, 1.0)
+            continue
         name, sep, unit = col.rpartition("_")
         if not sep:
             raise InputError(f"column '{col}' has no unit: write it as name_unit (e.g. t_s, x_m, q1_deg)",
@@ -106,7 +119,8 @@ def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
         kind = ("angle" if m.group(1) == "q" else "angvel") if m else _FIXED.get(name)
         if kind is None:
             raise InputError(f"unknown column '{col}'; known: t, x, y, z, yaw, q1..qN, qd1..qdN, "
-                             "vx, vy, vz, ax, ay, az, alpha, tilt (each with a unit suffix)",
+                             "vx, vy, vz, ax, ay, az, alpha, tilt (each with a unit suffix), "
+                             "qw, qx, qy, qz (no suffix)",
                              path=table.path, line=table.header_line, field=col)
         if unit not in _UNITS[kind]:
             raise InputError(f"unknown unit '{unit}' for '{name}'; valid: {', '.join(_UNITS[kind])}",
@@ -117,6 +131,45 @@ def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
                              "keep one of them", path=table.path, line=table.header_line, field=col)
         out[name] = (col, _UNITS[kind][unit])
     return out
+
+
+def _rotations(table: Table, cols: dict, path: str) -> np.ndarray | None:
+    """The quaternion columns as rotation matrices (N, 3, 3), or None without them."""
+    present = [c for c in _QUAT if c in cols]
+    if not present:
+        return None
+    if len(present) != 4:
+        missing = [c for c in _QUAT if c not in cols]
+        raise InputError(f"the orientation needs all of qw, qx, qy, qz; missing {', '.join(missing)}",
+                         path=path, line=table.header_line, field=missing[0])
+    quat = np.stack([table.column(c) for c in _QUAT], axis=1)
+    norm = np.linalg.norm(quat, axis=1)
+    bad = np.nonzero(np.abs(norm - 1.0) > QUAT_NORM_TOL)[0]
+    if bad.size:
+        k = int(bad[0])
+        raise InputError(f"the quaternion (qw, qx, qy, qz) has norm {norm[k]:.9g}; a unit quaternion "
+                         f"is needed (norm within {QUAT_NORM_TOL:g} of 1)", path=path,
+                         line=int(table.lines[k]), field="qw")
+    return quaternion_matrices(quat / norm[:, None])
+
+
+def quaternion_matrices(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of unit quaternions (N, 4), scalar first."""
+    w, x, y, z = (quat[:, i] for i in range(4))
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+    ], axis=1)
+
+
+def matrix_quaternions(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4), scalar first and >= 0, of rotation matrices (N, 3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    xyzw = Rotation.from_matrix(rot).as_quat()
+    quat = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
+    return quat * np.where(quat[:, :1] < 0, -1.0, 1.0)
 
 
 def read_trajectory(path: str | Path) -> TrajectoryFile:
@@ -163,7 +216,8 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
                           velocity=group(["vx", "vy", "vz"], "the container velocity"),
                           acceleration=group(["ax", "ay", "az"], "the container acceleration"),
                           alpha=get("alpha") if "alpha" in cols else None,
-                          tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold)
+                          tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold,
+                          rotation=_rotations(table, cols, path))
     except ModelError as exc:
         raise InputError(str(exc), path=path) from exc
     return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
@@ -197,6 +251,8 @@ def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:
         add(["alpha_deg"], np.degrees(traj.alpha), "%.6f")
     if traj.tilt is not None:
         add(["tilt_deg"], np.degrees(traj.tilt), "%.6f")
+    if traj.rotation is not None:
+        add(list(_QUAT), matrix_quaternions(traj.rotation), "%.12f")
     meta = dict(meta or {})
     if traj.acceleration is not None:
         meta.setdefault("acceleration_hold", traj.acc_hold)

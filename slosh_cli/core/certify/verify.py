@@ -19,6 +19,10 @@ zero after the last sample — the same input for both models):
 
 The reported ``alpha_max`` is the larger of the during-motion bound and the after-rest bound.
 Nothing is certified after a trajectory that does not end at rest.
+
+With the container's orientation (``rotations``) and a container that tilts or turns, the angle
+certified is ``alpha_rel``, between the surface and the container's axis (:mod:`.tilted`,
+docs/tilt.md); an upright container that does not turn takes the upright path unchanged.
 """
 
 from __future__ import annotations
@@ -28,12 +32,19 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PPoly
 
+from slosh_cli.core.certify.orientation import container_orientation
 from slosh_cli.core.certify.pivot import (
     END_SPEED_TOL,
     evaluation_grid,
     interval_inputs,
     pivot_motion,
     rest_extended,
+)
+from slosh_cli.core.certify.tilted import (
+    TiltedInput,
+    linear_relative,
+    nonlinear_relative_upper,
+    relative_angles,
 )
 from slosh_cli.core.liquid.bounds import (
     angle_between_samples_bound,
@@ -50,7 +61,6 @@ __all__ = [
     "END_JOINT_SPEED_TOL",
     "END_SPEED_TOL",
     "MAX_FREE_PERIODS",
-    "TILT_WARN",
     "Certificate",
     "ModelCertificate",
     "certify",
@@ -58,8 +68,6 @@ __all__ = [
 
 END_JOINT_SPEED_TOL = 1e-3
 """A joint faster than this at the last sample (rad/s, from the qd columns): not at rest."""
-TILT_WARN = np.radians(1.0)
-"""Container tilt above which verify warns that the model assumes an upright container, rad."""
 MAX_FREE_PERIODS = 400.0
 """Longest free swing the nonlinear after-rest bound simulates, in natural periods."""
 
@@ -101,6 +109,11 @@ class Certificate:
     ends_at_rest: bool
     max_tilt: float | None
     warnings: tuple[str, ...] = ()
+    end_tilt: float | None = None
+    """The container's tilt at the last sample (held after it), rad; None without orientation."""
+    relative: bool = False
+    """True: the angles are alpha_rel, to the container's axis (it tilts or turns); False: to the
+    vertical (an upright container: the same angle)."""
 
     @property
     def models(self) -> dict[str, ModelCertificate]:
@@ -166,7 +179,8 @@ def _nonlinear_upper(model: LiquidModel, y, a_start, a_end, grid):
 
 
 def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: float, h: float,
-                          chunk_periods: float = 3.0) -> tuple[float, float]:
+                          chunk_periods: float = 3.0,
+                          rot_end: np.ndarray | None = None) -> tuple[float, float]:
     """(bound for all time after ``y_end`` with the pivot at rest, what its closed form adds).
 
     The turning-angle bound (:func:`nonlinear_after_rest_bound`) is exact at a turning point of
@@ -175,10 +189,20 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
     the motion), until the bound at the end of the simulated swing is below its simulated
     maximum, or for at most ``MAX_FREE_PERIODS``: max(simulated, bound at the end) is valid for
     all later time.
+
+    ``rot_end``: the orientation a tilted container holds after rest; the angle is then
+    ``alpha_rel`` and the closed form the turning angle plus the container's tilt (triangle
+    inequality on the sphere: the swing hangs about the vertical).
     """
     best = simulated_max
     y = np.asarray(y_end, dtype=float)
-    bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
+    tilt = 0.0 if rot_end is None else float(np.arctan2(np.hypot(rot_end[0, 2], rot_end[1, 2]),
+                                                        rot_end[2, 2]))
+
+    def closed(state):
+        return min(np.pi, nonlinear_after_rest_bound(model, state[:3], state[3:]) + tilt)
+
+    bound = closed(y)
     chunk = chunk_periods * model.period
     rest = PPoly(np.zeros((1, 1, 3)), np.array([0.0, chunk]))
     w = model.omega_n
@@ -191,9 +215,14 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
         grid = np.linspace(0.0, chunk, int(np.ceil(chunk / step)) + 1)
         zero = np.zeros((grid.size - 1, 3))
         ys = simulate_nonlinear(model, rest, grid, state0=y)
-        best = max(best, float(np.max(_nonlinear_upper(model, ys, zero, zero, grid)[0])))
+        if rot_end is None:
+            up = _nonlinear_upper(model, ys, zero, zero, grid)[0]
+        else:
+            rots = np.broadcast_to(rot_end, (grid.size, 3, 3))
+            up = nonlinear_relative_upper(model, ys, zero, zero, grid, rots, zero)[0]
+        best = max(best, float(np.max(up)))
         y = ys[-1]
-        bound = nonlinear_after_rest_bound(model, y[:3], y[3:])
+        bound = closed(y)
         periods += chunk_periods
     return max(best, bound), max(0.0, bound - best)
 
@@ -222,7 +251,8 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         model: the liquid.
         alpha_lim: the limit, rad, or None.
         positions: container positions (N, 3) if not in ``traj`` (e.g. from forward kinematics).
-        rotations: container orientations (N, 3, 3), if known (for the tilt check).
+        rotations: container orientations (N, 3, 3) (the container frame in the base frame), if
+            known: a container that tilts or turns is certified by ``alpha_rel``.
         points_per_period: evaluation density, points per natural period (>= 8).
         after_periods: rest simulated after the motion and after the last sample, in natural
             periods, before the closed-form after-rest bounds take over.
@@ -238,13 +268,12 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     ends_at_rest, warnings = _rest_at_end(traj, motion)
     if np.linalg.norm(motion.v_start) > END_SPEED_TOL:
         warnings.append("the container moves at the first sample; the liquid is assumed at rest there")
-    max_tilt = None
+    orient = max_tilt = end_tilt = None
     if rotations is not None:
-        tilt = np.arccos(np.clip(np.asarray(rotations)[:, 2, 2], -1.0, 1.0))
-        max_tilt = float(np.max(tilt))
-        if max_tilt > TILT_WARN:
-            warnings.append(f"the container tilts up to {np.degrees(max_tilt):.2f} deg from vertical; "
-                            "the sloshing models assume an upright container")
+        orient = container_orientation(traj.t, rotations)
+        max_tilt, end_tilt = orient.max_tilt, orient.end_tilt
+        if orient.upright_and_still:
+            orient = None  # the upright path, unchanged
     t_last = float(traj.t[-1])
     motion_end = motion.motion_end if ends_at_rest else t_last
     t_stop = max(t_last, motion_end) + after_periods * model.period if ends_at_rest else t_last
@@ -253,13 +282,22 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     grid = evaluation_grid(acc.x, h)
     a_start, a_end = interval_inputs(acc, grid)
     after_from = motion_end if ends_at_rest else None
+    tin = None if orient is None else TiltedInput(orient, grid)
     # -- linear model (horizontal acceleration only, as eq. 10)
-    mag, upper, margin, after_lin, after_lin_margin = _linear(model, grid, a_start, a_end, after_from)
-    lin = _finish("linear", grid, mag, upper, margin, motion_end, after_lin, after_lin_margin)
-    # -- nonlinear model (full 3-D pivot acceleration)
-    y = simulate_nonlinear(model, acc, grid)
-    alpha = sloshing_angle(y[:, :3])
-    up_alpha, _ = _nonlinear_upper(model, y, a_start, a_end, grid)
+    if tin is None:
+        lin_parts = _linear(model, grid, a_start, a_end, after_from)
+    else:
+        lin_parts = linear_relative(model, grid, a_start, a_end, tin, after_from)
+    lin = _finish("linear", grid, *lin_parts[:3], motion_end, *lin_parts[3:])
+    # -- nonlinear model (full 3-D pivot acceleration; damping relative to the container)
+    if tin is None:
+        y = simulate_nonlinear(model, acc, grid)
+        alpha = sloshing_angle(y[:, :3])
+        up_alpha, _ = _nonlinear_upper(model, y, a_start, a_end, grid)
+    else:
+        y = simulate_nonlinear(model, acc, grid, omega=tin.piece_omegas(acc.x))
+        alpha = relative_angles(y, tin.rot)
+        up_alpha, _ = nonlinear_relative_upper(model, y, a_start, a_end, grid, tin.rot, tin.omega)
     used = grid[1:] <= t_last + 1e-12  # after the last sample the free swing is simulated again
     nl_margin = float(np.max((up_alpha - np.maximum(alpha[:-1], alpha[1:]))[used], initial=0.0))
     after_nl = after_nl_margin = None
@@ -269,8 +307,9 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         k_last = int(np.searchsorted(grid, t_last - 1e-12))
         rest_iv = (grid[:-1] >= motion_end - 1e-12) & (grid[1:] <= t_last + 1e-12)
         simulated = float(np.max(up_alpha[rest_iv], initial=0.0))
-        after_nl, after_nl_margin = _nonlinear_free_bound(model, y[k_last], simulated, h)
+        after_nl, after_nl_margin = _nonlinear_free_bound(
+            model, y[k_last], simulated, h, rot_end=None if orient is None else orient.rot[-1])
     nl = _finish("nonlinear", grid, alpha, up_alpha, nl_margin, motion_end, after_nl, after_nl_margin)
     return Certificate(linear=lin, nonlinear=nl, alpha_lim=alpha_lim, motion_start=motion.motion_start,
                        motion_end=motion_end, ends_at_rest=ends_at_rest, max_tilt=max_tilt,
-                       warnings=tuple(warnings))
+                       warnings=tuple(warnings), end_tilt=end_tilt, relative=tin is not None)

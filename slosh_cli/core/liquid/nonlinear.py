@@ -8,6 +8,8 @@ pivot -> bob), pivot acceleration ``a`` (3-D, vertical included) and per unit bo
 
 * ``P_n (g e_z + a)/L``: gravity and the pivot's inertial force, tangential part;
 * ``-2 xi omega_n n'``: damping on the bob's velocity *relative to the container* (D/M = 2 xi w);
+  for a container turning at angular velocity ``w_c`` (world frame) that relative velocity is
+  ``n' - w_c x n`` (docs/tilt.md), which is ``n'`` for an upright, non-turning container;
 * ``-|n'|^2 n``: the centripetal term that keeps ``|n| = 1``.
 
 Linearised at ``n = e_z`` with ``tau = (n_x, n_y)``:
@@ -27,22 +29,26 @@ from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.errors import ModelError
 
 
-def acceleration_rhs(model: LiquidModel, n: np.ndarray, ndot: np.ndarray, acc: np.ndarray) -> np.ndarray:
+def acceleration_rhs(model: LiquidModel, n: np.ndarray, ndot: np.ndarray, acc: np.ndarray,
+                     omega: np.ndarray | None = None) -> np.ndarray:
     """n'' for states and pivot accelerations; vectorised over a leading axis.
 
     Args:
         n, ndot: (..., 3); acc: pivot acceleration (..., 3), m/s^2.
+        omega: the container's angular velocity (..., 3), rad/s (the damping acts on
+            ``n' - omega x n``); None: zero.
     """
     g, L = model.g, model.length
     f = acc + np.array([0.0, 0.0, g])
     nn = np.sum(n * n, axis=-1, keepdims=True)
     tang = f - n * (np.sum(n * f, axis=-1, keepdims=True) / nn)
-    return tang / L - 2.0 * model.xi * model.omega_n * ndot - n * (np.sum(ndot * ndot, axis=-1, keepdims=True) / nn)
+    rel = ndot if omega is None else ndot - np.cross(omega, n)
+    return tang / L - 2.0 * model.xi * model.omega_n * rel - n * (np.sum(ndot * ndot, axis=-1, keepdims=True) / nn)
 
 
 def simulate_nonlinear(model: LiquidModel, acc: PPoly, t_eval: np.ndarray,
                        state0: np.ndarray | None = None, rtol: float = 1e-9,
-                       atol: float = 1e-11) -> np.ndarray:
+                       atol: float = 1e-11, omega: np.ndarray | None = None) -> np.ndarray:
     """Integrate the pendulum from ``t_eval[0]`` and return states at ``t_eval``.
 
     The input is a piecewise polynomial whose derivatives jump at its breakpoints: no step may
@@ -63,6 +69,8 @@ def simulate_nonlinear(model: LiquidModel, acc: PPoly, t_eval: np.ndarray,
         t_eval: output times, increasing, (M,), including acc's breakpoints in range.
         state0: (6,) = (n, n') at t_eval[0]; the upright rest state if None.
         rtol, atol: integrator tolerances (as in solve_ivp: error below atol + rtol |y|).
+        omega: the container's angular velocity on each piece of ``acc`` (P, 3), rad/s, constant
+            per piece (:mod:`slosh_cli.core.certify.orientation`); None: zero (upright, still).
 
     Returns:
         (M, 6) states (n, n').
@@ -87,7 +95,8 @@ def simulate_nonlinear(model: LiquidModel, acc: PPoly, t_eval: np.ndarray,
         raise ModelError("t_eval must contain the breakpoints of the acceleration in its range")
     coef = np.ascontiguousarray(acc.c, dtype=float)
     status, t_fail = integrate_pieces(coef, x, pieces.astype(np.int64), t_eval, y0, model.length,
-                                      model.g, 2.0 * model.xi * model.omega_n, rtol, atol, out)
+                                      model.g, 2.0 * model.xi * model.omega_n, rtol, atol, out,
+                                      omega)
     if status != 0:
         raise ModelError(f"nonlinear sloshing simulation failed at t = {t_fail:.4f} s "
                          f"({'step size too small' if status == 1 else 'non-finite state'})")

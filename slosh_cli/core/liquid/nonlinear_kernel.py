@@ -24,8 +24,9 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 
 
 @njit(cache=True)
-def _rhs(t, y, coef, x0, p, L, g, cdamp, out):
-    """n'' of the damped spherical pendulum, the pivot acceleration from piece p (Horner)."""
+def _rhs(t, y, coef, x0, p, L, g, cdamp, omega, out):
+    """n'' of the damped spherical pendulum, the pivot acceleration from piece p (Horner), the
+    damping on the velocity relative to the container turning at omega[p] (zero: upright)."""
     d = t - x0
     ax = coef[0, p, 0]
     ay = coef[0, p, 1]
@@ -42,13 +43,18 @@ def _rhs(t, y, coef, x0, p, L, g, cdamp, out):
     out[0] = v0
     out[1] = v1
     out[2] = v2
-    out[3] = (ax - n0 * pr) / L - cdamp * v0 - n0 * q
-    out[4] = (ay - n1 * pr) / L - cdamp * v1 - n1 * q
-    out[5] = (az - n2 * pr) / L - cdamp * v2 - n2 * q
+    w0, w1, w2 = omega[p, 0], omega[p, 1], omega[p, 2]
+    # n' - w x n (exactly n' when w = 0: the upright results do not change by a bit)
+    r0 = v0 - (w1 * n2 - w2 * n1)
+    r1 = v1 - (w2 * n0 - w0 * n2)
+    r2 = v2 - (w0 * n1 - w1 * n0)
+    out[3] = (ax - n0 * pr) / L - cdamp * r0 - n0 * q
+    out[4] = (ay - n1 * pr) / L - cdamp * r1 - n1 * q
+    out[5] = (az - n2 * pr) / L - cdamp * r2 - n2 * q
 
 
 @njit(cache=True)
-def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, rtol, atol, out, A, B, C, E3, E5,
+def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, omega, rtol, atol, out, A, B, C, E3, E5,
                exponent, safety, min_factor, max_factor):
     n_st = B.shape[0]
     K = np.empty((n_st + 1, 6))
@@ -64,7 +70,7 @@ def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, rtol, atol, out, A, B, 
         x0 = x[p]
         t_end = t_eval[k + 1]
         if p != prev_piece:  # a breakpoint: the right-hand side changes, restart its first stage
-            _rhs(t, y, coef, x0, p, L, g, cdamp, K[0])
+            _rhs(t, y, coef, x0, p, L, g, cdamp, omega, K[0])
             prev_piece = p
         while t < t_end:
             min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
@@ -83,14 +89,14 @@ def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, rtol, atol, out, A, B, 
                         for j in range(s):
                             acc += A[s, j] * K[j, i]
                         ys[i] = y[i] + h * acc
-                    _rhs(t + C[s] * h, ys, coef, x0, p, L, g, cdamp, K[s])
+                    _rhs(t + C[s] * h, ys, coef, x0, p, L, g, cdamp, omega, K[s])
                 for i in range(6):
                     acc = 0.0
                     for j in range(n_st):
                         acc += B[j] * K[j, i]
                     y_new[i] = y[i] + h * acc
                 t_new = t_end if last else t + h
-                _rhs(t_new, y_new, coef, x0, p, L, g, cdamp, f_new)
+                _rhs(t_new, y_new, coef, x0, p, L, g, cdamp, omega, f_new)
                 for i in range(6):
                     K[n_st, i] = f_new[i]
                 e5 = 0.0
@@ -130,10 +136,13 @@ def _integrate(coef, x, pieces, t_eval, y0, L, g, cdamp, rtol, atol, out, A, B, 
 
 def integrate_pieces(coef: np.ndarray, x: np.ndarray, pieces: np.ndarray, t_eval: np.ndarray,
                      y0: np.ndarray, length: float, g: float, cdamp: float, rtol: float,
-                     atol: float, out: np.ndarray) -> tuple[int, float]:
+                     atol: float, out: np.ndarray,
+                     omega: np.ndarray | None = None) -> tuple[int, float]:
     """Fill ``out[1:]`` with the states at ``t_eval[1:]``; returns (status, t): 0 ok, 1 step
-    size too small, 2 non-finite state, and the time reached."""
+    size too small, 2 non-finite state, and the time reached. ``omega``: the container's
+    angular velocity per piece of ``coef`` (P, 3), rad/s; None: zero (an upright container)."""
+    w = np.zeros((coef.shape[1], 3)) if omega is None else np.ascontiguousarray(omega, dtype=float)
     status, t = _integrate(coef, x, pieces, t_eval, np.asarray(y0, dtype=float), float(length),
-                           float(g), float(cdamp), float(rtol), float(atol), out, _A, _B, _C,
+                           float(g), float(cdamp), w, float(rtol), float(atol), out, _A, _B, _C,
                            _E3, _E5, _EXPONENT, _SAFETY, _MIN_FACTOR, _MAX_FACTOR)
     return int(status), float(t)
