@@ -25,6 +25,10 @@ from scipy.spatial.transform import Rotation
 
 from slosh_cli.errors import ModelError
 
+REST_RATE = 1e-4
+"""Turning rate below which the container counts as not turning, rad/s (as REST_SPEED, m/s)."""
+END_RATE_TOL = 1e-3
+"""A container turning faster than this at the last sample (rad/s) does not end at rest."""
 UPRIGHT_TOL = 1e-9
 """Largest tilt (rad) and turn between samples of a container treated as upright and still."""
 _POLE = 1e-6
@@ -59,6 +63,35 @@ class ContainerOrientation:
         """Axis vertical and no turn at all: the upright models apply unchanged."""
         turns = np.linalg.norm(self.omega, axis=1) * np.diff(self.t)
         return self.max_tilt <= UPRIGHT_TOL and float(np.max(turns, initial=0.0)) <= UPRIGHT_TOL
+
+    def turning_span(self) -> tuple[float, float] | None:
+        """(first, last) time the container turns faster than REST_RATE, or None."""
+        idx = np.nonzero(np.linalg.norm(self.omega, axis=1) > REST_RATE)[0]
+        if idx.size == 0:
+            return None
+        return float(self.t[idx[0]]), float(self.t[idx[-1] + 1])
+
+    def end_rate(self) -> tuple[float, float]:
+        """The turning rate at the last sample and the tolerance to compare it with, rad/s.
+
+        As the container's end speed from its positions (:func:`.pivot._end_speed`): the slope
+        at the last sample of the parabola through the last three orientations (their rotation
+        vectors from the last one), plus its error, about h^2 |third derivative| / 3.
+        """
+        if self.t.size < 3:
+            return float(np.linalg.norm(self.omega[-1])), END_RATE_TOL
+        last = Rotation.from_matrix(self.rot[-1])
+        k = min(4, self.t.size)
+        r = (last.inv() * Rotation.from_matrix(self.rot[-k:])).as_rotvec()  # body frame, r[-1] = 0
+        t0, t1, t2 = self.t[-3], self.t[-2], self.t[-1]
+        w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
+        w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
+        w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
+        rate = float(np.linalg.norm(w0 * r[-3] + w1 * r[-2] + w2 * r[-1]))
+        tol = END_RATE_TOL
+        if k == 4:
+            tol += float(np.linalg.norm(r[-1] - 3 * r[-2] + 3 * r[-3] - r[-4])) / (3.0 * (t2 - t1))
+        return rate, tol
 
     def omega_at(self, times: np.ndarray) -> np.ndarray:
         """Angular velocity on the interval starting at each time (0 from the last sample on)."""

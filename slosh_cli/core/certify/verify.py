@@ -27,6 +27,7 @@ docs/tilt.md); an upright container that does not turn takes the upright path un
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -149,6 +150,23 @@ def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
             msgs.append(f"joint {k + 1} still turns at {np.degrees(traj.qd[-1, k]):.3g} deg/s at the "
                         f"last sample (at rest is <= {np.degrees(END_JOINT_SPEED_TOL):.2g} deg/s)")
     return not msgs, [m + ": nothing can be certified after the trajectory" for m in msgs]
+
+
+def _turning_motion(motion, orient, ends_at_rest: bool, warnings: list[str]):
+    """The motion's span widened by the container's turning, and whether it ends at rest (a
+    container still turning at the last sample does not)."""
+    rate, rate_tol = orient.end_rate()
+    if rate > rate_tol:
+        ends_at_rest = False
+        warnings.append(f"the container still turns at {np.degrees(rate):.3g} deg/s at the last "
+                        f"sample (at rest is <= {np.degrees(rate_tol):.2g} deg/s): nothing can be "
+                        "certified after the trajectory")
+    span = orient.turning_span()
+    if span is not None:  # turning is motion too
+        if motion.motion_end > motion.motion_start:
+            span = (min(span[0], motion.motion_start), max(span[1], motion.motion_end))
+        motion = dataclasses.replace(motion, motion_start=span[0], motion_end=span[1])
+    return motion, ends_at_rest
 
 
 def _linear(model: LiquidModel, grid, a_start, a_end, after_from: float | None):
@@ -274,6 +292,8 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         max_tilt, end_tilt = orient.max_tilt, orient.end_tilt
         if orient.upright_and_still:
             orient = None  # the upright path, unchanged
+    if orient is not None:
+        motion, ends_at_rest = _turning_motion(motion, orient, ends_at_rest, warnings)
     t_last = float(traj.t[-1])
     motion_end = motion.motion_end if ends_at_rest else t_last
     t_stop = max(t_last, motion_end) + after_periods * model.period if ends_at_rest else t_last
