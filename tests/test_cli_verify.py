@@ -105,12 +105,18 @@ def test_joint_only_file_uses_forward_kinematics(tmp_path):
     p, q, t = _joint_file(tmp_path)
     r_joint = json.loads(invoke("verify", p, "--json").stdout)
     rob = load_robot("irb140", parse_tool("0,0,0.10,180,0,0"))
-    pos, _ = rob.positions(q)
+    pos, rot = rob.positions(q)
     p2 = tmp_path / "pos.csv"
-    write_trajectory(p2, Trajectory(t=t, position=pos), {"omega_n": 22.7, "xi": 0.008})
+    write_trajectory(p2, Trajectory(t=t, position=pos, rotation=rot), {"omega_n": 22.7, "xi": 0.008})
     r_pos = json.loads(invoke("verify", p2, "--json").stdout)
+    # the positions alone: the container turns about its (vertical) axis with joint 1, and the
+    # damping acts on the motion relative to the container, which changes alpha by ~2e-6
+    p3 = tmp_path / "pos_only.csv"
+    write_trajectory(p3, Trajectory(t=t, position=pos), {"omega_n": 22.7, "xi": 0.008})
+    r_only = json.loads(invoke("verify", p3, "--json").stdout)
     for m in ("linear", "nonlinear"):
         assert r_joint["models"][m]["alpha_max_deg"] == pytest.approx(r_pos["models"][m]["alpha_max_deg"], rel=1e-6)
+        assert r_joint["models"][m]["alpha_max_deg"] == pytest.approx(r_only["models"][m]["alpha_max_deg"], rel=1e-4)
     assert r_joint["max_tilt_deg"] < 1e-6
 
 
@@ -123,7 +129,7 @@ def test_joint_only_file_without_robot(tmp_path):
     assert res.exit_code == 0, res.output
 
 
-def test_tilting_joint_trajectory_warns(tmp_path):
+def test_tilting_joint_trajectory_is_certified_relative_to_the_container(tmp_path):
     t = np.arange(0, 1.5, 0.004)
     q = np.tile(np.radians([0, 20, 10, 0, 60, 0]), (t.size, 1))
     q[:, 4] += np.radians(10) * np.clip(t / 1.0, 0, 1)
@@ -131,8 +137,12 @@ def test_tilting_joint_trajectory_warns(tmp_path):
     write_trajectory(p, Trajectory(t=t, q=q), {"robot": "irb140", "tool": "0,0,0.10,180,0,0",
                                                  "omega_n": 22.7, "xi": 0.008})
     res = invoke("verify", p, "--json")
-    assert json.loads(res.stdout)["max_tilt_deg"] == pytest.approx(10.0, abs=1e-6)
-    assert "assume an upright container" in res.stderr
+    r = json.loads(res.stdout)
+    assert r["max_tilt_deg"] == pytest.approx(10.0, abs=1e-6)
+    assert r["alpha_relative_to"] == "container_axis" and res.stderr == ""
+    # the container ends tilted 10 deg with the liquid level: alpha_rel is at least that
+    for m in ("linear", "nonlinear"):
+        assert r["models"][m]["alpha_rel_max_deg"] >= 10.0 - 1e-6
 
 
 @pytest.mark.parametrize("args, fragments", [

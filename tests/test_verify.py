@@ -110,11 +110,16 @@ def test_zoh_accelerations_are_simulated_exactly(glass):
     assert np.allclose(cert.linear.alpha[on_samples][: t.size], np.linalg.norm(direct, axis=1), atol=1e-12)
 
 
-def test_tilted_container_warns(glass):
+def test_tilted_container_is_certified_relative_to_its_axis(glass):
     traj = smooth_move()
     rot = np.tile(np.eye(3), (traj.n, 1, 1))
     a = np.radians(5.0)
     rot[:, :, :] = [[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]]
     cert = certify(traj, glass, None, rotations=rot)
-    assert cert.max_tilt == pytest.approx(a)
-    assert any("upright" in w for w in cert.warnings)
+    upright = certify(traj, glass, None)
+    assert cert.max_tilt == pytest.approx(a) and cert.relative and not cert.warnings
+    # alpha_rel = angle(n, z_c) is within the tilt of the angle from the vertical (triangle
+    # inequality on the sphere), and the liquid at rest at the end reads the tilt
+    for name in ("linear", "nonlinear"):
+        assert abs(cert.models[name].alpha_max - upright.models[name].alpha_max) <= a + 1e-9
+        assert cert.models[name].alpha_max >= a - 1e-12
