@@ -198,6 +198,19 @@ def test_robust_with_a_tilted_container_is_refused(tmp_path):
         assert "upright containers only" in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
+def test_robust_with_a_container_turning_about_the_vertical_is_accepted(tmp_path):
+    t = np.arange(0, 1.0 + 1e-9, 0.004)
+    s = np.clip(t / 0.8, 0, 1)
+    q = np.tile(Q_UP, (t.size, 1))
+    q[:, 0] += np.radians(30) * (10 * s**3 - 15 * s**4 + 6 * s**5)   # upright, heading turns
+    p = tmp_path / "swing.csv"
+    write_trajectory(p, Trajectory(t=t, q=q), {"robot": "irb140", "tool": TOOL})
+    res = invoke("verify", p, "--omega-n", "22:23", "--xi", "0.005:0.01", "--json")
+    assert res.exit_code in (0, 1), res.output
+    r = json.loads(res.stdout)
+    assert r["alpha_relative_to"] == "container_axis" and "robust" in r
+
+
 def test_a_container_still_turning_at_the_last_sample_is_not_at_rest(glass):
     t = np.arange(0, 0.5, 0.004)
     rot = Rotation.from_rotvec(np.outer(0.5 * t, [1.0, 0, 0])).as_matrix()   # 0.5 rad/s to the end

@@ -27,6 +27,9 @@ FK_ROTATION_TOL = 1e-3
 """Quaternion columns farther than this (rad) from the joints' forward kinematics contradict
 them (0.057 deg; the columns are printed to 1e-12)."""
 _AXES = "xyz"
+ROBUST_TILT_TOL = 1e-6
+"""Largest tilt (rad) for which --robust applies: the box bound is the upright linear model's,
+which a tilt this small changes by at most that much (a turn about the vertical not at all)."""
 
 AFTER_PERIODS = 3.0
 """Natural periods of free oscillation simulated after the motion (certify's default)."""
@@ -87,11 +90,12 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
     fc = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period, position_noise)
     cert, violations = fc.cert, fc.violations
-    if box is not None and cert.relative:
-        # the robust bound (core/certify/robust.py) is proven for the upright linear model only
+    if box is not None and cert.relative and cert.max_tilt > ROBUST_TILT_TOL:
+        # the robust bound (core/certify/robust.py) is proven for the upright linear model, which
+        # a turn about the vertical does not change; a tilt would (|tau - tau_c|)
         raise InputError("the robust certificate (--robust, --omega-n LO:HI, --xi LO:HI) covers "
                          f"upright containers only; this one tilts up to {math.degrees(cert.max_tilt):.3f} "
-                         "deg or turns: certify it at one liquid (--omega-n W --xi Z), e.g. at the "
+                         "deg: certify it at one liquid (--omega-n W --xi Z), e.g. at the "
                          "box's corners", path=traj,
                          field="--robust" if robust_k is not None else "--omega-n")
     for w in cert.warnings:
@@ -257,8 +261,7 @@ def _violation_dict(v) -> dict:
 def _orientation_source(tf, fc) -> str | None:
     if fc.rotations is None:
         return None
-    return "forward kinematics" if tf.traj.q is not None and fc.rotations is not tf.traj.rotation \
-        else "qw,qx,qy,qz columns"
+    return "qw,qx,qy,qz columns" if fc.rotations is tf.traj.rotation else "forward kinematics"
 
 
 def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -> dict:
