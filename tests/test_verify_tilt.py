@@ -311,3 +311,38 @@ def test_mujoco_turning_container_agrees_and_verify_covers_it(case):
     # the certificate's simulated curve over the same span (motion + 3 periods) agrees too
     span = cert.nonlinear.t <= t[-1] + 3 * 2 * math.pi / w + 1e-9
     assert abs(float(np.max(cert.nonlinear.alpha[span])) - mj) < math.radians(0.01)
+
+
+def _random_case(seed):
+    rng = np.random.default_rng(seed)
+    dt, dur = 0.004, 1.6
+    t = np.arange(0, dur + dt / 2, dt)
+    win = np.sin(np.pi * np.clip(t / 1.2, 0, 1)) ** 2           # at rest from 1.2 s on
+    pos = np.zeros((t.size, 3))
+    rv = np.zeros((t.size, 3))
+    for _ in range(3):
+        f, ph = rng.uniform(0.5, 3.0), rng.uniform(0, 2 * np.pi)
+        pos += np.outer(np.sin(2 * np.pi * f * t + ph), rng.normal(size=3) * 0.03)
+        f, ph = rng.uniform(0.3, 2.0), rng.uniform(0, 2 * np.pi)
+        rv += np.outer(np.sin(2 * np.pi * f * t + ph), rng.normal(size=3) * 0.25)
+    pos = pos * win[:, None] ** 2
+    hold = rng.normal(size=3) * 0.15 * (rng.uniform() < 0.5)     # half the cases end tilted
+    u = np.clip(t / 1.2, 0, 1)
+    ramp = u**3 * (10 - 15 * u + 6 * u**2)                        # at rest at both ends
+    rot = Rotation.from_rotvec(rv * win[:, None] ** 2 + np.outer(ramp, hold)).as_matrix()
+    return t, pos, rot, rng.uniform(10.0, 40.0), rng.uniform(0.005, 0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(6))
+def test_random_tilting_and_turning_never_below_the_reference(seed):
+    t, pos, rot, w, xi = _random_case(seed)
+    cert = certify(Trajectory(t=t, position=pos), LiquidModel(w, xi), None, rotations=rot)
+    assert cert.relative and cert.ends_at_rest
+    pieces = pieces_from_positions(t, pos)
+    for kind in ("nonlinear", "linear"):
+        truth = tilted_reference_max(w, xi, pieces, t, rot, kind=kind)
+        ours = cert.models[kind].alpha_max
+        msg = f"seed {seed} {kind}: certified {math.degrees(ours):.5f}, truth {math.degrees(truth):.5f}"
+        assert ours >= truth - BELOW_TOL, msg
+        assert ours <= LOOSE * truth + 1e-6, msg
