@@ -53,7 +53,8 @@ def mujoco_nonlinear_max(omega_n: float, xi: float, pieces, tail_periods: float 
 
 
 def mujoco_turning_max(omega_n: float, xi: float, pieces, axis, phi, r_fixed,
-                       tail_periods: float = 3.0, dt: float = 1e-4, g: float = 9.80665):
+                       tail_periods: float = 3.0, dt: float = 1e-4, g: float = 9.80665,
+                       spin_inertia: float = 5e-5):
     """Largest alpha_rel (rad) of the ball-joint pendulum in a container that turns, over the
     pieces and a free tail, and the largest error of the container's turn (rad).
 
@@ -64,9 +65,13 @@ def mujoco_turning_max(omega_n: float, xi: float, pieces, axis, phi, r_fixed,
     rotated by ``r_fixed``, and the pendulum's ball joint hangs from that frame. MuJoCo's ball
     joint damping acts on the joint velocity, the bob's angular velocity *relative to the
     container*: d = 2 xi omega_n I (I the bob's inertia across the rod about the pivot) on it is
-    the model's damping on n' - w_c x n. The bob's inertia about its centre (2e-4 m L^2 across
-    the rod, as :func:`mujoco_nonlinear_max`) is compensated exactly: the bob sits at the radius
-    at which the physical pendulum equals the simple one of length L. The pivot's
+    the model's damping on n' - w_c x n. The bob's inertia about its centre (``spin_inertia``
+    m L^2 across the rod, twice that about it) is compensated exactly in the swing: the bob sits
+    at the radius at which the physical pendulum equals the simple one of length L. About the
+    rod it is not: a container turning at w_c spins the bob up, and its spin couples into the
+    swing gyroscopically by about spin_inertia w_c / omega_n relative (2e-4: 0.004 deg on a
+    30 deg swing turning at 7 rad/s; hence 5e-5). Explicit RK4 needs the spin's damping rate
+    2 xi omega_n / (2 spin_inertia) below ~2.7 / dt. The pivot's
     translation is, as in :func:`mujoco_nonlinear_max`, the gravity -(g e_z + a(t)) of the
     (non-rotating) pivot frame. ``phi(t)`` returns (phi, phi'').
     """
@@ -74,7 +79,7 @@ def mujoco_turning_max(omega_n: float, xi: float, pieces, axis, phi, r_fixed,
     from scipy.spatial.transform import Rotation
 
     length = g / omega_n**2
-    i_perp = 2e-4 * length * length
+    i_perp = spin_inertia * length * length
     # the bob at r with inertia i_perp across the rod is the simple pendulum of length
     # (m r^2 + i_perp) / (m r) = L exactly (gravity and the pivot's acceleration both act with
     # m r); so r solves r^2 - L r + i_perp = 0, and the damping is 2 xi w (m r^2 + i_perp)
