@@ -29,7 +29,8 @@ def plot_verify(cert, path, measured=None, title: str = "") -> None:
         ax.axhline(np.degrees(cert.alpha_lim), color="goldenrod", lw=1.5, label=f"limit {np.degrees(cert.alpha_lim):g} deg")
     ax.axvline(cert.motion_end, color="black", ls="--", lw=1.0, label="end of motion")
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("sloshing angle alpha (deg)")
+    ax.set_ylabel("alpha_rel, surface to container axis (deg)" if getattr(cert, "relative", False)
+                  else "sloshing angle alpha (deg)")
     verdict = {True: "PASS", False: "FAIL", None: "no limit"}[cert.passed]
     ax.set_title(f"{title}  [{verdict}]" if title else verdict)
     ax.grid(True, alpha=0.3)
