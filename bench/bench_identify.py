@@ -33,7 +33,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SLOSH = str(ROOT / ".venv" / "bin" / "slosh")
+PYTHON = str(ROOT / ".venv" / "bin" / "python") if (ROOT / ".venv").is_dir() else sys.executable
 OMEGA = 21.2326   # tank theory for the default glass (R = 40 mm, h = 80 mm)
 HAND = (0.08, 5, "0.03,-0.02")  # hand shake: up to 8 cm for 5 periods, put down 3.6 cm away
 TARGET_W, TARGET_XI = 0.5, 10.0   # %
@@ -83,19 +83,24 @@ def timed(cmd: list[str], env=None, cwd=None) -> tuple[float, float, str, str, i
     return wall, sum(seen.values()), out, err, proc.returncode
 
 
-def sh(*args, code: str | None = None) -> dict:
-    """Run the CLI (of ``code``, a source folder put first on the path, if given)."""
-    cmd = [SLOSH] if code is None else [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"]
-    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
+def cli(code: str | None = None) -> tuple[list[str], dict, str]:
+    """The command line, environment and working folder that run the CLI of ``code`` (a source
+    folder; default: this checkout), whatever is installed in the interpreter."""
+    code = str(code or ROOT)
     # run from the code's folder: `python -m` puts the working folder first on the path
-    r = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, env=env,
-                       cwd=None if code is None else str(code))
+    return [PYTHON, "-m", "slosh_cli"], {**os.environ, "PYTHONPATH": code}, code
+
+
+def sh(*args, code: str | None = None) -> dict:
+    """Run the CLI (of ``code``, a source folder, if given; else this checkout)."""
+    cmd, env, cwd = cli(code)
+    r = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd)
     if r.returncode != 0:
         return {"error": r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"}
     return json.loads(r.stdout) if r.stdout.strip().startswith("{") else {}
 
 
-def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
+def accuracy(quick: bool, seeds: int, shakes: list[bool], code: str | None = None) -> int:
     dists = [0.7, 0.9]
     xis = [0.005, 0.02, 0.05]
     tilts = [0.0, 40.0]
@@ -128,7 +133,7 @@ def accuracy(quick: bool, seeds: int, shakes: list[bool]) -> int:
         roi = ",".join(f"{v:.3f}" for v in summ["roi_circle"])
         out = []
         for mode, extra in (("given", ["--roi", roi]), ("auto", [])):
-            res = sh("identify", rec, "--json", "--quiet", "--jobs", 1, *extra)
+            res = sh("identify", rec, "--json", "--quiet", "--jobs", 1, *extra, code=code)
             out.append((case, mode, res))
         subprocess.run(["rm", "-rf", str(rec)])
         return out
@@ -276,12 +281,14 @@ def main() -> int:
     ap.add_argument("--frames", type=int, nargs="+", default=[300, 900])
     ap.add_argument("--baseline", default=None, metavar="DIR",
                     help="speed: also time the code in DIR (a source checkout)")
+    ap.add_argument("--code", default=None, metavar="DIR",
+                    help="accuracy: identify with the code in DIR (renders with this checkout's)")
     ap.add_argument("--no-shake", action="store_true", help="accuracy: only the unshaken renders")
     ap.add_argument("--shake-only", action="store_true", help="accuracy: only the hand shakes")
     a = ap.parse_args()
     if a.what == "accuracy":
         shakes = [False] if a.no_shake else [True] if a.shake_only else [False, True]
-        return accuracy(a.quick, a.seeds, shakes)
+        return accuracy(a.quick, a.seeds, shakes, a.code)
     if a.what == "speed":
         for n in a.frames:
             speed(n, a.baseline)

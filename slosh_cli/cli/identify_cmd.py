@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -60,7 +61,8 @@ def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
 @click.option("--preview", type=OutputFile(), default=None, metavar="PNG", help="Draw the ROI on a depth frame.")
 @click.option("--stream-index", type=int, default=None,
               help="Which depth stream of a RealSense recording (if it has several).")
-@click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
+@click.option("--jobs", type=int, default=None,
+              help="Threads decoding frames (default: all cores; 1: no helper process either).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress bar or status lines.")
 def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radius, fill,
@@ -76,7 +78,8 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     from slosh_cli.core.identify.pipeline import identify as identify_frames
     from slosh_cli.core.identify.pipeline import locate
     from slosh_cli.io import outputs
-    from slosh_cli.io.frame_fit import FramePool, pipeline_frames
+    from slosh_cli.io.frame_fit import FrameReader, default_threads, pipeline_frames
+    from slosh_cli.io.surface_process import SurfaceProcess
     from slosh_cli.io.recording import open_recording
 
     max_jobs = 4 * (os.cpu_count() or 1)
@@ -96,12 +99,20 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         raise InputError(f"--end ({end:g} s) must be after --start ({start:g} s)", field="--end")
 
     started = time.perf_counter()
-    _import_in_background("scipy.optimize", "scipy.signal")   # the decay fit's, while frames fit
-    with FramePool(jobs) as pool:   # started first: see FramePool
+    threads = jobs or default_threads()
+    # the ROI search's process first, before any thread exists (see io/surface_process.py)
+    helper = SurfaceProcess() if roi_given is None and threads > 1 else None
+    with contextlib.ExitStack() as stack:
+        if helper is not None:
+            stack.enter_context(helper)
         source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
         _check_span(source, start, end)
         opts = _options(source, roi_given, start, end, min_cycles)
-        frames = pipeline_frames(source, pool)
+        if helper is not None and opts.roi_circle is not None:   # the recording names its ROI
+            helper.close()
+            helper = None
+        reader = stack.enter_context(FrameReader(source, threads))
+        frames = pipeline_frames(reader, helper)
         located = locate(frames, opts)
         roi = located.roi
         info(f"{len(source)} frames, ROI ({roi.source}): {roi.describe()} ({roi.rays.size} "
@@ -152,18 +163,6 @@ def _plots(plot_path: str | None, preview: str | None, name: str, res) -> None:
                      f"{name}: ROI ({res.roi.source}) {res.roi.short()}",
                      mask=None if auto is None else auto.mask,
                      ellipse=None if auto is None else auto.ellipse)
-
-
-def _import_in_background(*modules: str) -> None:
-    """Import ``modules`` in a daemon thread: the parent waits on the frame workers meanwhile."""
-    import importlib
-    import threading
-
-    def load() -> None:
-        for m in modules:
-            importlib.import_module(m)
-
-    threading.Thread(target=load, daemon=True).start()
 
 
 def _options(source, roi_given, start, end, min_cycles):

@@ -122,7 +122,7 @@ def quiet_libraries(debug: bool) -> None:
     only with --debug; OpenCV's own log is off (set before cv2 is imported; the readers report
     unreadable images themselves)."""
     if debug:
-        os.environ["SLOSH_DEBUG"] = "1"   # child processes keep their stderr (io/pool_child.py)
+        os.environ["SLOSH_DEBUG"] = "1"   # child processes keep their stderr (io/surface_process.py)
     else:
         warnings.simplefilter("ignore")
         # the same in the processes multiprocessing starts (resource tracker, workers)
@@ -134,9 +134,9 @@ def _interrupted(signum, frame):
     """Ctrl-C or SIGTERM in a real process: the run ends here and now, without unwinding.
 
     A KeyboardInterrupt raised into arbitrary code can leave an import half done and a module
-    lock held (identify imports scipy in a thread meanwhile: the main thread then waits for ever),
+    lock held (identify decodes frames in threads meanwhile: the main thread may then wait for ever),
     and is swallowed by any ``except BaseException``. Instead the staged outputs are removed (the
-    targets stay as they were), the frame pool's processes are terminated, one line is written
+    targets stay as they were), identify's helper process is terminated, one line is written
     and the process exits 130. While the outputs are being committed the signal waits for the
     renames (``KeyboardInterrupt`` after them)."""
     from slosh_cli.io import outputs
@@ -147,10 +147,10 @@ def _interrupted(signum, frame):
         return
     if run is not None:
         run.discard()
-    frame_fit = sys.modules.get("slosh_cli.io.frame_fit")
-    if frame_fit is not None:
+    helpers = sys.modules.get("slosh_cli.io.surface_process")
+    if helpers is not None:
         with contextlib.suppress(Exception):
-            frame_fit.abort_all()
+            helpers.abort_all()
     with contextlib.suppress(OSError):
         os.write(2, b"error: aborted\n")
     os._exit(EXIT_ABORTED)

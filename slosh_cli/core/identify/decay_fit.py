@@ -13,8 +13,9 @@ frequency guess; (2) an amplitude envelope over one period; the free decay start
 after the envelope's maximum (the end of the excitation) and ends at the end of the record, or
 earlier if the envelope grows again (a new excitation); ``start``/``end`` override; (3) a grid
 over (w, z) with the linear parameters solved exactly (variable projection) for the initial
-guess; (4) ``scipy.optimize.least_squares`` with the ``soft_l1`` loss (scale: the robust residual
-sigma); (5) points beyond 5 robust sigmas are dropped and a plain least-squares polish gives the
+guess; (4) least squares with the ``soft_l1`` loss (scale: the robust residual sigma;
+:mod:`~slosh_cli.core.identify.lsq`, what ``scipy.optimize.least_squares`` does, without its
+import); (5) points beyond 5 robust sigmas are dropped and a plain least-squares polish gives the
 Jacobian, from which the standard errors follow: the larger of ``s^2 (J^T J)^-1`` (independent,
 equal noise) and the Newey-West sandwich (noise varying over the decay or correlated between
 frames, see ``_hac_cov``). The components are weighted by their own robust noise sigma.
@@ -26,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from slosh_cli.core.identify.lsq import least_squares
+from slosh_cli.core.identify.spectrum import spectrum_peak
 from slosh_cli.errors import IdentificationError, ModelError
 
 MIN_CYCLES = 5.0
@@ -72,35 +75,22 @@ def _model(p: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.stack([p[2] + p[3] * cs + p[4] * sn, p[5] + p[6] * cs + p[7] * sn], axis=1)
 
 
-def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[float, float]:
-    """Angular frequency of the strongest spectral peak of both components, and the ratio of its
-    power to the median power (Lomb-Scargle, for non-uniform timestamps)."""
-    from scipy.signal import lombscargle  # here, not at the top: see fit_decay
-
-    dt = np.median(np.diff(t))
-    f_max = 0.5 / dt
-    span = t[-1] - t[0]
-    if span <= 0 or f_max <= f_min:
-        raise IdentificationError("record too short for a spectrum")
-    df = 1.0 / span                   # coarse grid (one bin per 1/span), then a fine one at the peak
-
-    def power_at(freqs: np.ndarray) -> np.ndarray:
-        w = 2 * np.pi * freqs
-        pw = np.zeros_like(w)
-        for j in range(y.shape[1]):
-            yj = y[:, j] - np.mean(y[:, j])
-            if np.any(yj):
-                pw += lombscargle(t, yj, w)
-        return pw
-
-    freqs = np.arange(f_min, f_max, df)
-    power = power_at(freqs)
-    k = int(np.argmax(power))
-    fine = np.linspace(max(freqs[k] - df, f_min), freqs[k] + df, 41)
-    pf = power_at(fine)
-    wk = 2 * np.pi * fine[int(np.argmax(pf))]
-    med = np.median(power)
-    return float(wk), float(pf.max() / med) if med > 0 else float("inf")
+def _model_jac(p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Derivatives of the model (N, 2) with respect to the eight parameters: (N, 2, 8)."""
+    w, z = p[0], p[1]
+    q = np.sqrt(max(1.0 - z * z, 1e-12))
+    e = np.exp(-z * w * s)
+    cs, sn = e * np.cos(w * q * s), e * np.sin(w * q * s)
+    out = np.zeros((s.size, 2, 8))
+    for j, (a, b) in enumerate(((p[3], p[4]), (p[6], p[7]))):
+        osc = a * cs + b * sn          # e (A cos + B sin)
+        quad = b * cs - a * sn         # e (B cos - A sin): d/dphase
+        out[:, j, 0] = -z * s * osc + q * s * quad
+        out[:, j, 1] = -w * s * osc - w * z * s / q * quad
+        out[:, j, 2 + 3 * j] = 1.0
+        out[:, j, 3 + 3 * j] = cs
+        out[:, j, 4 + 3 * j] = sn
+    return out
 
 
 def envelope(t: np.ndarray, y: np.ndarray, omega: float) -> np.ndarray:
@@ -152,8 +142,9 @@ def _grid_sse(w: float, zs: np.ndarray, s: np.ndarray, y: np.ndarray) -> tuple[n
     wd = w * np.sqrt(1 - zs * zs)[:, None]
     e = np.exp(-zs[:, None] * w * s[None, :])
     basis = np.stack([np.ones_like(e), e * np.cos(wd * s), e * np.sin(wd * s)], axis=-1)  # (Z,N,3)
-    gram = np.einsum("znk,znl->zkl", basis, basis)
-    rhs = np.einsum("znk,nj->zkj", basis, y)
+    bt = basis.transpose(0, 2, 1)
+    gram = bt @ basis                                                                   # (Z,3,3)
+    rhs = bt @ y                                                                        # (Z,3,2)
     coef = np.linalg.solve(gram + 1e-15 * np.eye(3), rhs)                               # (Z,3,2)
     sse = np.sum(y * y) - np.einsum("zkj,zkj->z", rhs, coef)
     return sse, coef
@@ -195,10 +186,6 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     Raises:
         IdentificationError: no oscillation, a region too short, or a failed fit.
     """
-    # scipy is imported where it is used: the processes that fit the frames' planes import this
-    # package too, and never fit a decay
-    from scipy.optimize import least_squares
-
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or y.shape != (t.size, 2):
@@ -250,22 +237,24 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
     def resid(p, ss, yy, wt):
         return ((yy - _model(p, ss)) * wt).ravel()
 
+    def solve(p, ss, yy, wt, f_scale):
+        return least_squares(lambda q: resid(q, ss, yy, wt),
+                             lambda q: -(_model_jac(q, ss) * wt[None, :, None]).reshape(-1, 8),
+                             p, lb, ub, f_scale)
+
     try:
         one = np.ones(2)
-        sol = least_squares(resid, p0, bounds=(lb, ub), loss="soft_l1", f_scale=2 * sig0,
-                            x_scale="jac", args=(s, yr, one), method="trf")
+        sol = solve(p0, s, yr, one, 2 * sig0)
         # each component weighted by its own noise (a tilted camera sees the surface
         # foreshortened along one axis: that component is noisier), then refitted robustly
         r = (yr - _model(sol.x, s))
         sig_j = np.array([max(_robust_sigma(r[:, j]), 1e-9) for j in range(2)])
         wt = sig_j.min() / sig_j
-        sol = least_squares(resid, sol.x, bounds=(lb, ub), loss="soft_l1",
-                            f_scale=2 * sig_j.min(), x_scale="jac", args=(s, yr, wt), method="trf")
+        sol = solve(sol.x, s, yr, wt, 2 * sig_j.min())
         r = (yr - _model(sol.x, s)) * wt
         sig = max(_robust_sigma(r.ravel()), 1e-9)
         keep = np.all(np.abs(r) <= 5 * sig, axis=1)
-        sol2 = least_squares(resid, sol.x, bounds=(lb, ub), loss="linear", x_scale="jac",
-                             args=(s[keep], yr[keep], wt), method="trf")
+        sol2 = solve(sol.x, s[keep], yr[keep], wt, None)
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise IdentificationError(f"the damped-sinusoid fit failed: {exc}") from exc
     p = sol2.x

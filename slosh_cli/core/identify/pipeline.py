@@ -34,6 +34,7 @@ from slosh_cli.core.identify.plane_fit import (
     FrameTask,
     PlaneFitParams,
     RoiRays,
+    fit_points,
     mask_rays,
     reason_counts,
     rest_normal,
@@ -234,7 +235,8 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
         raise IdentificationError(f"empty ROI: the {roi.describe()} holds {roi.rays.size} pixels "
                                   f"of the {k.width}x{k.height} image")
     ring = motion_ring(k, roi.rays, loc.reference_m)
-    planes = frames.fit_planes(FrameTask(roi.rays, ring, opts.plane), on_progress)
+    normal0 = reference_plane(loc.reference_m, roi.rays, opts.plane)
+    planes = frames.fit_planes(FrameTask(roi.rays, ring, opts.plane, normal0), on_progress)
     stamps = {"roi": loc.stamp, "planes": time.perf_counter()}
     t_rel = frames.t - frames.t[0]
     span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
@@ -257,6 +259,20 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     stamps["fit"] = time.perf_counter()
     return Identification(roi, loc.reference_m, planes, t_rel, ok, reasons, moving, window, fit,
                           rest, tilt, stamps, tuple(fit.warnings) + warns)
+
+
+def reference_plane(reference_m: np.ndarray, rays: RoiRays, params: PlaneFitParams
+                    ) -> np.ndarray | None:
+    """The normal of the ROI's plane in the reference image (the liquid near rest): every
+    frame's first plane hypothesis (:mod:`~slosh_cli.core.identify.plane_batch`); None if the
+    reference gives no plane there."""
+    z = reference_m[rays.rows, rays.cols].astype(float)
+    ok = z > 0
+    if ok.sum() < 3:
+        return None
+    pts = np.stack([rays.xr[ok] * z[ok], rays.yr[ok] * z[ok], z[ok]], axis=1)
+    fit = fit_points(pts, rays.size, params)
+    return fit.normal if fit.ok else None
 
 
 def _accepted(planes: FrameResults, span: np.ndarray, opts: IdentifyOptions

@@ -1,11 +1,13 @@
-"""The liquid surface in one depth frame: back-projection, RANSAC plane, least-squares refinement;
+"""The liquid surface in the depth frames: back-projection, inliers, least-squares refinement;
 the rest normal and the two tilt components.
 
 Per frame: the ROI pixels are back-projected with the pinhole intrinsics (camera frame: x right,
-y down, z along the optical axis, metres); open3d's RANSAC ``segment_plane`` finds the plane
-(threshold ``ransac_threshold``, loose on purpose); then ``refine_rounds`` rounds of total least
-squares on the inliers, each round re-selecting as inliers the points within 3 robust sigmas
-(1.4826 MAD) of the current plane. RANSAC alone is ~0.4 deg off at 2 mm noise; refined ~0.05 deg.
+y down, z along the optical axis, metres); the inliers of the surface plane are the points within
+``ransac_threshold`` (loose on purpose) of a first hypothesis, the rest plane moved to the frame's
+median offset (why not a RANSAC search per frame: :mod:`~slosh_cli.core.identify.plane_batch`,
+which fits all frames at once); then ``refine_rounds`` rounds of total least squares on the
+inliers, each round re-selecting as inliers the points within 3 robust sigmas (1.4826 MAD) of
+the current plane (~0.05 deg at 2 mm noise; the loose first plane alone ~0.4 deg).
 The normal is oriented towards the camera (out of the liquid). A frame is rejected, with a reason,
 when it has too few valid points, too few inliers or too large a residual.
 
@@ -85,53 +87,16 @@ def mask_rays(k: Intrinsics, mask: np.ndarray) -> RoiRays:
     return RoiRays(rows, cols, (cols - k.cx) / k.fx, (rows - k.cy) / k.fy)
 
 
-def _tls_plane(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    c = p.mean(axis=0)
-    q = p - c
-    w, v = np.linalg.eigh(q.T @ q)
-    return v[:, 0], c
+def fit_points(points: np.ndarray, roi_size: int, params: PlaneFitParams = PlaneFitParams(),
+               normal0: np.ndarray | None = None) -> FrameFit:
+    """Fit the surface plane to back-projected points (M, 3), camera frame (the fit of
+    :mod:`~slosh_cli.core.identify.plane_batch` on one frame)."""
+    from slosh_cli.core.identify.plane_batch import fit_point_stack
 
-
-def fit_points(points: np.ndarray, roi_size: int, params: PlaneFitParams = PlaneFitParams()) -> FrameFit:
-    """Fit the surface plane to back-projected points (M, 3), camera frame."""
-    import open3d as o3d
-
-    nan3 = np.full(3, np.nan)
-    m = points.shape[0]
-    need = max(params.min_points, int(np.ceil(params.min_valid_fraction * roi_size)))
-    if m < need:
-        return FrameFit(False, nan3, nan3, float("nan"), m, 0, f"too few points ({m} < {need})")
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    try:
-        plane, idx = pc.segment_plane(params.ransac_threshold, 3, params.ransac_iterations)
-    except RuntimeError as exc:
-        return FrameFit(False, nan3, nan3, float("nan"), m, 0, f"RANSAC failed: {exc}")
-    inl = np.zeros(m, dtype=bool)
-    inl[np.asarray(idx, dtype=np.int64)] = True
-    n = np.asarray(plane[:3], dtype=float)
-    n /= np.linalg.norm(n)
-    for _ in range(params.refine_rounds):
-        if inl.sum() < 3:
-            break
-        n, c = _tls_plane(points[inl])
-        res = (points - c) @ n
-        sig = 1.4826 * np.median(np.abs(res[inl]))
-        new = np.abs(res) <= max(3.0 * sig, 1e-4)
-        if np.array_equal(new, inl):
-            break
-        inl = new
-    if inl.sum() < 3:
-        return FrameFit(False, nan3, nan3, float("nan"), m, int(inl.sum()), "plane fit failed")
-    n, c = _tls_plane(points[inl])
-    if n @ c > 0:  # orient towards the camera (camera at the origin)
-        n = -n
-    rms = float(np.sqrt(np.mean(((points[inl] - c) @ n) ** 2)))
-    ni = int(inl.sum())
-    if ni < params.min_inlier_fraction * m:
-        return FrameFit(False, nan3, nan3, rms, m, ni, f"bad fit: only {ni} of {m} points on the plane")
-    if rms > params.max_rms:
-        return FrameFit(False, nan3, nan3, rms, m, ni, f"bad fit: residual {rms * 1e3:.1f} mm")
-    return FrameFit(True, n, c, rms, m, ni)
+    p = np.asarray(points, dtype=float).reshape(1, -1, 3)
+    st = fit_point_stack(p, np.ones(p.shape[:2], dtype=bool), roi_size, params, normal0)
+    return FrameFit(not st.reasons[0], st.normals[0], st.centroids[0], float(st.rms[0]),
+                    int(st.n_points[0]), int(st.n_inliers[0]), st.reasons[0])
 
 
 def reason_counts(reasons: list[str]) -> dict[str, int]:
@@ -152,6 +117,7 @@ class FrameTask:
     rays: RoiRays
     ring: RoiRays | None = None
     params: PlaneFitParams = PlaneFitParams()
+    normal0: np.ndarray | None = None     # the rest plane's normal: first hypothesis per frame
 
 
 @dataclass(frozen=True)
@@ -176,21 +142,24 @@ class FrameResults:
         return reason_counts(self.reasons)
 
 
-def fit_depth(depth: np.ndarray, rays: RoiRays, depth_scale: float,
-              params: PlaneFitParams = PlaneFitParams()) -> FrameFit:
-    """Back-project the ROI of a raw depth image (units ``1/depth_scale`` m, 0 = none) and fit."""
-    z = depth[rays.rows, rays.cols].astype(float) / depth_scale
-    ok = z > 0
-    z = z[ok]
-    pts = np.stack([rays.xr[ok] * z, rays.yr[ok] * z, z], axis=1)
-    return fit_points(pts, rays.size, params)
+def measure_frames(roi_depth: np.ndarray, ring: np.ndarray | None, unreadable: list[str],
+                   depth_scale: float, task: FrameTask) -> FrameResults:
+    """The planes of every frame from the raw depths of the ROI pixels ``roi_depth`` (N, M)
+    (units ``1/depth_scale`` m, 0 = none) and of the ring (N, K); ``unreadable`` (N,) the
+    reason a frame could not be decoded ("" if it was; its depths are then ignored)."""
+    from slosh_cli.core.identify.plane_batch import fit_planes
 
-
-def measure_frame(depth: np.ndarray, depth_scale: float, task: FrameTask
-                  ) -> tuple[FrameFit, np.ndarray | None]:
-    """The plane of the ROI of a raw depth image and the raw depths of the ring pixels."""
-    ring = None if task.ring is None else depth[task.ring.rows, task.ring.cols]
-    return fit_depth(depth, task.rays, depth_scale, task.params), ring
+    bad = np.array([bool(u) for u in unreadable], dtype=bool)
+    z = np.asarray(roi_depth, dtype=float) / depth_scale
+    z[bad] = 0.0
+    st = fit_planes(z, task.rays.xr, task.rays.yr, task.rays.size, task.params, task.normal0)
+    reasons = [u or r for u, r in zip(unreadable, st.reasons)]
+    normals, centroids = st.normals.copy(), st.centroids.copy()
+    normals[bad] = np.nan
+    centroids[bad] = np.nan
+    rms = np.where(bad, np.nan, st.rms)
+    return FrameResults(normals, rms, np.where(bad, 0, st.n_points), reasons, bad, centroids,
+                        np.where(bad, 0, st.n_inliers), ring)
 
 
 # ----------------------------------------------------------------------------- rest normal, tilt

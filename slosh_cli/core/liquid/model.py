@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from slosh_cli.errors import ModelError
 
@@ -115,6 +114,8 @@ def discretise(model: LiquidModel, dt: float) -> Discretisation:
     m[:2, :2] = a_mat * dt
     m[:2, 2] = b_vec * dt
     m[2, 3] = 1.0  # a(tau) = a0 + u1 * tau, tau in [0, 1] after scaling by dt
+    from scipy.linalg import expm   # here: LiquidModel alone must not import scipy (identify)
+
     e = expm(m)
     return Discretisation(dt=float(dt), phi=e[:2, :2], gamma0=e[:2, 2], gamma1=e[:2, 3])
 
