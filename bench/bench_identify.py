@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_identify.py accuracy [--quick] [--seeds N] [--no-shake]
     .venv/bin/python bench/bench_identify.py speed [--frames 300 900] [--baseline DIR]
+        [--repeats 3] [--kinds folder db3]
     .venv/bin/python bench/bench_identify.py record-length
 
 accuracy: renders at 0.7 and 0.9 m, xi 0.005 / 0.02 / 0.05, camera tilted 0 and 40 deg, each
@@ -9,11 +10,13 @@ without and with a hand shake that moves the glass across the image (`slosh synt
 8 cm, 5 periods, then put down 3.6 cm from where it stood), each identified with the ROI given
 (the renderer's true disc where the glass finally stands) and found automatically; targets omega_n within 0.5 %, xi within 10 %. Decay
 length: 2 time constants 2/(xi omega_n), 6-20 s. --quick: 0.8 m, xi 0.02 only.
-speed: end-to-end frames/s of the `slosh identify` command (process start, decode, ROI, planes,
-fit) on 512x424 frames at 30 fps, as a folder of PNGs and as a RealSense .db3 (written by
-librealsense's recorder), and the command's own internal figure; with --baseline DIR (a checkout
-of other code, e.g. `git worktree add /tmp/base <commit>`) the same runs of that code,
-interleaved with this code's so that both see the same load.
+speed: end-to-end frames/s of the `slosh identify REC -o m.yaml` command (process start, decode,
+ROI, planes, fit, model written) on 512x424 frames at 30 fps (default 300 frames, 10 s), as a
+folder of PNGs and as a RealSense .db3 (written by librealsense's recorder), ROI automatic and
+given, and the command's own internal figure; with --baseline DIR (a checkout of other code,
+e.g. `git worktree add /tmp/base <commit>`) the same runs of that code, interleaved with this
+code's so that both see the same load. A markdown table: best and median wall clock, median CPU
+of the process tree, the load average.
 record-length: Monte Carlo of the decay fit alone (no rendering) at the per-frame tilt noise the
 renders show (~0.28 deg at 4 deg amplitude): sd(xi)/xi against the number of cycles recorded.
 Everything goes through the real command line, run as subprocesses; figures are printed.
@@ -58,12 +61,15 @@ def _tree_cpu(root: int, seen: dict[int, float]) -> None:
 
 
 def timed(cmd: list[str], env=None, cwd=None) -> tuple[float, float, str, str, int]:
-    """Run ``cmd``: wall clock s, CPU s of its whole process tree (sampled every 10 ms: the
-    worker processes are not the command's children, so its rusage misses them), stdout,
-    stderr, exit code."""
+    """Run ``cmd``: wall clock s, CPU s of its whole process tree, stdout, stderr, exit code.
+    The CPU is the larger of the child's rusage (itself and the descendants it waited for) and
+    the sum over the tree sampled from /proc every 20 ms (processes that are not waited for,
+    e.g. a forkserver's workers, are missed by the first)."""
+    import resource
     import threading
 
     seen: dict[int, float] = {}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env, cwd=cwd)
@@ -72,7 +78,7 @@ def timed(cmd: list[str], env=None, cwd=None) -> tuple[float, float, str, str, i
     def sample() -> None:
         while not done.is_set():
             _tree_cpu(proc.pid, seen)
-            done.wait(0.01)
+            done.wait(0.02)
 
     sampler = threading.Thread(target=sample, daemon=True)
     sampler.start()
@@ -80,7 +86,9 @@ def timed(cmd: list[str], env=None, cwd=None) -> tuple[float, float, str, str, i
     wall = time.perf_counter() - t0
     done.set()
     sampler.join()
-    return wall, sum(seen.values()), out, err, proc.returncode
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    waited = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, max(waited, sum(seen.values())), out, err, proc.returncode
 
 
 def cli(code: str | None = None) -> tuple[list[str], dict, str]:
@@ -190,47 +198,60 @@ def accuracy(quick: bool, seeds: int, shakes: list[bool], code: str | None = Non
     return 0 if fails == 0 else 1
 
 
-def speed(frames: int, baseline: str | None, repeats: int = 3) -> int:
+def speed(frame_counts: list[int], baseline: str | None, repeats: int, kinds: list[str]) -> int:
+    """End-to-end runs of `slosh identify REC -o MODEL --json --quiet` (this code and, with
+    ``baseline``, the code in that folder, interleaved), as a markdown table."""
+    import statistics
+
     tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
-    dur = (frames - 1) / 30.0
-    recs = {}
-    for kind, name in (("folder", "rec"), ("db3", "rec.db3")):
-        summ = sh("synth", tmp / name, "--omega-n", OMEGA, "--xi", 0.01, "--duration",
-                  round(dur, 3), "--drop-frames", 0, "--json", "--quiet")
-        if "error" in summ:
-            print(f"speed: cannot write the {kind} recording: {summ['error']}")
-            continue
-        recs[kind] = (tmp / name, summ["frames"])
     codes = [("this code", None)] + ([("baseline", baseline)] if baseline else [])
-    for kind, (rec, n) in recs.items():
-        for label, extra in (("automatic ROI", []), ("ROI given", ["--roi", "256,203,10"])):
-            best: dict = {}
-            for _ in range(repeats):   # interleaved: both codes see the same load
-                for name, code in codes:
-                    cmd = ([SLOSH] if code is None else
-                           [str(ROOT / ".venv" / "bin" / "python"), "-m", "slosh_cli"])
-                    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
-                    wall, cpu, out, err, rc = timed(
-                        [*cmd, "identify", str(rec), "--json", "--quiet", *extra], env=env,
-                        cwd=None if code is None else str(code))
-                    if rc != 0:
-                        best[name] = (float("nan"), float("nan"), err.strip().splitlines()[-1])
-                    elif name not in best or not wall >= best[name][0]:
-                        best[name] = (wall, cpu, json.loads(out))
-                    best.setdefault(f"{name} cpu", []).append(cpu)
-            for name, _ in codes:
-                wall, cpu, r = best[name]
-                if isinstance(r, str):
-                    print(f"speed {kind:6s} ({label}, {name}): {r}")
-                    continue
-                cpus = sorted(best[f"{name} cpu"])
-                print(f"speed {kind:6s} ({label}, {name}): {n} frames 512x424 in {wall:.2f} s "
-                      f"wall = {n / wall:.0f} frames/s end to end (process start included, best "
-                      f"of {repeats}); CPU of the process tree {cpus[len(cpus) // 2]:.2f} s "
-                      f"(median; {1e3 * cpus[len(cpus) // 2] / n:.1f} ms per frame); internal "
-                      f"{r['timing_s']['frames_per_s']:.0f} frames/s; phases "
-                      f"{json.dumps({k: round(v, 2) for k, v in r['timing_s'].items()})}; "
-                      f"load average {os.getloadavg()[0]:.1f}")
+    rows = []
+    t_start = time.perf_counter()
+    for frames in frame_counts:
+        dur = (frames - 1) / 30.0
+        for kind in kinds:
+            rec = tmp / (f"rec{frames}" + (".db3" if kind == "db3" else ""))
+            summ = sh("synth", rec, "--omega-n", OMEGA, "--xi", 0.01, "--duration", round(dur, 3),
+                      "--drop-frames", 0, "--json", "--quiet")
+            if "error" in summ:
+                print(f"speed: cannot write the {kind} recording: {summ['error']}")
+                continue
+            n = summ["frames"]
+            for label, extra in (("auto", []), ("given", ["--roi", "256,203,10"])):
+                runs: dict = {name: [] for name, _ in codes}
+                for _ in range(repeats):   # interleaved: both codes see the same load
+                    for name, code in codes:
+                        cmd, env, cwd = cli(code)
+                        wall, cpu, out, err, rc = timed(
+                            [*cmd, "identify", str(rec), "-o", str(tmp / "m.yaml"), "--json",
+                             "--quiet", *extra], env=env, cwd=cwd)
+                        load = os.getloadavg()[0]
+                        if rc != 0:
+                            runs[name].append((None, err.strip().splitlines()[-1][:60]))
+                        else:
+                            runs[name].append(((wall, cpu, load), json.loads(out)))
+                for name, _ in codes:
+                    good = [r for r in runs[name] if r[0] is not None]
+                    if not good:
+                        rows.append((f"{n} {kind}", label, name, runs[name][0][1]))
+                        continue
+                    walls = sorted(r[0][0] for r in good)
+                    cpus = sorted(r[0][1] for r in good)
+                    loads = [r[0][2] for r in good]
+                    internal = statistics.median(r[1]["timing_s"]["frames_per_s"] for r in good)
+                    rows.append((f"{n} {kind}", label, name,
+                                 f"{walls[0]:.2f} | {n / walls[0]:.0f} | "
+                                 f"{statistics.median(walls):.2f} | {statistics.median(cpus):.2f}"
+                                 f" | {internal:.0f} | {min(loads):.1f}-{max(loads):.1f}"))
+            subprocess.run(["rm", "-rf", str(rec)])
+    print(f"# `slosh identify REC -o m.yaml --json --quiet`, end to end (process start to exit), "
+          f"{repeats} runs each, interleaved; {time.perf_counter() - t_start:.0f} s; "
+          f"{os.cpu_count()} cores")
+    print("| recording | ROI | code | best wall s | frames/s (best) | median wall s | "
+          "median CPU s | internal frames/s | load average |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for rec, roi, name, cells in rows:
+        print(f"| {rec} | {roi} | {name} | {cells} |")
     subprocess.run(["rm", "-rf", str(tmp)])
     return 0
 
@@ -278,7 +299,11 @@ def main() -> int:
     ap.add_argument("what", choices=["accuracy", "speed", "record-length"])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, default=1)
-    ap.add_argument("--frames", type=int, nargs="+", default=[300, 900])
+    ap.add_argument("--frames", type=int, nargs="+", default=[300],
+                    help="speed: recording lengths in frames at 30 fps (default 300: 10 s)")
+    ap.add_argument("--repeats", type=int, default=3, help="speed: runs per case and code")
+    ap.add_argument("--kinds", nargs="+", default=["folder", "db3"], choices=["folder", "db3"],
+                    help="speed: recording formats")
     ap.add_argument("--baseline", default=None, metavar="DIR",
                     help="speed: also time the code in DIR (a source checkout)")
     ap.add_argument("--code", default=None, metavar="DIR",
@@ -290,9 +315,7 @@ def main() -> int:
         shakes = [False] if a.no_shake else [True] if a.shake_only else [False, True]
         return accuracy(a.quick, a.seeds, shakes, a.code)
     if a.what == "speed":
-        for n in a.frames:
-            speed(n, a.baseline)
-        return 0
+        return speed(a.frames, a.baseline, a.repeats, a.kinds)
     return record_length()
 
 

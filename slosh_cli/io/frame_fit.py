@@ -6,7 +6,8 @@ frames are fitted at once (:mod:`slosh_cli.core.identify.plane_batch`). OpenCV d
 the GIL, so a pool of threads decodes in parallel without the start-up of worker processes
 (each would import numpy, OpenCV and open3d again). Until the ROI is known the frames are kept
 whole (the reference frames first, then the others from the start, up to ``PREFETCH_BYTES``);
-then only the ROI's and the ring's pixels are kept. Frames that cannot be decoded are skipped
+then only the window around the ROI and its ring is decoded (for a PNG, the rows down to its
+last only: :mod:`slosh_cli.io.png_rows`) and only their pixels are kept. Frames that cannot be decoded are skipped
 and counted; a frame that is not a 16-bit depth image of the intrinsics' size is an input error
 (the first such frame in the record is reported). :func:`pipeline_frames` hands all this to the
 pipeline as its :class:`~slosh_cli.core.identify.pipeline.Frames`, with the ROI search in the
@@ -111,8 +112,21 @@ class FrameReader:
                 if ring_px is not None:
                     ring_px[i] = img[ring.rows, ring.cols]
 
+        window, rows, cols = _window(task)
+
         def read_keep(i: int) -> None:
-            keep(i, self._read(i))
+            try:
+                img = self.source.read_window(i, window)
+            except InputError as exc:
+                errors[i] = exc
+                return
+            if img is None:
+                unreadable[i] = self.source.unreadable_reason
+                return
+            band = img[rows, cols]
+            roi[i] = band[:rays.size]
+            if ring_px is not None:
+                ring_px[i] = band[rays.size:]
 
         futures = []
         for i in range(n):
@@ -130,6 +144,16 @@ class FrameReader:
         if errors:
             raise errors[min(errors)]
         return roi, ring_px, unreadable
+
+
+def _window(task: FrameTask) -> tuple[tuple[int, int, int, int], np.ndarray, np.ndarray]:
+    """The smallest window (y0, y1, x0, x1) that holds the task's ROI and ring pixels, and
+    their rows and columns in it (the ROI's first)."""
+    sets = [task.rays] + ([task.ring] if task.ring is not None else [])
+    rows = np.concatenate([r.rows for r in sets])
+    cols = np.concatenate([r.cols for r in sets])
+    y0, x0 = int(rows.min()), int(cols.min())
+    return (y0, int(rows.max()) + 1, x0, int(cols.max()) + 1), rows - y0, cols - x0
 
 
 def fit_frames(reader: FrameReader, task: FrameTask,

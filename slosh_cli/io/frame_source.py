@@ -4,8 +4,8 @@ A frame source is an opened recording: its capture timestamps, the camera's intr
 depth scale and ``read(i)``, the raw depth image of frame ``i``. The pipeline
 (:mod:`slosh_cli.core.identify.pipeline`) only ever sees this; which format a recording is in
 matters to the code that opens it (:func:`slosh_cli.io.recording.open_recording`) and nowhere
-else. ``part(a, b)`` is the piece of the recording a worker process gets (small to pickle: a
-list of file names, or the few images of that piece).
+else. ``read_window(i, window)`` is the part of a frame the identification needs once it knows
+its ROI (a PNG need not be decoded in full for it: :mod:`slosh_cli.io.png_rows`).
 
 Two implementations cover the formats: :class:`PngFrames` (one 16-bit PNG per frame, decoded
 when read: the project folder and TUM RGB-D) and :class:`ArrayFrames` (frames already decoded
@@ -14,7 +14,7 @@ into memory, as a sequentially read container such as a RealSense recording is).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Protocol, runtime_checkable
 
 import numpy as np
@@ -45,9 +45,9 @@ class FrameSource(Protocol):
         data); None if the frame cannot be decoded (it is skipped and counted); InputError if it
         is not a depth image of the intrinsics' size."""
 
-    def part(self, start: int, stop: int, window: Window | None = None) -> "FrameSource":
-        """Frames ``start`` to ``stop - 1`` as a source of their own, whose ``read`` gives
-        only rows ``y0:y1``, columns ``x0:x1`` of each image if ``window`` is given."""
+    def read_window(self, i: int, window: Window) -> np.ndarray | None:
+        """Rows ``y0:y1``, columns ``x0:x1`` of frame ``i``: what ``read(i)[y0:y1, x0:x1]``
+        gives (None and errors as ``read``)."""
 
 
 def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
@@ -98,7 +98,6 @@ class PngFrames:
     container: dict[str, float] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     unreadable_reason: str = "unreadable or corrupt PNG"
-    cut: Window | None = None             # rows and columns ``read`` keeps, after decoding
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -107,12 +106,25 @@ class PngFrames:
         img = read_depth_png(self.files[i])
         if img is None:
             return None
-        img = check_shape(img, self.intrinsics, self.files[i])
-        return img if self.cut is None else img[self.cut[0]:self.cut[1], self.cut[2]:self.cut[3]]
+        return check_shape(img, self.intrinsics, self.files[i])
 
-    def part(self, start: int, stop: int, window: Window | None = None) -> "PngFrames":
-        return replace(self, t=self.t[start:stop], files=self.files[start:stop], meta={},
-                       cut=window)
+    def read_window(self, i: int, window: Window) -> np.ndarray | None:
+        from slosh_cli.io.png_rows import read_band
+
+        y0, y1, x0, x1 = window
+        k = self.intrinsics
+        try:
+            with open(self.files[i], "rb") as fh:
+                data = fh.read()
+        except OSError:
+            data = b""
+        # the shortcut only for a file of the intrinsics' size (anything else: read's errors)
+        if data[16:24] == k.width.to_bytes(4, "big") + k.height.to_bytes(4, "big"):
+            band = read_band(data, y0, y1, x0, x1)
+            if band is not None:
+                return band
+        img = self.read(i)
+        return None if img is None else img[y0:y1, x0:x1]
 
 
 @dataclass(frozen=True)
@@ -136,14 +148,9 @@ class ArrayFrames:
     def read(self, i: int) -> np.ndarray | None:
         return check_shape(self.images[i], self.intrinsics, None)
 
-    def part(self, start: int, stop: int, window: Window | None = None) -> "ArrayFrames":
-        images = self.images[start:stop]
-        k = self.intrinsics
-        if window is not None:   # cut here: only the window travels to a worker process
-            y0, y1, x0, x1 = window
-            images = [check_shape(img, k, None)[y0:y1, x0:x1] for img in images]
-            k = k.cropped(x0, y0, x1 - x0, y1 - y0)
-        return replace(self, t=self.t[start:stop], images=images, intrinsics=k, meta={})
+    def read_window(self, i: int, window: Window) -> np.ndarray | None:
+        y0, y1, x0, x1 = window
+        return self.read(i)[y0:y1, x0:x1]
 
 
 __all__ = ["FrameSource", "Window", "PngFrames", "ArrayFrames", "read_depth_png", "check_shape",
