@@ -122,7 +122,7 @@ def quiet_libraries(debug: bool) -> None:
     only with --debug; OpenCV's own log is off (set before cv2 is imported; the readers report
     unreadable images themselves)."""
     if debug:
-        os.environ["SLOSH_DEBUG"] = "1"   # child processes keep their stderr (io/surface_process.py)
+        os.environ["SLOSH_DEBUG"] = "1"   # child processes keep stderr (io/surface_process.py)
     else:
         warnings.simplefilter("ignore")
         # the same in the processes multiprocessing starts (resource tracker, workers)
@@ -134,8 +134,8 @@ def _interrupted(signum, frame):
     """Ctrl-C or SIGTERM in a real process: the run ends here and now, without unwinding.
 
     A KeyboardInterrupt raised into arbitrary code can leave an import half done and a module
-    lock held (identify decodes frames in threads meanwhile: the main thread may then wait for ever),
-    and is swallowed by any ``except BaseException``. Instead the staged outputs are removed (the
+    lock held (identify decodes frames in threads meanwhile: the main thread may then wait for
+    ever), and is swallowed by any ``except BaseException``. Instead the staged outputs are removed (the
     targets stay as they were), identify's helper process is terminated, one line is written
     and the process exits 130. While the outputs are being committed the signal waits for the
     renames (``KeyboardInterrupt`` after them)."""

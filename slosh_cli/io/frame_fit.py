@@ -2,16 +2,17 @@
 
 Decoding is the per-frame cost (a 512x424 16-bit PNG of noisy depth is ~120 kB of deflate,
 ~2.8 ms to decode); the plane of a frame's few thousand ROI points is microseconds when all
-frames are fitted at once (:mod:`slosh_cli.core.identify.plane_batch`). OpenCV decodes without
-the GIL, so a pool of threads decodes in parallel without the start-up of worker processes
-(each would import numpy, OpenCV and open3d again). Until the ROI is known the frames are kept
-whole (the reference frames first, then the others from the start, up to ``PREFETCH_BYTES``);
-then only the window around the ROI and its ring is decoded (for a PNG, the rows down to its
-last only: :mod:`slosh_cli.io.png_rows`) and only their pixels are kept. Frames that cannot be decoded are skipped
-and counted; a frame that is not a 16-bit depth image of the intrinsics' size is an input error
-(the first such frame in the record is reported). :func:`pipeline_frames` hands all this to the
-pipeline as its :class:`~slosh_cli.core.identify.pipeline.Frames`, with the ROI search in the
-helper process if one is given (:mod:`slosh_cli.io.surface_process`).
+frames are fitted at once (:mod:`slosh_cli.core.identify.plane_batch`). OpenCV and zlib decode
+without the GIL, so a pool of threads decodes in parallel without the start-up of worker
+processes (each would import numpy, OpenCV and open3d again). Until the ROI is known the frames
+are kept whole (the reference frames first, then the others from the start, up to
+``PREFETCH_BYTES``); then only the window around the ROI and its ring is decoded (for a PNG,
+the rows down to its last only: :mod:`slosh_cli.io.png_rows`) and only their pixels are kept.
+Frames that cannot be decoded are skipped and counted; a frame that is not a 16-bit depth image
+of the intrinsics' size is an input error (the first such frame in the record is reported).
+:func:`pipeline_frames` hands all this to the pipeline as its
+:class:`~slosh_cli.core.identify.pipeline.Frames`, with the ROI search in the helper process if
+one is given (:mod:`slosh_cli.io.surface_process`).
 """
 
 from __future__ import annotations

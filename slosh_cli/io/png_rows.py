@@ -10,8 +10,8 @@ of each byte lane modulo 256). OpenCV writes every row of a 16-bit grey PNG with
 `slosh synth` and ``cv2.imwrite`` produce). Anything else - another colour type or bit depth,
 interlacing, a row of the band with the "Up", "Average" or "Paeth" filter, a chunk whose CRC
 does not match, a stream that ends early - gives None, and the caller decodes the whole file
-with OpenCV, which then decides whether it is readable. tests/test_formats.py compares this
-with OpenCV on such files.
+with OpenCV, which then decides whether it is readable (tests/test_identify_fast_paths.py
+compares the two).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ zero, the optimality condition scipy's solver reaches), damped Levenberg-Marquar
 the damping scaled by the diagonal of the normal matrix (More 1978); a step that leaves the box
 is clipped to it. The analytic Jacobian comes from the caller. Importing ``scipy.optimize``
 costs ~0.45 s of CPU, more than the fit itself on a 10 s recording; the results agree with
-scipy's to its tolerances (tests/test_identify_fit.py).
+scipy's to its tolerances (tests/test_identify_fast_paths.py).
 """
 
 from __future__ import annotations

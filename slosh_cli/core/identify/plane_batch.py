@@ -14,10 +14,11 @@ few degrees (a 10 deg tilt moves the edge of a 3 cm ROI by 5 mm, inside the 8 mm
 refinement then re-selects from all points). A frame whose ROI holds mostly rim or table (a
 shake that moves the glass) gets that surface's offset from the median, as RANSAC would pick
 the dominant plane, and the checks downstream (:mod:`.screening`) reject it. Without
-``normal0`` the first hypothesis is each frame's own least-squares plane. The result is the
-same fixed point of the refinement that RANSAC's inliers lead to (compared in
-tests/test_identify_fit.py), at a few microseconds per frame instead of a PointCloud and a
-random search, and it is deterministic.
+``normal0`` the first hypothesis is each frame's own least-squares plane. The refinement mostly
+reaches the very same inliers as from RANSAC's, else a plane a fraction of the noise away
+(tests/test_identify_fast_paths.py; on the renders of bench/bench_identify.py the normals agree
+to 1e-5 deg), at microseconds per frame instead of a PointCloud and a random search, and
+deterministically.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ dropped and rejected frames). It is the formula of ``scipy.signal.lombscargle`` 
 mode (weights equal, no floating mean, "power" normalisation; scipy/signal/_spectral_py.py,
 Townsend 2010, eqs. 7-19), written out here in numpy: importing ``scipy.signal`` costs more
 CPU (~0.45 s) than the rest of a 10 s recording's decay fit, and the periodogram is a few array
-expressions (tests/test_identify_fit.py compares the two).
+expressions (tests/test_identify_fast_paths.py compares the two).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[flo
     span = t[-1] - t[0]
     if span <= 0 or f_max <= f_min:
         raise IdentificationError("record too short for a spectrum")
-    df = 1.0 / span                   # coarse grid (one bin per 1/span), then a fine one at the peak
+    df = 1.0 / span          # coarse grid (one bin per 1/span), then a fine one at the peak
 
     def power_at(freqs: np.ndarray) -> np.ndarray:
         w = 2 * np.pi * freqs
