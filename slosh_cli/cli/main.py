@@ -135,10 +135,10 @@ def _interrupted(signum, frame):
 
     A KeyboardInterrupt raised into arbitrary code can leave an import half done and a module
     lock held (identify decodes frames in threads meanwhile: the main thread may then wait for
-    ever), and is swallowed by any ``except BaseException``. Instead the staged outputs are removed (the
-    targets stay as they were), identify's helper process is terminated, one line is written
-    and the process exits 130. While the outputs are being committed the signal waits for the
-    renames (``KeyboardInterrupt`` after them)."""
+    ever), and is swallowed by any ``except BaseException``. Instead the staged outputs are
+    removed (the targets stay as they were), identify's helper process is terminated, one line
+    is written and the process exits 130. While the outputs are being committed the signal
+    waits for the renames (``KeyboardInterrupt`` after them)."""
     from slosh_cli.io import outputs
 
     run = outputs.current()
