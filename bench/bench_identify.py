@@ -205,6 +205,10 @@ def speed(frame_counts: list[int], baseline: str | None, repeats: int, kinds: li
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_speed_"))
     codes = [("this code", None)] + ([("baseline", baseline)] if baseline else [])
+    for _, code in codes:   # as an installed package is: compiled once (a shell may set
+        # PYTHONDONTWRITEBYTECODE, and every run would compile the package's modules again)
+        subprocess.run([PYTHON, "-m", "compileall", "-q", str(Path(code or ROOT) / "slosh_cli")],
+                       check=False)
     rows = []
     t_start = time.perf_counter()
     for frames in frame_counts:
