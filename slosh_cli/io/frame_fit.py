@@ -42,14 +42,18 @@ class FrameReader:
         self.source = source
         self.threads = max(1, threads or default_threads())
         self._ex = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        # whole frames ahead of the ROI on one thread: the ROI search's process (importing
+        # open3d meanwhile) keeps a core of its own, and the ROI comes no later
+        self._ahead = ThreadPoolExecutor(1) if self.threads > 1 else None
         self._whole: dict[int, Future] = {}
 
     def __enter__(self) -> "FrameReader":
         return self
 
     def __exit__(self, *exc) -> bool:
-        if self._ex is not None:
-            self._ex.shutdown(wait=True, cancel_futures=True)
+        for ex in (self._ahead, self._ex):
+            if ex is not None:
+                ex.shutdown(wait=True, cancel_futures=True)
         return False
 
     def _read(self, i: int):
@@ -59,10 +63,11 @@ class FrameReader:
         except InputError as exc:
             return ("error", exc)
 
-    def _submit(self, fn: Callable, *args) -> Future:
+    def _submit(self, fn: Callable, *args, ahead: bool = False) -> Future:
+        ex = self._ahead if ahead else self._ex
+        if ex is not None:
+            return ex.submit(fn, *args)
         fut: Future = Future()
-        if self._ex is not None:
-            return self._ex.submit(fn, *args)
         fut.set_result(fn(*args))
         return fut
 
@@ -72,15 +77,15 @@ class FrameReader:
         only)."""
         k = self.source.intrinsics
         n = len(self.source)
+        seen = set(first)
         if self._ex is None:
             order = list(first)
         else:
             ahead = max(len(first), PREFETCH_BYTES // max(2 * k.width * k.height, 1))
-            seen = set(first)
             order = (list(first) + [i for i in range(n) if i not in seen])[:ahead]
         for i in order:
             if i not in self._whole:
-                self._whole[i] = self._submit(self._read, i)
+                self._whole[i] = self._submit(self._read, i, ahead=i not in seen)
 
     def image(self, i: int) -> np.ndarray | None:
         """Frame ``i`` whole (None: unreadable); InputError if it is not a depth image."""
@@ -132,6 +137,8 @@ class FrameReader:
         futures = []
         for i in range(n):
             whole = self._whole.pop(i, None)
+            if whole is not None and whole.cancel():   # not started: decode the window only
+                whole = None
             futures.append((i, whole) if whole is not None else
                            (None, self._submit(read_keep, i)))
         told = 0
