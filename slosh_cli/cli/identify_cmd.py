@@ -109,7 +109,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         _check_span(source, start, end)
         opts = _options(source, roi_given, start, end, min_cycles)
         if helper is not None and opts.roi_circle is not None:   # the recording names its ROI
-            helper.close()
+            helper.kill()   # no waiting for its open3d import
             helper = None
         reader = stack.enter_context(FrameReader(source, threads))
         frames = pipeline_frames(reader, helper)

@@ -110,6 +110,7 @@ class SurfaceProcess:
         self._proc.join(timeout=5)
         if self._proc.is_alive():
             self.kill()
+            self._proc.join(timeout=5)
 
     def kill(self) -> None:
         """Terminate the child now (no waiting: also from a signal handler)."""
