@@ -40,6 +40,13 @@ FITS = 0.999
 OVER_SCALED = 0.9
 """A carried-over joint scaling is dropped (the leg re-planned from the task limits) when the
 leg then uses less than this share of ``fill``: it is more than this build needs."""
+CARRY_STRETCH = 0.02
+"""A leg planned with a carried-over joint scaling may last this share (and at least
+CARRY_SAMPLES samples) longer than in the earlier build, else the scaling is dropped: a build for
+a slightly smaller angle changes a leg by a fraction of a per cent, but the residual swing it
+starts from may change more, and the carried per-axis limits (an axis the leg hardly used keeps
+a small one) may then forbid damping it -- the leg only stops after waiting, twice as long."""
+CARRY_SAMPLES = 2
 
 
 @dataclass(frozen=True)
@@ -50,7 +57,12 @@ class LegLimits:
     scale: float
 
 
-def fit_leg(plan_one: Callable[[TaskLimits], Leg], limits: TaskLimits, carried: LegLimits | None,
+def carried_cap(n_earlier: int) -> int:
+    """The most samples a leg planned with a carried-over scaling may have (CARRY_STRETCH)."""
+    return n_earlier + max(CARRY_SAMPLES, int(np.ceil(CARRY_STRETCH * n_earlier)))
+
+
+def fit_leg(plan_one: Callable[[TaskLimits, bool], Leg], limits: TaskLimits, carried: LegLimits | None,
             robot: RobotModel | None, q: np.ndarray | None, dt: float, fill: float,
             name: str) -> tuple[Leg, LegLimits, np.ndarray | None]:
     """Plan one leg (``plan_one`` of the task limits) and, with the robot at ``q``, re-plan it
@@ -61,8 +73,10 @@ def fit_leg(plan_one: Callable[[TaskLimits], Leg], limits: TaskLimits, carried: 
     c_v, the peak acceleration by c_a, jerk with it) at most PEAK_PASSES times, then with the
     whole leg time-scaled (c, c^2, c^3) at most SCALE_PASSES more. Returns the leg, its limits and
     scale (the product of min(c_v, sqrt(c_a)), the time scale of what bound) and the joints at
-    its end. ``carried`` is an earlier build's limits to start from; ``name`` the stop's, for the
-    message.
+    its end. ``carried`` is an earlier build's limits to start from: ``plan_one(lim, True)`` plans
+    with them and may raise InfeasibleError when the leg would last longer than
+    :func:`carried_cap` allows, and the leg is then planned from the task limits. ``name`` is the
+    stop's, for the message.
 
     Raises:
         InfeasibleError: no pass fits.
@@ -70,7 +84,13 @@ def fit_leg(plan_one: Callable[[TaskLimits], Leg], limits: TaskLimits, carried: 
     lim_c, scale = (limits, 1.0) if carried is None else (carried.limits, carried.scale)
     attempt = 0
     while attempt < PEAK_PASSES + SCALE_PASSES:
-        leg = plan_one(lim_c)
+        try:
+            leg = plan_one(lim_c, carried is not None and lim_c is carried.limits)
+        except InfeasibleError:
+            if carried is None or lim_c is not carried.limits:
+                raise
+            lim_c, scale, carried = limits, 1.0, None  # the carried scaling does not fit here
+            continue
         if robot is None:
             return leg, LegLimits(lim_c, scale), q
         r_v, r_a, q_end = _joint_ratios(robot, q, leg, dt)

@@ -34,7 +34,12 @@ import numpy as np
 
 from slosh_cli.core.liquid.cone import cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.joint_fit import JOINT_FILL, LegLimits, fit_leg
+from slosh_cli.core.min_time.joint_fit import (
+    JOINT_FILL,
+    LegLimits,
+    carried_cap,
+    fit_leg,
+)
 from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.min_time.segment import (
     MinTimeResult,
@@ -198,12 +203,13 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         if progress is not None:
             progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
 
-        def plan_one(lim: TaskLimits, prev=prev, wp=wp, i=i, vias=vias, s0=s0, last=last,
-                     built=built) -> Leg:
+        def plan_one(lim: TaskLimits, carried: bool = False, prev=prev, wp=wp, i=i, vias=vias,
+                     s0=s0, last=last, built=built) -> Leg:
             # a re-plan with lower limits lasts a little longer than the previous one; one with
             # higher limits (a dropped joint scaling) is closer to the earlier build's leg
             hint = last[0] if last[1] is None or _not_higher(lim, last[1]) else built
-            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint)
+            cap = carried_cap(built) if carried and built is not None else None
+            leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint, cap)
             last[0], last[1] = leg.n, lim
             return leg
 
@@ -221,8 +227,10 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
 
 def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
               limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
-              opts: LegOptions, n_hint: int | None = None) -> Leg:
-    """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``."""
+              opts: LegOptions, n_hint: int | None = None, max_n: int | None = None) -> Leg:
+    """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``, its
+    search started from ``n_hint`` samples (None: from the leg planned with ``COARSE dt``),
+    given up (InfeasibleError) beyond ``max_n`` samples (None: ``opts.max_time``)."""
     vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                       np.asarray(limits.jerk))
     dt = opts.dt
@@ -233,7 +241,9 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                                       vel[:3], acc[:3], alpha)
     seg = SegmentOptions(via=targets[vias, :3] if vias else None, via_fractions=fractions,
                          substeps=opts.substeps, s0=s0,
-                         min_samples=int(np.ceil(t_yaw / dt - 1e-9)), max_time=opts.max_time,
+                         min_samples=int(np.ceil(t_yaw / dt - 1e-9)),
+                         max_time=opts.max_time if max_n is None else min(opts.max_time,
+                                                                         max_n * dt),
                          jerk=jerk[:3] if opts.use_jerk else None,
                          sample_bound=cone_kind(opts.cone), vertical=True)
     if n_hint is None:
