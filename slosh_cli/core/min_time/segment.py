@@ -90,7 +90,8 @@ class MinTimeResult:
             (20 points per sample) and after arrival (``alpha_free_max``), rad.
         lower_bound_time: the analytic minimum time without slosh constraint, s.
         solve_time: wall time of all SOCP solves, s.
-        n_solves: number of SOCPs solved by the bisection.
+        n_solves: number of SOCPs the search asked for (a speculative one it then did not need
+            is not counted, :func:`search`).
     """
 
     time: float
@@ -175,6 +176,9 @@ class SegmentOptions:
             where feasibility is monotone in N; with via points (passed at sample
             round(share N)) it is not exactly, and a search from elsewhere may end on another
             feasible N (checked like any other by the exact rollout).
+        workers: SOCPs solved at once by the search (:func:`search`): 1 is sequential; 2 (the
+            default, for a two-core machine) also solves the probe the search would ask for
+            next, so the same N is found in fewer rounds of solves.
     """
 
     limit_mode: str = "axis"
@@ -190,6 +194,7 @@ class SegmentOptions:
     vertical: bool = False
     s0_free: bool = False
     n_hint: int | None = None
+    workers: int = 2
 
     def __post_init__(self) -> None:
         if self.limit_mode not in LIMIT_MODES:
@@ -290,26 +295,17 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                               f"more than max_time = {opts.max_time} s")
     socp = SegmentSocp(seg)
     t_start = _time.perf_counter()
-    cache: dict[int, tuple | None] = {}
 
     def solution(n: int):
-        if n not in cache:
-            sol = socp.solve(n)
-            cache[n] = sol if sol is not None and feasible(seg, *sol, n) else None
-        return cache[n]
+        sol = socp.solve(n)
+        return sol if sol is not None and feasible(seg, *sol, n) else None
 
-    lo, hi = _bracket(solution, n_lo, n_cap, opts.n_hint)
+    lo, hi, cache = search(solution, n_lo, n_cap, opts.n_hint, opts.workers)
     if hi is None:
         raise InfeasibleError(
             f"no rest-to-rest motion of at most {opts.max_time} s from "
             f"{np.round(seg.p0, 4).tolist()} to {np.round(seg.p1, 4).tolist()} keeps "
             f"alpha <= {np.degrees(seg.alpha_lim):.3g} deg with these limits")
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if solution(mid) is None:
-            lo = mid
-        else:
-            hi = mid
     acc, s0 = cache[hi]
     solve_time = _time.perf_counter() - t_start
     pos, vel, tilt, rate, s, amax_c = rollout(model, seg.p0, acc, seg.dt, s0=s0)
@@ -321,6 +317,95 @@ def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_l
                          alpha=alpha, tilt_rate=rate, alpha_free_max=free,
                          alpha_max_continuous=max(amax_c, float(alpha.max()), free),
                          lower_bound_time=t_lo, solve_time=solve_time, n_solves=len(cache))
+
+
+def _bisect(solution, lo: int, hi: int) -> tuple[int, int]:
+    """Narrow (infeasible ``lo``, feasible ``hi``) to neighbours."""
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if solution(mid) is None:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
+
+
+def _sequential(solution, n_lo: int, n_cap: int, hint: int | None) -> tuple[int, int | None]:
+    """The search: :func:`_bracket`, then bisection (``hi`` None: nothing up to ``n_cap``)."""
+    lo, hi = _bracket(solution, n_lo, n_cap, hint)
+    return (lo, None) if hi is None else _bisect(solution, lo, hi)
+
+
+class _Unknown(Exception):
+    """The search replayed on known answers needs the answer for ``n``."""
+
+    def __init__(self, n: int) -> None:
+        super().__init__(n)
+        self.n = n
+
+
+def _next_probe(known: dict, n_lo: int, n_cap: int, hint: int | None) -> int | None:
+    """The N the sequential search asks for next, given the answers ``known`` (None: done)."""
+    def ask(n: int):
+        if n not in known:
+            raise _Unknown(n)
+        return known[n]
+
+    try:
+        _sequential(ask, n_lo, n_cap, hint)
+    except _Unknown as need:
+        return need.n
+    return None
+
+
+def search(solution, n_lo: int, n_cap: int, hint: int | None,
+           workers: int = 2) -> tuple[int, int | None, dict]:
+    """The smallest feasible N of :func:`_sequential` (lo, hi, and the solutions by N that the
+    search asked for), with ``workers - 1`` SOCPs solved speculatively beside each one it asks
+    for: the probe it would ask for next if this one turned out infeasible (or, if that would
+    end the search, feasible). clarabel releases the GIL while it solves, so on two cores a right
+    guess saves a round; the answers are the same function of N either way, so the result is
+    the sequential search's exactly (a wrong guess costs CPU time only). An error in a
+    speculative solve is raised only if the search then asks for that N."""
+    done: dict[int, object] = {}
+
+    def answer(n: int):
+        got = done[n]
+        if isinstance(got, BaseException):
+            raise got
+        return got
+
+    if workers < 2:
+        def probe(n: int):
+            if n not in done:
+                done[n] = solution(n)
+            return done[n]
+        lo, hi = _sequential(probe, n_lo, n_cap, hint)
+        return lo, hi, done
+    from concurrent.futures import ThreadPoolExecutor
+
+    def caught(n: int):
+        try:
+            return solution(n)
+        except Exception as exc:  # kept until (unless) the search asks for this N
+            return exc
+
+    asked: set[int] = set()
+    with ThreadPoolExecutor(max_workers=workers - 1) as pool:
+        while (n := _next_probe({k: done[k] for k in asked}, n_lo, n_cap, hint)) is not None:
+            if n not in done:
+                known = {k: done[k] for k in asked}
+                guesses = [_next_probe({**known, n: v}, n_lo, n_cap, hint)
+                           for v in (None, "feasible")]
+                spec = [g for g in guesses if g is not None and g not in done][:workers - 1]
+                futures = {g: pool.submit(caught, g) for g in spec}
+                done[n] = solution(n)
+                for g, fut in futures.items():
+                    done[g] = fut.result()
+            asked.add(n)
+            answer(n)
+    lo, hi = _sequential(answer, n_lo, n_cap, hint)
+    return lo, hi, {k: done[k] for k in asked}
 
 
 def _bracket(solution, n_lo: int, n_cap: int, hint: int | None) -> tuple[int, int | None]:
