@@ -362,8 +362,10 @@ def search(solution, n_lo: int, n_cap: int, hint: int | None,
            workers: int = 2) -> tuple[int, int | None, dict]:
     """The smallest feasible N of :func:`_sequential` (lo, hi, and the solutions by N that the
     search asked for), with ``workers - 1`` SOCPs solved speculatively beside each one it asks
-    for: the probe it would ask for next if this one turned out infeasible (or, if that would
-    end the search, feasible). clarabel releases the GIL while it solves, so on two cores a right
+    for while it brackets (all answers so far the same: it steps through runs of them): the probe
+    it would ask for next if this one got the same answer again (the first: feasible with a
+    hint, infeasible without; the other answer's if that would end the search). Bisection is
+    sequential (either answer as likely: half the guesses would be wasted). clarabel releases the GIL while it solves, so on two cores a right
     guess saves a round; the answers are the same function of N either way, so the result is
     the sequential search's exactly (a wrong guess costs CPU time only). An error in a
     speculative solve is raised only if the search then asks for that N."""
@@ -391,19 +393,25 @@ def search(solution, n_lo: int, n_cap: int, hint: int | None,
             return exc
 
     asked: set[int] = set()
+    last_ok = hint is not None  # first guess: an earlier length fits, the analytic minimum not
     with ThreadPoolExecutor(max_workers=workers - 1) as pool:
         while (n := _next_probe({k: done[k] for k in asked}, n_lo, n_cap, hint)) is not None:
-            if n not in done:
+            bracketing = len({done[k] is None for k in asked}) < 2
+            if n not in done and not bracketing:
+                done[n] = solution(n)  # bisection: either answer as likely, no guess
+            elif n not in done:
                 known = {k: done[k] for k in asked}
-                guesses = [_next_probe({**known, n: v}, n_lo, n_cap, hint)
-                           for v in (None, "feasible")]
+                # guess the answer the search got last (it steps through runs of the same
+                # answer while bracketing); the other one if that guess would end the search
+                order = ("feasible", None) if last_ok else (None, "feasible")
+                guesses = [_next_probe({**known, n: v}, n_lo, n_cap, hint) for v in order]
                 spec = [g for g in guesses if g is not None and g not in done][:workers - 1]
                 futures = {g: pool.submit(caught, g) for g in spec}
                 done[n] = solution(n)
                 for g, fut in futures.items():
                     done[g] = fut.result()
             asked.add(n)
-            answer(n)
+            last_ok = answer(n) is not None
     lo, hi = _sequential(answer, n_lo, n_cap, hint)
     return lo, hi, {k: done[k] for k in asked}
 
