@@ -21,9 +21,12 @@ MAX_PLAN_CYCLES = 250_000
 MAX_SEGMENT_SAMPLES = 30_000
 """Samples of one minimum-time SOCP (``bound``): the default 60 s at 10 ms is 6000."""
 
-MAX_PASS_THROUGH = 50
+MAX_PASS_THROUGH = 10
 """Pass-through waypoints between two stops for the minimum-time problems (``bound``, ``plan
---method optimal``): each adds a constraint block to every SOCP of the search."""
+--method optimal``): each adds a constraint block to every SOCP of the search, and passed at
+fixed shares of the leg's samples, dense ones make the leg long and its search slow (measured,
+BENCHMARKS.md "Planning time": 10 evenly spaced on a 60 deg arc plan in about 10-18 s of CPU
+time, 20 in 17-31 s, 50 in 19-39 s)."""
 
 MAX_EVAL_POINTS = 2_000_000
 """Evaluation points of ``verify`` (16 MB per array of them; 60 s of a 250 Hz trajectory needs
@@ -95,7 +98,8 @@ def check_pass_through(waypoints, path: str | None = None) -> None:
     if worst > MAX_PASS_THROUGH:
         raise _refuse(f"{worst} pass-through waypoints between two stops; the minimum-time "
                       f"problems take at most {MAX_PASS_THROUGH} (each adds constraints to every "
-                      "problem of the search): make some of them stops, or thin them out",
+                      "problem of the search): make some of them stops, thin them out, or plan "
+                      "with --method reactive",
                       "waypoints", path)
 
 

@@ -147,10 +147,11 @@ def test_pass_through_budget_counts_the_longest_run():
     from slosh_cli import budget
     from slosh_cli.core.paths import Waypoint
 
-    ok = [Waypoint(np.zeros(3), pass_through=(i % 40 != 39)) for i in range(200)]
+    limit = budget.MAX_PASS_THROUGH
+    ok = [Waypoint(np.zeros(3), pass_through=(i % (limit + 1) != limit)) for i in range(200)]
     budget.check_pass_through(ok)
-    with pytest.raises(InputError, match="51 pass-through"):
-        budget.check_pass_through([Waypoint(np.zeros(3), pass_through=True)] * 51
+    with pytest.raises(InputError, match=f"{limit + 1} pass-through"):
+        budget.check_pass_through([Waypoint(np.zeros(3), pass_through=True)] * (limit + 1)
                                   + [Waypoint(np.zeros(3))])
 
 
