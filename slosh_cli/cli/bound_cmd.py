@@ -60,6 +60,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     spec, box = spec_with_box(spec, None, box_omega_n, box_xi, robust_k)
     budget.check_pass_through(spec.waypoints, spec.path)
+    budget.check_segments(spec.waypoints, spec.path)
     fs0 = spec.robot.frame_state(spec.q0)
     for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
         budget.check_slosh_time([d], spec.liquid, spec.alpha_lim,
