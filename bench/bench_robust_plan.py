@@ -79,6 +79,8 @@ def robust_verify(csv: Path, box: ParamBox) -> dict:
     return {"verify_exit": code, "motion_time_s": doc["motion_end_s"] - doc["motion_start_s"],
             "point_pass": all(m["pass"] for m in doc["models"].values()),
             "robust_pass": r["pass"], "robust_bound_deg": r["linear_bound_deg"],
+            "robust_worst_deg": r["linear_worst_deg"], "worst_omega_n": r["worst_omega_n"],
+            "worst_xi": r["worst_xi"], "corner_worst_deg": r["corner_worst_deg"],
             "robust_nonlinear_deg": r["nonlinear_at_worst_deg"], "converged": r["converged"],
             "verify_cpu_s": c}
 
@@ -169,32 +171,42 @@ def run_path(path: str, alpha: float, rels: list[float], tmp: Path) -> list[dict
 
 
 def table(rows: list[dict]) -> str:
+    """The markdown table: per row the motion times and, from `slosh verify --omega-n/--xi`,
+    the linear bound over the box / the nonlinear model at its worst liquid and the result."""
     def f(v, spec=".3f"):
         return "-" if v is None else format(v, spec)
 
-    def res(v):
-        return {True: "pass", False: "FAIL", None: "-"}[v]
+    def cert(v: dict) -> str:
+        res = {True: "pass", False: "FAIL", None: "-"}[v.get("robust_pass")]
+        return (f"{f(v.get('robust_bound_deg'), '.2f')} / {f(v.get('robust_nonlinear_deg'), '.2f')} "
+                f"{res}")
 
-    out = ["| path | α_lim ° | box (ω_n, ξ) | bound nominal s | bound robust s | plan nominal s "
-           "(robust cert.) | plan robust s | robust ÷ nominal | plan CPU / wall s (liquids) | "
-           "verify --omega-n/--xi (bound °) | ZVD s (robust cert., bound °) | ZVD ÷ plan robust |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    def ratio(a, b):
+        return None if not a or not b else a / b
+
+    out = ["| path | α_lim ° | box ω_n, ξ | bound nominal / robust s | plan nominal s "
+           "| its robust cert. ° | plan robust s | its robust cert. ° | robust ÷ nominal "
+           "| ZVD s | its robust cert. ° | ZVD ÷ plan robust | plan robust CPU s (liquids) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         nv, rv, zv_ = r.get("nominal_verify", {}), r.get("robust_verify", {}), r["zvd_verify"]
-        ratio = (r["plan_robust_s"] / r["plan_nominal_s"]
-                 if r["plan_robust_s"] and r["plan_nominal_s"] else None)
-        z_ratio = (zv_.get("motion_time_s") / r["plan_robust_s"]
-                   if zv_.get("motion_time_s") and r["plan_robust_s"] else None)
+        name = r["path"] + ("" if r.get("method", "optimal") == "optimal" else f" ({r['method']})")
         out.append(
-            f"| {r['path']} | {r['alpha_lim_deg']:g} | ±{100 * r['omega_rel']:g} %, ±{100 * r['xi_rel']:g} % "
-            f"| {f(r['bound_nominal_s'])} | {f(r['bound_robust_s'])} "
-            f"| {f(r['plan_nominal_s'])} ({res(nv.get('robust_pass'))}, {f(nv.get('robust_bound_deg'), '.2f')} °) "
-            f"| {f(r['plan_robust_s'])} | {f(ratio)} "
-            f"| {r['plan_robust_cpu_s']:.0f} / {r['plan_robust_wall_s']:.0f} ({r['liquids']}) "
-            f"| {res(rv.get('robust_pass'))} ({f(rv.get('robust_bound_deg'), '.2f')}) "
-            f"| {f(zv_.get('motion_time_s'))} ({res(zv_.get('robust_pass'))}, {f(zv_.get('robust_bound_deg'), '.2f')}) "
-            f"| {f(z_ratio)} |")
+            f"| {name} | {r['alpha_lim_deg']:g} | ±{100 * r['omega_rel']:g} %, "
+            f"±{100 * r['xi_rel']:g} % | {f(r['bound_nominal_s'])} / {f(r['bound_robust_s'])} "
+            f"| {f(r['plan_nominal_s'])} | {cert(nv)} | {f(r['plan_robust_s'])} | {cert(rv)} "
+            f"| {f(ratio(r['plan_robust_s'], r['plan_nominal_s']))} "
+            f"| {f(zv_.get('motion_time_s'))} | {cert(zv_)} "
+            f"| {f(ratio(zv_.get('motion_time_s'), r['plan_robust_s']))} "
+            f"| {r['plan_robust_cpu_s']:.0f} ({r['liquids']}) |")
     return "\n".join(out)
+
+
+def save(out: str, rows: list[dict], t0: float, c0: float) -> None:
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(json.dumps({"rows": rows, "load_average": os.getloadavg(),
+                                     "wall_s": time.perf_counter() - t0, "cpu_s": cpu() - c0},
+                                    indent=1))
 
 
 def main() -> None:
@@ -204,17 +216,19 @@ def main() -> None:
     ap.add_argument("--alphas", nargs="+", type=float, default=[10.0])
     ap.add_argument("--rels", nargs="+", type=float, default=[0.02, 0.05, 0.10])
     ap.add_argument("--out", default=str(ROOT / "bench/results/robust_plan.json"))
+    ap.add_argument("--table", metavar="JSON", help="only print the table of an earlier run")
     a = ap.parse_args()
+    if a.table:
+        print(table(json.loads(Path(a.table).read_text())["rows"]))
+        return
+    print("command: " + " ".join(["bench/bench_robust_plan.py", *sys.argv[1:]]), flush=True)
     rows = []
     t0, c0 = time.perf_counter(), cpu()
     with tempfile.TemporaryDirectory() as tmp:
         for p in a.paths:
             for alpha in a.alphas:
                 rows += run_path(p, alpha, a.rels, Path(tmp))
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(json.dumps({"rows": rows, "load_average": os.getloadavg(),
-                                       "wall_s": time.perf_counter() - t0, "cpu_s": cpu() - c0},
-                                      indent=1))
+                save(a.out, rows, t0, c0)  # after each path: a partial run keeps its rows
     print(table(rows))
     print(f"\ntotal {time.perf_counter() - t0:.0f} s wall, {cpu() - c0:.0f} s CPU; load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
