@@ -1,0 +1,49 @@
+"""The liquid's angle to a tilting, turning container: the nonlinear spherical pendulum of
+``slosh_cli.core.liquid.nonlinear`` with its damping on the velocity *relative to the
+container* (``n' - w_c x n``, ``w_c`` the container's angular velocity), which is what that
+model's damping term means once the container rotates. Used by the tilt planner to check its
+linear plan; the tests check the written trajectory with an independent implementation
+(tests/reference_tilt.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.liquid.tilt import relative_angle
+
+
+def angular_velocity(t: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """World-frame angular velocities (N, 3) of sampled rotations (N, 3, 3): ``vee(R' R^T)``
+    with ``R'`` by central differences."""
+    rd = np.gradient(rot, t, axis=0)
+    w = rd @ np.transpose(rot, (0, 2, 1))
+    return 0.5 * np.column_stack([w[:, 2, 1] - w[:, 1, 2], w[:, 0, 2] - w[:, 2, 0],
+                                  w[:, 1, 0] - w[:, 0, 1]])
+
+
+def simulate_relative(liquid: LiquidModel, t: np.ndarray, acc: np.ndarray, axis: np.ndarray,
+                      omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Surface normals (N, 3) and ``alpha_rel`` (N,) rad at the samples ``t`` (the liquid at
+    rest upright at ``t[0]``), the pivot acceleration ``acc`` (N, 3) and the container's
+    angular velocity ``omega`` (N, 3) interpolated linearly between samples."""
+    g, length, c = liquid.g, liquid.length, 2.0 * liquid.xi * liquid.omega_n
+
+    def lerp(tt: float, arr: np.ndarray) -> np.ndarray:
+        k = int(np.clip(np.searchsorted(t, tt) - 1, 0, len(t) - 2))
+        f = (tt - t[k]) / (t[k + 1] - t[k])
+        return (1.0 - f) * arr[k] + f * arr[k + 1]
+
+    def rhs(tt: float, y: np.ndarray) -> np.ndarray:
+        n, nd = y[:3], y[3:]
+        f = lerp(tt, acc) + np.array([0.0, 0.0, g])
+        nn = n @ n
+        rel = nd - np.cross(lerp(tt, omega), n)
+        ndd = (f - n * (n @ f) / nn) / length - c * rel - n * (nd @ nd) / nn
+        return np.concatenate([nd, ndd])
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.array([0, 0, 1.0, 0, 0, 0]), t_eval=t,
+                    method="DOP853", rtol=1e-9, atol=1e-11, max_step=float(np.min(np.diff(t))))
+    n = sol.y[:3].T
+    return n, relative_angle(n, axis)

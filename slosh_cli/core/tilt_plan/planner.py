@@ -1,0 +1,296 @@
+"""``slosh plan --orientation tilt``: the minimum-time motion whose container axis follows the
+liquid, within the tilt limit and the robot's joint limits (design and figures: docs/plan.md,
+"Tilt compensation").
+
+Per stop-to-stop segment the LP of :mod:`slosh_cli.core.tilt_plan.segment_lp` gives the pivot,
+the container's axis and the liquid's linear pendulum on a coarse step; the fewest samples that
+are feasible is the segment's time. The segments are chained (the liquid's state carried), the
+heading turned by a smoothstep, the whole refined to the output step exactly, turned into
+container poses (:mod:`slosh_cli.core.tilt_plan.orientation`) and joints (damped least-squares
+IK along the samples, :mod:`slosh_cli.core.robot.pose_ik`). Two outer loops correct what the
+LP only approximates:
+
+* the liquid: the nonlinear pendulum in the tilting container
+  (:mod:`slosh_cli.core.tilt_plan.pendulum`) must stay within ``alpha_lim (1 - margin)``; its
+  excess over the LP's linear pendulum is fed back into the next round's ``|s - c|`` rows
+  (a fixed-point iteration, as in sequential convex programming), and from the third round on
+  the LP's angle is also lowered by the ratio of the miss;
+* the joints: the container's angular rate and acceleration per axis stand in for the wrist's
+  limits; if a joint's velocity or acceleration exceeds its limit, the LP's rate (velocity) or
+  rate acceleration, pivot acceleration and jerk (acceleration) limits are scaled down by the
+  ratio and the plan repeated. A plan that still breaks a limit is refused.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
+from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.core.robot.pose_ik import track_poses
+from slosh_cli.core.tilt_plan import segment_lp as lp
+from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, quaternions, tilt_rotations
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
+from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
+from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
+
+DEFAULT_TILT_DEG = 30.0
+"""Default largest container tilt from the vertical (path key ``limits.tilt_deg``)."""
+
+
+@dataclass(frozen=True)
+class TiltOptions:
+    """How to plan (SI; angles rad).
+
+    Attributes:
+        dt: output sample step, s.
+        alpha_lim: the limit of ``alpha_rel`` (inf: none; the container then still follows the
+            liquid as far as the tilt allows, which costs no time).
+        tilt_max: the largest container tilt from the vertical.
+        margin: the plan keeps the nonlinear ``alpha_rel`` below ``alpha_lim (1 - margin)``.
+        lp_step: the LP's step, s (a multiple of ``dt``).
+        wrist_share: the LP's first angular rate and acceleration limits, as shares of the
+            smallest wrist joint (4-6) limits.
+        settle_time: s of hold written after the last stop.
+        pass_radius: m, how close a pass-through point is passed (per axis).
+        max_time: the longest segment searched, s.
+        iterations: rounds of the two correction loops.
+    """
+
+    dt: float = 0.004
+    alpha_lim: float = math.radians(15.0)
+    tilt_max: float = math.radians(DEFAULT_TILT_DEG)
+    margin: float = 0.005
+    lp_step: float = 0.008
+    wrist_share: float = 0.8
+    settle_time: float = 0.5
+    pass_radius: float = 0.005
+    max_time: float = 20.0
+    iterations: int = 8
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.tilt_max < math.radians(80.0):
+            raise ModelError(f"the tilt limit must be in (0, 80) deg, got "
+                             f"{math.degrees(self.tilt_max):g} deg", param="tilt_max")
+
+
+@dataclass(frozen=True)
+class TiltPlan:
+    """A tilt-compensated plan (SI; angles rad).
+
+    Attributes:
+        t, position, quat, q, qd, velocity, acceleration, yaw: per sample; ``quat`` unit
+            quaternions (w, x, y, z) of the container frame from the joints' kinematics.
+        alpha_rel: the nonlinear angle between the liquid and the container axis, per sample.
+        tilt: the container's tilt from the vertical, per sample.
+        stop_samples: the sample of arrival at each stop (waypoint index -> sample).
+        segment_times: the duration of each stop-to-stop segment, s.
+        motion_time: arrival at the last stop, s.
+        joint_velocity_ratio, joint_acceleration_ratio: per joint, the largest over its limit.
+        iterations: plans computed; planning_time: their wall-clock time, s.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    quat: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    yaw: np.ndarray
+    alpha_rel: np.ndarray
+    tilt: np.ndarray
+    stop_samples: dict[int, int]
+    segment_times: tuple[float, ...]
+    motion_time: float
+    joint_velocity_ratio: np.ndarray
+    joint_acceleration_ratio: np.ndarray
+    iterations: int
+    planning_time: float
+
+
+@dataclass(frozen=True)
+class _Scales:
+    alpha: float = 1.0
+    vel: float = 1.0
+    acc: float = 1.0
+
+
+def _segments(waypoints: list[Waypoint], targets: np.ndarray):
+    """(stop index, end target, [(pass-through index, target)]) per stop-to-stop segment."""
+    out, vias = [], []
+    for i, (wp, tg) in enumerate(zip(waypoints, targets)):
+        if wp.pass_through:
+            vias.append((i, tg))
+        else:
+            out.append((i, tg, vias))
+            vias = []
+    return out
+
+
+def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scales) -> lp.SegmentLimits:
+    wl = robot.limits
+    rate = opts.wrist_share * float(np.min(wl.v_max[3:6])) * sc.vel
+    rate_acc = opts.wrist_share * float(np.min(wl.a_max[3:6])) * sc.acc
+    tan_alpha = math.tan(min(opts.alpha_lim * (1.0 - opts.margin) * sc.alpha, opts.tilt_max))
+    return lp.SegmentLimits(
+        velocity=np.asarray(limits.velocity[:3]) * sc.vel,
+        acceleration=np.asarray(limits.acceleration[:3]) * sc.acc,
+        jerk=np.asarray(limits.jerk[:3]) * sc.acc,
+        tan_tilt=math.tan(opts.tilt_max), tan_alpha=tan_alpha, rate=rate, rate_acc=rate_acc,
+        rate_jerk=rate_acc / (4 * opts.lp_step), pass_radius=opts.pass_radius)
+
+
+def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: LiquidModel,
+                 slim: lp.SegmentLimits, opts: TiltOptions, hints: list[int] | None,
+                 offsets: list | None):
+    """The chained segments refined to ``dt``: dict of arrays, stop samples, segment times,
+    samples per segment. ``offsets``: per segment, the nonlinear pendulum's excess over the
+    linear one as a function of the share of the segment's time (None: none yet)."""
+    sub = max(1, int(round(opts.lp_step / opts.dt)))
+    h = sub * opts.dt
+    targets = task_targets(waypoints, start)
+    pos, yaw0, liq0 = start[:3], float(start[3]), np.zeros(4)
+    parts, stops, seg_times, counts = [], {}, [], []
+    k0 = 0
+    for j, (stop, tg, vias) in enumerate(_segments(waypoints, targets)):
+        pts = np.vstack([pos, *[v[:3] for _, v in vias], tg[:3]])
+        dist = np.abs(np.diff(pts, axis=0)).sum(axis=0)
+        t_kin = max(float(d / slim.velocity[i]) for i, d in enumerate(dist))
+        t_min = max(t_kin, yaw_time(tg[3] - yaw0, limits.velocity[3], limits.acceleration[3]))
+        fracs = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+        fracs = fracs[:-1] / fracs[-1] if len(fracs) > 1 else np.zeros(0)
+
+        off = None if offsets is None else offsets[j]
+
+        def solve(n, _p=pos, _tg=tg, _liq=liq0, _vias=vias, _f=fracs, _off=off):
+            via = [(int(round(f * n)), v[:3]) for f, (_, v) in zip(_f, _vias)]
+            o = None if _off is None else _off(np.linspace(0.0, 1.0, n + 1))
+            return lp.solve_segment(liquid, _p, _tg[:3], _liq, slim, n, h, via, o)
+
+        n_lo = int(math.ceil(t_min / h))
+        if hints is not None:
+            n_lo = max(n_lo, int(0.97 * hints[j]))
+        try:
+            n, sol = lp.min_samples(solve, n_lo, int(opts.max_time / h))
+        except ValueError:
+            raise InfeasibleError(f"no tilt-compensated motion to {waypoints[stop].name} within "
+                                  f"{opts.max_time:g} s") from None
+        fine = refine(sol, liquid, sub)
+        fine["yaw"] = yaw_profile(yaw0, float(tg[3]), n * sub)
+        parts.append({k: v[:-1] for k, v in fine.items()})
+        k0 += n * sub
+        stops[stop] = k0
+        seg_times.append(n * h)
+        counts.append(n)
+        pos, yaw0 = tg[:3], float(tg[3])
+        liq0 = np.concatenate([sol.s[-1], sol.sd[-1]])
+        last = fine
+    # the last sample, then the hold: the liquid swings freely, the container rests upright
+    n_hold = int(round(opts.settle_time / opts.dt))
+    end = {k: v[-1:] for k, v in last.items()}
+    parts.append(end)
+    out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    for k in out:
+        out[k] = np.concatenate([out[k], np.repeat(out[k][-1:], n_hold, axis=0)])
+    out["a"][-n_hold:] = 0.0
+    out["v"][-n_hold:] = 0.0
+    return out, stops, tuple(seg_times), counts
+
+
+def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
+              liquid: LiquidModel, opts: TiltOptions,
+              progress: Callable[[str], None] | None = None) -> TiltPlan:
+    """Plan (see the module docstring).
+
+    Raises:
+        InfeasibleError: no motion within the limits (which limit is said), e.g. a joint's
+            velocity or acceleration still exceeded after the correction rounds.
+        KinematicsError: a pose along the motion out of the robot's reach.
+    """
+    wall = time.perf_counter()
+    fs = robot.frame_state(q0)
+    start = np.array([*fs.position, fs.yaw])
+    wl = robot.limits
+    sc, hints, offsets = _Scales(), None, None
+    for it in range(1, opts.iterations + 1):
+        if progress is not None:
+            progress(f"tilt plan, round {it}")
+        slim = _limits(limits, robot, opts, sc)
+        m, stops, seg_times, hints = _plan_motion(start, waypoints, limits, liquid, slim, opts,
+                                                  hints, offsets)
+        t = np.arange(len(m["p"])) * opts.dt
+        axes = axes_from_tangents(m["c"])
+        rot = tilt_rotations(axes, m["yaw"])
+        q = track_poses(robot, q0, m["p"], rot)
+        qd = np.gradient(q, opts.dt, axis=0)
+        qd[0] = qd[-1] = 0.0
+        r_v = np.max(np.abs(qd), axis=0) / wl.v_max
+        r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
+        in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
+        n_nl, alpha = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
+        offsets = _offsets(n_nl, m["s"], stops)
+        goal = opts.alpha_lim * (1.0 - opts.margin)
+        a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
+        if progress is not None:
+            progress(f"tilt plan, round {it}: {sum(seg_times):.3f} s, alpha_rel "
+                     f"{math.degrees(float(alpha.max())):.2f} deg, joints x{r_v.max():.2f} velocity, "
+                     f"x{r_a.max():.2f} acceleration")
+        if a_ok and r_v.max() <= 1.0 and r_a.max() <= 1.0 and in_range:
+            break
+        new = sc
+        if not a_ok and it >= 3:   # the offsets correct most of it; then a margin
+            new = replace(new, alpha=new.alpha * 0.995 * goal / float(alpha.max()))
+        if r_v.max() > 1.0:
+            new = replace(new, vel=new.vel / (1.01 * float(r_v.max())))
+        if r_a.max() > 1.0:
+            new = replace(new, acc=new.acc / (1.01 * float(r_a.max())))
+        sc = new
+    else:
+        _refuse(r_v, r_a, alpha, opts, it)
+    if not in_range:
+        raise KinematicsError("the tilted motion takes a joint out of its range")
+    pos, rot_fk = robot.positions(q)
+    return TiltPlan(t=t, position=pos, quat=quaternions(rot_fk), q=q, qd=qd, velocity=m["v"],
+                    acceleration=m["a"], yaw=m["yaw"], alpha_rel=alpha,
+                    tilt=np.arccos(np.clip(rot_fk[:, 2, 2], -1.0, 1.0)), stop_samples=stops,
+                    segment_times=seg_times, motion_time=float(t[max(stops.values())]),
+                    joint_velocity_ratio=r_v, joint_acceleration_ratio=r_a, iterations=it,
+                    planning_time=time.perf_counter() - wall)
+
+
+def _offsets(n_nl: np.ndarray, s_lin: np.ndarray, stops: dict[int, int]) -> list:
+    """Per segment, ``u -> (tan-coordinates of the nonlinear normal) - s_lin`` at the share
+    ``u`` of its time (linear interpolation)."""
+    excess = n_nl[:, :2] / n_nl[:, 2:3] - s_lin
+    out, k0 = [], 0
+    for k1 in sorted(stops.values()):
+        seg = excess[k0:k1 + 1]
+        u = np.linspace(0.0, 1.0, len(seg))
+        out.append(lambda x, _u=u, _s=seg: np.column_stack([np.interp(x, _u, _s[:, 0]),
+                                                            np.interp(x, _u, _s[:, 1])]))
+        k0 = k1
+    return out
+
+
+def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, opts: TiltOptions, it: int):
+    if r_v.max() > 1.0:
+        j = int(np.argmax(r_v))
+        raise InfeasibleError(f"joint {j + 1}'s velocity limit is exceeded {r_v[j]:.3f}x on the "
+                              f"tilted motion after {it} rounds of slowing it down")
+    if r_a.max() > 1.0:
+        j = int(np.argmax(r_a))
+        raise InfeasibleError(f"joint {j + 1}'s acceleration limit is exceeded {r_a[j]:.3f}x on "
+                              f"the tilted motion after {it} rounds of slowing it down")
+    raise InfeasibleError(f"the liquid's angle to the container reaches "
+                          f"{math.degrees(float(alpha.max())):.3f} deg > "
+                          f"{math.degrees(opts.alpha_lim):g} deg after {it} rounds")
+
+
+__all__ = ["TiltOptions", "TiltPlan", "plan_tilt", "DEFAULT_TILT_DEG", "KinematicsError"]
