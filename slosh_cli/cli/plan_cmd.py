@@ -119,14 +119,20 @@ def _check_work(spec, method: str) -> None:
                    "trajectory, certified, then tracked; planned once before the robot moves). "
                    "reactive: the paper's online scheme (generator + QP re-planned every cycle from "
                    "the actual state; slower motions, for a controller that must react).")
+@click.option("--orientation", type=click.Choice(["upright", "tilt"]), default="upright",
+              show_default=True,
+              help="upright: the container stays vertical. tilt: its axis follows the liquid "
+                   "(tilt compensation, at most the path's limits.tilt_deg, default 30 deg) and "
+                   "the limit applies to the liquid's angle to the container axis; the CSV gets "
+                   "the orientation columns qw,qx,qy,qz (docs/plan.md, Tilt compensation).")
 @click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Liquid model file (e.g. from slosh identify); overrides the path file's liquid/model.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
-def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, plot_path, model_path,
-         as_json, quiet):
+def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, method, orientation,
+         plot_path, model_path, as_json, quiet):
     """Plan an anti-spilling joint trajectory along the waypoints of PATH.yaml.
 
     By default (--method optimal) plans the minimum-time container motion, re-planned until
@@ -152,6 +158,10 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
 
         spec = dataclasses.replace(spec, liquid=read_model(model_path).model)
     _check_work(spec, method)
+    if orientation == "tilt":
+        from slosh_cli.cli.plan_tilt import plan_tilted
+
+        return plan_tilted(spec, path_file, out, rapid_path, rapid_spacing, plot_path, as_json, quiet)
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode {mode}, "
          f"cone {cone}", quiet)
     from slosh_cli.core.plan_run import RunOptions, run_plan

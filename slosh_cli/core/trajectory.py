@@ -24,6 +24,8 @@ class Trajectory:
             samples is ``acc_hold``: ``"linear"`` or ``"zoh"`` (held from each sample to the next).
         alpha: a prediction of the sloshing angle at the samples (e.g. the planner's), (N,), rad.
         tilt: container tilt from vertical, (N,), rad, if known.
+        quat: container orientation in the base frame, unit quaternions scalar first
+            (w, x, y, z), (N, 4), if given (tilted containers: ``slosh plan --orientation tilt``).
     """
 
     t: np.ndarray
@@ -35,6 +37,7 @@ class Trajectory:
     acceleration: np.ndarray | None = None
     alpha: np.ndarray | None = None
     tilt: np.ndarray | None = None
+    quat: np.ndarray | None = None
     acc_hold: str = "linear"
 
     def __post_init__(self) -> None:
@@ -46,7 +49,7 @@ class Trajectory:
         object.__setattr__(self, "t", t)
         n = t.size
         for name, width in (("position", 3), ("velocity", 3), ("acceleration", 3), ("q", None),
-                            ("qd", None), ("yaw", 0), ("alpha", 0), ("tilt", 0)):
+                            ("qd", None), ("yaw", 0), ("alpha", 0), ("tilt", 0), ("quat", 4)):
             val = getattr(self, name)
             if val is None:
                 continue

@@ -15,6 +15,8 @@ Schema (SI unless the key says ``_deg``)::
     limits: {velocity: 1.0, acceleration: 5.0, jerk: 100.0,  # m/s, m/s^2, m/s^3 (each axis x, y, z)
              yaw_velocity_deg: 90, yaw_acceleration_deg: 360}  # deg/s, deg/s^2 (yaw_jerk_deg optional,
                                                                # default 10 x yaw_acceleration_deg / s)
+                                  # tilt_deg: 30 -- largest container tilt from vertical with
+                                  # `slosh plan --orientation tilt` (deg, optional, default 30)
     joint_acceleration_deg: [500, 500, 500, 1000, 1000, 1500]  # optional, deg/s^2 (default: robot's)
     sample_time: 0.004            # optional, s (default 0.004, the IRC5/EGM cycle)
     liquid: {omega_n: 22.7, xi: 0.008}   # or  model: model.yaml  (a `slosh model`/`identify` file)
@@ -45,6 +47,7 @@ from slosh_cli.core.paths import TaskLimits, Waypoint
 from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
+from slosh_cli.core.tilt_plan.planner import DEFAULT_TILT_DEG
 from slosh_cli.errors import InputError, KinematicsError
 from slosh_cli.io.model_file import model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
@@ -55,7 +58,8 @@ START_TILT_TOL_DEG = 0.1
 
 _KEYS = {"robot", "tool", "start_deg", "waypoints", "limits", "joint_acceleration_deg", "sample_time",
          "liquid", "model", "alpha_lim_deg", "margin", "settle_time", "pass_radius", "pass_speed"}
-_LIMIT_KEYS = {"velocity", "acceleration", "jerk", "yaw_velocity_deg", "yaw_acceleration_deg", "yaw_jerk_deg"}
+_LIMIT_KEYS = {"velocity", "acceleration", "jerk", "yaw_velocity_deg", "yaw_acceleration_deg", "yaw_jerk_deg",
+               "tilt_deg"}
 
 
 @dataclass
@@ -76,6 +80,8 @@ class PathSpec:
     path: str = ""
     tool_mass: float | None = None
     tool_cog: tuple[float, float, float] | None = None
+    tilt_max: float = math.radians(DEFAULT_TILT_DEG)
+    """The largest container tilt from vertical allowed by ``--orientation tilt``, rad."""
 
     def meta(self) -> dict[str, str]:
         """Trajectory CSV metadata so that ``slosh verify`` re-checks with the same models."""
@@ -236,6 +242,11 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     limits = TaskLimits.from_scalars(vals["velocity"], vals["acceleration"], vals["jerk"],
                                      math.radians(vals["yaw_velocity_deg"]),
                                      math.radians(vals["yaw_acceleration_deg"]), yj)
+    tilt_deg = DEFAULT_TILT_DEG
+    if ldoc.get("tilt_deg") is not None:
+        tilt_deg = _num(ldoc["tilt_deg"], "limit 'tilt_deg'", err_for("limits", "tilt_deg"), positive=True)
+        if tilt_deg >= 80:
+            raise err_for("limits", "tilt_deg")(f"limit 'tilt_deg' must be < 80 deg, got {tilt_deg:g}")
     dt = 0.004
     if doc.get("sample_time") is not None:
         dt = _num(doc["sample_time"], "sample_time", err_for("sample_time"), positive=True)
@@ -326,4 +337,4 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
                          line=lines.item("waypoints", len(wdoc) - 1), field=f"waypoints[{len(wdoc)}]")
     return PathSpec(robot=robot, robot_label=rlabel, flange=flange, tool=tool, q0=q0, waypoints=waypoints,
                     limits=limits, dt=dt, liquid=liquid, alpha_lim=math.radians(a_deg), settings=settings,
-                    path=path, tool_mass=tool_mass, tool_cog=tool_cog)
+                    path=path, tool_mass=tool_mass, tool_cog=tool_cog, tilt_max=math.radians(tilt_deg))

@@ -24,6 +24,8 @@ vx, vy, vz     mps, mmps                   container velocity (used for the end 
 ax, ay, az     mps2, mmps2                 container acceleration (used as the model input)
 alpha          deg, rad                    a predicted sloshing angle (informational)
 tilt           deg, rad                    container tilt from vertical (informational)
+qw qx qy qz    (none: written bare)        container orientation in the base frame, unit
+                                           quaternion scalar first (tilted containers)
 =============  ==========================  ==========================================
 
 A file needs ``t`` and either all of ``x, y, z`` or the joints ``q1 .. qN``. Metadata keys
@@ -56,6 +58,8 @@ _FIXED = {"t": "time", "x": "length", "y": "length", "z": "length", "yaw": "angl
           "vx": "vel", "vy": "vel", "vz": "vel", "ax": "acc", "ay": "acc", "az": "acc",
           "alpha": "angle", "tilt": "angle"}
 _JOINT = re.compile(r"^(q|qd)([1-9][0-9]*)$")
+_QUAT = ("qw", "qx", "qy", "qz")
+"""The orientation columns: dimensionless, so without a unit suffix."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,12 @@ def _parse_columns(table: Table) -> dict[str, tuple[str, float]]:
     """Column name -> (quantity name, factor to SI). Rejects unknown names and units."""
     out = {}
     for col in table.columns:
+        if col in _QUAT:
+            if col in out:
+                raise InputError(f"column '{col}' appears twice; keep one of them",
+                                 path=table.path, line=table.header_line, field=col)
+            out[col] = (col, 1.0)
+            continue
         name, sep, unit = col.rpartition("_")
         if not sep:
             raise InputError(f"column '{col}' has no unit: write it as name_unit (e.g. t_s, x_m, q1_deg)",
@@ -163,7 +173,8 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
                           velocity=group(["vx", "vy", "vz"], "the container velocity"),
                           acceleration=group(["ax", "ay", "az"], "the container acceleration"),
                           alpha=get("alpha") if "alpha" in cols else None,
-                          tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold)
+                          tilt=get("tilt") if "tilt" in cols else None,
+                          quat=group(list(_QUAT), "the container orientation"), acc_hold=hold)
     except ModelError as exc:
         raise InputError(str(exc), path=path) from exc
     return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
@@ -197,6 +208,8 @@ def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:
         add(["alpha_deg"], np.degrees(traj.alpha), "%.6f")
     if traj.tilt is not None:
         add(["tilt_deg"], np.degrees(traj.tilt), "%.6f")
+    if traj.quat is not None:
+        add(list(_QUAT), traj.quat, "%.12f")
     meta = dict(meta or {})
     if traj.acceleration is not None:
         meta.setdefault("acceleration_hold", traj.acc_hold)

@@ -10,11 +10,15 @@ container poses (:mod:`slosh_cli.core.tilt_plan.orientation`) and joints (damped
 IK along the samples, :mod:`slosh_cli.core.robot.pose_ik`). Two outer loops correct what the
 LP only approximates:
 
-* the liquid: the nonlinear pendulum in the tilting container
-  (:mod:`slosh_cli.core.tilt_plan.pendulum`) must stay within ``alpha_lim (1 - margin)``; its
-  excess over the LP's linear pendulum is fed back into the next round's ``|s - c|`` rows
-  (a fixed-point iteration, as in sequential convex programming), and from the third round on
-  the LP's angle is also lowered by the ratio of the miss;
+* the liquid: the LP's pendulum is linear, and at the 15-30 deg the liquid swings to, the
+  nonlinear one (:mod:`slosh_cli.core.liquid.nonlinear`) differs from it by degrees. Since the
+  container's rotation does not move the liquid (only through the damping relative to it,
+  which is tiny), the container's axis is corrected by that difference, ``c + (s_nl - s)``:
+  the liquid-to-container offset is then the LP's, ``|s - c|``, for the nonlinear liquid too
+  (``alpha_rel <= atan|s - c|``). The correction fades out near each stop, so the nonlinear
+  ``alpha_rel`` (:mod:`slosh_cli.core.tilt_plan.pendulum`, damping relative to the container)
+  is checked against ``alpha_lim (1 - margin)`` and, if above, the LP's angle lowered by the
+  ratio; the tilt limit likewise, the correction adding to the tilt;
 * the joints: the container's angular rate and acceleration per axis stand in for the wrist's
   limits; if a joint's velocity or acceleration exceeds its limit, the LP's rate (velocity) or
   rate acceleration, pivot acceleration and jerk (acceleration) limits are scaled down by the
@@ -44,6 +48,11 @@ DEFAULT_TILT_DEG = 30.0
 """Default largest container tilt from the vertical (path key ``limits.tilt_deg``)."""
 
 
+VERTICAL_SHARE = 0.02
+"""Largest vertical acceleration, as a share of g, of a segment that moves sideways: the LP's
+linear pendulum leaves out that ``a_z`` scales gravity (``w^2 (1 + a_z / g)``)."""
+
+
 @dataclass(frozen=True)
 class TiltOptions:
     """How to plan (SI; angles rad).
@@ -60,7 +69,9 @@ class TiltOptions:
         settle_time: s of hold written after the last stop.
         pass_radius: m, how close a pass-through point is passed (per axis).
         max_time: the longest segment searched, s.
-        iterations: rounds of the two correction loops.
+        iterations: rounds of the correction loops.
+        blend: s at each stop over which the container's axis correction for the nonlinear
+            liquid fades out (the container is upright at rest at every stop).
     """
 
     dt: float = 0.004
@@ -73,6 +84,7 @@ class TiltOptions:
     pass_radius: float = 0.005
     max_time: float = 20.0
     iterations: int = 8
+    blend: float = 0.1
 
     def __post_init__(self) -> None:
         if not 0.0 < self.tilt_max < math.radians(80.0):
@@ -118,6 +130,7 @@ class TiltPlan:
 @dataclass(frozen=True)
 class _Scales:
     alpha: float = 1.0
+    tilt: float = 1.0
     vel: float = 1.0
     acc: float = 1.0
 
@@ -143,16 +156,14 @@ def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scale
         velocity=np.asarray(limits.velocity[:3]) * sc.vel,
         acceleration=np.asarray(limits.acceleration[:3]) * sc.acc,
         jerk=np.asarray(limits.jerk[:3]) * sc.acc,
-        tan_tilt=math.tan(opts.tilt_max), tan_alpha=tan_alpha, rate=rate, rate_acc=rate_acc,
+        tan_tilt=math.tan(opts.tilt_max * sc.tilt), tan_alpha=tan_alpha, rate=rate, rate_acc=rate_acc,
         rate_jerk=rate_acc / (4 * opts.lp_step), pass_radius=opts.pass_radius)
 
 
 def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: LiquidModel,
-                 slim: lp.SegmentLimits, opts: TiltOptions, hints: list[int] | None,
-                 offsets: list | None):
+                 slim: lp.SegmentLimits, opts: TiltOptions, hints: list[int] | None):
     """The chained segments refined to ``dt``: dict of arrays, stop samples, segment times,
-    samples per segment. ``offsets``: per segment, the nonlinear pendulum's excess over the
-    linear one as a function of the share of the segment's time (None: none yet)."""
+    samples per segment."""
     sub = max(1, int(round(opts.lp_step / opts.dt)))
     h = sub * opts.dt
     targets = task_targets(waypoints, start)
@@ -167,12 +178,17 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
         fracs = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
         fracs = fracs[:-1] / fracs[-1] if len(fracs) > 1 else np.zeros(0)
 
-        off = None if offsets is None else offsets[j]
+        seg_lim = slim
+        if np.any(dist[:2] > 0):
+            # the LP's pendulum ignores the vertical acceleration (it scales gravity): keep it
+            # small while the container moves sideways
+            acc = slim.acceleration.copy()
+            acc[2] = min(acc[2], VERTICAL_SHARE * liquid.g)
+            seg_lim = replace(slim, acceleration=acc)
 
-        def solve(n, _p=pos, _tg=tg, _liq=liq0, _vias=vias, _f=fracs, _off=off):
+        def solve(n, _p=pos, _tg=tg, _liq=liq0, _vias=vias, _f=fracs, _lim=seg_lim):
             via = [(int(round(f * n)), v[:3]) for f, (_, v) in zip(_f, _vias)]
-            o = None if _off is None else _off(np.linspace(0.0, 1.0, n + 1))
-            return lp.solve_segment(liquid, _p, _tg[:3], _liq, slim, n, h, via, o)
+            return lp.solve_segment(liquid, _p, _tg[:3], _liq, _lim, n, h, via)
 
         n_lo = int(math.ceil(t_min / h))
         if hints is not None:
@@ -218,15 +234,16 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
     fs = robot.frame_state(q0)
     start = np.array([*fs.position, fs.yaw])
     wl = robot.limits
-    sc, hints, offsets = _Scales(), None, None
+    sc, hints = _Scales(), None
     for it in range(1, opts.iterations + 1):
         if progress is not None:
             progress(f"tilt plan, round {it}")
         slim = _limits(limits, robot, opts, sc)
         m, stops, seg_times, hints = _plan_motion(start, waypoints, limits, liquid, slim, opts,
-                                                  hints, offsets)
+                                                  hints)
         t = np.arange(len(m["p"])) * opts.dt
-        axes = axes_from_tangents(m["c"])
+        axes, corr = _corrected_axes(liquid, t, m, stops, opts.blend)
+        tilt_excess = float(np.max(np.arctan(np.linalg.norm(m["c"] + corr, axis=1)))) / opts.tilt_max
         rot = tilt_rotations(axes, m["yaw"])
         q = track_poses(robot, q0, m["p"], rot)
         qd = np.gradient(q, opts.dt, axis=0)
@@ -234,19 +251,20 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         r_v = np.max(np.abs(qd), axis=0) / wl.v_max
         r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
         in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
-        n_nl, alpha = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
-        offsets = _offsets(n_nl, m["s"], stops)
+        _, alpha = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
         goal = opts.alpha_lim * (1.0 - opts.margin)
         a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
         if progress is not None:
             progress(f"tilt plan, round {it}: {sum(seg_times):.3f} s, alpha_rel "
                      f"{math.degrees(float(alpha.max())):.2f} deg, joints x{r_v.max():.2f} velocity, "
                      f"x{r_a.max():.2f} acceleration")
-        if a_ok and r_v.max() <= 1.0 and r_a.max() <= 1.0 and in_range:
+        if a_ok and r_v.max() <= 1.0 and r_a.max() <= 1.0 and in_range and tilt_excess <= 1.0:
             break
         new = sc
-        if not a_ok and it >= 3:   # the offsets correct most of it; then a margin
+        if not a_ok:
             new = replace(new, alpha=new.alpha * 0.995 * goal / float(alpha.max()))
+        if tilt_excess > 1.0:
+            new = replace(new, tilt=new.tilt / (1.005 * tilt_excess))
         if r_v.max() > 1.0:
             new = replace(new, vel=new.vel / (1.01 * float(r_v.max())))
         if r_a.max() > 1.0:
@@ -265,18 +283,29 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
                     planning_time=time.perf_counter() - wall)
 
 
-def _offsets(n_nl: np.ndarray, s_lin: np.ndarray, stops: dict[int, int]) -> list:
-    """Per segment, ``u -> (tan-coordinates of the nonlinear normal) - s_lin`` at the share
-    ``u`` of its time (linear interpolation)."""
-    excess = n_nl[:, :2] / n_nl[:, 2:3] - s_lin
-    out, k0 = [], 0
+def _corrected_axes(liquid: LiquidModel, t: np.ndarray, m: dict, stops: dict[int, int],
+                    blend: float) -> tuple[np.ndarray, np.ndarray]:
+    """Container axes (N, 3) that keep the LP's liquid-to-container offset for the *nonlinear*
+    liquid: ``c + w (s_nl - s)``, ``s_nl`` the tangent coordinates of the nonlinear normal
+    (simulated without the container's rotation, which only enters its tiny relative damping),
+    ``w`` a smoothstep window that is 1 inside each segment and 0 for ``blend`` s at its stops
+    (the container comes to rest upright there). Also the correction's tangents (N, 2)."""
+    n_nl, _ = simulate_relative(liquid, t, m["a"], axes_from_tangents(m["c"]),
+                                np.zeros((len(t), 3)))
+    w = np.zeros(len(t))
+    k0 = 0
     for k1 in sorted(stops.values()):
-        seg = excess[k0:k1 + 1]
-        u = np.linspace(0.0, 1.0, len(seg))
-        out.append(lambda x, _u=u, _s=seg: np.column_stack([np.interp(x, _u, _s[:, 0]),
-                                                            np.interp(x, _u, _s[:, 1])]))
+        u = (t[k0:k1 + 1] - t[k0]) / max(blend, 1e-9)
+        v = (t[k1] - t[k0:k1 + 1]) / max(blend, 1e-9)
+        w[k0:k1 + 1] = _smoothstep(np.minimum(np.minimum(u, v), 1.0))
         k0 = k1
-    return out
+    corr = w[:, None] * (n_nl[:, :2] / n_nl[:, 2:3] - m["s"])
+    return axes_from_tangents(m["c"] + corr), corr
+
+
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    u = np.clip(u, 0.0, 1.0)
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
 
 
 def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, opts: TiltOptions, it: int):

@@ -15,6 +15,8 @@ discrete dynamics are exact (matrix exponential). At the samples:
   polygons of the discs; ``|s - c|`` bounds ``alpha_rel`` from above, the arctangent being
   1-Lipschitz), the container's angular rate ``|c'| <= w_v`` and acceleration ``|c''| <= w_a``
   per axis (stand-ins for the wrist's joint limits, adjusted by the planner);
+* the nonlinear pendulum's excess over the linear one, as a known force on ``s''`` per step
+  (from the planner's previous round), so the linear model is corrected along the motion;
 * pass-through points: the pivot within ``pass_radius`` (per axis) at a fixed share of the time
   (:func:`slosh_cli.core.min_time.passage.passage_fractions`);
 * at the end: the pivot at rest on the stop, the container upright at rest, and the liquid's
@@ -22,8 +24,9 @@ discrete dynamics are exact (matrix exponential). At the samples:
 
 This is the idea of Muchacho et al., IROS 2022 (the pivot and the pendulum in one QP) with the
 container axis a separate, rate-limited state, so that both the upright plan (``c = 0``) and
-full compensation (``c = s``) are feasible points of the same problem. Feasibility only: the
-minimum time is found by bisection on the number of samples.
+full compensation (``c = s``) are feasible points of the same problem. The minimum time is
+found by bisection on the number of samples; among the feasible motions of that length the LP
+takes the one with the least total variation of ``c''`` (L1).
 """
 
 from __future__ import annotations
@@ -66,7 +69,7 @@ class SegmentLimits:
 @dataclass(frozen=True)
 class SegmentSolution:
     """Samples 0..N of one segment (SI): pivot ``p, v, a`` (N+1, 3), jerk (N, 3); liquid
-    ``s, sd`` (N+1, 2); container ``c, cd, cdd`` (N+1, 2)."""
+    ``s, sd`` (N+1, 2); container ``c, cd, cdd`` (N+1, 2); the correction force (N, 2)."""
 
     h: float
     p: np.ndarray
@@ -78,6 +81,7 @@ class SegmentSolution:
     c: np.ndarray
     cd: np.ndarray
     cdd: np.ndarray
+    force: np.ndarray
 
     @property
     def n(self) -> int:
@@ -87,7 +91,7 @@ class SegmentSolution:
 # variable layout per sample: horizontal axis i in (0, 1) -> 8 states, then z 3 states
 _H = ("p", "v", "a", "s", "sd", "c", "cd", "cdd")
 NX = 2 * len(_H) + 3
-NU = 5  # jerk x, y, z; c''' x, y
+NU = 7  # jerk x, y, z; c''' x, y; the correction force on sd x, y (fixed by bounds)
 
 
 def _ix(axis: int, name: str) -> int:
@@ -113,6 +117,7 @@ def _discrete(liquid: LiquidModel, h: float) -> tuple[np.ndarray, np.ndarray]:
         a_c[_ix(i, "c"), _ix(i, "cd")] = 1.0
         a_c[_ix(i, "cd"), _ix(i, "cdd")] = 1.0
         b_c[_ix(i, "cdd"), 3 + i] = 1.0
+        b_c[_ix(i, "sd"), 5 + i] = 1.0
     m = np.zeros((NX + NU, NX + NU))
     m[:NX, :NX], m[:NX, NX:] = a_c, b_c
     e = expm(m * h)
@@ -138,16 +143,35 @@ def _polygon_rows(n_vars: int, cols_a: tuple[int, int], cols_b: tuple[int, int] 
     return mat, np.full(r, radius * np.cos(np.pi / N_POLY))
 
 
+def _l1_rows(n_vars: int, n: int, stride: int) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+    """Rows ``+-c'''_i - t_i <= 0`` and the cost ``sum t_i``: the least total variation of the
+    container's angular acceleration among the feasible motions (a smooth wrist, and a
+    solution that moves little when the problem does, which the planner's rounds need)."""
+    rows, cols, vals = [], [], []
+    r = 0
+    cost = np.zeros(n_vars)
+    for k in range(n):
+        for i in range(2):
+            e, t = k * stride + NX + 3 + i, k * stride + NX + NU + i
+            cost[t] = 1e-4
+            for sign in (1.0, -1.0):
+                rows += [r, r]
+                cols += [e, t]
+                vals += [sign, -1.0]
+                r += 1
+    return sp.csr_matrix((vals, (rows, cols)), shape=(r, n_vars)), np.zeros(r), cost
+
+
 def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: np.ndarray,
                   lim: SegmentLimits, n: int, h: float,
                   vias: list[tuple[int, np.ndarray]] = (),
-                  offset: np.ndarray | None = None) -> SegmentSolution | None:
+                  force: np.ndarray | None = None) -> SegmentSolution | None:
     """The LP of ``n`` samples of ``h`` s from ``p0`` to ``p1`` (m), the liquid starting at
     ``liquid0 = (s_x, s_y, sd_x, sd_y)``; ``vias``: (sample, point) pass-through constraints;
-    ``offset`` (n + 1, 2): what the nonlinear pendulum adds to the linear ``s`` (from the
-    previous round of the planner), counted in the ``|s - c|`` rows. None if infeasible."""
+    ``force`` (n, 2): per step, what the nonlinear pendulum adds to the linear ``s''`` (from
+    the previous round of the planner), 1/s^2. None if infeasible."""
     ad, bd = _discrete(liquid, h)
-    stride = NX + NU
+    stride = NX + NU + 2     # + |c'''| per horizontal axis (the objective's L1 terms)
     nv = (n + 1) * stride
     lo = np.full(nv, -np.inf)
     hi = np.full(nv, np.inf)
@@ -165,6 +189,8 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
             bound(k, _ix(i, "cd"), -lim.rate, lim.rate)
             bound(k, _ix(i, "cdd"), -lim.rate_acc, lim.rate_acc)
             bound(k, NX + 3 + i, -lim.rate_jerk, lim.rate_jerk)
+            f = 0.0 if force is None or k == n else float(force[k, i])
+            bound(k, NX + 5 + i, f, f)
     start = np.zeros(NX)
     for i in range(3):
         start[_ix(i, "p")] = p0[i]
@@ -186,19 +212,16 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
         for i in range(3):
             bound(k, _ix(i, "p"), point[i] - lim.pass_radius, point[i] + lim.pass_radius)
     # dynamics: x_{k+1} - Ad x_k - Bd u_k = 0
-    blk = sp.hstack([sp.csr_matrix(-ad), sp.csr_matrix(-bd)])
-    eye = sp.hstack([sp.identity(NX), sp.csr_matrix((NX, NU))])
+    blk = sp.hstack([sp.csr_matrix(-ad), sp.csr_matrix(-bd), sp.csr_matrix((NX, 2))])
+    eye = sp.hstack([sp.identity(NX), sp.csr_matrix((NX, NU + 2))])
     a_eq = (sp.kron(sp.eye(n, n + 1), blk) + sp.kron(sp.eye(n, n + 1, k=1), eye)).tocsr()
     cs = (_ix(0, "s"), _ix(1, "s"))
     cc = (_ix(0, "c"), _ix(1, "c"))
     tilt_a, tilt_b = _polygon_rows(nv, cc, None, lim.tan_tilt, range(1, n), stride)
     rel_a, rel_b = _polygon_rows(nv, cs, cc, lim.tan_alpha, range(1, n + 1), stride)
-    if offset is not None:
-        ang = np.arange(N_POLY) * 2 * np.pi / N_POLY
-        dirs = np.column_stack([np.cos(ang), np.sin(ang)])
-        rel_b = rel_b - (np.asarray(offset)[1:n + 1] @ dirs.T).ravel()
-    res = linprog(np.zeros(nv), A_ub=sp.vstack([tilt_a, rel_a], format="csr"),
-                  b_ub=np.concatenate([tilt_b, rel_b]), A_eq=a_eq, b_eq=np.zeros(a_eq.shape[0]),
+    l1_a, l1_b, cost = _l1_rows(nv, n, stride)
+    res = linprog(cost, A_ub=sp.vstack([tilt_a, rel_a, l1_a], format="csr"),
+                  b_ub=np.concatenate([tilt_b, rel_b, l1_b]), A_eq=a_eq, b_eq=np.zeros(a_eq.shape[0]),
                   bounds=np.column_stack([lo, hi]), method="highs-ipm")
     if res.status != 0:
         return None
@@ -209,7 +232,8 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
 
     return SegmentSolution(h=h, p=col("p", range(3)), v=col("v", range(3)), a=col("a", range(3)),
                            jerk=x[:-1, NX:NX + 3], s=col("s", range(2)), sd=col("sd", range(2)),
-                           c=col("c", range(2)), cd=col("cd", range(2)), cdd=col("cdd", range(2)))
+                           c=col("c", range(2)), cd=col("cd", range(2)), cdd=col("cdd", range(2)),
+                           force=x[:-1, NX + 5:NX + 7])
 
 
 def min_samples(solve, n_lo: int, n_max: int) -> tuple[int, SegmentSolution]:

@@ -1,0 +1,119 @@
+"""``slosh plan --orientation tilt``: the tilt-compensated plan (slosh_cli.core.tilt_plan),
+written as the same trajectory CSV (plus the orientation columns qw, qx, qy, qz), RAPID module
+and plot as the upright plan."""
+
+from __future__ import annotations
+
+import math
+
+import click
+import numpy as np
+
+from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, StatusLine, emit_json, fmt, info
+
+
+def _trajectory(plan):
+    from slosh_cli.core.trajectory import Trajectory
+
+    return Trajectory(t=plan.t, position=plan.position, yaw=plan.yaw, q=plan.q, qd=plan.qd,
+                      velocity=plan.velocity, acceleration=plan.acceleration,
+                      alpha=plan.alpha_rel, tilt=plan.tilt, quat=plan.quat)
+
+
+def _stops(plan, spec) -> list[dict]:
+    """Per stop: arrival time, error and overshoot along the approach (m)."""
+    out, prev = [], np.asarray(plan.position[0])
+    ends = sorted(plan.stop_samples.items())
+    for j, (i, k) in enumerate(ends):
+        wp = np.asarray(spec.waypoints[i].position)
+        nxt = ends[j + 1][1] if j + 1 < len(ends) else len(plan.t)
+        d = wp - prev
+        dn = float(np.linalg.norm(d))
+        seg = plan.position[(ends[j - 1][1] if j else 0):nxt]
+        over = float(max(0.0, np.max((seg - wp) @ (d / dn)))) if dn > 1e-9 else 0.0
+        err = float(np.linalg.norm(plan.position[k] - wp))
+        out.append({"waypoint": i, "name": spec.waypoints[i].name, "arrived": err <= 1e-3,
+                    "time_s": float(plan.t[k]), "error_m": err, "overshoot_m": over})
+        prev = wp
+    return out
+
+
+def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_path,
+                as_json: bool, quiet: bool) -> int:
+    """Plan, check and write; exit 1 (nothing written) if no motion keeps every limit."""
+    from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
+    from slosh_cli.errors import InfeasibleError
+    from slosh_cli.io import outputs
+    from slosh_cli.io.atomic import atomic_write_bytes, atomic_write_text
+    from slosh_cli.io.traj_csv import trajectory_to_csv
+
+    settings = spec.settings
+    opts = TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, tilt_max=spec.tilt_max,
+                       settle_time=settings.get("settle_time", TiltOptions.settle_time),
+                       pass_radius=settings.get("pass_radius", TiltOptions.pass_radius),
+                       margin=settings.get("margin", TiltOptions.margin))
+    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
+         f"(at most {math.degrees(spec.tilt_max):g} deg)", quiet)
+    status = StatusLine("planning: ", quiet)
+    try:
+        plan = plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts,
+                         progress=status)
+    except InfeasibleError as exc:
+        status.clear()
+        click.echo(f"error: {exc}", err=True)
+        return EXIT_FAILED
+    finally:
+        status.clear()
+    stops = _stops(plan, spec)
+    traj = _trajectory(plan)
+    meta = spec.meta()
+    meta["source"] = f"slosh plan {path_file} (orientation tilt)"
+    meta["orientation"] = "tilt"
+    meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
+    meta["motion_end_s"] = f"{plan.motion_time:.6f}"
+    csv_text = trajectory_to_csv(traj, meta)
+    rapid_text = png = None
+    if rapid_path is not None:
+        from slosh_cli.cli.rapid_cmd import rapid_for_plan
+
+        rapid_text = rapid_for_plan(traj, meta, path_file, rapid_path, rapid_spacing)
+    if plot_path is not None:
+        from slosh_cli.plots.tilt_plot import tilt_figure_png
+
+        png = tilt_figure_png(plan.t, plan.alpha_rel, plan.tilt, spec.alpha_lim,
+                              plan.motion_time, title=f"{path_file} (tilt)")
+    atomic_write_text(out, csv_text)
+    if rapid_text is not None:
+        atomic_write_text(rapid_path, rapid_text)
+    if png is not None:
+        atomic_write_bytes(plot_path, png)
+    outputs.commit()
+    deg = math.degrees
+    result = {
+        "path": spec.path, "method": "optimal", "orientation": "tilt",
+        "alpha_lim_deg": deg(spec.alpha_lim) if math.isfinite(spec.alpha_lim) else None,
+        "tilt_limit_deg": deg(spec.tilt_max), "motion_time_s": plan.motion_time,
+        "segment_times_s": list(plan.segment_times),
+        "alpha_rel_max_deg": deg(float(plan.alpha_rel.max())),
+        "tilt_max_deg": deg(float(plan.tilt.max())),
+        "joint_velocity_ratio": plan.joint_velocity_ratio,
+        "joint_acceleration_ratio": plan.joint_acceleration_ratio,
+        "rounds": plan.iterations, "planning_time_s": plan.planning_time,
+        "stops": stops, "samples": len(plan.t), "sample_time_s": spec.dt,
+        "outputs": {"csv": out, "rapid": rapid_path, "plot": plot_path},
+    }
+    if as_json:
+        emit_json(result)
+        return EXIT_OK
+    click.echo(f"motion time        {fmt(plan.motion_time)} s (segments "
+               f"{', '.join(f'{s:.3f}' for s in plan.segment_times)} s)")
+    click.echo(f"alpha_rel max      {result['alpha_rel_max_deg']:.2f} deg (nonlinear, liquid to "
+               f"container axis; limit {fmt(result['alpha_lim_deg'], 'g', 'none')})")
+    click.echo(f"tilt max           {result['tilt_max_deg']:.2f} deg (limit {deg(spec.tilt_max):g})")
+    click.echo(f"joints             velocity <= {plan.joint_velocity_ratio.max():.2f}, "
+               f"acceleration <= {plan.joint_acceleration_ratio.max():.2f} of the limits")
+    click.echo(f"planned in         {plan.planning_time:.1f} s ({plan.iterations} rounds)")
+    for s in stops:
+        click.echo(f"  {s['name']}: at {s['time_s']:.3f} s, error {1000 * s['error_m']:.3f} mm, "
+                   f"overshoot {1000 * s['overshoot_m']:.3f} mm")
+    return EXIT_OK
