@@ -1,0 +1,160 @@
+"""`slosh plan --orientation tilt`: arrival without overshoot, joint limits, the tilt limit,
+alpha_rel within the limit by an independent pendulum (tests/reference_tilt.py), the CSV's
+orientation columns against the joints' forward kinematics; and the pieces it is built of."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from reference_tilt import alpha_rel_from_poses
+from slosh_cli.cli.main import main
+from slosh_cli.core.tilt_plan.orientation import (
+    axes_from_tangents,
+    quaternions,
+    rotation_from_quaternion,
+    tilt_rotations,
+)
+from slosh_cli.io.robot_file import load_robot
+from slosh_cli.io.traj_csv import read_trajectory, trajectory_to_csv
+from slosh_cli.core.robot.model import Tool
+from slosh_cli.core.trajectory import Trajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+STRAIGHT = ROOT / "bench" / "paths" / "straight.yaml"
+ALPHA_DEG = 5.0
+
+
+def run(args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def tilted(tmp_path_factory):
+    d = tmp_path_factory.mktemp("tilt")
+    out, mod = d / "traj.csv", d / "traj.mod"
+    r = run(["plan", STRAIGHT, "--alpha-lim", ALPHA_DEG, "--orientation", "tilt", "-o", out,
+             "--rapid", mod, "--json", "--quiet"])
+    return r, out, mod
+
+
+@pytest.mark.slow
+def test_tilt_plan_arrives_without_overshoot(tilted):
+    r, out, _ = tilted
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    target = np.array(yaml.safe_load(STRAIGHT.read_text())["waypoints"][-1]["xyz"])
+    tf = read_trajectory(out)
+    pos = tf.traj.position
+    k = int(np.searchsorted(tf.traj.t, summary["motion_time_s"] - 1e-9))
+    # at rest on the stop within 1 mm from the arrival on, no excursion beyond it
+    assert np.all(np.linalg.norm(pos[k:] - target, axis=1) <= 1e-3)
+    d = target - pos[0]
+    assert np.max((pos - target) @ (d / np.linalg.norm(d))) <= 1e-6
+    assert summary["stops"][0]["arrived"]
+
+
+@pytest.mark.slow
+def test_tilt_plan_keeps_joint_and_tilt_limits(tilted):
+    _, out, _ = tilted
+    tf = read_trajectory(out)
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    lim = robot.limits
+    q, dt = tf.traj.q, float(tf.traj.t[1] - tf.traj.t[0])
+    assert np.all(q >= lim.q_min) and np.all(q <= lim.q_max)
+    qd = np.gradient(q, dt, axis=0)           # from the joints, not the written qd
+    assert np.all(np.abs(qd) <= lim.v_max * (1 + 1e-3))
+    assert np.all(np.abs(np.diff(qd, axis=0)) <= lim.a_max * dt * 1.02)
+    _, rot = robot.positions(q)
+    tilt = np.degrees(np.arccos(np.clip(rot[:, 2, 2], -1, 1)))
+    assert tilt.max() <= 30.0 + 1e-6
+    assert tilt.max() > ALPHA_DEG          # it does tilt: beyond what upright would allow
+    assert tilt[-1] < 1e-6                 # upright at the end
+
+
+@pytest.mark.slow
+def test_tilt_plan_alpha_rel_within_limit_by_independent_pendulum(tilted):
+    _, out, _ = tilted
+    tf = read_trajectory(out)
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    pos, rot = robot.positions(tf.traj.q)
+    quat = quaternions(rot)
+    # 2 s after the end: the free oscillation after arrival counts too
+    _, alpha, _ = alpha_rel_from_poses(tf.traj.t, pos, quat, 22.7, 0.008,
+                                       t_end=tf.traj.t[-1] + 2.0)
+    assert np.degrees(alpha.max()) <= ALPHA_DEG * 1.005
+    # against the upright container the same motion would spill: the tilt is what keeps it in
+    up = np.tile([1.0, 0, 0, 0], (len(pos), 1))
+    _, alpha_up, _ = alpha_rel_from_poses(tf.traj.t, pos, up, 22.7, 0.008)
+    assert np.degrees(alpha_up.max()) > 1.5 * ALPHA_DEG
+
+
+@pytest.mark.slow
+def test_tilt_csv_orientation_matches_forward_kinematics(tilted):
+    _, out, mod = tilted
+    tf = read_trajectory(out)
+    assert tf.columns.get("qw") == "qw" and tf.traj.quat is not None
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    pos, rot = robot.positions(tf.traj.q)
+    assert np.allclose(np.linalg.norm(tf.traj.quat, axis=1), 1.0, atol=1e-9)
+    assert np.max(np.abs(rotation_from_quaternion(tf.traj.quat) - rot)) <= 1e-6
+    assert np.max(np.abs(tf.traj.position - pos)) <= 1e-6
+    assert "MoveAbsJ" in mod.read_text()
+
+
+def test_tilt_refuses_a_joint_limit_it_cannot_keep():
+    from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
+    from slosh_cli.errors import InfeasibleError
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(STRAIGHT, alpha_lim_deg=10)
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)),
+                       acc_limits_deg=[50, 50, 50, 100, 100, 150])   # 10x below the default
+    # one round: no slowing down allowed, so the joint limit is what it must report
+    with pytest.raises(InfeasibleError, match=r"joint \d's acceleration limit is exceeded"):
+        plan_tilt(robot, spec.q0, spec.waypoints, spec.limits, spec.liquid,
+                  TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, iterations=1,
+                              wrist_share=8.0))
+
+
+def test_tilt_deg_key_is_validated(tmp_path):
+    doc = yaml.safe_load(STRAIGHT.read_text())
+    doc["limits"]["tilt_deg"] = 95
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    r = run(["plan", p, "--orientation", "tilt", "-o", tmp_path / "t.csv"])
+    assert r.exit_code == 2 and "tilt_deg" in r.stderr
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-0.7, 0.7), st.floats(-0.7, 0.7), st.floats(-math.pi, math.pi))
+def test_tilt_rotation_has_the_axis_and_keeps_the_heading(cx, cy, yaw):
+    c = np.array([[cx, cy]])
+    z = axes_from_tangents(c)
+    r = tilt_rotations(z, np.array([yaw]))
+    assert np.allclose(r[0] @ r[0].T, np.eye(3), atol=1e-12)
+    assert np.allclose(r[0][:, 2], z[0], atol=1e-12)
+    # minimal rotation: the rotation from upright is about a horizontal axis, so the frame's
+    # x axis projected on the horizontal keeps the heading when the tilt is along it
+    if abs(cy) < 1e-12 and abs(yaw) < 1e-12:
+        assert abs(r[0][1, 0]) < 1e-12
+    q = quaternions(r)
+    assert np.allclose(rotation_from_quaternion(q), r, atol=1e-12)
+
+
+def test_orientation_columns_round_trip(tmp_path):
+    t = np.linspace(0, 1, 5)
+    q = quaternions(tilt_rotations(axes_from_tangents(np.column_stack([t * 0.3, -t * 0.1])),
+                                   t))
+    traj = Trajectory(t=t, position=np.zeros((5, 3)), quat=q)
+    p = tmp_path / "q.csv"
+    p.write_text(trajectory_to_csv(traj))
+    back = read_trajectory(p)
+    assert "qw,qx,qy,qz" in p.read_text().splitlines()[0]
+    assert np.max(np.abs(back.traj.quat - q)) <= 1e-12
