@@ -47,8 +47,7 @@ def refine(sol: lp.SegmentSolution, liquid: LiquidModel, sub: int) -> dict[str, 
             x[:, lp._ix(i, name)] = getattr(sol, name)[:, i]
     u = np.zeros((n, lp.NU))
     u[:, :3] = sol.jerk
-    u[:, 3:5] = np.diff(sol.cdd, axis=0) / sol.h
-    u[:, 5:] = sol.force
+    u[:, 3:] = np.diff(sol.cdd, axis=0) / sol.h
     rows = [x[:-1]]
     for j in range(1, sub):
         ad, bd = lp._discrete(liquid, sol.h * j / sub)

@@ -15,8 +15,6 @@ discrete dynamics are exact (matrix exponential). At the samples:
   polygons of the discs; ``|s - c|`` bounds ``alpha_rel`` from above, the arctangent being
   1-Lipschitz), the container's angular rate ``|c'| <= w_v`` and acceleration ``|c''| <= w_a``
   per axis (stand-ins for the wrist's joint limits, adjusted by the planner);
-* the nonlinear pendulum's excess over the linear one, as a known force on ``s''`` per step
-  (from the planner's previous round), so the linear model is corrected along the motion;
 * pass-through points: the pivot within ``pass_radius`` (per axis) at a fixed share of the time
   (:func:`slosh_cli.core.min_time.passage.passage_fractions`);
 * at the end: the pivot at rest on the stop, the container upright at rest, and the liquid's
@@ -69,7 +67,7 @@ class SegmentLimits:
 @dataclass(frozen=True)
 class SegmentSolution:
     """Samples 0..N of one segment (SI): pivot ``p, v, a`` (N+1, 3), jerk (N, 3); liquid
-    ``s, sd`` (N+1, 2); container ``c, cd, cdd`` (N+1, 2); the correction force (N, 2)."""
+    ``s, sd`` (N+1, 2); container ``c, cd, cdd`` (N+1, 2)."""
 
     h: float
     p: np.ndarray
@@ -81,7 +79,6 @@ class SegmentSolution:
     c: np.ndarray
     cd: np.ndarray
     cdd: np.ndarray
-    force: np.ndarray
 
     @property
     def n(self) -> int:
@@ -91,7 +88,7 @@ class SegmentSolution:
 # variable layout per sample: horizontal axis i in (0, 1) -> 8 states, then z 3 states
 _H = ("p", "v", "a", "s", "sd", "c", "cd", "cdd")
 NX = 2 * len(_H) + 3
-NU = 7  # jerk x, y, z; c''' x, y; the correction force on sd x, y (fixed by bounds)
+NU = 5  # jerk x, y, z; c''' x, y
 
 
 def _ix(axis: int, name: str) -> int:
@@ -117,7 +114,6 @@ def _discrete(liquid: LiquidModel, h: float) -> tuple[np.ndarray, np.ndarray]:
         a_c[_ix(i, "c"), _ix(i, "cd")] = 1.0
         a_c[_ix(i, "cd"), _ix(i, "cdd")] = 1.0
         b_c[_ix(i, "cdd"), 3 + i] = 1.0
-        b_c[_ix(i, "sd"), 5 + i] = 1.0
     m = np.zeros((NX + NU, NX + NU))
     m[:NX, :NX], m[:NX, NX:] = a_c, b_c
     e = expm(m * h)
@@ -164,12 +160,10 @@ def _l1_rows(n_vars: int, n: int, stride: int) -> tuple[sp.csr_matrix, np.ndarra
 
 def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: np.ndarray,
                   lim: SegmentLimits, n: int, h: float,
-                  vias: list[tuple[int, np.ndarray]] = (),
-                  force: np.ndarray | None = None) -> SegmentSolution | None:
+                  vias: list[tuple[int, np.ndarray]] = ()) -> SegmentSolution | None:
     """The LP of ``n`` samples of ``h`` s from ``p0`` to ``p1`` (m), the liquid starting at
-    ``liquid0 = (s_x, s_y, sd_x, sd_y)``; ``vias``: (sample, point) pass-through constraints;
-    ``force`` (n, 2): per step, what the nonlinear pendulum adds to the linear ``s''`` (from
-    the previous round of the planner), 1/s^2. None if infeasible."""
+    ``liquid0 = (s_x, s_y, sd_x, sd_y)``; ``vias``: (sample, point) pass-through constraints.
+    None if infeasible."""
     ad, bd = _discrete(liquid, h)
     stride = NX + NU + 2     # + |c'''| per horizontal axis (the objective's L1 terms)
     nv = (n + 1) * stride
@@ -189,8 +183,6 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
             bound(k, _ix(i, "cd"), -lim.rate, lim.rate)
             bound(k, _ix(i, "cdd"), -lim.rate_acc, lim.rate_acc)
             bound(k, NX + 3 + i, -lim.rate_jerk, lim.rate_jerk)
-            f = 0.0 if force is None or k == n else float(force[k, i])
-            bound(k, NX + 5 + i, f, f)
     start = np.zeros(NX)
     for i in range(3):
         start[_ix(i, "p")] = p0[i]
@@ -232,8 +224,7 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
 
     return SegmentSolution(h=h, p=col("p", range(3)), v=col("v", range(3)), a=col("a", range(3)),
                            jerk=x[:-1, NX:NX + 3], s=col("s", range(2)), sd=col("sd", range(2)),
-                           c=col("c", range(2)), cd=col("cd", range(2)), cdd=col("cdd", range(2)),
-                           force=x[:-1, NX + 5:NX + 7])
+                           c=col("c", range(2)), cd=col("cd", range(2)), cdd=col("cdd", range(2)))
 
 
 def min_samples(solve, n_lo: int, n_max: int) -> tuple[int, SegmentSolution]:
