@@ -1,5 +1,5 @@
 """`slosh plan --orientation tilt`: arrival without overshoot, joint limits, the tilt limit,
-alpha_rel within the limit by an independent pendulum (tests/reference_tilt.py), the CSV's
+alpha_rel within the limit by an independent pendulum (tests/reference_plan_tilt.py), the CSV's
 orientation columns against the joints' forward kinematics; and the pieces it is built of."""
 
 import json
@@ -13,16 +13,11 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reference_tilt import alpha_rel_from_poses
+from reference_plan_tilt import alpha_rel_from_poses
 from slosh_cli.cli.main import main
-from slosh_cli.core.tilt_plan.orientation import (
-    axes_from_tangents,
-    quaternions,
-    rotation_from_quaternion,
-    tilt_rotations,
-)
+from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, tilt_rotations
 from slosh_cli.io.robot_file import load_robot
-from slosh_cli.io.traj_csv import read_trajectory, trajectory_to_csv
+from slosh_cli.io.traj_csv import matrix_quaternions, quaternion_matrices, read_trajectory, trajectory_to_csv
 from slosh_cli.core.robot.model import Tool
 from slosh_cli.core.trajectory import Trajectory
 
@@ -84,7 +79,7 @@ def test_tilt_plan_alpha_rel_within_limit_by_independent_pendulum(tilted):
     tf = read_trajectory(out)
     robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
     pos, rot = robot.positions(tf.traj.q)
-    quat = quaternions(rot)
+    quat = matrix_quaternions(rot)
     # 2 s after the end: the free oscillation after arrival counts too
     _, alpha, _ = alpha_rel_from_poses(tf.traj.t, pos, quat, 22.7, 0.008,
                                        t_end=tf.traj.t[-1] + 2.0)
@@ -99,11 +94,10 @@ def test_tilt_plan_alpha_rel_within_limit_by_independent_pendulum(tilted):
 def test_tilt_csv_orientation_matches_forward_kinematics(tilted):
     _, out, mod = tilted
     tf = read_trajectory(out)
-    assert tf.columns.get("qw") == "qw" and tf.traj.quat is not None
+    assert tf.columns.get("qw") == "qw" and tf.traj.rotation is not None
     robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
     pos, rot = robot.positions(tf.traj.q)
-    assert np.allclose(np.linalg.norm(tf.traj.quat, axis=1), 1.0, atol=1e-9)
-    assert np.max(np.abs(rotation_from_quaternion(tf.traj.quat) - rot)) <= 1e-6
+    assert np.max(np.abs(tf.traj.rotation - rot)) <= 1e-6
     assert np.max(np.abs(tf.traj.position - pos)) <= 1e-6
     assert "MoveAbsJ" in mod.read_text()
 
@@ -144,17 +138,3 @@ def test_tilt_rotation_has_the_axis_and_keeps_the_heading(cx, cy, yaw):
     # x axis projected on the horizontal keeps the heading when the tilt is along it
     if abs(cy) < 1e-12 and abs(yaw) < 1e-12:
         assert abs(r[0][1, 0]) < 1e-12
-    q = quaternions(r)
-    assert np.allclose(rotation_from_quaternion(q), r, atol=1e-12)
-
-
-def test_orientation_columns_round_trip(tmp_path):
-    t = np.linspace(0, 1, 5)
-    q = quaternions(tilt_rotations(axes_from_tangents(np.column_stack([t * 0.3, -t * 0.1])),
-                                   t))
-    traj = Trajectory(t=t, position=np.zeros((5, 3)), quat=q)
-    p = tmp_path / "q.csv"
-    p.write_text(trajectory_to_csv(traj))
-    back = read_trajectory(p)
-    assert "qw,qx,qy,qz" in p.read_text().splitlines()[0]
-    assert np.max(np.abs(back.traj.quat - q)) <= 1e-12

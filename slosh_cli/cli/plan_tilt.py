@@ -17,7 +17,7 @@ def _trajectory(plan):
 
     return Trajectory(t=plan.t, position=plan.position, yaw=plan.yaw, q=plan.q, qd=plan.qd,
                       velocity=plan.velocity, acceleration=plan.acceleration,
-                      alpha=plan.alpha_rel, tilt=plan.tilt, quat=plan.quat)
+                      alpha=plan.alpha_rel, tilt=plan.tilt, rotation=plan.rotation)
 
 
 def _stops(plan, spec) -> list[dict]:

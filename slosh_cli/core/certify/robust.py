@@ -1,38 +1,14 @@
 """The robust certificate: a bound of the sloshing angle for every liquid in a box of (omega_n, xi).
 
-Why a bound between parameter points holds (linear model, paper eq. 10). For a liquid p = (w, xi)
-and the box cell's centre c = (w_c, xi_c), driven by the same pivot acceleration a(t) from rest,
-
-    tau_p'' + 2 xi w tau_p' + w^2 tau_p = w^2 a / g,
-    tau_c'' + 2 xi_c w_c tau_c' + w_c^2 tau_c = w_c^2 a / g.
-
-Their difference e = tau_p - tau_c starts at rest and obeys the p-system driven by
-
-    f(t) = (w^2 - w_c^2) (a / g - tau_c) - (2 xi w - 2 xi_c w_c) tau_c',
-
-so e = g_p * f with g_p the impulse response of 1 / (s^2 + 2 xi w s + w^2), and for every t
-
-    |e(t)| <= ||g_p||_1 sup|f| <= ||g_p||_1 (|dW2| (A / g + T_c) + |dC| D_c),
-
-A = sup|a_xy|, T_c = sup|tau_c|, D_c = sup|tau_c'| (over all time, after rest included), and
-||g_p||_1 = coth(pi xi / (2 sqrt(1 - xi^2))) / w^2 (the integral of exp(-s t)|sin(w_d t)| / w_d),
-which decreases in w and in xi: its largest value on a cell is at the cell's lowest (w, xi).
-|dW2| and |dC| are bounded by their values at the cell's far corner. Hence every liquid of the
-cell has ``alpha_lin <= T_c + E(cell)``, a bound that shrinks linearly with the cell. A branch
-and bound splits the cell with the largest bound until it is within ``rel_tol`` of the largest
-value attained at an evaluated liquid (a true lower bound of the worst case).
-
-A second bound of the same cell (:func:`cell_bounds`) expands tau_p around the centre to first
-order in (dW2, dC) with the centre's exact sensitivities (complex-step through the exact
-recurrence) and bounds the remainder with the same L1 argument; after the last sample it uses
-each liquid's own free-oscillation bound. Both hold for every liquid of the cell, so the smaller
-is kept.
-
-T_c and D_c are obtained the way :func:`slosh_cli.core.certify.verify.certify` bounds the linear
-model: exact simulation at an evaluation grid, the chord-plus-curvature margin between grid points
-(:func:`slosh_cli.core.liquid.bounds.between_samples_bound`, same convention), and for all time
-after rest the free oscillation's largest singular value (tau' obeys the same free equation). The
-argument needs xi > 0 on the whole box (for xi = 0, ||g_p||_1 is infinite).
+The linear model (paper eq. 10) is bounded for every liquid of the box, for all time, by a branch
+and bound over cells of the box: each cell's bound holds for every liquid in it
+(:mod:`slosh_cli.core.certify.robust_cells` states and proves it: the first-order expansion in
+(omega^2, 2 xi omega) around the cell's centre, maximised exactly over the cell at each time,
+plus a proven bound of the second-order remainder; after the last sample the free oscillation's
+bound). The cell with the largest bound is split (along omega, xi or both, by the size of the
+first-order swings) until the largest bound is within ``rel_tol`` of the largest angle attained
+at an evaluated liquid (a true lower bound of the worst case). The argument needs xi > 0 on the
+whole box (the remainder's filter decays at xi omega).
 
 The nonlinear model is not bounded over the box: it is certified by ``certify`` at the liquid
 where the linear model is worst (and reported as such).
@@ -45,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.robust_cells import Evals, LinearResponse, cell_bounds
+from slosh_cli.core.certify.robust_cells import CellBounds, LinearResponse, cell_bounds
 from slosh_cli.core.certify.verify import Certificate, certify
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory
@@ -66,7 +42,7 @@ class ParamBox:
             raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo}:{self.omega_hi}")
         if not (0 < self.xi_lo <= self.xi_hi < 1):
             raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo}:{self.xi_hi} "
-                             "(an undamped liquid has no bound between parameter points)")
+                             "(an undamped liquid: the bound between liquids uses the decay)")
 
     @classmethod
     def around(cls, model: LiquidModel, omega_rel: float, xi_rel: float) -> ParamBox:
@@ -88,8 +64,12 @@ class RobustCertificate:
         linear_worst: the largest angle attained at an evaluated liquid (a lower bound of the
             true worst case), at ``omega_worst``, ``xi_worst``.
         corner_worst: the largest attained at the box's four corners.
+        point_bound: the largest single-liquid certificate (``verify``'s linear bound) among
+            the evaluated liquids: the floor the time grid's between-sample margins put under
+            any bound.
         cells: number of liquids evaluated by the branch and bound.
-        converged: the bound is within the requested tolerance of ``linear_worst``.
+        converged: the bound is within the requested tolerance of ``linear_worst`` or of
+            ``point_bound``.
         at_worst: the full certificate (both models) at the worst liquid.
     """
 
@@ -99,6 +79,7 @@ class RobustCertificate:
     omega_worst: float
     xi_worst: float
     corner_worst: float
+    point_bound: float
     cells: int
     converged: bool
     at_worst: Certificate
@@ -114,38 +95,52 @@ class RobustCertificate:
 
 
 class _BranchAndBound:
-    """Cells of the box in a heap ordered by their bound; the best attained angle so far."""
+    """Cells of the box in a heap ordered by their bound; the best attained angle so far and
+    the largest single-liquid certificate (verify's bound of an evaluated liquid)."""
 
     def __init__(self, resp: LinearResponse) -> None:
         self.resp = resp
         self.heap: list[tuple[float, float, float, float, float, float, float]] = []
         self.best = (-1.0, 0.0, 0.0)
+        self.own = 0.0
         self.cells = 0
 
-    def attained(self, w: np.ndarray, z: np.ndarray) -> Evals:
-        ev = self.resp.evaluate(w, z)
+    def _record(self, cb: CellBounds, w: np.ndarray, z: np.ndarray) -> None:
         self.cells += w.size
-        k = int(np.argmax(ev.lower))
-        if ev.lower[k] > self.best[0]:
-            self.best = (float(ev.lower[k]), float(w[k]), float(z[k]))
-        return ev
+        k = int(np.argmax(cb.lower))
+        if cb.lower[k] > self.best[0]:
+            self.best = (float(cb.lower[k]), float(w[k]), float(z[k]))
+        self.own = max(self.own, float(np.max(cb.own)))
+
+    def attained(self, w: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The largest angle at the grid points of single liquids (zero-width cells)."""
+        cb = cell_bounds(self.resp, w, z, 0 * w, 0 * z)
+        self._record(cb, w, z)
+        return cb.lower
 
     def push(self, w: np.ndarray, z: np.ndarray, dw: np.ndarray, dz: np.ndarray) -> None:
-        bound, lower, e_w, e_c = cell_bounds(self.resp, w, z, dw, dz)
-        self.cells += w.size
-        k = int(np.argmax(lower))
-        if lower[k] > self.best[0]:
-            self.best = (float(lower[k]), float(w[k]), float(z[k]))
-        for item in zip(-bound, w, z, dw, dz, e_w, e_c):
+        cb = cell_bounds(self.resp, w, z, dw, dz)
+        self._record(cb, w, z)
+        for item in zip(-cb.bound, w, z, dw, dz, cb.swing_w, cb.swing_c):
             heapq.heappush(self.heap, tuple(float(x) for x in item))
 
+    def target(self, rel_tol: float) -> float:
+        """A cell whose bound is below this is not split: within rel_tol of the worst angle
+        attained, or within rel_tol / 5 of the largest single-liquid certificate (the time
+        grid's between-sample margins are a floor under any bound, the same as for ``verify``;
+        where they exceed rel_tol no refinement in (omega, xi) could reach it)."""
+        return max(self.best[0] * (1 + rel_tol), self.own * (1 + rel_tol / 5))
+
     def refine(self, rel_tol: float, max_cells: int, batch: int = 64) -> None:
-        """Split the cells with the largest bounds until the top one is within rel_tol."""
-        while self.cells < max_cells and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+        """Split the cells with the largest bounds until the top one is below the target."""
+        while self.cells < max_cells and -self.heap[0][0] > self.target(rel_tol):
             kids = []
-            while self.heap and len(kids) < batch and -self.heap[0][0] > self.best[0] * (1 + rel_tol):
+            while self.heap and len(kids) < batch and -self.heap[0][0] > self.target(rel_tol):
                 _, wc, zc, dw, dz, e_w, e_c = heapq.heappop(self.heap)
-                split_w, split_z = e_w >= 0.5 * e_c, e_c >= 0.5 * e_w
+                # along the axis with the larger first-order swing (both when comparable); a
+                # zero-width axis (a range given as one number) is never split
+                split_w = dw > 0 and (e_w >= 0.5 * e_c or dz == 0)
+                split_z = dz > 0 and (e_c >= 0.5 * e_w or dw == 0)
                 hw, hz = (dw / 2 if split_w else dw), (dz / 2 if split_z else dz)
                 for w in ((wc - hw, wc + hw) if split_w else (wc,)):
                     for z in ((zc - hz, zc + hz) if split_z else (zc,)):
@@ -154,7 +149,9 @@ class _BranchAndBound:
 
     @property
     def bound(self) -> float:
-        return max(-self.heap[0][0], self.best[0])
+        """The largest cell bound (valid for the box); never reported below an evaluated
+        liquid's own certificate (the larger of two valid bounds is valid)."""
+        return max(-self.heap[0][0], self.best[0], self.own)
 
 
 def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = None,
@@ -166,7 +163,8 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
     Args:
         traj, alpha_lim, positions, rotations, points_per_period: as for ``certify``.
         box: the liquids.
-        rel_tol: stop when the bound is within this fraction above the worst attained angle.
+        rel_tol: stop when the bound is within this fraction above the worst attained angle (or
+            above the largest single-liquid certificate, when the time grid's margins exceed it).
         max_cells: the most liquids evaluated (the bound stays valid, only looser, if reached).
     """
     pos = traj.position if positions is None else np.asarray(positions, dtype=float)
@@ -176,7 +174,7 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
         raise ModelError(f"rel_tol must be > 0, got {rel_tol}")
     bb = _BranchAndBound(LinearResponse(traj, pos, box.omega_hi, points_per_period))
     cw, cz = (np.array(c) for c in zip(*box.corners))
-    corner_worst = float(np.max(bb.attained(cw, cz).lower))
+    corner_worst = float(np.max(bb.attained(cw, cz)))
     n_w, n_z = 8, 2
     dw0, dz0 = (box.omega_hi - box.omega_lo) / (2 * n_w), (box.xi_hi - box.xi_lo) / (2 * n_z)
     w0, z0 = np.meshgrid(box.omega_lo + (2 * np.arange(n_w) + 1) * dw0,
@@ -188,5 +186,6 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
                        rotations=rotations, points_per_period=points_per_period)
     return RobustCertificate(box=box, linear_bound=bb.bound, linear_worst=best, omega_worst=w_best,
                              xi_worst=z_best, corner_worst=corner_worst, cells=bb.cells,
-                             converged=bool(bb.bound <= best * (1 + rel_tol)), at_worst=at_worst,
+                             point_bound=bb.own,
+                             converged=bool(bb.bound <= bb.target(rel_tol)), at_worst=at_worst,
                              alpha_lim=alpha_lim)

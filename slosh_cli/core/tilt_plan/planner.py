@@ -39,7 +39,7 @@ from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
 from slosh_cli.core.tilt_plan import segment_lp as lp
-from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, quaternions, tilt_rotations
+from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, tilt_rotations
 from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
 from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
@@ -97,8 +97,8 @@ class TiltPlan:
     """A tilt-compensated plan (SI; angles rad).
 
     Attributes:
-        t, position, quat, q, qd, velocity, acceleration, yaw: per sample; ``quat`` unit
-            quaternions (w, x, y, z) of the container frame from the joints' kinematics.
+        t, position, rotation, q, qd, velocity, acceleration, yaw: per sample; ``rotation``
+            (N, 3, 3) the container frame in the base frame from the joints' kinematics.
         alpha_rel: the nonlinear angle between the liquid and the container axis, per sample.
         tilt: the container's tilt from the vertical, per sample.
         stop_samples: the sample of arrival at each stop (waypoint index -> sample).
@@ -110,7 +110,7 @@ class TiltPlan:
 
     t: np.ndarray
     position: np.ndarray
-    quat: np.ndarray
+    rotation: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     velocity: np.ndarray
@@ -275,7 +275,7 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
     if not in_range:
         raise KinematicsError("the tilted motion takes a joint out of its range")
     pos, rot_fk = robot.positions(q)
-    return TiltPlan(t=t, position=pos, quat=quaternions(rot_fk), q=q, qd=qd, velocity=m["v"],
+    return TiltPlan(t=t, position=pos, rotation=rot_fk, q=q, qd=qd, velocity=m["v"],
                     acceleration=m["a"], yaw=m["yaw"], alpha_rel=alpha,
                     tilt=np.arccos(np.clip(rot_fk[:, 2, 2], -1.0, 1.0)), stop_samples=stops,
                     segment_times=seg_times, motion_time=float(t[max(stops.values())]),
