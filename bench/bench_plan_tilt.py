@@ -1,16 +1,24 @@
-"""Tilt compensation (`slosh plan --orientation tilt`) against the no-slosh kinematic time and
-the upright optimal plan, per benchmark path and alpha_lim, in the same run.
+"""`slosh plan --orientation tilt` against the no-slosh kinematic time and the upright optimal
+plan, per benchmark path and alpha_lim, every figure from the CLI's own output (in process).
 
-Per path and alpha_lim: the tilt plan's motion time and per-segment times, the kinematic time
-of each stop-to-stop segment (`kinematic_time_s` of `slosh bound`: the per-axis trapezoid
-without slosh or jerk, or the yaw trapezoid where longer), their ratio, the upright optimal
-plan's motion time (`slosh plan`, the default method, planned here), the gain, the largest
-nonlinear alpha_rel (the planner's pendulum with damping relative to the container), the
-largest tilt, and the planning wall clock and CPU time (``resource.getrusage``) of each mode.
-Load averages are printed before and after (the machine is shared).
+Per path and alpha_lim:
+* the tilt plan (`slosh plan PATH --alpha-lim A --orientation tilt -o t.csv --json`): motion
+  time, per-segment times, largest tilt, joint velocity/acceleration ratios, stop error and
+  overshoot;
+* `slosh verify t.csv --alpha-lim A --json` on that file: PASS/FAIL and alpha_rel max of both
+  models (the certificate, after-rest included);
+* `slosh bound PATH --json`: `kinematic_time_s` per segment (no slosh, no jerk, no joint limits;
+  or the heading change where longer), and the ratio of each tilt segment to it;
+* `slosh plan PATH --alpha-lim A --orientation upright --method optimal --json`: motion time,
+  and the gain of the tilt plan over it;
+* once per path, the tilt plan without an angle limit (`--alpha-lim none`): what the robot's
+  joint limits and the task's jerk allow without any liquid, to tell them apart from the
+  liquid's cost.
 
-    .venv/bin/python bench/bench_plan_tilt.py                      # all paths, alpha 5, 10, 15
-    .venv/bin/python bench/bench_plan_tilt.py --paths straight --alphas 10 --plot docs/tilt_alpha.png
+    .venv/bin/python bench/bench_plan_tilt.py                          # all paths, 5, 10, 15
+    .venv/bin/python bench/bench_plan_tilt.py --paths straight --alphas 10 --plot docs/x.png
+
+Planning wall-clock figures are not printed: the machine this ran on was shared.
 """
 
 from __future__ import annotations
@@ -18,10 +26,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import resource
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -29,91 +35,72 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from slosh_cli.core.min_time.segment import trapezoid_time  # noqa: E402
-from slosh_cli.core.paths import task_targets  # noqa: E402
-from slosh_cli.core.plan_run import RunOptions, run_plan  # noqa: E402
-from slosh_cli.core.tilt_plan.pendulum import simulate_relative  # noqa: E402
-from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt  # noqa: E402
-from slosh_cli.io.path_file import read_path  # noqa: E402
+from click.testing import CliRunner  # noqa: E402
+
+from slosh_cli.cli.main import main as slosh  # noqa: E402
 
 PATHS = ["straight", "diagonal", "l_shape", "lift_move_lower", "arc"]
 
 
-def _cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
+def cli(*args) -> tuple[int, dict]:
+    r = CliRunner().invoke(slosh, [str(a) for a in args], catch_exceptions=False)
+    try:
+        return r.exit_code, json.loads(r.stdout)
+    except json.JSONDecodeError:
+        return r.exit_code, {"error": (r.stderr or r.stdout).strip()}
 
 
-def kinematic_times(spec) -> list[float]:
-    """Per stop-to-stop segment: the larger of the translation and the yaw trapezoid times."""
-    fs = spec.robot.frame_state(spec.q0)
-    start = np.array([*fs.position, fs.yaw])
-    targets = task_targets(spec.waypoints, start)
-    v, a = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
-    out, prev = [], start
-    for wp, tg in zip(spec.waypoints, targets):
-        if wp.pass_through:
-            continue
-        d = tg - prev
-        out.append(max(max(trapezoid_time(d[k], v[k], a[k]) for k in range(3)),
-                       trapezoid_time(d[3], v[3], a[3])))
-        prev = tg
-    return out
+def kinematic(path: Path) -> list[float]:
+    code, b = cli("bound", path, "--json")   # kinematic_time_s does not depend on alpha_lim
+    return [max(s["kinematic_time_s"], s["yaw_time_s"]) for s in b["segments"]]
 
 
-def one(path: str, alpha: float) -> dict:
-    spec = read_path(ROOT / "bench" / "paths" / f"{path}.yaml", alpha_lim_deg=alpha)
-    w0, c0 = time.perf_counter(), _cpu()
-    tp = plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid,
-                   TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, tilt_max=spec.tilt_max))
-    w1, c1 = time.perf_counter(), _cpu()
-    up = run_plan(spec, RunOptions()).plan
-    w2, c2 = time.perf_counter(), _cpu()
-    kin = kinematic_times(spec)
-    ratios = [s / k for s, k in zip(tp.segment_times, kin)]
-    return {
-        "path": path, "alpha_lim_deg": alpha, "tilt_time_s": tp.motion_time,
-        "tilt_segments_s": list(tp.segment_times), "kinematic_segments_s": kin,
+def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
+    t_csv, u_csv = work / f"{path.stem}_{alpha:g}_tilt.csv", work / f"{path.stem}_{alpha:g}_up.csv"
+    code, tp = cli("plan", path, "--alpha-lim", alpha, "--orientation", "tilt", "-o", t_csv,
+                   "--json", "--quiet")
+    row = {"path": path.stem, "alpha_lim_deg": alpha, "tilt_exit": code}
+    if code != 0:
+        row["error"] = tp.get("error")
+        return row
+    vcode, v = cli("verify", t_csv, "--alpha-lim", alpha, "--json")
+    ucode, up = cli("plan", path, "--alpha-lim", alpha, "--orientation", "upright", "--method",
+                    "optimal", "-o", u_csv, "--json", "--quiet")
+    seg = tp["segment_times_s"]
+    ratios = [s / k for s, k in zip(seg, kin)]
+    row.update({
+        "tilt_time_s": tp["motion_time_s"], "tilt_segments_s": seg, "kinematic_segments_s": kin,
         "segment_ratios": ratios, "max_ratio": max(ratios),
-        "upright_optimal_time_s": up.motion_time,
-        "gain": 1.0 - tp.motion_time / up.motion_time,
-        "alpha_rel_max_deg": math.degrees(float(tp.alpha_rel.max())),
-        "tilt_max_deg": math.degrees(float(tp.tilt.max())),
-        "joint_velocity_ratio": float(tp.joint_velocity_ratio.max()),
-        "joint_acceleration_ratio": float(tp.joint_acceleration_ratio.max()),
-        "tilt_rounds": tp.iterations,
-        "tilt_wall_s": w1 - w0, "tilt_cpu_s": c1 - c0, "upright_wall_s": w2 - w1,
-        "upright_cpu_s": c2 - c1, "_tilt": tp, "_upright": up, "_spec": spec,
-    }
+        "tilt_max_deg": tp["tilt_max_deg"],
+        "joint_velocity_ratio": max(tp["joint_velocity_ratio"]),
+        "joint_acceleration_ratio": max(tp["joint_acceleration_ratio"]),
+        "stop_error_mm": max(1000 * s["error_m"] for s in tp["stops"]),
+        "overshoot_mm": max(1000 * s["overshoot_m"] for s in tp["stops"]),
+        "verify_exit": vcode,
+        "verify_alpha_rel_deg": {m: v["models"][m]["alpha_rel_max_deg"] for m in v["models"]},
+        "upright_exit": ucode, "upright_time_s": up.get("motion_time_s"),
+        "gain": 1.0 - tp["motion_time_s"] / up["motion_time_s"] if ucode == 0 else None,
+        "_tilt_csv": str(t_csv), "_upright_csv": str(u_csv),
+    })
+    return row
 
 
 def plot(row: dict, out: Path) -> None:
-    """alpha_rel against time, upright optimal and tilt plan, one path."""
-    import matplotlib
+    """alpha_rel against time of both orientations, as verify certifies them."""
+    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.io.traj_csv import read_trajectory
+    from slosh_cli.plots.orientation_compare import plot_orientations
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    spec, tp, up = row["_spec"], row["_tilt"], row["_upright"]
-    tr = up.trajectory
-    acc = tr.acceleration if tr.acceleration is not None else np.gradient(
-        np.gradient(tr.position, tr.t, axis=0), tr.t, axis=0)
-    z = np.tile([0.0, 0.0, 1.0], (tr.n, 1))
-    _, a_up = simulate_relative(spec.liquid, tr.t, acc, z, np.zeros((tr.n, 3)))
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(tr.t, np.degrees(a_up), color="0.4",
-            label=f"upright optimal ({up.motion_time:.3f} s), max {np.degrees(a_up.max()):.2f} deg")
-    ax.plot(tp.t, np.degrees(tp.alpha_rel), color="tab:blue",
-            label=f"tilt ({tp.motion_time:.3f} s), max {np.degrees(tp.alpha_rel.max()):.2f} deg")
-    ax.plot(tp.t, np.degrees(tp.tilt), color="tab:green", ls="--", lw=0.9,
-            label=f"tilt plan: container tilt (max {np.degrees(tp.tilt.max()):.1f} deg)")
-    ax.axhline(row["alpha_lim_deg"], color="goldenrod", label=f"limit {row['alpha_lim_deg']:g} deg")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("alpha_rel (deg, nonlinear)")
-    ax.set_title(f"{row['path']}, alpha_lim {row['alpha_lim_deg']:g} deg: liquid to container axis")
-    ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    lim = math.radians(row["alpha_lim_deg"])
+    certs = []
+    for label, key in (("upright optimal", "_upright_csv"), ("tilt", "_tilt_csv")):
+        tf = read_trajectory(row[key])
+        model = LiquidModel(omega_n=tf.meta_float("omega_n"), xi=tf.meta_float("xi"))
+        certs.append((f"{label} {tf.meta_float('motion_end_s') or 0:.3f} s",
+                      certify_file(tf, model, lim).cert))
+    plot_orientations(certs, out, lim, title=f"{row['path']}, alpha_lim {row['alpha_lim_deg']:g} "
+                      "deg: alpha_rel certified by slosh verify")
 
 
 def main() -> None:
@@ -123,28 +110,40 @@ def main() -> None:
     ap.add_argument("--plot", type=Path, default=None, help="PNG of the first run's alpha_rel(t)")
     ap.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
     args = ap.parse_args()
-    print(f"load average before: {os.getloadavg()}")
+    work = Path(tempfile.mkdtemp(prefix="bench_plan_tilt_"))
     rows = []
-    hdr = (f"{'path':<16} {'a':>3} {'tilt s':>7} {'kin s':>7} {'ratio':>6} {'upright s':>9} "
-           f"{'gain':>6} {'a_rel':>6} {'tilt':>5} {'wall t/u s':>11} {'cpu t/u s':>11}")
-    print(hdr)
-    for path in args.paths.split(","):
+    print(f"{'path':<16} {'a':>3} {'tilt s':>7} {'kin s':>6} {'ratio':>6} {'upright s':>9} "
+          f"{'gain':>6} {'verify':>6} {'lin':>6} {'nonlin':>6} {'tilt':>5} {'jv':>5} {'ja':>5} "
+          f"{'err mm':>7} {'over mm':>7}")
+    for name in args.paths.split(","):
+        path = ROOT / "bench" / "paths" / f"{name}.yaml"
+        kin = kinematic(path)
+        code, free = cli("plan", path, "--alpha-lim", "none", "--orientation", "tilt", "-o",
+                         work / f"{name}_free.csv", "--json", "--quiet")
+        if code == 0:
+            fr = [s / k for s, k in zip(free["segment_times_s"], kin)]
+            print(f"{name:<16} {'-':>3} {free['motion_time_s']:>7.3f} {sum(kin):>6.3f} "
+                  f"{max(fr):>6.3f}   (no alpha limit: joints and jerk only; "
+                  f"ja {max(free['joint_acceleration_ratio']):.2f})", flush=True)
+        rows.append({"path": name, "alpha_lim_deg": None, "tilt_exit": code,
+                     "tilt_time_s": free.get("motion_time_s"), "kinematic_segments_s": kin})
         for alpha in (float(a) for a in args.alphas.split(",")):
-            try:
-                r = one(path, alpha)
-            except Exception as exc:  # report and go on: one path's failure is a figure too
-                print(f"{path:<16} {alpha:>3g} failed: {type(exc).__name__}: {exc}")
-                rows.append({"path": path, "alpha_lim_deg": alpha, "error": str(exc)})
-                continue
+            r = one(path, alpha, kin, work)
             rows.append(r)
-            print(f"{path:<16} {alpha:>3g} {r['tilt_time_s']:>7.3f} {sum(r['kinematic_segments_s']):>7.3f} "
-                  f"{r['max_ratio']:>6.3f} {r['upright_optimal_time_s']:>9.3f} {100 * r['gain']:>5.1f}% "
-                  f"{r['alpha_rel_max_deg']:>6.2f} {r['tilt_max_deg']:>5.1f} "
-                  f"{r['tilt_wall_s']:>5.1f}/{r['upright_wall_s']:<5.1f} "
-                  f"{r['tilt_cpu_s']:>5.1f}/{r['upright_cpu_s']:<5.1f}", flush=True)
-            if args.plot is not None and len([x for x in rows if "_tilt" in x]) == 1:
+            if r["tilt_exit"] != 0:
+                print(f"{name:<16} {alpha:>3g} tilt plan exit {r['tilt_exit']}: {r['error']}")
+                continue
+            va = r["verify_alpha_rel_deg"]
+            up = f"{r['upright_time_s']:>9.3f}" if r["upright_exit"] == 0 else f"{'exit ' + str(r['upright_exit']):>9}"
+            gain = f"{100 * r['gain']:>5.1f}%" if r["gain"] is not None else f"{'-':>6}"
+            print(f"{name:<16} {alpha:>3g} {r['tilt_time_s']:>7.3f} {sum(kin):>6.3f} "
+                  f"{r['max_ratio']:>6.3f} {up} {gain} "
+                  f"{'PASS' if r['verify_exit'] == 0 else 'FAIL':>6} {va['linear']:>6.2f} "
+                  f"{va['nonlinear']:>6.2f} {r['tilt_max_deg']:>5.1f} "
+                  f"{r['joint_velocity_ratio']:>5.2f} {r['joint_acceleration_ratio']:>5.2f} "
+                  f"{r['stop_error_mm']:>7.4f} {r['overshoot_mm']:>7.4f}", flush=True)
+            if args.plot is not None and not args.plot.exists():
                 plot(r, args.plot)
-    print(f"load average after: {os.getloadavg()}")
     if args.json is not None:
         clean = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
         args.json.write_text(json.dumps(clean, indent=1))

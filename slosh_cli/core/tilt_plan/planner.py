@@ -34,13 +34,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from slosh_cli.core.certify.orientation import axis_tilt_vectors
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
 from slosh_cli.core.tilt_plan import segment_lp as lp
 from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, tilt_rotations
-from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_linear, simulate_relative
 from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -242,8 +243,8 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         m, stops, seg_times, hints = _plan_motion(start, waypoints, limits, liquid, slim, opts,
                                                   hints)
         t = np.arange(len(m["p"])) * opts.dt
-        axes, corr = _corrected_axes(liquid, t, m, stops, opts.blend)
-        tilt_excess = float(np.max(np.arctan(np.linalg.norm(m["c"] + corr, axis=1)))) / opts.tilt_max
+        axes, e_c = _corrected_axes(liquid, t, m, stops, opts.blend)
+        tilt_excess = float(np.max(np.linalg.norm(e_c, axis=1))) / opts.tilt_max
         rot = tilt_rotations(axes, m["yaw"])
         q = track_poses(robot, q0, m["p"], rot)
         qd = np.gradient(q, opts.dt, axis=0)
@@ -251,7 +252,9 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         r_v = np.max(np.abs(qd), axis=0) / wl.v_max
         r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
         in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
-        _, alpha = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
+        _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
+        alpha_lin = np.linalg.norm(simulate_linear(liquid, opts.dt, m["a"]) - e_c, axis=1)
+        alpha = np.maximum(alpha_nl, alpha_lin)
         goal = opts.alpha_lim * (1.0 - opts.margin)
         a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
         if progress is not None:
@@ -285,11 +288,15 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
 
 def _corrected_axes(liquid: LiquidModel, t: np.ndarray, m: dict, stops: dict[int, int],
                     blend: float) -> tuple[np.ndarray, np.ndarray]:
-    """Container axes (N, 3) that keep the LP's liquid-to-container offset for the *nonlinear*
-    liquid: ``c + w (s_nl - s)``, ``s_nl`` the tangent coordinates of the nonlinear normal
+    """Container axes (N, 3) that keep the LP's liquid-to-container offset ``d = s - c`` for
+    both of verify's models (docs/tilt.md): the linear liquid ``tau`` (= the LP's ``s``, the same
+    equation) is read as a tilt vector in angles, the nonlinear one is the normal ``n_nl``
     (simulated without the container's rotation, which only enters its tiny relative damping),
-    ``w`` a smoothstep window that is 1 inside each segment and 0 for ``blend`` s at its stops
-    (the container comes to rest upright there). Also the correction's tangents (N, 2)."""
+    as the tilt vector ``e_nl`` of :func:`axis_tilt_vectors`. Where they differ (by 2 deg at a
+    27 deg swing: ``atan(a/g)`` against ``a/g``) the axis is put midway, ``(tau + e_nl)/2 - d``,
+    so each model sees ``d`` plus half the difference. A smoothstep window ``w`` (1 inside each
+    segment, 0 for ``blend`` s at its stops, where the container comes to rest upright) fades
+    from the LP's own axis to that one. Also the axes' tilt vectors (N, 2)."""
     n_nl, _ = simulate_relative(liquid, t, m["a"], axes_from_tangents(m["c"]),
                                 np.zeros((len(t), 3)))
     w = np.zeros(len(t))
@@ -299,8 +306,17 @@ def _corrected_axes(liquid: LiquidModel, t: np.ndarray, m: dict, stops: dict[int
         v = (t[k1] - t[k0:k1 + 1]) / max(blend, 1e-9)
         w[k0:k1 + 1] = _smoothstep(np.minimum(np.minimum(u, v), 1.0))
         k0 = k1
-    corr = w[:, None] * (n_nl[:, :2] / n_nl[:, 2:3] - m["s"])
-    return axes_from_tangents(m["c"] + corr), corr
+    own = axis_tilt_vectors(axes_from_tangents(m["c"]))
+    mid = 0.5 * (m["s"] + axis_tilt_vectors(n_nl)) - (m["s"] - m["c"])
+    e = (1.0 - w[:, None]) * own + w[:, None] * mid
+    return _axes_from_tilt_vectors(e), e
+
+
+def _axes_from_tilt_vectors(e: np.ndarray) -> np.ndarray:
+    """Unit axes (N, 3) of tilt vectors ``theta u`` (N, 2): the inverse of axis_tilt_vectors."""
+    th = np.linalg.norm(e, axis=1)
+    sinc = np.divide(np.sin(th), th, out=np.ones_like(th), where=th > 0)
+    return np.column_stack([e * sinc[:, None], np.cos(th)])
 
 
 def _smoothstep(u: np.ndarray) -> np.ndarray:
