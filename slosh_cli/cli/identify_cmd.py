@@ -75,12 +75,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     the depth camera (milk, dyed water; clear water is invisible to IR sensors). The camera needs
     no extrinsic calibration: the rest normal is estimated from the data.
     """
-    from slosh_cli.core.identify.pipeline import identify as identify_frames
-    from slosh_cli.core.identify.pipeline import locate
-    from slosh_cli.io import outputs
-    from slosh_cli.io.frame_fit import FrameReader, default_threads, pipeline_frames
     from slosh_cli.io.surface_process import SurfaceProcess
-    from slosh_cli.io.recording import open_recording
 
     max_jobs = 4 * (os.cpu_count() or 1)
     if jobs is not None and not 1 <= jobs <= max_jobs:
@@ -99,9 +94,16 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         raise InputError(f"--end ({end:g} s) must be after --start ({start:g} s)", field="--end")
 
     started = time.perf_counter()
-    threads = jobs or default_threads()
+    threads = jobs or max(1, os.cpu_count() or 1)   # as io/frame_fit.py's default_threads
     # the ROI search's process first, before any thread exists (see io/surface_process.py)
     helper = SurfaceProcess() if roi_given is None and threads > 1 else None
+    # the rest imported after the fork: the child starts its open3d import ~0.05 s earlier
+    from slosh_cli.core.identify.pipeline import identify as identify_frames
+    from slosh_cli.core.identify.pipeline import locate
+    from slosh_cli.io import outputs
+    from slosh_cli.io.frame_fit import FrameReader, pipeline_frames
+    from slosh_cli.io.recording import open_recording
+
     with contextlib.ExitStack() as stack:
         if helper is not None:
             stack.enter_context(helper)

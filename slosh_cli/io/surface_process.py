@@ -1,7 +1,8 @@
 """The automatic ROI search in a process of its own, so that importing open3d overlaps decoding.
 
 The ROI search (:func:`slosh_cli.core.identify.roi.find_surface`) uses open3d's RANSAC, and
-importing open3d costs ~0.4 s of CPU, mostly inside one C call (loading the library and
+importing open3d costs ~0.45 s of CPU (without its plotly viewer:
+:mod:`slosh_cli.core.identify.open3d_import`), mostly inside one C call (loading the library and
 registering its bindings) that holds the GIL throughout: a thread importing it would stall the
 threads that decode the frames (they need the GIL between frames). A process forked at the start
 imports it on the other core instead while the parent decodes, then finds the surface on the
@@ -44,8 +45,9 @@ def _quiet_child() -> None:
 
 def single_threaded_ransac() -> None:
     """open3d's RANSAC on one thread, seeded: the same ROI in every run and in either process."""
-    import open3d as o3d
+    from slosh_cli.core.identify.open3d_import import import_open3d
 
+    o3d = import_open3d()
     o3d.utility.set_max_threads(1)
     o3d.utility.random.seed(0)
 

@@ -69,7 +69,10 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
     """Find the liquid surface in a depth image (metres, 0 = none) and the part of it well inside
     the rim."""
     import cv2
-    import open3d as o3d
+
+    from slosh_cli.core.identify.open3d_import import import_open3d
+
+    o3d = import_open3d()
 
     o3d.utility.random.seed(0)   # same ROI on every run (RANSAC below)
     d = depth_m.astype(np.float32)
