@@ -118,7 +118,7 @@ def main() -> None:
     for name in args.paths.split(","):
         path = ROOT / "bench" / "paths" / f"{name}.yaml"
         kin = kinematic(path)
-        code, free = cli("plan", path, "--alpha-lim", "none", "--orientation", "tilt", "-o",
+        code, free = cli("plan", path, "--alpha-lim", "inf", "--orientation", "tilt", "-o",
                          work / f"{name}_free.csv", "--json", "--quiet")
         if code == 0:
             fr = [s / k for s, k in zip(free["segment_times_s"], kin)]

@@ -80,7 +80,7 @@ class TiltOptions:
     tilt_max: float = math.radians(DEFAULT_TILT_DEG)
     margin: float = 0.005
     lp_step: float = 0.008
-    wrist_share: float = 0.8
+    wrist_share: float = 1.0
     settle_time: float = 0.5
     pass_radius: float = 0.005
     max_time: float = 20.0
@@ -134,6 +134,7 @@ class _Scales:
     tilt: float = 1.0
     vel: float = 1.0
     acc: float = 1.0
+    wrist: float = 1.0     # the wrist stand-in's angular acceleration and jerk only
 
 
 def _segments(waypoints: list[Waypoint], targets: np.ndarray):
@@ -151,7 +152,7 @@ def _segments(waypoints: list[Waypoint], targets: np.ndarray):
 def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scales) -> lp.SegmentLimits:
     wl = robot.limits
     rate = opts.wrist_share * float(np.min(wl.v_max[3:6])) * sc.vel
-    rate_acc = opts.wrist_share * float(np.min(wl.a_max[3:6])) * sc.acc
+    rate_acc = opts.wrist_share * float(np.min(wl.a_max[3:6])) * sc.acc * sc.wrist
     tan_alpha = math.tan(min(opts.alpha_lim * (1.0 - opts.margin) * sc.alpha, opts.tilt_max))
     return lp.SegmentLimits(
         velocity=np.asarray(limits.velocity[:3]) * sc.vel,
@@ -270,7 +271,10 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
             new = replace(new, tilt=new.tilt / (1.005 * tilt_excess))
         if r_v.max() > 1.0:
             new = replace(new, vel=new.vel / (1.01 * float(r_v.max())))
-        if r_a.max() > 1.0:
+        if r_a.max() > 1.0 and int(np.argmax(r_a)) >= 3:
+            # a wrist joint: the container's turning is too quick, the pivot may stay as fast
+            new = replace(new, wrist=new.wrist / (1.01 * float(r_a.max())))
+        elif r_a.max() > 1.0:
             new = replace(new, acc=new.acc / (1.01 * float(r_a.max())))
         sc = new
     else:
