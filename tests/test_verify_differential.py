@@ -154,7 +154,11 @@ def check(case: Case) -> None:
         msg = f"{case.label} {name}: certified {math.degrees(ours):.5f} deg, truth {math.degrees(truth):.5f} deg"
         assert ours >= truth - BELOW_TOL, msg
         near_top = name == "nonlinear" and truth > math.radians(170.0)
-        if cert.ends_at_rest and not near_top:
+        # beyond 90 deg with damping the after-rest bound is the one from E - h^2/2 (README,
+        # "What verify certifies", step 6; docs/verify-bounds.md): proven, not tight for a
+        # swing that is not planar; a swing past the horizontal fails any alpha_lim anyway
+        damped_past_horizontal = name == "nonlinear" and truth > math.pi / 2 and case.model.xi > 0
+        if cert.ends_at_rest and not near_top and not damped_past_horizontal:
             assert ours <= LOOSE * truth + LOOSE_ABS, msg
 
 
@@ -207,3 +211,22 @@ def test_mujoco_ball_joint_pendulum_agrees_and_verify_covers_it(w, xi, gap, amp)
                       acceleration=acc, acc_hold="zoh")
     cert = certify(traj, model, None)
     assert cert.nonlinear.alpha_max >= max(mj, ref) - BELOW_TOL
+
+
+@pytest.mark.parametrize("samples, dist_m", [(3, 1e-6), (6, 1e-4)])
+def test_a_motion_of_a_few_samples_is_bounded_tightly(samples, dist_m):
+    """A rest-to-rest move of a few 4 ms samples (much shorter than a natural period): the
+    between-points bound on the sample step alone was 6-38 % above the truth here; the grid
+    now puts MIN_MOTION_POINTS points over the sampled part (core/certify/verify.py)."""
+    model = LiquidModel(22.7, 0.008)
+    t = np.arange(samples) * 0.004
+    s = t / t[-1]
+    pos = np.zeros((samples, 3))
+    pos[:, 0] = dist_m * (10 * s**3 - 15 * s**4 + 6 * s**5)   # short enough to end at rest
+    cert = certify(Trajectory(t=t, position=pos), model, None)
+    assert cert.ends_at_rest
+    ref = reference_maxima(model.omega_n, model.xi, pieces_from_positions(t, pos),
+                           max_tail_periods=12)
+    for name in ("linear", "nonlinear"):
+        ours, truth = cert.models[name].alpha_max, ref[name][0]
+        assert truth - BELOW_TOL <= ours <= LOOSE * truth, (name, ours, truth)

@@ -165,8 +165,9 @@ def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:
     return PPoly(np.ascontiguousarray(c), np.array(x, dtype=float), extrapolate=False)
 
 
-def evaluation_grid(t: np.ndarray, max_step: float) -> np.ndarray:
-    """The sample times, each interval subdivided evenly so that no step exceeds ``max_step``."""
+def evaluation_grid(t: np.ndarray, max_step) -> np.ndarray:
+    """The sample times, each interval subdivided evenly so that no step exceeds ``max_step``
+    (a number, or one per interval)."""
     h = np.diff(t)
     k = np.maximum(1, np.ceil(h / max_step - 1e-9).astype(int))
     idx = np.repeat(np.arange(h.size), k)

@@ -245,6 +245,20 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
     return max(best, bound), max(0.0, bound - best)
 
 
+MIN_MOTION_POINTS = 64
+"""Grid points over the sampled part at least: the between-points bound adds ~h^2 |s''| / 4,
+which for a motion shorter than a natural period (a few samples) is of the order of the swing
+itself when h is the sample step; 64 points keep it below ~0.1 % there."""
+
+
+def _grid_steps(x: np.ndarray, h: float, t_last: float) -> np.ndarray:
+    """The largest grid step per input piece: ``h``, and over the sampled part (up to
+    ``t_last``) also at most its duration / MIN_MOTION_POINTS."""
+    span = t_last - float(x[0])
+    fine = min(h, span / MIN_MOTION_POINTS) if span > 0 else h
+    return np.where(x[:-1] < t_last - 1e-12, fine, h)
+
+
 def _finish(name, grid, alpha, upper, margin, motion_end, after, after_margin) -> ModelCertificate:
     during_mask = grid[1:] <= motion_end + 1e-12
     during = float(np.max(upper[during_mask], initial=0.0))
@@ -299,7 +313,7 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     t_stop = max(t_last, motion_end) + after_periods * model.period if ends_at_rest else t_last
     acc = rest_extended(motion, t_stop)
     h = model.period / points_per_period
-    grid = evaluation_grid(acc.x, h)
+    grid = evaluation_grid(acc.x, _grid_steps(acc.x, h, t_last))
     a_start, a_end = interval_inputs(acc, grid)
     after_from = motion_end if ends_at_rest else None
     tin = None if orient is None else TiltedInput(orient, grid)
