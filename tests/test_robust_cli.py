@@ -5,18 +5,13 @@ from pathlib import Path
 
 import numpy as np
 from conftest import invoke
+from cli_checks import one_line_error
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 SAMPLE = DATA / "sample_traj.csv"
 TANK_MODEL = DATA / "sample_model.yaml"
 
 
-def one_line_error(res, *fragments):
-    assert res.exit_code == 2, res.output
-    err = res.stderr.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("error: "), res.stderr
-    for f in fragments:
-        assert f in err[0], err[0]
 
 
 def test_ranges_report_the_box_and_fail_above_the_limit():

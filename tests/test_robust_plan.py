@@ -14,6 +14,7 @@ from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.liquid_grid import GRID_PHASE, liquid_grid, omega_values
 from slosh_cli.core.min_time.rollout import free_max, rollout
 from slosh_cli.core.min_time.segment import min_time_segment
+from cli_checks import one_line_error
 
 TANK_MODEL = Path(__file__).resolve().parents[1] / "data" / "sample_model.yaml"
 # a short straight move (0.2 m) at a coarse sample time: small SOCPs
@@ -39,12 +40,6 @@ def path_file(tmp_path):
     return p
 
 
-def one_line_error(res, *fragments):
-    assert res.exit_code == 2, res.output
-    err = res.stderr.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("error: "), res.stderr
-    for f in fragments:
-        assert f in err[0], err[0]
 
 
 # -- the grid ------------------------------------------------------------------------------------

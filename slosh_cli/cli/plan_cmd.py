@@ -147,7 +147,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     with the same models. Nothing is written if the run fails or breaks a limit (exit 2).
     """
     from slosh_cli.io import outputs
-    from slosh_cli.io.atomic import atomic_write_text
+    from slosh_cli.io.atomic import atomic_write_all
     from slosh_cli.io.path_file import read_path
     from slosh_cli.io.traj_csv import trajectory_to_csv
 
@@ -205,13 +205,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         ref = res if not math.isfinite(spec.alpha_lim) else run_plan(
             spec, RunOptions(mode=mode, cone=cone, method=method, alpha_lim=math.inf)).plan
         png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})")
-    atomic_write_text(out, csv_text)
-    if rapid_text is not None:
-        atomic_write_text(rapid_path, rapid_text)
-    if png is not None:
-        from slosh_cli.io.atomic import atomic_write_bytes
-
-        atomic_write_bytes(plot_path, png)
+    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, png)])
     outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method

@@ -44,7 +44,7 @@ def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_
     from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
     from slosh_cli.errors import InfeasibleError
     from slosh_cli.io import outputs
-    from slosh_cli.io.atomic import atomic_write_bytes, atomic_write_text
+    from slosh_cli.io.atomic import atomic_write_all
     from slosh_cli.io.traj_csv import trajectory_to_csv
 
     settings = spec.settings
@@ -82,11 +82,7 @@ def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_
 
         png = tilt_figure_png(plan.t, plan.alpha_rel, plan.tilt, spec.alpha_lim,
                               plan.motion_time, title=f"{path_file} (tilt)")
-    atomic_write_text(out, csv_text)
-    if rapid_text is not None:
-        atomic_write_text(rapid_path, rapid_text)
-    if png is not None:
-        atomic_write_bytes(plot_path, png)
+    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, png)])
     outputs.commit()
     deg = math.degrees
     result = {

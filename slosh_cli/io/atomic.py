@@ -38,3 +38,17 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     outputs.write_text(path, text)
+
+
+def atomic_write_all(files: list[tuple]) -> None:
+    """Write each ``(path, content)`` whose path and content are given (str: text, bytes: as
+    is), in order: a command's outputs, staged until ``outputs.commit()``. A list, not a dict:
+    two outputs given the same path must reach the output set, which refuses them."""
+    for path, content in files:
+        if path is None or content is None:
+            continue
+        if isinstance(content, bytes):
+            atomic_write_bytes(path, content)
+        else:
+            atomic_write_text(path, content)
+
