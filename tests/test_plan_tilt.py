@@ -138,3 +138,17 @@ def test_tilt_rotation_has_the_axis_and_keeps_the_heading(cx, cy, yaw):
     # x axis projected on the horizontal keeps the heading when the tilt is along it
     if abs(cy) < 1e-12 and abs(yaw) < 1e-12:
         assert abs(r[0][1, 0]) < 1e-12
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2))
+def test_axes_from_tilt_vectors_inverts_axis_tilt_vectors(ex, ey):
+    from slosh_cli.core.certify.orientation import axis_tilt_vectors
+    from slosh_cli.core.tilt_plan.orientation import axes_from_tilt_vectors
+
+    e = np.array([[ex, ey]])
+    z = axes_from_tilt_vectors(e)
+    assert abs(np.linalg.norm(z[0]) - 1.0) < 1e-12
+    assert np.degrees(np.arccos(np.clip(z[0, 2], -1, 1))) == pytest.approx(
+        np.degrees(np.hypot(ex, ey)), abs=1e-9)                 # the tilt angle is |e|
+    assert np.allclose(axis_tilt_vectors(z), e, atol=1e-12)

@@ -51,4 +51,3 @@ def atomic_write_all(files: list[tuple]) -> None:
             atomic_write_bytes(path, content)
         else:
             atomic_write_text(path, content)
-

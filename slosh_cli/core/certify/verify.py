@@ -248,7 +248,9 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
 MIN_MOTION_POINTS = 64
 """Grid points over the sampled part at least: the between-points bound adds ~h^2 |s''| / 4,
 which for a motion shorter than a natural period (a few samples) is of the order of the swing
-itself when h is the sample step; 64 points keep it below ~0.1 % there."""
+itself when h is the sample step (6-38 % above the truth for moves of 3-6 samples); with 64
+points those moves are certified within 0.4 % of the independent reference
+(tests/test_verify_differential.py, test_a_motion_of_a_few_samples_is_bounded_tightly)."""
 
 
 def _grid_steps(x: np.ndarray, h: float, t_last: float) -> np.ndarray:

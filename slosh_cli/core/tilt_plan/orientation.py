@@ -17,6 +17,14 @@ def axes_from_tangents(c: np.ndarray) -> np.ndarray:
     return z / np.linalg.norm(z, axis=1, keepdims=True)
 
 
+def axes_from_tilt_vectors(e: np.ndarray) -> np.ndarray:
+    """Unit axes (N, 3) of tilt vectors ``theta u`` (N, 2) (tilt angle times the unit direction
+    of the lean): the inverse of :func:`slosh_cli.core.certify.orientation.axis_tilt_vectors`."""
+    th = np.linalg.norm(e, axis=1)
+    sinc = np.divide(np.sin(th), th, out=np.ones_like(th), where=th > 0)
+    return np.column_stack([e * sinc[:, None], np.cos(th)])
+
+
 def tilt_rotations(axes: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3): ``R(e_z -> z_c) Rz(yaw)`` (Rodrigues, minimal rotation)."""
     z = np.asarray(axes, dtype=float)

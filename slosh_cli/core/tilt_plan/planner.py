@@ -35,13 +35,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from slosh_cli.core.certify.orientation import axis_tilt_vectors
-from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
 from slosh_cli.core.tilt_plan import segment_lp as lp
-from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, tilt_rotations
-from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_linear, simulate_relative
+from slosh_cli.core.tilt_plan.orientation import (
+    axes_from_tangents,
+    axes_from_tilt_vectors,
+    tilt_rotations,
+)
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
 from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -254,7 +258,8 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
         in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
         _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
-        alpha_lin = np.linalg.norm(simulate_linear(liquid, opts.dt, m["a"]) - e_c, axis=1)
+        tau = simulate_linear(liquid, t, m["a"][:, :2])[:, 0, :]   # verify's linear model
+        alpha_lin = np.linalg.norm(tau - e_c, axis=1)
         alpha = np.maximum(alpha_nl, alpha_lin)
         goal = opts.alpha_lim * (1.0 - opts.margin)
         a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
@@ -313,14 +318,7 @@ def _corrected_axes(liquid: LiquidModel, t: np.ndarray, m: dict, stops: dict[int
     own = axis_tilt_vectors(axes_from_tangents(m["c"]))
     mid = 0.5 * (m["s"] + axis_tilt_vectors(n_nl)) - (m["s"] - m["c"])
     e = (1.0 - w[:, None]) * own + w[:, None] * mid
-    return _axes_from_tilt_vectors(e), e
-
-
-def _axes_from_tilt_vectors(e: np.ndarray) -> np.ndarray:
-    """Unit axes (N, 3) of tilt vectors ``theta u`` (N, 2): the inverse of axis_tilt_vectors."""
-    th = np.linalg.norm(e, axis=1)
-    sinc = np.divide(np.sin(th), th, out=np.ones_like(th), where=th > 0)
-    return np.column_stack([e * sinc[:, None], np.cos(th)])
+    return axes_from_tilt_vectors(e), e
 
 
 def _smoothstep(u: np.ndarray) -> np.ndarray:
