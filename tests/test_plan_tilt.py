@@ -149,6 +149,17 @@ def test_axes_from_tilt_vectors_inverts_axis_tilt_vectors(ex, ey):
     e = np.array([[ex, ey]])
     z = axes_from_tilt_vectors(e)
     assert abs(np.linalg.norm(z[0]) - 1.0) < 1e-12
-    assert np.degrees(np.arccos(np.clip(z[0, 2], -1, 1))) == pytest.approx(
-        np.degrees(np.hypot(ex, ey)), abs=1e-9)                 # the tilt angle is |e|
+    tilt = np.arctan2(np.hypot(z[0, 0], z[0, 1]), z[0, 2])   # (arccos loses small angles)
+    assert tilt == pytest.approx(np.hypot(ex, ey), abs=1e-12)  # the tilt angle is |e|
     assert np.allclose(axis_tilt_vectors(z), e, atol=1e-12)
+
+
+def test_the_planners_linear_pendulum_is_the_models():
+    from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+    from slosh_cli.core.tilt_plan.pendulum import simulate_linear as planner_linear
+
+    model = LiquidModel(22.7, 0.008)
+    acc = np.cumsum(np.random.default_rng(0).normal(size=(400, 3)), axis=0)
+    t = np.arange(400) * 0.004
+    ref = simulate_linear(model, t, acc[:, :2])[:, 0, :]
+    assert np.max(np.abs(planner_linear(model, 0.004, acc) - ref)) <= 1e-12 * np.max(np.abs(ref))

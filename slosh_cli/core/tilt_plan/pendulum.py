@@ -1,10 +1,9 @@
 """The liquid's angle to a tilting, turning container: the nonlinear spherical pendulum of
 ``slosh_cli.core.liquid.nonlinear`` with its damping on the velocity *relative to the
 container* (``n' - w_c x n``, ``w_c`` the container's angular velocity), which is what that
-model's damping term means once the container rotates. Used by the tilt planner, with the linear
-pendulum of :func:`slosh_cli.core.liquid.model.simulate_linear` (whose angle to the container
-``slosh verify`` reads as ``|tau - tau_c|``, docs/tilt.md "The models"), to check its plan
-against both of verify's models; the tests
+model's damping term means once the container rotates; and the linear pendulum (paper eq. 10)
+whose angle to the container ``slosh verify`` reads as ``|tau - tau_c|`` (docs/tilt.md, "The
+models"). Used by the tilt planner to check its plan against both of verify's models; the tests
 check the written trajectory with verify and with an independent implementation
 (tests/reference_plan_tilt.py)."""
 
@@ -12,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.liquid.tilt import relative_angle
@@ -51,3 +51,30 @@ def simulate_relative(liquid: LiquidModel, t: np.ndarray, acc: np.ndarray, axis:
     n = sol.y[:3].T
     return n, relative_angle(n, axis)
 
+
+def simulate_linear(liquid: LiquidModel, dt: float, acc: np.ndarray) -> np.ndarray:
+    """The linear pendulum's tilt vector ``tau`` (N, 2) rad at samples ``dt`` apart, the liquid
+    at rest at the first, driven by the horizontal acceleration ``acc[:, :2]`` interpolated
+    linearly between samples (verify's ``acceleration_hold: linear``); exact per step (matrix
+    exponential of the pendulum with the input's value and slope as states).
+
+    The same as :func:`slosh_cli.core.liquid.model.simulate_linear` to ~1e-14 (checked in
+    tests/test_plan_tilt.py). Kept because the tilt LP's optimum is degenerate: a 1e-14 change of
+    this angle changes the next round's plan (straight at 10 deg: 0.976 s instead of 0.984 s,
+    both passing), and BENCHMARKS.md's tilt rows were measured with this one; swap it with the
+    next re-measurement of those rows."""
+    w, c = liquid.omega_n, 2.0 * liquid.xi * liquid.omega_n
+    m = np.zeros((4, 4))
+    m[0, 1] = 1.0
+    m[1, 0], m[1, 1], m[1, 2] = -w * w, -c, w * w / liquid.g
+    m[2, 3] = 1.0
+    e = expm(m * dt)[:2]
+    a = np.asarray(acc, dtype=float)[:, :2]
+    slope = np.diff(a, axis=0) / dt
+    tau = np.zeros((len(a), 2))
+    for i in range(2):
+        x = np.zeros(2)
+        for k in range(len(a) - 1):
+            x = e @ np.array([x[0], x[1], a[k, i], slope[k, i]])
+            tau[k + 1, i] = x[0]
+    return tau

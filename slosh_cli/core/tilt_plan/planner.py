@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from slosh_cli.core.certify.orientation import axis_tilt_vectors
-from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
@@ -45,7 +45,7 @@ from slosh_cli.core.tilt_plan.orientation import (
     axes_from_tilt_vectors,
     tilt_rotations,
 )
-from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_linear, simulate_relative
 from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -258,8 +258,7 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
         in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
         _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
-        tau = simulate_linear(liquid, t, m["a"][:, :2])[:, 0, :]   # verify's linear model
-        alpha_lin = np.linalg.norm(tau - e_c, axis=1)
+        alpha_lin = np.linalg.norm(simulate_linear(liquid, opts.dt, m["a"]) - e_c, axis=1)
         alpha = np.maximum(alpha_nl, alpha_lin)
         goal = opts.alpha_lim * (1.0 - opts.margin)
         a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
