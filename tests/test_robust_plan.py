@@ -154,3 +154,10 @@ def test_box_flag_usage_errors(path_file, tmp_path):
     one_line_error(invoke("bound", path_file, "--omega-n", "21:23", "--xi", "0:0.01"), "undamped")
     one_line_error(invoke("bound", path_file, "--omega-n", "23:21", "--xi", "0.01"), "LO <= HI")
     assert not out.exists()
+
+
+def test_a_box_is_planned_upright_only(path_file, tmp_path):
+    out = tmp_path / "x.csv"
+    one_line_error(invoke("plan", path_file, "-o", out, "--orientation", "tilt", *BOX),
+                   "upright only", "--orientation tilt")
+    assert not out.exists()
