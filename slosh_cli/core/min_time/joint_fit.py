@@ -47,14 +47,25 @@ a slightly smaller angle changes a leg by a fraction of a per cent, but the resi
 starts from may change more, and the carried per-axis limits (an axis the leg hardly used keeps
 a small one) may then forbid damping it -- the leg only stops after waiting, twice as long."""
 CARRY_SAMPLES = 2
+GUESS_FILL = 0.97
+"""A leg planned with guessed limits (``LegLimits.guessed``: the joint fit of the same leg on a
+coarser sample step) is kept only if it uses at least this share of ``fill``; below, its limits
+are raised by what the dry run leaves free (at most GUESS_RAISE) and the fit goes on from there:
+the guess must not make the leg slower than fitting it on the fine step would."""
+GUESS_RAISE = 1.25
+UNUSED_SHARE = 1e-3
+"""A DoF a leg does not use keeps this share of its task limit when the peaks are scaled (a
+positive limit, which the SOCP needs)."""
 
 
 @dataclass(frozen=True)
 class LegLimits:
-    """The task limits a leg was planned with and the time scale of what bound (1: none)."""
+    """The task limits a leg was planned with and the time scale of what bound (1: none);
+    ``guessed``: found on a coarser step (:data:`GUESS_FILL`), not by this leg's own dry run."""
 
     limits: TaskLimits
     scale: float
+    guessed: bool = False
 
 
 def carried_cap(n_earlier: int) -> int:
@@ -64,7 +75,7 @@ def carried_cap(n_earlier: int) -> int:
 
 def fit_leg(plan_one: Callable[[TaskLimits, bool], Leg], limits: TaskLimits, carried: LegLimits | None,
             robot: RobotModel | None, q: np.ndarray | None, dt: float, fill: float,
-            name: str) -> tuple[Leg, LegLimits, np.ndarray | None]:
+            name: str, replay_dt: float | None = None) -> tuple[Leg, LegLimits, np.ndarray | None]:
     """Plan one leg (``plan_one`` of the task limits) and, with the robot at ``q``, re-plan it
     until a joint dry run fits within ``fill`` of the joint limits.
 
@@ -75,8 +86,10 @@ def fit_leg(plan_one: Callable[[TaskLimits, bool], Leg], limits: TaskLimits, car
     scale (the product of min(c_v, sqrt(c_a)), the time scale of what bound) and the joints at
     its end. ``carried`` is an earlier build's limits to start from: ``plan_one(lim, True)`` plans
     with them and may raise InfeasibleError when the leg would last longer than
-    :func:`carried_cap` allows, and the leg is then planned from the task limits. ``name`` is the
-    stop's, for the message.
+    :func:`carried_cap` allows, and the leg is then planned from the task limits. Guessed
+    limits (``carried.guessed``) that leave the joints more than :data:`GUESS_FILL` free are
+    raised instead. ``name`` is the stop's, for the message. ``replay_dt``: the dry run's step
+    (None: ``dt``; a leg planned on a coarser step is replayed on the controller's).
 
     Raises:
         InfeasibleError: no pass fits.
@@ -93,10 +106,18 @@ def fit_leg(plan_one: Callable[[TaskLimits, bool], Leg], limits: TaskLimits, car
             continue
         if robot is None:
             return leg, LegLimits(lim_c, scale), q
-        r_v, r_a, q_end = _joint_ratios(robot, q, leg, dt)
+        r_v, r_a, q_end = _joint_ratios(robot, q, leg, dt if replay_dt is None else replay_dt)
         c_v = min(1.0, fill / r_v if r_v > 0 else 1.0)
         c_a = min(1.0, fill / r_a if r_a > 0 else 1.0)
         if c_v >= FITS and c_a >= FITS:
+            up_v, up_a = _raise(carried, limits, r_v, r_a, fill)
+            if up_v > 1.0 or up_a > 1.0:
+                # the coarse step's fit was more cautious than this leg needs: raise what it
+                # lowered toward the joint limit and fit from there
+                scale = min(1.0, scale * min(up_v, np.sqrt(up_a)))
+                lim_c, carried = _scaled_peaks(limits, leg, up_v, up_a, dt), None
+                attempt += 1
+                continue
             if carried is not None and max(r_v, r_a) < OVER_SCALED * fill:
                 # the carried-over scaling is more than this build needs (another residual
                 # swing, a smaller angle): start again from the task limits
@@ -116,6 +137,24 @@ def fit_leg(plan_one: Callable[[TaskLimits, bool], Leg], limits: TaskLimits, car
                           "limits")
 
 
+def _raise(carried: LegLimits | None, limits: TaskLimits, r_v: float, r_a: float,
+           fill: float) -> tuple[float, float]:
+    """For a leg planned with guessed limits that fits: the factors (>= 1) by which to raise
+    its peak velocity and acceleration, each one that the guess lowered below the task limits
+    while the dry run uses less than GUESS_FILL of ``fill`` for it (1: keep)."""
+    if carried is None or not carried.guessed:
+        return 1.0, 1.0
+
+    def up(r: float, guess: np.ndarray, task: np.ndarray) -> float:
+        lowered = bool(np.any(np.asarray(guess) < np.asarray(task)))
+        if not lowered or r >= GUESS_FILL * fill:
+            return 1.0
+        return GUESS_RAISE if r <= 0 else min(GUESS_RAISE, REPLAN_UNDER * fill / r)
+
+    g = carried.limits
+    return (up(r_v, g.velocity, limits.velocity), up(r_a, g.acceleration, limits.acceleration))
+
+
 def _scaled_peaks(limits: TaskLimits, leg: Leg, c_v: float, c_a: float, dt: float) -> TaskLimits:
     """Task limits: ``c_v`` times the leg's peak velocity and ``c_a`` times its peak acceleration
     per DoF, the peak jerk times ``c_a^1.5`` (the acceleration phases time-scaled by
@@ -126,27 +165,43 @@ def _scaled_peaks(limits: TaskLimits, leg: Leg, c_v: float, c_a: float, dt: floa
     for peak, lim, c in ((np.abs(leg.velocity).max(axis=0), limits.velocity, c_v),
                          (np.abs(leg.acceleration).max(axis=0), limits.acceleration, c_a),
                          (jerk, limits.jerk, c_a**1.5)):
-        out.append(np.minimum(lim, np.maximum(peak * c, 1e-3 * lim)))
+        out.append(np.minimum(lim, np.maximum(peak * c, UNUSED_SHARE * lim)))
     return TaskLimits(*out)
+
+
+def _fine_samples(leg: Leg, sub: int) -> tuple[np.ndarray, np.ndarray]:
+    """The leg's task positions and velocities at ``sub`` samples per sample (each sample's
+    acceleration held over it, as the SOCP's motion is), for a dry run on the controller's step."""
+    if sub == 1:
+        return leg.position, leg.velocity
+    u = np.arange(sub)[None, :, None] / sub  # share of a sample
+    h = leg.solution.dt
+    p, v, a = leg.position[:-1, None], leg.velocity[:-1, None], leg.acceleration[:-1, None]
+    pos = p + v * u * h + 0.5 * a * (u * h) ** 2
+    vel = v + a * u * h
+    return (np.vstack([pos.reshape(-1, 4), leg.position[-1:]]),
+            np.vstack([vel.reshape(-1, 4), leg.velocity[-1:]]))
 
 
 def _joint_ratios(robot: RobotModel, q0: np.ndarray, leg: Leg, dt: float,
                   tilt_time_constant: float = 0.08) -> tuple[float, float, np.ndarray]:
     """Replay a leg in joint space with the controller's unconstrained tracking step (the same
-    square system as :func:`slosh_cli.core.reactive.kin_scale.kinematic_leg`) and return the
-    largest joint velocity and acceleration ratios (value / limit) and the joints at the end."""
+    square system as :func:`slosh_cli.core.reactive.kin_scale.kinematic_leg`) on the step ``dt``
+    (a leg planned on a multiple of it is replayed on ``dt``) and return the largest joint
+    velocity and acceleration ratios (value / limit) and the joints at the end."""
+    position, velocity = _fine_samples(leg, max(1, int(round(leg.solution.dt / dt))))
     lim = robot.limits
     q = np.asarray(q0, dtype=float).copy()
     qd = np.zeros_like(q)
     fs = robot.frame_state(q, qd)
-    yaw = unwrap_near(fs.yaw, leg.position[0, 3])
+    yaw = unwrap_near(fs.yaw, position[0, 3])
     x = np.array([*fs.position, yaw])
     r_v = r_a = 0.0
-    for k in range(1, leg.n + 1):
+    for k in range(1, len(position)):
         xd = fs.velocity[UP]
         jac, jdq = fs.jacobian, fs.jdot_qdot
-        r_p = leg.position[k] - x - dt * xd - 0.5 * dt * dt * jdq[UP]
-        r_vel = leg.velocity[k] - xd - dt * jdq[UP]
+        r_p = position[k] - x - dt * xd - 0.5 * dt * dt * jdq[UP]
+        r_vel = velocity[k] - xd - dt * jdq[UP]
         y = (0.5 * r_p + r_vel) / (1.25 * dt)
         zc = fs.rotation[:, 2]
         w_des = np.array([zc[1], -zc[0]]) / tilt_time_constant

@@ -19,7 +19,10 @@ the yaw limits need it); headings given at pass-through waypoints are not follow
 With the robot given, each leg is dry-run in joint space (the controller's unconstrained
 tracking, as :mod:`slosh_cli.core.reactive.kin_scale` does for the generator) and re-planned
 with lower limits while a joint would use more than ``fill`` of its velocity or acceleration
-limit (:mod:`slosh_cli.core.min_time.joint_fit`).
+limit (:mod:`slosh_cli.core.min_time.joint_fit`). That fit is first done on ``COARSE`` times the
+sample step (SOCPs a quarter the size, each coarse leg dry-run on the controller's step), and
+the fine fit starts from the limits it found (:func:`_coarse_fit`): a joint-limited leg needs a
+few re-plans, which were most of a first build's planning time.
 
 :mod:`slosh_cli.core.min_time.certified_reference` picks the angle so that the legs certify below
 the limit; :class:`slosh_cli.core.min_time.optimal_reference.OptimalReference` replays them.
@@ -36,6 +39,7 @@ from slosh_cli.core.liquid.cone import cone_kind
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.joint_fit import (
     JOINT_FILL,
+    UNUSED_SHARE,
     LegLimits,
     carried_cap,
     fit_leg,
@@ -50,7 +54,7 @@ from slosh_cli.core.min_time.segment import (
 )
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
-from slosh_cli.errors import InfeasibleError, ModelError
+from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 
 @dataclass(frozen=True)
@@ -213,6 +217,9 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         last: list = [built, None]  # the previous re-plan's length and limits
         if progress is not None:
             progress(f"leg {len(legs) + 1} of {n_legs} (to {waypoints[i].name})")
+        if carried is None and built is None and robot is not None:
+            carried, last[0] = _coarse_fit(prev, wp, i, vias, targets, limits, liquid, alpha,
+                                           s0, opts, s_extra, robot, q, waypoints[i].name)
 
         def plan_one(lim: TaskLimits, carried: bool = False, prev=prev, wp=wp, i=i, vias=vias,
                      s0=s0, last=last, built=built, s_extra=s_extra) -> Leg:
@@ -240,14 +247,58 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
                        liquids=tuple(opts.liquids))
 
 
+def _coarse_fit(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int],
+                targets: np.ndarray, limits: TaskLimits, liquid: LiquidModel, alpha: float,
+                s0: np.ndarray, opts: LegOptions, s_extra: tuple[np.ndarray, ...],
+                robot: RobotModel, q: np.ndarray, name: str) -> tuple[LegLimits | None, int | None]:
+    """The joint fit of a leg done on ``COARSE dt`` first (SOCPs a quarter the size; the
+    re-plans of a joint-limited leg are most of a first build's time), each coarse leg dry-run
+    on the controller's step: the limits it ends with, as a guess for the fine fit (None if no
+    joint bound), and the leg's length in fine samples, where the fine search starts (None: the
+    coarse plan failed, and the fine fit goes as it would without it)."""
+    if not np.isfinite(alpha):
+        return None, None
+    coarse = replace(opts, dt=COARSE * opts.dt)
+    last: list = [None]
+
+    def plan_coarse(lim: TaskLimits, carried: bool = False) -> Leg:
+        leg = _plan_leg(prev, wp, stop, vias, targets, lim, liquid, alpha, s0, coarse,
+                        last[0], s_extra=s_extra, coarse_hint=False)
+        last[0] = leg.n
+        return leg
+
+    try:
+        leg, ll, _ = fit_leg(plan_coarse, limits, None, robot, q, coarse.dt, opts.fill, name,
+                             replay_dt=opts.dt)
+    except (InfeasibleError, KinematicsError):
+        return None, None
+    guess = None if ll.scale >= 1.0 else LegLimits(_unused_freed(ll.limits, limits), ll.scale,
+                                                   guessed=True)
+    return guess, leg.n * COARSE
+
+
+def _unused_freed(guess: TaskLimits, task: TaskLimits) -> TaskLimits:
+    """The guessed limits with every DoF the coarse leg did not use (kept at the joint fit's
+    floor, ``joint_fit.UNUSED_SHARE`` of the task limit) given its task limit back: the fine leg
+    may need it to damp a swing the coarse one did not see (what the leg uses there is still
+    dry-run against the joint limits)."""
+    def freed(g, t):
+        g, t = np.asarray(g, dtype=float), np.asarray(t, dtype=float)
+        return np.where(g <= UNUSED_SHARE * t * (1.0 + 1e-9), t, g)
+
+    return TaskLimits(freed(guess.velocity, task.velocity),
+                      freed(guess.acceleration, task.acceleration), freed(guess.jerk, task.jerk))
+
+
 def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targets: np.ndarray,
               limits: TaskLimits, liquid: LiquidModel, alpha: float, s0: np.ndarray,
               opts: LegOptions, n_hint: int | None = None, max_n: int | None = None,
-              s_extra: tuple[np.ndarray, ...] = ()) -> Leg:
+              s_extra: tuple[np.ndarray, ...] = (), coarse_hint: bool = True) -> Leg:
     """The min-time leg from ``prev`` to the stop ``wp`` through the waypoints ``vias``, its
-    search started from ``n_hint`` samples (None: from the leg planned with ``COARSE dt``),
-    given up (InfeasibleError) beyond ``max_n`` samples (None: ``opts.max_time``); ``s_extra``:
-    the further liquids' slosh states at its start (a robust plan)."""
+    search started from ``n_hint`` samples (None: from the leg planned with ``COARSE dt``, or
+    with ``coarse_hint`` False from the analytic minimum), given up (InfeasibleError) beyond
+    ``max_n`` samples (None: ``opts.max_time``); ``s_extra``: the further liquids' slosh states
+    at its start (a robust plan)."""
     vel, acc, jerk = (np.asarray(limits.velocity), np.asarray(limits.acceleration),
                       np.asarray(limits.jerk))
     dt = opts.dt
@@ -264,7 +315,7 @@ def _plan_leg(prev: np.ndarray, wp: np.ndarray, stop: int, vias: list[int], targ
                          jerk=jerk[:3] if opts.use_jerk else None,
                          sample_bound=cone_kind(opts.cone), vertical=True,
                          liquids=opts.liquids, liquids_s0=s_extra)
-    if n_hint is None:
+    if n_hint is None and coarse_hint:
         n_hint = _coarse_hint(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt, seg)
     sol = min_time_segment(prev[:3], wp[:3], liquid, vel[:3], acc[:3], alpha, dt,
                            replace(seg, n_hint=n_hint))
