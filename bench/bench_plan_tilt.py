@@ -4,7 +4,8 @@ plan, per benchmark path and alpha_lim, every figure from the CLI's own output (
 Per path and alpha_lim:
 * the tilt plan (`slosh plan PATH --alpha-lim A --orientation tilt -o t.csv --json`): motion
   time, per-segment times, largest tilt, joint velocity/acceleration ratios, stop error and
-  overshoot;
+  overshoot, and which plan it kept (`kept`: `tilt`, or `upright` where the tilted one was not
+  faster: core/tilt_plan/fastest.py);
 * `slosh verify t.csv --alpha-lim A --json` on that file: PASS/FAIL and alpha_rel max of both
   models (the certificate, after-rest included);
 * `slosh bound PATH --json`: `kinematic_time_s` per segment (no slosh, no jerk, no joint limits;
@@ -55,6 +56,23 @@ def kinematic(path: Path) -> list[float]:
     return [max(s["kinematic_time_s"], s["yaw_time_s"]) for s in b["segments"]]
 
 
+def segments(tp: dict) -> list[float]:
+    """Per stop-to-stop segment its duration, s: the tilt plan's own, or (the upright plan was
+    kept) from the arrival times."""
+    if "segment_times_s" in tp:
+        return tp["segment_times_s"]
+    times = [0.0] + [s["time_s"] for s in tp["stops"]]
+    return [b - a for a, b in zip(times, times[1:])]
+
+
+def joint_ratio(tp: dict, key: str) -> float:
+    """The largest joint ratio (``joint_velocity_ratio`` or ``joint_acceleration_ratio``) of
+    either plan's JSON."""
+    if key in tp:
+        return max(tp[key])
+    return max(leg[key] for leg in tp["legs"])
+
+
 def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
     t_csv, u_csv = work / f"{path.stem}_{alpha:g}_tilt.csv", work / f"{path.stem}_{alpha:g}_up.csv"
     code, tp = cli("plan", path, "--alpha-lim", alpha, "--orientation", "tilt", "-o", t_csv,
@@ -66,14 +84,15 @@ def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
     vcode, v = cli("verify", t_csv, "--alpha-lim", alpha, "--json")
     ucode, up = cli("plan", path, "--alpha-lim", alpha, "--orientation", "upright", "--method",
                     "optimal", "-o", u_csv, "--json", "--quiet")
-    seg = tp["segment_times_s"]
+    seg = segments(tp)
     ratios = [s / k for s, k in zip(seg, kin)]
     row.update({
+        "kept": tp["plan_orientation"],
         "tilt_time_s": tp["motion_time_s"], "tilt_segments_s": seg, "kinematic_segments_s": kin,
         "segment_ratios": ratios, "max_ratio": max(ratios),
         "tilt_max_deg": tp["tilt_max_deg"],
-        "joint_velocity_ratio": max(tp["joint_velocity_ratio"]),
-        "joint_acceleration_ratio": max(tp["joint_acceleration_ratio"]),
+        "joint_velocity_ratio": joint_ratio(tp, "joint_velocity_ratio"),
+        "joint_acceleration_ratio": joint_ratio(tp, "joint_acceleration_ratio"),
         "stop_error_mm": max(1000 * s["error_m"] for s in tp["stops"]),
         "overshoot_mm": max(1000 * s["overshoot_m"] for s in tp["stops"]),
         "verify_exit": vcode,
@@ -114,17 +133,18 @@ def main() -> None:
     rows = []
     print(f"{'path':<16} {'a':>3} {'tilt s':>7} {'kin s':>6} {'ratio':>6} {'upright s':>9} "
           f"{'gain':>6} {'verify':>6} {'lin':>6} {'nonlin':>6} {'tilt':>5} {'jv':>5} {'ja':>5} "
-          f"{'err mm':>7} {'over mm':>7}")
+          f"{'err mm':>7} {'over mm':>7} {'kept':>7}")
     for name in args.paths.split(","):
         path = ROOT / "bench" / "paths" / f"{name}.yaml"
         kin = kinematic(path)
         code, free = cli("plan", path, "--alpha-lim", "inf", "--orientation", "tilt", "-o",
                          work / f"{name}_free.csv", "--json", "--quiet")
         if code == 0:
-            fr = [s / k for s, k in zip(free["segment_times_s"], kin)]
+            fr = [s / k for s, k in zip(segments(free), kin)]
             print(f"{name:<16} {'-':>3} {free['motion_time_s']:>7.3f} {sum(kin):>6.3f} "
                   f"{max(fr):>6.3f}   (no alpha limit: joints and jerk only; "
-                  f"ja {max(free['joint_acceleration_ratio']):.2f})", flush=True)
+                  f"ja {joint_ratio(free, 'joint_acceleration_ratio'):.2f}; kept "
+                  f"{free['plan_orientation']})", flush=True)
         rows.append({"path": name, "alpha_lim_deg": None, "tilt_exit": code,
                      "tilt_time_s": free.get("motion_time_s"), "kinematic_segments_s": kin})
         for alpha in (float(a) for a in args.alphas.split(",")):
@@ -141,7 +161,8 @@ def main() -> None:
                   f"{'PASS' if r['verify_exit'] == 0 else 'FAIL':>6} {va['linear']:>6.2f} "
                   f"{va['nonlinear']:>6.2f} {r['tilt_max_deg']:>5.1f} "
                   f"{r['joint_velocity_ratio']:>5.2f} {r['joint_acceleration_ratio']:>5.2f} "
-                  f"{r['stop_error_mm']:>7.4f} {r['overshoot_mm']:>7.4f}", flush=True)
+                  f"{r['stop_error_mm']:>7.4f} {r['overshoot_mm']:>7.4f} {r['kept']:>7}",
+                  flush=True)
             if args.plot is not None and not args.plot.exists():
                 plot(r, args.plot)
     if args.json is not None:

@@ -163,3 +163,77 @@ def test_the_planners_linear_pendulum_is_the_models():
     t = np.arange(400) * 0.004
     ref = simulate_linear(model, t, acc[:, :2])[:, 0, :]
     assert np.max(np.abs(planner_linear(model, 0.004, acc) - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+# --- --orientation tilt keeps the upright plan where that is faster (core/tilt_plan/fastest.py)
+
+SMALL_PATH = """robot: irb140
+tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}
+start_deg: [0, 20, 10, 0, 60, 0]
+waypoints:
+  - {xyz: [0.45, -0.15, 0.40]}
+limits: {velocity: 1.0, acceleration: 3.0, jerk: 100.0, yaw_velocity_deg: 90, yaw_acceleration_deg: 360}
+sample_time: 0.004
+liquid: {omega_n: 22.7, xi: 0.008}
+alpha_lim_deg: 10
+"""
+
+
+def test_the_tilt_plan_gives_up_when_it_cannot_beat_its_cap():
+    """TiltOptions.time_cap: a cap below what the task limits allow raises NotFaster before any
+    LP is solved (the segment search never looks beyond what is left of the cap)."""
+    from slosh_cli.core.tilt_plan import segment_lp
+    from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, plan_tilt
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(STRAIGHT, alpha_lim_deg=10)
+    calls = []
+    solve = segment_lp.solve_segment
+    segment_lp.solve_segment = lambda *a, **k: calls.append(1) or solve(*a, **k)
+    try:
+        with pytest.raises(NotFaster, match="cannot arrive before 0.500 s"):
+            plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid,
+                      TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, time_cap=0.5))
+    finally:
+        segment_lp.solve_segment = solve
+    assert calls == []      # 0.5 s is below the 0.7 s the velocity and acceleration need
+
+
+def test_orientation_tilt_keeps_the_upright_plan_when_that_is_faster(tmp_path, monkeypatch):
+    """The upright plan that wins is written with the orientation columns (the joints' forward
+    kinematics), says so in the CSV and the JSON, and verifies."""
+    from slosh_cli.core.tilt_plan import fastest
+    from slosh_cli.core.tilt_plan.planner import NotFaster
+
+    def not_faster(*args, **kwargs):
+        raise NotFaster(f"cannot arrive before {args[5].time_cap:.3f} s")
+
+    monkeypatch.setattr(fastest, "plan_tilt", not_faster)
+    p = tmp_path / "path.yaml"
+    p.write_text(SMALL_PATH)
+    out = tmp_path / "traj.csv"
+    r = run(["plan", p, "--orientation", "tilt", "-o", out, "--json", "--quiet"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["orientation"] == "tilt" and doc["plan_orientation"] == "upright"
+    assert doc["upright_motion_time_s"] == doc["motion_time_s"]
+    assert "cannot arrive before" in doc["tilt_plan_note"]
+    assert "# orientation: tilt (the upright plan was faster)" in out.read_text()
+    tf = read_trajectory(out)
+    assert tf.traj.rotation is not None
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    _, rot = robot.positions(tf.traj.q)
+    assert np.max(np.abs(tf.traj.rotation - rot)) <= 1e-6
+    assert np.max(np.arccos(np.clip(rot[:, 2, 2], -1, 1))) <= np.radians(0.1)   # upright
+    v = run(["verify", out, "--json"])
+    assert v.exit_code == 0, v.output
+
+
+def test_orientation_tilt_with_the_reactive_method_is_a_usage_error(tmp_path):
+    p = tmp_path / "path.yaml"
+    p.write_text(SMALL_PATH)
+    out = tmp_path / "traj.csv"
+    r = CliRunner().invoke(main, ["plan", str(p), "--orientation", "tilt", "--method", "reactive",
+                                  "-o", str(out)])
+    assert r.exit_code == 2 and "--method reactive" in r.stderr
+    assert not out.exists()

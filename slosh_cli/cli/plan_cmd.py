@@ -4,13 +4,14 @@ scheme), write the joint trajectory (CSV for ``slosh verify``, optional RAPID mo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
+from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
 
@@ -123,10 +124,11 @@ def _check_work(spec, method: str) -> None:
                    "the actual state; slower motions, for a controller that must react).")
 @click.option("--orientation", type=click.Choice(["upright", "tilt"]), default="upright",
               show_default=True,
-              help="upright: the container stays vertical. tilt: its axis follows the liquid "
+              help="upright: the container stays vertical. tilt: its axis may follow the liquid "
                    "(tilt compensation, at most the path's limits.tilt_deg, default 30 deg) and "
-                   "the limit applies to the liquid's angle to the container axis; the CSV gets "
-                   "the orientation columns qw,qx,qy,qz (docs/plan.md, Tilt compensation).")
+                   "the limit applies to the liquid's angle to the container axis; the upright "
+                   "plan is kept where the tilted one is not faster; the CSV gets the orientation "
+                   "columns qw,qx,qy,qz (docs/plan.md, Tilt compensation).")
 @click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
@@ -163,25 +165,38 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if box is not None and method != "optimal":
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "needs --method optimal")
+    if orientation == "tilt" and method != "optimal":
+        raise click.UsageError("--orientation tilt is planned before the motion (the tilt plan, "
+                               "or the optimal upright one where that is faster): drop "
+                               "--method reactive")
     if box is not None and orientation == "tilt":
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
     _check_work(spec, method)
-    if orientation == "tilt":
-        from slosh_cli.cli.plan_tilt import plan_tilted
-
-        return plan_tilted(spec, path_file, out, rapid_path, rapid_spacing, plot_path, as_json, quiet)
-    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode {mode}, "
-         f"cone {cone}", quiet)
     from slosh_cli.core.plan_run import RunOptions, run_plan
     from slosh_cli.core.reactive.checks import check_plan
 
-    status = StatusLine("planning: ", quiet)
-    try:
-        run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method, progress=status,
-                                        box=box))
-    finally:
-        status.clear()
+    choice = None
+    if orientation == "tilt":
+        from slosh_cli.cli.plan_tilt import choose_orientation, write_tilted
+
+        choice = choose_orientation(spec, path_file, quiet)
+        if choice is None:
+            return EXIT_FAILED
+        if choice.tilt is not None:
+            return write_tilted(choice, spec, path_file, out, rapid_path, rapid_spacing,
+                                plot_path, as_json)
+        info(f"the upright plan is kept ({choice.tilt_note})", quiet)
+        run = choice.upright
+    else:
+        info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode "
+             f"{mode}, cone {cone}", quiet)
+        status = StatusLine("planning: ", quiet)
+        try:
+            run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method,
+                                            progress=status, box=box))
+        finally:
+            status.clear()
     res = run.plan
     check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                [w.name for w in spec.waypoints])
@@ -190,13 +205,18 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if box is not None:
         meta["source"] += (f", for omega_n {box.omega_lo:.6g}:{box.omega_hi:.6g} xi "
                            f"{box.xi_lo:.6g}:{box.xi_hi:.6g}")
+    traj = res.trajectory
+    if choice is not None:   # --orientation tilt kept the upright plan: say so, and the columns
+        meta["orientation"] = "tilt (the upright plan was faster)"
+        meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
+        traj = dataclasses.replace(traj, rotation=spec.robot.positions(traj.q)[1])
     meta["motion_end_s"] = f"{res.motion_time:.6f}"
-    csv_text = trajectory_to_csv(res.trajectory, meta)
+    csv_text = trajectory_to_csv(traj, meta)
     rapid_text = None
     if rapid_path is not None:
         from slosh_cli.cli.rapid_cmd import rapid_for_plan
 
-        rapid_text = rapid_for_plan(res.trajectory, meta, path_file, rapid_path, rapid_spacing)
+        rapid_text = rapid_for_plan(traj, meta, path_file, rapid_path, rapid_spacing)
     png = None
     if plot_path is not None:
         from slosh_cli.plots.plan_plot import plan_figure_png
@@ -221,6 +241,10 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
                  "reference (joint limits or the cone bind)")
     if box is not None:
         result["robust"] = plan_robust(box, run.reference)
+    if choice is not None:
+        result.update(orientation="tilt", plan_orientation="upright",
+                      tilt_plan_note=choice.tilt_note, tilt_limit_deg=math.degrees(spec.tilt_max),
+                      upright_motion_time_s=res.motion_time)
     result["outputs"] = {"csv": out, "rapid": rapid_path, "plot": plot_path}
     if as_json:
         emit_json(result)

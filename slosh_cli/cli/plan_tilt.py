@@ -1,6 +1,8 @@
-"""``slosh plan --orientation tilt``: the tilt-compensated plan (slosh_cli.core.tilt_plan),
-written as the same trajectory CSV (plus the orientation columns qw, qx, qy, qz), RAPID module
-and plot as the upright plan."""
+"""``slosh plan --orientation tilt``: the faster of the tilt-compensated plan
+(slosh_cli.core.tilt_plan) and the upright one (core/tilt_plan/fastest.py). The tilt plan is
+written here as the same trajectory CSV (plus the orientation columns qw, qx, qy, qz), RAPID
+module and plot as the upright plan; an upright plan that wins is written by ``plan_cmd`` as
+usual, with the orientation columns too."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import math
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, StatusLine, emit_json, fmt, info
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info
 
 
 def _trajectory(plan):
@@ -38,32 +40,46 @@ def _stops(plan, spec) -> list[dict]:
     return out
 
 
-def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_path,
-                as_json: bool, quiet: bool) -> int:
-    """Plan, check and write; exit 1 (nothing written) if no motion keeps every limit."""
-    from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
+def tilt_options(spec):
+    """The tilt planner's options from the path file."""
+    from slosh_cli.core.tilt_plan.planner import TiltOptions
+
+    settings = spec.settings
+    return TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, tilt_max=spec.tilt_max,
+                       settle_time=settings.get("settle_time", TiltOptions.settle_time),
+                       pass_radius=settings.get("pass_radius", TiltOptions.pass_radius),
+                       margin=settings.get("margin", TiltOptions.margin))
+
+
+def choose_orientation(spec, path_file: str, quiet: bool):
+    """The upright and the tilt plan (core/tilt_plan/fastest.py), or None (the error said,
+    exit 1) if neither exists."""
+    from slosh_cli.core.plan_run import RunOptions
+    from slosh_cli.core.tilt_plan.fastest import fastest_orientation
     from slosh_cli.errors import InfeasibleError
+
+    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
+         f"(at most {math.degrees(spec.tilt_max):g} deg; the upright plan first, kept if the "
+         "tilted one is not faster)", quiet)
+    status = StatusLine("planning: ", quiet)
+    try:
+        return fastest_orientation(spec, tilt_options(spec), RunOptions(), progress=status)
+    except InfeasibleError as exc:
+        status.clear()
+        click.echo(f"error: {exc}", err=True)
+        return None
+    finally:
+        status.clear()
+
+
+def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_path,
+                 as_json: bool) -> int:
+    """Check and write the tilt plan of ``choice`` (the faster one)."""
     from slosh_cli.io import outputs
     from slosh_cli.io.atomic import atomic_write_all
     from slosh_cli.io.traj_csv import trajectory_to_csv
 
-    settings = spec.settings
-    opts = TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, tilt_max=spec.tilt_max,
-                       settle_time=settings.get("settle_time", TiltOptions.settle_time),
-                       pass_radius=settings.get("pass_radius", TiltOptions.pass_radius),
-                       margin=settings.get("margin", TiltOptions.margin))
-    info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
-         f"(at most {math.degrees(spec.tilt_max):g} deg)", quiet)
-    status = StatusLine("planning: ", quiet)
-    try:
-        plan = plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts,
-                         progress=status)
-    except InfeasibleError as exc:
-        status.clear()
-        click.echo(f"error: {exc}", err=True)
-        return EXIT_FAILED
-    finally:
-        status.clear()
+    plan = choice.tilt
     stops = _stops(plan, spec)
     traj = _trajectory(plan)
     meta = spec.meta()
@@ -95,6 +111,8 @@ def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_
         "joint_velocity_ratio": plan.joint_velocity_ratio,
         "joint_acceleration_ratio": plan.joint_acceleration_ratio,
         "rounds": plan.iterations, "planning_time_s": plan.planning_time,
+        "plan_orientation": "tilt",
+        "upright_motion_time_s": None if math.isnan(choice.upright_time) else choice.upright_time,
         "stops": stops, "samples": len(plan.t), "sample_time_s": spec.dt,
         "outputs": {"csv": out, "rapid": rapid_path, "plot": plot_path},
     }
@@ -109,6 +127,8 @@ def plan_tilted(spec, path_file: str, out: str, rapid_path, rapid_spacing, plot_
     click.echo(f"joints             velocity <= {plan.joint_velocity_ratio.max():.2f}, "
                f"acceleration <= {plan.joint_acceleration_ratio.max():.2f} of the limits")
     click.echo(f"planned in         {plan.planning_time:.1f} s ({plan.iterations} rounds)")
+    if not math.isnan(choice.upright_time):
+        click.echo(f"upright plan       {fmt(choice.upright_time)} s (slower: the tilted one is kept)")
     for s in stops:
         click.echo(f"  {s['name']}: at {s['time_s']:.3f} s, error {1000 * s['error_m']:.3f} mm, "
                    f"overshoot {1000 * s['overshoot_m']:.3f} mm")

@@ -77,6 +77,10 @@ class TiltOptions:
         iterations: rounds of the correction loops.
         blend: s at each stop over which the container's axis correction for the nonlinear
             liquid fades out (the container is upright at rest at every stop).
+        time_cap: s; the plan is abandoned (:class:`NotFaster`) once it cannot arrive before
+            this (e.g. an upright plan's motion time: the tilt plan is only worth its planning
+            if it is faster). The segments are searched up to what is left of it, and rounds
+            only lower the limits, so a later round is no faster.
     """
 
     dt: float = 0.004
@@ -90,11 +94,17 @@ class TiltOptions:
     max_time: float = 20.0
     iterations: int = 8
     blend: float = 0.1
+    time_cap: float = math.inf
 
     def __post_init__(self) -> None:
         if not 0.0 < self.tilt_max < math.radians(80.0):
             raise ModelError(f"the tilt limit must be in (0, 80) deg, got "
                              f"{math.degrees(self.tilt_max):g} deg", param="tilt_max")
+
+
+class NotFaster(Exception):
+    """The tilt plan cannot arrive before ``TiltOptions.time_cap`` (not an error: the caller
+    keeps the plan that set the cap)."""
 
 
 @dataclass(frozen=True)
@@ -199,9 +209,19 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
         n_lo = int(math.ceil(t_min / h))
         if hints is not None:
             n_lo = max(n_lo, int(0.97 * hints[j]))
+        n_cap = int(opts.max_time / h)
+        left = opts.time_cap - sum(seg_times)
+        capped = math.isfinite(left) and left / h < n_cap
+        if capped:
+            n_cap = int(math.floor(left / h + 1e-9))
         try:
-            n, sol = lp.min_samples(solve, n_lo, int(opts.max_time / h))
+            if n_cap < max(n_lo, 2):
+                raise ValueError("no room left")
+            n, sol = lp.min_samples(solve, n_lo, n_cap)
         except ValueError:
+            if capped:
+                raise NotFaster(f"the tilted motion to {waypoints[stop].name} cannot arrive "
+                                f"before {opts.time_cap:.3f} s") from None
             raise InfeasibleError(f"no tilt-compensated motion to {waypoints[stop].name} within "
                                   f"{opts.max_time:g} s") from None
         fine = refine(sol, liquid, sub)
@@ -232,6 +252,7 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
     """Plan (see the module docstring).
 
     Raises:
+        NotFaster: no motion arriving before ``opts.time_cap``.
         InfeasibleError: no motion within the limits (which limit is said), e.g. a joint's
             velocity or acceleration still exceeded after the correction rounds.
         KinematicsError: a pose along the motion out of the robot's reach.
@@ -339,4 +360,4 @@ def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, opts: TiltOptio
                           f"{math.degrees(opts.alpha_lim):g} deg after {it} rounds")
 
 
-__all__ = ["TiltOptions", "TiltPlan", "plan_tilt", "DEFAULT_TILT_DEG", "KinematicsError"]
+__all__ = ["TiltOptions", "TiltPlan", "NotFaster", "plan_tilt", "DEFAULT_TILT_DEG", "KinematicsError"]
