@@ -212,3 +212,74 @@ def test_synth_realsense_options(tmp_path):
     else:                         # 2.58+: refused, nothing left behind
         assert "cannot record a .bag file" in r.stderr and "2.57 and earlier .bag" in r.stderr
         assert list(tmp_path.iterdir()) == []
+
+
+def _played(path: Path, stream_index: int | None = None):
+    """The recording as librealsense's own playback delivers it (the stored-frame shortcut of
+    io/realsense_db3.py switched off)."""
+    from unittest import mock
+
+    from slosh_cli.io import realsense
+
+    with mock.patch.object(realsense, "depth_payloads", lambda *a: None):
+        return realsense.read_realsense(path, None, None, stream_index)
+
+
+def _same_frames(a, b) -> None:
+    assert len(a) == len(b) and a.intrinsics == b.intrinsics and a.depth_scale == b.depth_scale
+    np.testing.assert_array_equal(a.t, b.t)
+    for i in range(len(a)):
+        np.testing.assert_array_equal(a.read(i), b.read(i))
+        np.testing.assert_array_equal(a.read_window(i, (5, 30, 3, 40)), b.read(i)[5:30, 3:40])
+
+
+def test_db3_stored_frames_are_the_playbacks(db3, tmp_path):
+    """The .db3's frames as stored (PNG payloads, the timestamps librealsense stored beside
+    them) are exactly what librealsense's playback delivers: every pixel, every timestamp; also
+    with a colour stream beside them."""
+    from slosh_cli.io.frame_source import PngBlobFrames
+    from slosh_cli.io.realsense import read_realsense
+
+    stored = read_realsense(db3[0], None, None)
+    assert isinstance(stored, PngBlobFrames)
+    _same_frames(stored, _played(db3[0]))
+    out = tmp_path / "c.db3"
+    r = run("synth", out, "--omega-n", W, "--xi", XI, "--duration", 1.0, "--distance", 0.9,
+            *CROP, "--seed", 6, "--with-colour", "--quiet")
+    assert r.exit_code == 0, r.stderr
+    _same_frames(read_realsense(out, None, None), _played(out))
+
+
+@pytest.mark.skipif(not hasattr(rs, "software_device"), reason="needs a software device")
+def test_db3_stored_frames_of_a_second_depth_stream(db3, tmp_path):
+    from slosh_cli.io.realsense import read_realsense
+    from slosh_cli.io.recording import open_recording
+
+    src = open_recording(db3[1])
+    out = tmp_path / "two.db3"
+    try:
+        _two_depth_streams(out, [src.read(i) for i in range(len(src))], src.t)
+    except RuntimeError as exc:   # pragma: no cover - a recorder that writes .bag only
+        pytest.skip(f"this pyrealsense2 cannot record .db3: {exc}")
+    for index in (0, 1):
+        _same_frames(read_realsense(out, None, None, index), _played(out, index))
+
+
+def test_db3_laid_out_otherwise_is_played_back(db3, tmp_path):
+    """A .db3 whose depth topic is not where librealsense 2.58 puts it: depth_payloads says
+    None (the caller then plays it back)."""
+    import shutil
+    import sqlite3
+
+    from slosh_cli.io.realsense_db3 import depth_payloads
+
+    assert depth_payloads(db3[0], 0, 0) is not None
+    moved = tmp_path / "moved.db3"
+    shutil.copy(db3[0], moved)
+    con = sqlite3.connect(moved)
+    con.execute("UPDATE topics SET name = name || '_x' WHERE name LIKE '%compressedDepth'")
+    con.commit()
+    con.close()
+    assert depth_payloads(moved, 0, 0) is None
+    assert depth_payloads(db3[0], 3, 0) is None
+    assert depth_payloads(tmp_path / "missing.db3", 0, 0) is None

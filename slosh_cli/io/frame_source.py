@@ -7,9 +7,10 @@ matters to the code that opens it (:func:`slosh_cli.io.recording.open_recording`
 else. ``read_window(i, window)`` is the part of a frame the identification needs once it knows
 its ROI (a PNG need not be decoded in full for it: :mod:`slosh_cli.io.png_rows`).
 
-Two implementations cover the formats: :class:`PngFrames` (one 16-bit PNG per frame, decoded
-when read: the project folder and TUM RGB-D) and :class:`ArrayFrames` (frames already decoded
-into memory, as a sequentially read container such as a RealSense recording is).
+Three implementations cover the formats: :class:`PngFrames` (one 16-bit PNG file per frame,
+decoded when read: the project folder and TUM RGB-D), :class:`PngBlobFrames` (16-bit PNGs held in
+memory, decoded when read: a RealSense ``.db3``) and :class:`ArrayFrames` (frames already decoded
+into memory, as a sequentially played container such as a RealSense ``.bag`` is).
 """
 
 from __future__ import annotations
@@ -109,22 +110,71 @@ class PngFrames:
         return check_shape(img, self.intrinsics, self.files[i])
 
     def read_window(self, i: int, window: Window) -> np.ndarray | None:
-        from slosh_cli.io.png_rows import read_band
-
-        y0, y1, x0, x1 = window
-        k = self.intrinsics
         try:
             with open(self.files[i], "rb") as fh:
                 data = fh.read()
         except OSError:
             data = b""
-        # the shortcut only for a file of the intrinsics' size (anything else: read's errors)
-        if data[16:24] == k.width.to_bytes(4, "big") + k.height.to_bytes(4, "big"):
-            band = read_band(data, y0, y1, x0, x1)
-            if band is not None:
-                return band
+        band = png_band(data, self.intrinsics, window)
+        if band is not None:
+            return band
         img = self.read(i)
-        return None if img is None else img[y0:y1, x0:x1]
+        return None if img is None else img[window[0]:window[1], window[2]:window[3]]
+
+
+def png_band(data: bytes, k: Intrinsics, window: Window) -> np.ndarray | None:
+    """The window of a 16-bit PNG of the intrinsics' size decoded without the rest of it
+    (:mod:`slosh_cli.io.png_rows`), or None: decode it whole instead (anything else - another
+    size, a filter the shortcut does not take - then gets the whole decoder's errors)."""
+    from slosh_cli.io.png_rows import read_band
+
+    if data[16:24] != k.width.to_bytes(4, "big") + k.height.to_bytes(4, "big"):
+        return None
+    y0, y1, x0, x1 = window
+    return read_band(data, y0, y1, x0, x1)
+
+
+def decode_depth_png(data: bytes, path: str | None) -> np.ndarray | None:
+    """A 16-bit depth PNG in memory, decoded (None if corrupt; InputError if not 16-bit grey)."""
+    import cv2
+
+    img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        return None
+    if img.dtype != np.uint16 or img.ndim != 2:
+        raise InputError("a frame is not a 16-bit single-channel depth image", path=path)
+    return img
+
+
+@dataclass(frozen=True)
+class PngBlobFrames:
+    """A recording whose frames are 16-bit PNGs held in memory, decoded when read (a RealSense
+    ``.db3``'s compressed depth messages, :mod:`slosh_cli.io.realsense_db3`)."""
+
+    kind: str
+    path: str
+    intrinsics: Intrinsics
+    depth_scale: float
+    t: np.ndarray
+    blobs: list[bytes]
+    roi: tuple[float, float, float] | None = None
+    container: dict[str, float] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    unreadable_reason: str = "corrupt compressed frame"
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def read(self, i: int) -> np.ndarray | None:
+        img = decode_depth_png(self.blobs[i], self.path)
+        return None if img is None else check_shape(img, self.intrinsics, self.path)
+
+    def read_window(self, i: int, window: Window) -> np.ndarray | None:
+        band = png_band(self.blobs[i], self.intrinsics, window)
+        if band is not None:
+            return band
+        img = self.read(i)
+        return None if img is None else img[window[0]:window[1], window[2]:window[3]]
 
 
 @dataclass(frozen=True)

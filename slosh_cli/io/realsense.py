@@ -2,12 +2,16 @@
 (``pyrealsense2``): ROS 1 ``.bag`` (what librealsense up to 2.57 records) and ROS 2 / rosbag2
 ``.db3`` (what 2.58 and later record), depth only or with other streams.
 
-Reading plays the file back without real-time pacing (``playback.set_real_time(False)``: every
-frame is delivered, none dropped, as fast as it can be read) and keeps, per depth frame, the
-frame's own capture timestamp (``frame.get_timestamp()``, ms), never the playback position.
-The intrinsics come from the depth stream's profile, the depth scale from the depth sensor's
-``depth_units`` option (metres per unit). A recording is read sequentially (it cannot be read at
-random) into memory and handed on as an :class:`~slosh_cli.io.frame_source.ArrayFrames`.
+Reading opens the file as a librealsense device: the depth stream, its intrinsics (the
+stream's profile) and the depth scale (the depth sensor's ``depth_units`` option, metres per
+unit) come from it. The frames of a ``.db3`` are then taken as stored, PNG-compressed, with the
+capture timestamps librealsense stored beside them (:mod:`slosh_cli.io.realsense_db3`; decoded
+later in the identification's threads, which librealsense's one playback thread was the
+bottleneck of). A ``.bag``, or a ``.db3`` laid out otherwise, is played back without real-time
+pacing (``playback.set_real_time(False)``: every frame is delivered, none dropped, as fast as it
+can be read), keeping per depth frame its own capture timestamp (``frame.get_timestamp()``, ms),
+never the playback position; read sequentially (it cannot be read at random) into memory and
+handed on as an :class:`~slosh_cli.io.frame_source.ArrayFrames`.
 
 Writing records frames through a librealsense software device and its recorder
 (``rs.recorder``), so the file is exactly what librealsense writes for a camera; which container
@@ -30,7 +34,8 @@ import numpy as np
 
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
-from slosh_cli.io.frame_source import ArrayFrames, check_increasing
+from slosh_cli.io.frame_source import ArrayFrames, PngBlobFrames, check_increasing
+from slosh_cli.io.realsense_db3 import depth_payloads
 from slosh_cli.io.intrinsics_file import read_intrinsics
 
 SUFFIXES = (".bag", ".db3")
@@ -74,13 +79,14 @@ def _label(path: Path) -> str:
     return "RealSense bag" if path.suffix.lower() == ".bag" else "RealSense .db3 recording"
 
 
-def _depth_streams(rs, dev) -> list[tuple[object, object]]:
-    """(sensor, profile) of every z16 depth stream of a played-back device."""
+def _depth_streams(rs, dev) -> list[tuple[object, object, int]]:
+    """(sensor, profile, the sensor's index) of every z16 depth stream of a played-back
+    device."""
     found = []
-    for sensor in dev.query_sensors():
+    for s_index, sensor in enumerate(dev.query_sensors()):
         for p in sensor.get_stream_profiles():
             if p.stream_type() == rs.stream.depth and p.format() == rs.format.z16:
-                found.append((sensor, p))
+                found.append((sensor, p, s_index))
     return found
 
 
@@ -91,7 +97,7 @@ def _choose(rs, dev, path: Path, stream_index: int | None):
             "format.", "") for s in dev.query_sensors() for p in s.get_stream_profiles()})
         raise InputError("the recording holds no z16 depth stream (it has: "
                          f"{', '.join(others) or 'no streams'})", path=str(path))
-    indices = [p.stream_index() for _, p in streams]
+    indices = [p.stream_index() for _, p, _ in streams]
     if stream_index is not None:
         if stream_index not in indices:
             raise InputError(f"no depth stream with index {stream_index}; the recording has "
@@ -157,7 +163,7 @@ def read_realsense(path: Path, intrinsics: str | None, depth_scale: float | None
             dev = rs.context().load_device(str(path))
         except RuntimeError as exc:
             raise InputError(f"cannot open {_label(path)}: {exc}", path=str(path)) from exc
-        sensor, profile = _choose(rs, dev, path, stream_index)
+        sensor, profile, s_index = _choose(rs, dev, path, stream_index)
         vp = profile.as_video_stream_profile()
         if intrinsics is not None:
             k = read_intrinsics(intrinsics)
@@ -170,14 +176,23 @@ def read_realsense(path: Path, intrinsics: str | None, depth_scale: float | None
                 raise InputError(f"the depth stream's intrinsics are not usable ({exc}); give "
                                  "--intrinsics FILE", path=str(path)) from exc
         scale = _depth_scale(rs, sensor, path, depth_scale)
-        stamps, images = _play(rs, dev, sensor, profile, path)
-    if not stamps:
+        stored = None
+        if path.suffix.lower() == ".db3":   # the stored frames, decoded in the fit's threads
+            stored = depth_payloads(path, s_index, int(profile.stream_index()))
+        if stored is None:
+            stamps, images = _play(rs, dev, sensor, profile, path)
+        else:
+            stamps, images, encoding = stored
+    if len(stamps) == 0:
         raise InputError("the recording holds no depth frames", path=str(path))
     t = np.asarray(stamps) * 1e-3
     check_increasing(t, str(path), None, "timestamp")
-    return ArrayFrames(path.suffix.lower().lstrip("."), str(path), k, scale, t, images,
-                       meta={"source": f"RealSense {path.suffix.lower()}",
-                             "stream_index": int(profile.stream_index())})
+    kind = path.suffix.lower().lstrip(".")
+    meta = {"source": f"RealSense {path.suffix.lower()}",
+            "stream_index": int(profile.stream_index())}
+    if stored is not None and encoding == "png":
+        return PngBlobFrames(kind, str(path), k, scale, t, images, meta=meta)
+    return ArrayFrames(kind, str(path), k, scale, t, images, meta=meta)
 
 
 def _intrinsics(rs, k: Intrinsics):

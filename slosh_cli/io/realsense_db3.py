@@ -1,0 +1,108 @@
+"""The depth frames of a librealsense rosbag2 recording (``.db3``) as stored, without playback.
+
+librealsense's playback decodes each frame in its one playback thread (~3 ms for a 512x424
+frame here, ``docs/identify.md`` "Speed"), which made a ``.db3`` the slowest input of
+``slosh identify``. The frames are stored PNG-compressed, so this module reads the messages
+(SQLite, deserialised with ``rosbags``' typestore) and hands the PNG payloads to the
+identification, which decodes only the rows it needs in its own threads as it does for a
+folder of PNGs (:class:`slosh_cli.io.frame_source.PngBlobFrames`). The device, the stream, the
+intrinsics and the depth units still come from librealsense (:mod:`slosh_cli.io.realsense`).
+
+The layout read is the one librealsense 2.58+ writes (its ``ros2`` writer; checked against its
+own playback frame by frame in ``tests/test_identify_realsense.py``), per depth stream ``I`` of
+sensor ``S``:
+
+* ``/device_0/sensor_S/Depth_I/image/data/compressedDepth``: ``sensor_msgs/msg/CompressedImage``,
+  format ``16UC1; compressedDepth png``: a 12-byte header (compression parameters), then a PNG;
+  or ``/device_0/sensor_S/Depth_I/image/data``: ``sensor_msgs/msg/Image``, ``16UC1``/``mono16``;
+* ``/device_0/sensor_S/Depth_I/image/metadata``: ``std_msgs/msg/String``, one per frame in the
+  same order, ``key=value;`` pairs whose ``timestamp`` is the frame's capture time in ms (what
+  ``frame.get_timestamp()`` returns on playback).
+
+Anything else (another layout, a count that does not match, a payload that is not a 16-bit PNG)
+gives None, and the caller plays the file back with librealsense instead.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+
+_PNG = b"\x89PNG\r\n\x1a\n"
+_HEADER = 12     # compressedDepth's ConfigHeader: format (int32) and two float32 depth params
+
+
+def stream_topic(sensor: int, stream: int) -> str:
+    return f"/device_0/sensor_{sensor}/Depth_{stream}/image"
+
+
+def depth_payloads(path: Path, sensor: int, stream: int) -> tuple[np.ndarray, list, str] | None:
+    """(capture timestamps ms (N,), per frame its PNG bytes or raw uint16 array (height, width),
+    ``"png"`` or ``"raw"``) of depth stream ``stream`` of sensor ``sensor``, or None if the file
+    is not laid out as the module docstring says."""
+    try:
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    except sqlite3.Error:
+        return None
+    try:
+        return _read(con, stream_topic(sensor, stream))
+    except (sqlite3.Error, ValueError, KeyError, IndexError):
+        return None
+    finally:
+        con.close()
+
+
+def _read(con: sqlite3.Connection, base: str):
+    from rosbags.typesys import Stores, get_typestore
+
+    topics = {name: (tid, kind) for tid, name, kind in
+              con.execute("SELECT id, name, type FROM topics")}
+    meta = topics.get(f"{base}/metadata")
+    if meta is None:
+        return None
+    if f"{base}/data/compressedDepth" in topics:
+        tid, kind = topics[f"{base}/data/compressedDepth"]
+        fmt = "png"
+    elif f"{base}/data" in topics:
+        tid, kind = topics[f"{base}/data"]
+        fmt = "raw"
+    else:
+        return None
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    msgs = [ts.deserialize_cdr(d, kind) for (d,) in con.execute(
+        "SELECT data FROM messages WHERE topic_id = ? ORDER BY timestamp, id", (tid,))]
+    stamps = [_timestamp(ts.deserialize_cdr(d, meta[1]).data) for (d,) in con.execute(
+        "SELECT data FROM messages WHERE topic_id = ? ORDER BY timestamp, id", (meta[0],))]
+    if not msgs or len(stamps) != len(msgs) or any(s is None for s in stamps):
+        return None
+    payloads = [_png(m) if fmt == "png" else _raw(m) for m in msgs]
+    if any(p is None for p in payloads):
+        return None
+    return np.asarray(stamps, dtype=float), payloads, fmt
+
+
+def _timestamp(text: str) -> float | None:
+    for pair in text.split(";"):
+        key, _, value = pair.partition("=")
+        if key.strip() == "timestamp":
+            return float(value)
+    return None
+
+
+def _png(msg) -> bytes | None:
+    if "compressedDepth png" not in msg.format:
+        return None
+    data = bytes(msg.data)
+    return data[_HEADER:] if data[_HEADER:_HEADER + 8] == _PNG else None
+
+
+def _raw(msg) -> np.ndarray | None:
+    if msg.encoding not in ("16UC1", "mono16") or msg.step != 2 * msg.width:
+        return None
+    img = np.frombuffer(bytes(msg.data), dtype=">u2" if msg.is_bigendian else "<u2")
+    return img.reshape(msg.height, msg.width).astype(np.uint16)
+
+
+__all__ = ["depth_payloads", "stream_topic"]
