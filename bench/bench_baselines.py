@@ -17,7 +17,9 @@ For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit a
 * ``paper``: `slosh plan --mode paper` (generator + the one-sample envelope cone, as published);
 * ``reactive``: `slosh plan --method reactive` (consistent generator limits, envelope cone);
 * ``reactive_tight``: `slosh plan --cone tight`;
-* ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory).
+* ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory);
+* ``tilt``: `slosh plan --orientation tilt` (the tilt-compensated plan, or the upright optimal
+  one where that is faster: the row's ``kept``); verify certifies alpha_rel.
 
 The container baselines (zv, zvd, toppra) are container trajectories (no robot: joint limits are
 not considered); the plan rows are joint trajectories of the IRB 140. Every trajectory is written
@@ -63,10 +65,11 @@ from slosh_cli.errors import SloshError  # noqa: E402
 from slosh_cli.io.path_file import read_path  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
-METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal")
+METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal",
+           "tilt")
 PLAN_ARGS = {"paper": ["--method", "reactive", "--mode", "paper"], "reactive": ["--method", "reactive"],
              "reactive_tight": ["--method", "reactive", "--cone", "tight"],
-             "optimal": ["--method", "optimal"]}
+             "optimal": ["--method", "optimal"], "tilt": ["--orientation", "tilt"]}
 MARGIN = 0.05
 
 
@@ -255,8 +258,9 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
                         raise SloshError(err)
                     row.update(plan_motion_time_s=doc["motion_time_s"],
                                overshoot_mm=1e3 * max([s.get("overshoot_m", 0.0) for s in doc["stops"]] or [0.0]),
-                               cone_active_share=doc["cone_active_share"],
-                               cycle_p99_ms=doc["cycle_ms"]["p99"],
+                               cone_active_share=doc.get("cone_active_share"),
+                               cycle_p99_ms=doc.get("cycle_ms", {}).get("p99"),
+                               kept=doc.get("plan_orientation"),
                                reference_deviation_mm=(1e3 * doc["reference_deviation_m"]
                                                        if "reference_deviation_m" in doc else None))
                     if "reference" in doc and bound_doc is not None:
@@ -353,7 +357,7 @@ def per_path_summary(rows: list[dict]) -> str:
     """Per path, finite limits: the range of motion time / bound per method (toppra: and its
     largest certified alpha / alpha_lim), and how much faster the optimal mode is than the
     default reactive plan (the figures BENCHMARKS.md quotes)."""
-    meths = ["optimal", "reactive", "zv", "zvd", "toppra"]
+    meths = ["optimal", "tilt", "reactive", "zv", "zvd", "toppra"]
     out = ["| path | " + " | ".join(meths) + " |", "|---|" + "---|" * len(meths)]
     for p in sorted({r["path"] for r in rows}):
         cells = []
@@ -398,6 +402,8 @@ def table(rows: list[dict]) -> str:
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         note = "" if r["status"] == "ok" else r["status"]
+        if r.get("kept"):
+            note = (note + " " if note else "") + f"kept {r['kept']}"
         if r.get("acc_scale") is not None and r["acc_scale"] < 1:
             note = (note + " " if note else "") + f"acc × {r['acc_scale']:.2f}"
         out.append(f"| {r['path']} | {r['xi']} | {f(r['alpha_lim_deg'], 'g')} | {r['method']} | "

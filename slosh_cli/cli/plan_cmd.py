@@ -180,7 +180,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if orientation == "tilt":
         from slosh_cli.cli.plan_tilt import choose_orientation, write_tilted
 
-        choice = choose_orientation(spec, path_file, quiet)
+        choice = choose_orientation(spec, path_file, quiet, RunOptions(mode=mode, cone=cone))
         if choice is None:
             return EXIT_FAILED
         if choice.tilt is not None:

@@ -51,10 +51,9 @@ def tilt_options(spec):
                        margin=settings.get("margin", TiltOptions.margin))
 
 
-def choose_orientation(spec, path_file: str, quiet: bool):
-    """The upright and the tilt plan (core/tilt_plan/fastest.py), or None (the error said,
-    exit 1) if neither exists."""
-    from slosh_cli.core.plan_run import RunOptions
+def choose_orientation(spec, path_file: str, quiet: bool, run_opts):
+    """The upright plan (``run_opts``: the plan command's mode and cone) and the tilt plan
+    (core/tilt_plan/fastest.py), or None (the error said, exit 1) if neither exists."""
     from slosh_cli.core.tilt_plan.fastest import fastest_orientation
     from slosh_cli.errors import InfeasibleError
 
@@ -63,7 +62,7 @@ def choose_orientation(spec, path_file: str, quiet: bool):
          "tilted one is not faster)", quiet)
     status = StatusLine("planning: ", quiet)
     try:
-        return fastest_orientation(spec, tilt_options(spec), RunOptions(), progress=status)
+        return fastest_orientation(spec, tilt_options(spec), run_opts, progress=status)
     except InfeasibleError as exc:
         status.clear()
         click.echo(f"error: {exc}", err=True)
