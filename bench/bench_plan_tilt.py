@@ -67,10 +67,11 @@ def segments(tp: dict) -> list[float]:
 
 def joint_ratio(tp: dict, key: str) -> float:
     """The largest joint ratio (``joint_velocity_ratio`` or ``joint_acceleration_ratio``) of
-    either plan's JSON."""
+    either plan's JSON (nan where an upright plan's JSON has no leg records: the optimal
+    method's reference fits its legs to the joint limits before the controller runs)."""
     if key in tp:
         return max(tp[key])
-    return max(leg[key] for leg in tp["legs"])
+    return max((leg[key] for leg in tp.get("legs", ())), default=float("nan"))
 
 
 def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
