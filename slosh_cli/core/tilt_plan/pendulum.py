@@ -30,7 +30,14 @@ def simulate_relative(liquid: LiquidModel, t: np.ndarray, acc: np.ndarray, axis:
                       omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Surface normals (N, 3) and ``alpha_rel`` (N,) rad at the samples ``t`` (the liquid at
     rest upright at ``t[0]``), the pivot acceleration ``acc`` (N, 3) and the container's
-    angular velocity ``omega`` (N, 3) interpolated linearly between samples."""
+    angular velocity ``omega`` (N, 3) interpolated linearly between samples.
+
+    Python's solve_ivp is ~60 % of a tilt plan's time. Tried: the compiled model verify uses
+    (:func:`slosh_cli.core.liquid.nonlinear.simulate_nonlinear`, ``omega`` constant per interval):
+    straight at 10 deg then took a third round of the planner and 1.120 s instead of 0.984 s
+    (5 deg: 1.056 instead of 1.048; diagonal at 5 and straight at 15 deg unchanged): the outer
+    rounds' accept/slow-down test is that sensitive to a model difference far below the margin,
+    so the swap waits for a planner whose rounds are not (docs/plan.md, "Tilt compensation")."""
     g, length, c = liquid.g, liquid.length, 2.0 * liquid.xi * liquid.omega_n
 
     def lerp(tt: float, arr: np.ndarray) -> np.ndarray:
