@@ -283,3 +283,66 @@ def test_db3_laid_out_otherwise_is_played_back(db3, tmp_path):
     assert depth_payloads(moved, 0, 0) is None
     assert depth_payloads(db3[0], 3, 0) is None
     assert depth_payloads(tmp_path / "missing.db3", 0, 0) is None
+
+
+def _edit_db3(src: Path, dst: Path, topic_suffix: str, edit) -> None:
+    """A copy of ``src`` whose messages on the topic ending in ``topic_suffix`` are replaced by
+    ``edit(index, message)`` (deserialised and serialised with rosbags' typestore)."""
+    import shutil
+    import sqlite3
+
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    shutil.copy(src, dst)
+    con = sqlite3.connect(dst)
+    (tid, kind), = con.execute("SELECT id, type FROM topics WHERE name LIKE ?",
+                               (f"%{topic_suffix}",)).fetchall()
+    rows = con.execute("SELECT id, data FROM messages WHERE topic_id = ? ORDER BY timestamp, id",
+                       (tid,)).fetchall()
+    for i, (mid, data) in enumerate(rows):
+        msg = edit(i, ts.deserialize_cdr(data, kind))
+        con.execute("UPDATE messages SET data = ? WHERE id = ?",
+                    (bytes(ts.serialize_cdr(msg, kind)), mid))
+    con.commit()
+    con.close()
+
+
+def test_db3_stored_frames_hostile(db3, tmp_path):
+    """Stored frames that are not what librealsense wrote: a corrupt PNG payload is a frame
+    skipped and counted; a repeated capture timestamp is one error line naming the file (exit
+    2), as the playback reports it."""
+    from dataclasses import replace
+
+    import numpy as np_
+
+    def corrupt(i, msg):
+        if i != 20:
+            return msg
+        data = np_.array(msg.data, copy=True)
+        data[60:200] ^= 0xFF                       # inside the PNG's deflate stream
+        return replace(msg, data=data)
+
+    bad_png = tmp_path / "png.db3"
+    _edit_db3(db3[0], bad_png, "compressedDepth", corrupt)
+    s = identify(bad_png)
+    assert s["frames_unreadable"] == 1 and s["frames_total"] == identify(db3[0])["frames_total"]
+
+    def repeat(i, msg):
+        if i == 10:   # frame 11 takes frame 10's capture time
+            prev = _STAMPS[9]
+            return replace(msg, data=msg.data.replace(_stamp(msg.data), prev))
+        _STAMPS.append(_stamp(msg.data))
+        return msg
+
+    _STAMPS: list[str] = []
+    bad_t = tmp_path / "t.db3"
+    _edit_db3(db3[0], bad_t, "image/metadata", repeat)
+    r = run("identify", bad_t, "--json")
+    assert r.exit_code == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "strictly increasing" in lines[0] and str(bad_t) in lines[0]
+
+
+def _stamp(text: str) -> str:
+    return next(p for p in text.split(";") if p.startswith("timestamp="))
