@@ -126,16 +126,24 @@ def _two_depth_streams(path: Path, frames: list[np.ndarray], t: np.ndarray) -> N
     del recorder
 
 
-@pytest.mark.skipif(not hasattr(rs, "software_device"), reason="needs a software device")
-def test_stream_index(db3, tmp_path):
+@pytest.fixture(scope="module")
+def two_streams(db3, tmp_path_factory):
+    """The fixtures' render as depth stream 1 of a .db3 beside a still stream 0."""
+    if not hasattr(rs, "software_device"):
+        pytest.skip("needs a software device")
     from slosh_cli.io.recording import open_recording
 
     src = open_recording(db3[1])
-    out = tmp_path / "two.db3"
+    out = tmp_path_factory.mktemp("two") / "two.db3"
     try:
         _two_depth_streams(out, [src.read(i) for i in range(len(src))], src.t)
     except RuntimeError as exc:   # pragma: no cover - a recorder that writes .bag only
         pytest.skip(f"this pyrealsense2 cannot record .db3: {exc}")
+    return out
+
+
+def test_stream_index(two_streams):
+    out = two_streams
     r = run("identify", out, "--json")
     assert r.exit_code == 2 and "2 depth streams" in r.stderr and "--stream-index" in r.stderr
     s = identify(out, "--stream-index", 1)
@@ -250,19 +258,12 @@ def test_db3_stored_frames_are_the_playbacks(db3, tmp_path):
     _same_frames(read_realsense(out, None, None), _played(out))
 
 
-@pytest.mark.skipif(not hasattr(rs, "software_device"), reason="needs a software device")
-def test_db3_stored_frames_of_a_second_depth_stream(db3, tmp_path):
+def test_db3_stored_frames_of_a_second_depth_stream(two_streams):
     from slosh_cli.io.realsense import read_realsense
-    from slosh_cli.io.recording import open_recording
 
-    src = open_recording(db3[1])
-    out = tmp_path / "two.db3"
-    try:
-        _two_depth_streams(out, [src.read(i) for i in range(len(src))], src.t)
-    except RuntimeError as exc:   # pragma: no cover - a recorder that writes .bag only
-        pytest.skip(f"this pyrealsense2 cannot record .db3: {exc}")
     for index in (0, 1):
-        _same_frames(read_realsense(out, None, None, index), _played(out, index))
+        _same_frames(read_realsense(two_streams, None, None, index),
+                     _played(two_streams, index))
 
 
 def test_db3_laid_out_otherwise_is_played_back(db3, tmp_path):

@@ -75,7 +75,11 @@ def read_depth_png(path: str) -> np.ndarray | None:
     """Decode a 16-bit depth PNG. ``None`` if unreadable/corrupt; InputError if not 16-bit."""
     import cv2
 
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    return _depth_image(cv2.imread(path, cv2.IMREAD_UNCHANGED), path)
+
+
+def _depth_image(img: np.ndarray | None, path: str | None) -> np.ndarray | None:
+    """A decoded image if it is 16-bit grey; None stays None (corrupt); InputError otherwise."""
     if img is None:
         return None
     if img.dtype != np.uint16 or img.ndim != 2:
@@ -138,12 +142,8 @@ def decode_depth_png(data: bytes, path: str | None) -> np.ndarray | None:
     """A 16-bit depth PNG in memory, decoded (None if corrupt; InputError if not 16-bit grey)."""
     import cv2
 
-    img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
-    if img is None:
-        return None
-    if img.dtype != np.uint16 or img.ndim != 2:
-        raise InputError("a frame is not a 16-bit single-channel depth image", path=path)
-    return img
+    return _depth_image(cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED),
+                        path)
 
 
 @dataclass(frozen=True)
