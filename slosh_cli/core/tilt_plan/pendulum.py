@@ -35,9 +35,13 @@ def simulate_relative(liquid: LiquidModel, t: np.ndarray, acc: np.ndarray, axis:
     Python's solve_ivp is ~60 % of a tilt plan's time. Tried: the compiled model verify uses
     (:func:`slosh_cli.core.liquid.nonlinear.simulate_nonlinear`, ``omega`` constant per interval):
     straight at 10 deg then took a third round of the planner and 1.120 s instead of 0.984 s
-    (5 deg: 1.056 instead of 1.048; diagonal at 5 and straight at 15 deg unchanged): the outer
-    rounds' accept/slow-down test is that sensitive to a model difference far below the margin,
-    so the swap waits for a planner whose rounds are not (docs/plan.md, "Tilt compensation")."""
+    (5 deg: 1.056 instead of 1.048; diagonal at 5 and straight at 15 deg unchanged). So did this
+    same right-hand side in scalar arithmetic (8x faster, the same operations: states equal to
+    the rounding the adaptive steps amplify, 1e-6, as a 1e-15 change of the input also gives):
+    straight at 10 deg 1.024 s. The cause is the tilt LP, not the model: round 1 is the same to
+    the printed digit, and in round 2 the LP's optimum is degenerate (the same length, another
+    vertex) and the vertex it returns loads the joints 1.05x or 1.21x, which decides round 3.
+    The swap waits for an LP whose optimum is unique (docs/plan.md, "Tilt compensation")."""
     g, length, c = liquid.g, liquid.length, 2.0 * liquid.xi * liquid.omega_n
 
     def lerp(tt: float, arr: np.ndarray) -> np.ndarray:
