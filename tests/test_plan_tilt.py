@@ -154,15 +154,26 @@ def test_axes_from_tilt_vectors_inverts_axis_tilt_vectors(ex, ey):
     assert np.allclose(axis_tilt_vectors(z), e, atol=1e-12)
 
 
-def test_the_planners_linear_pendulum_is_the_models():
-    from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
-    from slosh_cli.core.tilt_plan.pendulum import simulate_linear as planner_linear
+def test_the_tilt_plan_does_not_jump_with_the_rounding_of_its_input():
+    """The segment QP's optimum is unique, so a change of the problem at the rounding level
+    gives the same plan (the LP before it returned another vertex of its optimal face, and the
+    planner's rounds then made another plan: straight at 10 deg 0.984 s or 1.024 s with the
+    pendulum computed in another order of the same operations). Here: the liquid's natural
+    frequency changed by 1e-12."""
+    from dataclasses import replace as dc_replace
 
-    model = LiquidModel(22.7, 0.008)
-    acc = np.cumsum(np.random.default_rng(0).normal(size=(400, 3)), axis=0)
-    t = np.arange(400) * 0.004
-    ref = simulate_linear(model, t, acc[:, :2])[:, 0, :]
-    assert np.max(np.abs(planner_linear(model, 0.004, acc) - ref)) <= 1e-12 * np.max(np.abs(ref))
+    from slosh_cli.cli.plan_tilt import tilt_options
+    from slosh_cli.core.tilt_plan.planner import plan_tilt
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(STRAIGHT, alpha_lim_deg=10)
+    plans = [plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, liquid,
+                       tilt_options(spec))
+             for liquid in (spec.liquid, dc_replace(spec.liquid,
+                                                     omega_n=spec.liquid.omega_n * (1 + 1e-12)))]
+    assert plans[0].motion_time == plans[1].motion_time
+    assert plans[0].iterations == plans[1].iterations
+    assert np.max(np.abs(plans[0].q - plans[1].q)) <= 1e-6
 
 
 # --- --orientation tilt keeps the upright plan where that is faster (core/tilt_plan/fastest.py)
@@ -182,20 +193,20 @@ alpha_lim_deg: 10
 def test_the_tilt_plan_gives_up_when_it_cannot_beat_its_cap():
     """TiltOptions.time_cap: a cap below what the task limits allow raises NotFaster before any
     LP is solved (the segment search never looks beyond what is left of the cap)."""
-    from slosh_cli.core.tilt_plan import segment_lp
+    from slosh_cli.core.tilt_plan import segment_qp
     from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, plan_tilt
     from slosh_cli.io.path_file import read_path
 
     spec = read_path(STRAIGHT, alpha_lim_deg=10)
     calls = []
-    solve = segment_lp.solve_segment
-    segment_lp.solve_segment = lambda *a, **k: calls.append(1) or solve(*a, **k)
+    solve = segment_qp.solve_segment
+    segment_qp.solve_segment = lambda *a, **k: calls.append(1) or solve(*a, **k)
     try:
         with pytest.raises(NotFaster, match="cannot arrive before 0.500 s"):
             plan_tilt(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid,
                       TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, time_cap=0.5))
     finally:
-        segment_lp.solve_segment = solve
+        segment_qp.solve_segment = solve
     assert calls == []      # 0.5 s is below the 0.7 s the velocity and acceleration need
 
 

@@ -2,25 +2,25 @@
 liquid, within the tilt limit and the robot's joint limits (design and figures: docs/plan.md,
 "Tilt compensation").
 
-Per stop-to-stop segment the LP of :mod:`slosh_cli.core.tilt_plan.segment_lp` gives the pivot,
+Per stop-to-stop segment the QP of :mod:`slosh_cli.core.tilt_plan.segment_qp` gives the pivot,
 the container's axis and the liquid's linear pendulum on a coarse step; the fewest samples that
 are feasible is the segment's time. The segments are chained (the liquid's state carried), the
 heading turned by a smoothstep, the whole refined to the output step exactly, turned into
 container poses (:mod:`slosh_cli.core.tilt_plan.orientation`) and joints (damped least-squares
 IK along the samples, :mod:`slosh_cli.core.robot.pose_ik`). Two outer loops correct what the
-LP only approximates:
+QP only approximates:
 
-* the liquid: the LP's pendulum is linear, and at the 15-30 deg the liquid swings to, the
+* the liquid: the QP's pendulum is linear, and at the 15-30 deg the liquid swings to, the
   nonlinear one (:mod:`slosh_cli.core.liquid.nonlinear`) differs from it by degrees. Since the
   container's rotation does not move the liquid (only through the damping relative to it,
   which is tiny), the container's axis is corrected by that difference, ``c + (s_nl - s)``:
-  the liquid-to-container offset is then the LP's, ``|s - c|``, for the nonlinear liquid too
+  the liquid-to-container offset is then the QP's, ``|s - c|``, for the nonlinear liquid too
   (``alpha_rel <= atan|s - c|``). The correction fades out near each stop, so the nonlinear
   ``alpha_rel`` (:mod:`slosh_cli.core.tilt_plan.pendulum`, damping relative to the container)
-  is checked against ``alpha_lim (1 - margin)`` and, if above, the LP's angle lowered by the
+  is checked against ``alpha_lim (1 - margin)`` and, if above, the QP's angle lowered by the
   ratio; the tilt limit likewise, the correction adding to the tilt;
 * the joints: the container's angular rate and acceleration per axis stand in for the wrist's
-  limits; if a joint's velocity or acceleration exceeds its limit, the LP's rate (velocity) or
+  limits; if a joint's velocity or acceleration exceeds its limit, the QP's rate (velocity) or
   rate acceleration, pivot acceleration and jerk (acceleration) limits are scaled down by the
   ratio and the plan repeated. A plan that still breaks a limit is refused.
 """
@@ -35,17 +35,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from slosh_cli.core.certify.orientation import axis_tilt_vectors
-from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
-from slosh_cli.core.tilt_plan import segment_lp as lp
+from slosh_cli.core.tilt_plan import segment_qp as qp
 from slosh_cli.core.tilt_plan.orientation import (
     axes_from_tangents,
     axes_from_tilt_vectors,
     tilt_rotations,
 )
-from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_linear, simulate_relative
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
 from slosh_cli.core.tilt_plan.sampling import refine, yaw_profile, yaw_time
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -54,7 +54,7 @@ DEFAULT_TILT_DEG = 30.0
 
 
 VERTICAL_SHARE = 0.02
-"""Largest vertical acceleration, as a share of g, of a segment that moves sideways: the LP's
+"""Largest vertical acceleration, as a share of g, of a segment that moves sideways: the QP's
 linear pendulum leaves out that ``a_z`` scales gravity (``w^2 (1 + a_z / g)``)."""
 
 
@@ -68,8 +68,8 @@ class TiltOptions:
             liquid as far as the tilt allows, which costs no time).
         tilt_max: the largest container tilt from the vertical.
         margin: the plan keeps the nonlinear ``alpha_rel`` below ``alpha_lim (1 - margin)``.
-        lp_step: the LP's step, s (a multiple of ``dt``).
-        wrist_share: the LP's first angular rate and acceleration limits, as shares of the
+        lp_step: the QP's step, s (a multiple of ``dt``).
+        wrist_share: the QP's first angular rate and acceleration limits, as shares of the
             smallest wrist joint (4-6) limits.
         settle_time: s of hold written after the last stop.
         pass_radius: m, how close a pass-through point is passed (per axis).
@@ -163,12 +163,12 @@ def _segments(waypoints: list[Waypoint], targets: np.ndarray):
     return out
 
 
-def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scales) -> lp.SegmentLimits:
+def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scales) -> qp.SegmentLimits:
     wl = robot.limits
     rate = opts.wrist_share * float(np.min(wl.v_max[3:6])) * sc.vel
     rate_acc = opts.wrist_share * float(np.min(wl.a_max[3:6])) * sc.acc * sc.wrist
     tan_alpha = math.tan(min(opts.alpha_lim * (1.0 - opts.margin) * sc.alpha, opts.tilt_max))
-    return lp.SegmentLimits(
+    return qp.SegmentLimits(
         velocity=np.asarray(limits.velocity[:3]) * sc.vel,
         acceleration=np.asarray(limits.acceleration[:3]) * sc.acc,
         jerk=np.asarray(limits.jerk[:3]) * sc.acc,
@@ -177,7 +177,7 @@ def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scale
 
 
 def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: LiquidModel,
-                 slim: lp.SegmentLimits, opts: TiltOptions, hints: list[int] | None):
+                 slim: qp.SegmentLimits, opts: TiltOptions, hints: list[int] | None):
     """The chained segments refined to ``dt``: dict of arrays, stop samples, segment times,
     samples per segment."""
     sub = max(1, int(round(opts.lp_step / opts.dt)))
@@ -196,7 +196,7 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
 
         seg_lim = slim
         if np.any(dist[:2] > 0):
-            # the LP's pendulum ignores the vertical acceleration (it scales gravity): keep it
+            # the QP's pendulum ignores the vertical acceleration (it scales gravity): keep it
             # small while the container moves sideways
             acc = slim.acceleration.copy()
             acc[2] = min(acc[2], VERTICAL_SHARE * liquid.g)
@@ -204,7 +204,7 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
 
         def solve(n, _p=pos, _tg=tg, _liq=liq0, _vias=vias, _f=fracs, _lim=seg_lim):
             via = [(int(round(f * n)), v[:3]) for f, (_, v) in zip(_f, _vias)]
-            return lp.solve_segment(liquid, _p, _tg[:3], _liq, _lim, n, h, via)
+            return qp.solve_segment(liquid, _p, _tg[:3], _liq, _lim, n, h, via)
 
         n_lo = int(math.ceil(t_min / h))
         if hints is not None:
@@ -217,7 +217,7 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
         try:
             if n_cap < max(n_lo, 2):
                 raise ValueError("no room left")
-            n, sol = lp.min_samples(solve, n_lo, n_cap)
+            n, sol = qp.min_samples(solve, n_lo, n_cap)
         except ValueError:
             if capped:
                 raise NotFaster(f"the tilted motion to {waypoints[stop].name} cannot arrive "
@@ -279,7 +279,8 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
         in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
         _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
-        alpha_lin = np.linalg.norm(simulate_linear(liquid, opts.dt, m["a"]) - e_c, axis=1)
+        alpha_lin = np.linalg.norm(simulate_linear(liquid, t, m["a"][:, :2])[:, 0, :] - e_c,
+                                   axis=1)
         alpha = np.maximum(alpha_nl, alpha_lin)
         goal = opts.alpha_lim * (1.0 - opts.margin)
         a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
@@ -317,15 +318,15 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
 
 def _corrected_axes(liquid: LiquidModel, t: np.ndarray, m: dict, stops: dict[int, int],
                     blend: float) -> tuple[np.ndarray, np.ndarray]:
-    """Container axes (N, 3) that keep the LP's liquid-to-container offset ``d = s - c`` for
-    both of verify's models (docs/tilt.md): the linear liquid ``tau`` (= the LP's ``s``, the same
+    """Container axes (N, 3) that keep the QP's liquid-to-container offset ``d = s - c`` for
+    both of verify's models (docs/tilt.md): the linear liquid ``tau`` (= the QP's ``s``, the same
     equation) is read as a tilt vector in angles, the nonlinear one is the normal ``n_nl``
     (simulated without the container's rotation, which only enters its tiny relative damping),
     as the tilt vector ``e_nl`` of :func:`axis_tilt_vectors`. Where they differ (by 2 deg at a
     27 deg swing: ``atan(a/g)`` against ``a/g``) the axis is put midway, ``(tau + e_nl)/2 - d``,
     so each model sees ``d`` plus half the difference. A smoothstep window ``w`` (1 inside each
     segment, 0 for ``blend`` s at its stops, where the container comes to rest upright) fades
-    from the LP's own axis to that one. Also the axes' tilt vectors (N, 2)."""
+    from the QP's own axis to that one. Also the axes' tilt vectors (N, 2)."""
     n_nl, _ = simulate_relative(liquid, t, m["a"], axes_from_tangents(m["c"]),
                                 np.zeros((len(t), 3)))
     w = np.zeros(len(t))

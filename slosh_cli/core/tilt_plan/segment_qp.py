@@ -1,5 +1,5 @@
-"""One stop-to-stop segment of the tilt-compensated plan as a linear programme, and its minimum
-number of samples.
+"""One stop-to-stop segment of the tilt-compensated plan as a quadratic programme (linear
+constraints), and its minimum number of samples.
 
 Per horizontal axis the state is the container frame origin (the pendulum's pivot) ``p, v, a``
 driven by its jerk, the liquid's linear pendulum ``s`` (tangent of the surface normal's angle
@@ -23,8 +23,14 @@ discrete dynamics are exact (matrix exponential). At the samples:
 This is the idea of Muchacho et al., IROS 2022 (the pivot and the pendulum in one QP) with the
 container axis a separate, rate-limited state, so that both the upright plan (``c = 0``) and
 full compensation (``c = s``) are feasible points of the same problem. The minimum time is
-found by bisection on the number of samples; among the feasible motions of that length the LP
-takes the one with the least total variation of ``c''`` (L1).
+found by bisection on the number of samples; among the feasible motions of that length the QP
+takes the one with the least sum of squared inputs (:func:`_smooth_cost`; clarabel). That
+optimum is unique: an QP's (the least L1 variation of ``c''``, as before) was a face, and which
+vertex HiGHS returned moved with the rounding of its input, so the planner's rounds, which
+test the joints on that vertex, gave other plans for the same problem (straight at 10 deg:
+0.984 or 1.024 s depending on the pendulum's arithmetic); the QP gives the same plan to the
+printed digit either way, and solves in a fraction of the QP's time (a tilt plan in 3-8 s
+instead of 10-80 s on the straight and diagonal benchmark paths).
 """
 
 from __future__ import annotations
@@ -34,7 +40,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import expm
-from scipy.optimize import linprog
 
 from slosh_cli.core.liquid.model import G, LiquidModel
 
@@ -139,33 +144,58 @@ def _polygon_rows(n_vars: int, cols_a: tuple[int, int], cols_b: tuple[int, int] 
     return mat, np.full(r, radius * np.cos(np.pi / N_POLY))
 
 
-def _l1_rows(n_vars: int, n: int, stride: int) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
-    """Rows ``+-c'''_i - t_i <= 0`` and the cost ``sum t_i``: the least total variation of the
-    container's angular acceleration among the feasible motions (a smooth wrist, and a
-    solution that moves little when the problem does, which the planner's rounds need)."""
-    rows, cols, vals = [], [], []
-    r = 0
-    cost = np.zeros(n_vars)
+def _smooth_cost(n_vars: int, n: int, stride: int, lim: SegmentLimits) -> sp.csc_matrix:
+    """The cost: the sum of squares of the inputs (the container's third derivative and the
+    pivot's jerk, each over its limit; the pivot's 100x lighter), strictly convex in the
+    inputs, which fix every state: the optimum of a length is unique, so that a tiny change of
+    the problem moves it a little instead of to another vertex of an QP's optimal face."""
+    w = np.zeros(n_vars)
     for k in range(n):
+        for i in range(3):
+            w[k * stride + NX + i] = 1e-2 / (n * float(lim.jerk[i]) ** 2)
         for i in range(2):
-            e, t = k * stride + NX + 3 + i, k * stride + NX + NU + i
-            cost[t] = 1e-4
-            for sign in (1.0, -1.0):
-                rows += [r, r]
-                cols += [e, t]
-                vals += [sign, -1.0]
-                r += 1
-    return sp.csr_matrix((vals, (rows, cols)), shape=(r, n_vars)), np.zeros(r), cost
+            w[k * stride + NX + 3 + i] = 1.0 / (n * lim.rate_jerk ** 2)
+    return sp.diags(w, format="csc")
+
+
+def _solve_qp(p: sp.csc_matrix, a_eq: sp.csr_matrix, a_ub: sp.csr_matrix, b_ub: np.ndarray,
+              lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+    """``min x'Px/2`` subject to ``a_eq x = 0``, ``a_ub x <= b_ub``, ``lo <= x <= hi``
+    (clarabel), or None if no solution was found."""
+    import clarabel
+
+    from slosh_cli.core.conic import solved
+
+    nv = p.shape[0]
+    eye = sp.identity(nv, format="csr")
+    fixed = np.isfinite(lo) & np.isfinite(hi) & (lo == hi)
+    up = np.isfinite(hi) & ~fixed
+    down = np.isfinite(lo) & ~fixed
+    a = sp.vstack([a_eq, eye[fixed], a_ub, eye[up], -eye[down]], format="csc")
+    b = np.concatenate([np.zeros(a_eq.shape[0]), lo[fixed], b_ub, hi[up], -lo[down]])
+    cones = [clarabel.ZeroConeT(a_eq.shape[0] + int(fixed.sum())),
+             clarabel.NonnegativeConeT(a_ub.shape[0] + int(up.sum()) + int(down.sum()))]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_iter = 200
+    settings.max_threads = 1
+    sol = clarabel.DefaultSolver(sp.triu(p, format="csc"), np.zeros(nv), a, b, cones,
+                                 settings).solve()
+    if solved(sol.status):
+        return np.asarray(sol.x)
+    # infeasible, or a numerical failure: either way this length is not taken and the search
+    # looks at longer ones (a plan found is checked by the planner and certified by verify)
+    return None
 
 
 def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: np.ndarray,
                   lim: SegmentLimits, n: int, h: float,
                   vias: list[tuple[int, np.ndarray]] = ()) -> SegmentSolution | None:
-    """The LP of ``n`` samples of ``h`` s from ``p0`` to ``p1`` (m), the liquid starting at
+    """The QP of ``n`` samples of ``h`` s from ``p0`` to ``p1`` (m), the liquid starting at
     ``liquid0 = (s_x, s_y, sd_x, sd_y)``; ``vias``: (sample, point) pass-through constraints.
     None if infeasible."""
     ad, bd = _discrete(liquid, h)
-    stride = NX + NU + 2     # + |c'''| per horizontal axis (the objective's L1 terms)
+    stride = NX + NU
     nv = (n + 1) * stride
     lo = np.full(nv, -np.inf)
     hi = np.full(nv, np.inf)
@@ -204,20 +234,18 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
         for i in range(3):
             bound(k, _ix(i, "p"), point[i] - lim.pass_radius, point[i] + lim.pass_radius)
     # dynamics: x_{k+1} - Ad x_k - Bd u_k = 0
-    blk = sp.hstack([sp.csr_matrix(-ad), sp.csr_matrix(-bd), sp.csr_matrix((NX, 2))])
-    eye = sp.hstack([sp.identity(NX), sp.csr_matrix((NX, NU + 2))])
+    blk = sp.hstack([sp.csr_matrix(-ad), sp.csr_matrix(-bd)])
+    eye = sp.hstack([sp.identity(NX), sp.csr_matrix((NX, NU))])
     a_eq = (sp.kron(sp.eye(n, n + 1), blk) + sp.kron(sp.eye(n, n + 1, k=1), eye)).tocsr()
     cs = (_ix(0, "s"), _ix(1, "s"))
     cc = (_ix(0, "c"), _ix(1, "c"))
     tilt_a, tilt_b = _polygon_rows(nv, cc, None, lim.tan_tilt, range(1, n), stride)
     rel_a, rel_b = _polygon_rows(nv, cs, cc, lim.tan_alpha, range(1, n + 1), stride)
-    l1_a, l1_b, cost = _l1_rows(nv, n, stride)
-    res = linprog(cost, A_ub=sp.vstack([tilt_a, rel_a, l1_a], format="csr"),
-                  b_ub=np.concatenate([tilt_b, rel_b, l1_b]), A_eq=a_eq, b_eq=np.zeros(a_eq.shape[0]),
-                  bounds=np.column_stack([lo, hi]), method="highs-ipm")
-    if res.status != 0:
+    x = _solve_qp(_smooth_cost(nv, n, stride, lim), a_eq, sp.vstack([tilt_a, rel_a], format="csr"),
+                  np.concatenate([tilt_b, rel_b]), lo, hi)
+    if x is None:
         return None
-    x = res.x.reshape(n + 1, stride)
+    x = x.reshape(n + 1, stride)
 
     def col(name: str, axes: range) -> np.ndarray:
         return np.stack([x[:, _ix(i, name)] for i in axes], axis=1)
