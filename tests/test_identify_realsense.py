@@ -339,7 +339,7 @@ def test_db3_stored_frames_hostile(db3, tmp_path):
     _STAMPS: list[str] = []
     bad_t = tmp_path / "t.db3"
     _edit_db3(db3[0], bad_t, "image/metadata", repeat)
-    r = run("identify", bad_t, "--json")
+    r = run("identify", bad_t, "--json", "--jobs", 1)
     assert r.exit_code == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "strictly increasing" in lines[0] and str(bad_t) in lines[0]
@@ -347,3 +347,75 @@ def test_db3_stored_frames_hostile(db3, tmp_path):
 
 def _stamp(text: str) -> str:
     return next(p for p in text.split(";") if p.startswith("timestamp="))
+
+
+def test_db3_stored_frames_review_cases(db3, tmp_path):
+    """(In process: ``--jobs 1``, as the other tests here, since librealsense's threads are
+    running in this process and the ROI helper is forked; slosh itself forks it first.)
+    Found by review: messages rosbags cannot deserialise (e.g. a newer writer's zstd
+    compression) fall back to librealsense's playback instead of an internal error; a '#' in
+    the path is part of the file name (read-only, nothing created beside it); a timestamp that
+    is not a number is one error line (exit 2); a payload whose PNG header claims another size
+    than the stream's is one error line, not an allocation."""
+    import shutil
+    import sqlite3
+    from dataclasses import replace
+
+    from slosh_cli.io.realsense_db3 import depth_payloads
+
+    # a message cut short: rosbags' SerdeError -> None -> playback (which then reports it)
+    cut = tmp_path / "cut.db3"
+    shutil.copy(db3[0], cut)
+    con = sqlite3.connect(cut)
+    (tid,), = con.execute("SELECT id FROM topics WHERE name LIKE '%compressedDepth'").fetchall()
+    (mid,), = con.execute("SELECT min(id) FROM messages WHERE topic_id = ?", (tid,)).fetchall()
+    con.execute("UPDATE messages SET data = ? WHERE id = ?", (b"\x00\x01\x00\x00\x05", mid))
+    con.commit()
+    con.close()
+    assert depth_payloads(cut, 0, 0) is None
+    r = run("identify", cut, "--json", "--jobs", 1)
+    assert r.exit_code in (0, 2) and "internal error" not in r.stderr
+
+    # '#' in a folder name
+    odd = tmp_path / "a#b"
+    odd.mkdir()
+    shutil.copy(db3[0], odd / "r.db3")
+    assert depth_payloads(odd / "r.db3", 0, 0) is not None
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["a#b", "cut.db3"])
+
+    def nan_at(i, msg):
+        return replace(msg, data=msg.data.replace(_stamp(msg.data), "timestamp=nan")) \
+            if i == 7 else msg
+
+    bad_t = tmp_path / "nan.db3"
+    _edit_db3(db3[0], bad_t, "image/metadata", nan_at)
+    r = run("identify", bad_t, "--json", "--jobs", 1)
+    # the stored frames refuse it; librealsense's playback then gives what it gives, never a
+    # NaN timestamp accepted silently
+    assert r.exit_code in (0, 2) and "internal error" not in r.stderr
+    if r.exit_code == 0:
+        assert json.loads(r.stdout)["frames_total"] == identify(db3[0])["frames_total"]
+
+    def huge(i, msg):
+        if i != 3:
+            return msg
+        data = np.array(msg.data, copy=True)
+        data[12 + 16:12 + 24] = np.frombuffer((40000).to_bytes(4, "big") * 2, dtype=np.uint8)
+        return replace(msg, data=data)
+
+    big = tmp_path / "big.db3"
+    _edit_db3(db3[0], big, "compressedDepth", huge)
+    r = run("identify", big, "--json", "--jobs", 1)
+    assert r.exit_code == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "40000x40000" in lines[0] and "intrinsics" in lines[0]
+
+
+def test_nan_timestamps_in_a_folder_are_an_input_error(tmp_path):
+    from slosh_cli.io.frame_source import check_increasing
+    from slosh_cli.errors import InputError
+
+    with pytest.raises(InputError, match="not a number"):
+        check_increasing(np.array([0.0, 0.1, np.nan, 0.3]), "x.csv", [2, 3, 4, 5], "t")
+    with pytest.raises(InputError, match="not a number"):
+        check_increasing(np.array([0.0, np.inf]), "x.db3", None, "timestamp")

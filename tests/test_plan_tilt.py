@@ -229,7 +229,7 @@ def test_orientation_tilt_keeps_the_upright_plan_when_that_is_faster(tmp_path, m
     assert doc["orientation"] == "tilt" and doc["plan_orientation"] == "upright"
     assert doc["upright_motion_time_s"] == doc["motion_time_s"]
     assert "cannot arrive before" in doc["tilt_plan_note"]
-    assert "# orientation: tilt (the upright plan was faster)" in out.read_text()
+    assert "# orientation: tilt (the upright plan is kept: cannot arrive before" in out.read_text()
     tf = read_trajectory(out)
     assert tf.traj.rotation is not None
     robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))

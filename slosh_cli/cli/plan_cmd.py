@@ -207,7 +207,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
                            f"{box.xi_lo:.6g}:{box.xi_hi:.6g}")
     traj = res.trajectory
     if choice is not None:   # --orientation tilt kept the upright plan: say so, and the columns
-        meta["orientation"] = "tilt (the upright plan was faster)"
+        meta["orientation"] = f"tilt (the upright plan is kept: {choice.tilt_note})"
         meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
         traj = dataclasses.replace(traj, rotation=spec.robot.positions(traj.q)[1])
     meta["motion_end_s"] = f"{res.motion_time:.6f}"

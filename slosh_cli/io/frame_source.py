@@ -60,8 +60,15 @@ def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
 
 
 def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
-    """InputError at the first timestamp that does not increase (its line, or its frame number
-    if ``lines`` is None)."""
+    """InputError at the first timestamp that is not finite or does not increase (its line, or
+    its frame number if ``lines`` is None)."""
+    where_line = (lambda k: None) if lines is None else (lambda k: list(lines)[k])
+    nonfinite = np.nonzero(~np.isfinite(t))[0]
+    if nonfinite.size:
+        k = int(nonfinite[0])
+        raise InputError(f"timestamp {t[k]} is not a number" + ("" if lines is not None else
+                                                                 f" (frame {k + 1})"),
+                         path=path, line=where_line(k), field=name)
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         k = int(bad[0]) + 1
@@ -71,11 +78,15 @@ def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name
                          field=name)
 
 
-def read_depth_png(path: str) -> np.ndarray | None:
-    """Decode a 16-bit depth PNG. ``None`` if unreadable/corrupt; InputError if not 16-bit."""
-    import cv2
-
-    return _depth_image(cv2.imread(path, cv2.IMREAD_UNCHANGED), path)
+def read_depth_png(path: str, k: Intrinsics | None = None) -> np.ndarray | None:
+    """Decode a 16-bit depth PNG file. ``None`` if unreadable/corrupt; InputError if not
+    16-bit, or (``k`` given) if its header says another size than the intrinsics'."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError:
+        return None
+    return decode_depth_png(data, path, k)
 
 
 def _depth_image(img: np.ndarray | None, path: str | None) -> np.ndarray | None:
@@ -108,7 +119,7 @@ class PngFrames:
         return int(self.t.shape[0])
 
     def read(self, i: int) -> np.ndarray | None:
-        img = read_depth_png(self.files[i])
+        img = read_depth_png(self.files[i], self.intrinsics)
         if img is None:
             return None
         return check_shape(img, self.intrinsics, self.files[i])
@@ -138,12 +149,22 @@ def png_band(data: bytes, k: Intrinsics, window: Window) -> np.ndarray | None:
     return read_band(data, y0, y1, x0, x1)
 
 
-def decode_depth_png(data: bytes, path: str | None) -> np.ndarray | None:
-    """A 16-bit depth PNG in memory, decoded (None if corrupt; InputError if not 16-bit grey)."""
+def decode_depth_png(data: bytes, path: str | None, k: Intrinsics | None = None) -> np.ndarray | None:
+    """A 16-bit depth PNG in memory, decoded (None if corrupt; InputError if not 16-bit grey or,
+    with ``k``, if its header claims another size: checked before decoding, so that a header
+    claiming gigapixels is an input error, not an allocation)."""
     import cv2
 
-    return _depth_image(cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED),
-                        path)
+    if k is not None and data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR":
+        w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+        if (w, h) != (k.width, k.height):
+            raise InputError(f"image is {w}x{h} pixels, the intrinsics say {k.width}x{k.height}",
+                             path=path)
+    try:
+        img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    except cv2.error:      # e.g. a size OpenCV refuses: corrupt, as an undecodable file is
+        return None
+    return _depth_image(img, path)
 
 
 @dataclass(frozen=True)
@@ -166,7 +187,7 @@ class PngBlobFrames:
         return int(self.t.shape[0])
 
     def read(self, i: int) -> np.ndarray | None:
-        img = decode_depth_png(self.blobs[i], self.path)
+        img = decode_depth_png(self.blobs[i], self.path, self.intrinsics)
         return None if img is None else check_shape(img, self.intrinsics, self.path)
 
     def read_window(self, i: int, window: Window) -> np.ndarray | None:

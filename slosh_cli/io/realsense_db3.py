@@ -42,13 +42,14 @@ def depth_payloads(path: Path, sensor: int, stream: int) -> tuple[np.ndarray, li
     """(capture timestamps ms (N,), per frame its PNG bytes or raw uint16 array (height, width),
     ``"png"`` or ``"raw"``) of depth stream ``stream`` of sensor ``sensor``, or None if the file
     is not laid out as the module docstring says."""
-    try:
-        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:   # read-only, the path as a file URI (a '#' or '?' in it stays part of the name)
+        con = sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True)
     except sqlite3.Error:
         return None
     try:
         return _read(con, stream_topic(sensor, stream))
-    except (sqlite3.Error, ValueError, KeyError, IndexError):
+    except Exception:  # noqa: BLE001 - anything unexpected in the stored messages (rosbags'
+        # SerdeError, zstd-compressed messages of a newer writer, ...): librealsense plays it
         return None
     finally:
         con.close()
@@ -87,12 +88,13 @@ def _timestamp(text: str) -> float | None:
     for pair in text.split(";"):
         key, _, value = pair.partition("=")
         if key.strip() == "timestamp":
-            return float(value)
+            stamp = float(value)
+            return stamp if np.isfinite(stamp) else None
     return None
 
 
 def _png(msg) -> bytes | None:
-    if "compressedDepth png" not in msg.format:
+    if not msg.format.startswith("16UC1") or "compressedDepth png" not in msg.format:
         return None
     data = bytes(msg.data)
     return data[_HEADER:] if data[_HEADER:_HEADER + 8] == _PNG else None

@@ -67,7 +67,7 @@ def fastest_orientation(problem, tilt_opts: TiltOptions, run_opts: RunOptions,
         return OrientationChoice(upright, None, up_note, f"{exc}, the upright plan's time")
     except (InfeasibleError, KinematicsError) as exc:
         if upright is None:
-            raise
+            raise type(exc)(f"{exc}; upright: {up_note}") from exc
         return OrientationChoice(upright, None, up_note, str(exc))
     if upright is not None and tilt.motion_time >= cap:
         return OrientationChoice(upright, None, up_note, f"the tilted motion takes "
