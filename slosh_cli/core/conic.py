@@ -85,6 +85,19 @@ def clarabel_cones(cones: ConeSpec) -> list:
     return [make[kind](size) for kind, size in cones]
 
 
+def quiet_settings(**fields):
+    """clarabel's default settings, silent and on one thread (the machine is shared and the
+    problems are small), with ``fields`` set on them (e.g. ``max_iter=200``)."""
+    import clarabel
+
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_threads = 1
+    for name, value in fields.items():
+        setattr(settings, name, value)
+    return settings
+
+
 def solved(status) -> bool:
     """clarabel found a solution (to full or reduced accuracy)."""
     import clarabel

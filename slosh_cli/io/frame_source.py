@@ -130,11 +130,17 @@ class PngFrames:
                 data = fh.read()
         except OSError:
             data = b""
-        band = png_band(data, self.intrinsics, window)
-        if band is not None:
-            return band
-        img = self.read(i)
-        return None if img is None else img[window[0]:window[1], window[2]:window[3]]
+        return png_window(data, self.intrinsics, window, lambda: self.read(i))
+
+
+def png_window(data: bytes, k: Intrinsics, window: Window, whole) -> np.ndarray | None:
+    """The window of a PNG frame: its band decoded alone where it can be (:func:`png_band`),
+    else cut from ``whole()``, the frame decoded in full (None: unreadable)."""
+    band = png_band(data, k, window)
+    if band is not None:
+        return band
+    img = whole()
+    return None if img is None else img[window[0]:window[1], window[2]:window[3]]
 
 
 def png_band(data: bytes, k: Intrinsics, window: Window) -> np.ndarray | None:
@@ -191,11 +197,7 @@ class PngBlobFrames:
         return None if img is None else check_shape(img, self.intrinsics, self.path)
 
     def read_window(self, i: int, window: Window) -> np.ndarray | None:
-        band = png_band(self.blobs[i], self.intrinsics, window)
-        if band is not None:
-            return band
-        img = self.read(i)
-        return None if img is None else img[window[0]:window[1], window[2]:window[3]]
+        return png_window(self.blobs[i], self.intrinsics, window, lambda: self.read(i))
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,14 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from slosh_cli.core.conic import Block, clarabel_cones, primal_infeasible, solved, stack
+from slosh_cli.core.conic import (
+    Block,
+    clarabel_cones,
+    primal_infeasible,
+    quiet_settings,
+    solved,
+    stack,
+)
 from slosh_cli.core.liquid.cone import ConeKind, socp_rows
 from slosh_cli.core.liquid.discretise_many import discretise_vertical
 from slosh_cli.core.liquid.model import LiquidModel, discretise
@@ -100,10 +107,7 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
     bvec = np.concatenate([np.zeros(n + 2), [z1 - z0]] + bi)
     cones = [clarabel.ZeroConeT(n + 3), clarabel.NonnegativeConeT(amat.shape[0] - n - 3)]
     pmat = sp.block_diag([sp.eye(n) / a_max**2, sp.csc_matrix((n + 1, n + 1))], format="csc")
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.max_threads = 1
-    sol = clarabel.DefaultSolver(pmat, np.zeros(nv), amat, bvec, cones, settings).solve()
+    sol = clarabel.DefaultSolver(pmat, np.zeros(nv), amat, bvec, cones, quiet_settings()).solve()
     if not solved(sol.status):
         return None
     return np.asarray(sol.x)[:n]
@@ -331,11 +335,7 @@ def solve_socp(socp: Socp) -> np.ndarray | None:
     cones = clarabel_cones(rows.cones)
     q = np.zeros(socp.layout.nvar)
     for reg in (1e-7, 1e-6, 1e-8):
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.max_iter = 200
-        settings.max_threads = 1  # the machine is shared; the problem is small
-        settings.static_regularization_constant = reg
+        settings = quiet_settings(max_iter=200, static_regularization_constant=reg)
         try:
             sol = clarabel.DefaultSolver(socp.p, q, rows.a, rows.b, cones, settings).solve()
         except Exception as exc:  # clarabel raises on malformed data

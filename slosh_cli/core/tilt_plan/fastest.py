@@ -5,9 +5,9 @@ Tilting is a permission, not an obligation: an upright container is a tilt of 0,
 So the upright plan (the default certified minimum-time method, :func:`run_plan`) is a feasible
 answer of the tilt problem, and the tilt planner only has to beat it: it is run with the
 upright motion time as its cap (``TiltOptions.time_cap``) and abandoned as soon as it cannot
-arrive earlier, which also spares its minutes of planning where it would lose (measured in
-BENCHMARKS.md, "Tilt compensation": upright wins at 10-15 deg on most benchmark paths and on
-paths with vertical segments).
+arrive earlier, which also spares its planning where it would lose (measured in BENCHMARKS.md,
+"Tilt compensation": upright wins at 10-15 deg on most benchmark paths and on paths with
+vertical segments).
 """
 
 from __future__ import annotations
@@ -26,19 +26,14 @@ class OrientationChoice:
     """Both plans and which one is kept.
 
     Attributes:
-        upright: the upright plan (None: it is infeasible, ``upright_note`` says why).
-        tilt: the tilt plan (None: abandoned as not faster, or infeasible; ``tilt_note``).
-        chosen: ``"tilt"`` or ``"upright"``.
+        upright: the upright plan (None: it is infeasible; the tilt plan is kept).
+        tilt: the tilt plan, kept (None: abandoned as not faster, or infeasible: ``tilt_note``
+            says why, and the upright plan is kept).
     """
 
     upright: PlanRun | None
     tilt: TiltPlan | None
-    upright_note: str = ""
     tilt_note: str = ""
-
-    @property
-    def chosen(self) -> str:
-        return "tilt" if self.tilt is not None else "upright"
 
     @property
     def upright_time(self) -> float:
@@ -64,15 +59,15 @@ def fastest_orientation(problem, tilt_opts: TiltOptions, run_opts: RunOptions,
                          problem.liquid, replace(tilt_opts, time_cap=cap),
                          progress=_prefixed(progress, "tilt"))
     except NotFaster as exc:
-        return OrientationChoice(upright, None, up_note, f"{exc}, the upright plan's time")
+        return OrientationChoice(upright, None, f"{exc}, the upright plan's time")
     except (InfeasibleError, KinematicsError) as exc:
         if upright is None:
             raise type(exc)(f"{exc}; upright: {up_note}") from exc
-        return OrientationChoice(upright, None, up_note, str(exc))
+        return OrientationChoice(upright, None, str(exc))
     if upright is not None and tilt.motion_time >= cap:
-        return OrientationChoice(upright, None, up_note, f"the tilted motion takes "
+        return OrientationChoice(upright, None, f"the tilted motion takes "
                                  f"{tilt.motion_time:.3f} s, the upright one {cap:.3f} s")
-    return OrientationChoice(upright, tilt, up_note, "")
+    return OrientationChoice(upright, tilt)
 
 
 def _prefixed(progress: Callable[[str], None] | None, label: str):

@@ -25,11 +25,11 @@ container axis a separate, rate-limited state, so that both the upright plan (``
 full compensation (``c = s``) are feasible points of the same problem. The minimum time is
 found by bisection on the number of samples; among the feasible motions of that length the QP
 takes the one with the least sum of squared inputs (:func:`_smooth_cost`; clarabel). That
-optimum is unique: an QP's (the least L1 variation of ``c''``, as before) was a face, and which
+optimum is unique: an LP's (the least L1 variation of ``c''``, as before) was a face, and which
 vertex HiGHS returned moved with the rounding of its input, so the planner's rounds, which
 test the joints on that vertex, gave other plans for the same problem (straight at 10 deg:
 0.984 or 1.024 s depending on the pendulum's arithmetic); the QP gives the same plan to the
-printed digit either way, and solves in a fraction of the QP's time (a tilt plan in 3-8 s
+printed digit either way, and solves in a fraction of the LP's time (a tilt plan in 3-8 s
 instead of 10-80 s on the straight and diagonal benchmark paths).
 """
 
@@ -148,7 +148,7 @@ def _smooth_cost(n_vars: int, n: int, stride: int, lim: SegmentLimits) -> sp.csc
     """The cost: the sum of squares of the inputs (the container's third derivative and the
     pivot's jerk, each over its limit; the pivot's 100x lighter), strictly convex in the
     inputs, which fix every state: the optimum of a length is unique, so that a tiny change of
-    the problem moves it a little instead of to another vertex of an QP's optimal face."""
+    the problem moves it a little instead of to another vertex of an LP's optimal face."""
     w = np.zeros(n_vars)
     for k in range(n):
         for i in range(3):
@@ -164,7 +164,7 @@ def _solve_qp(p: sp.csc_matrix, a_eq: sp.csr_matrix, a_ub: sp.csr_matrix, b_ub: 
     (clarabel), or None if no solution was found."""
     import clarabel
 
-    from slosh_cli.core.conic import solved
+    from slosh_cli.core.conic import quiet_settings, solved
 
     nv = p.shape[0]
     eye = sp.identity(nv, format="csr")
@@ -175,12 +175,8 @@ def _solve_qp(p: sp.csc_matrix, a_eq: sp.csr_matrix, a_ub: sp.csr_matrix, b_ub: 
     b = np.concatenate([np.zeros(a_eq.shape[0]), lo[fixed], b_ub, hi[up], -lo[down]])
     cones = [clarabel.ZeroConeT(a_eq.shape[0] + int(fixed.sum())),
              clarabel.NonnegativeConeT(a_ub.shape[0] + int(up.sum()) + int(down.sum()))]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.max_iter = 200
-    settings.max_threads = 1
     sol = clarabel.DefaultSolver(sp.triu(p, format="csc"), np.zeros(nv), a, b, cones,
-                                 settings).solve()
+                                 quiet_settings(max_iter=200)).solve()
     if solved(sol.status):
         return np.asarray(sol.x)
     # infeasible, or a numerical failure: either way this length is not taken and the search
