@@ -254,3 +254,24 @@ def test_ctrl_c_during_identify_exits_130_with_one_line_and_no_orphans(tmp_path,
     assert "Traceback" not in text and text.strip().splitlines()[-1] == "error: aborted"
     assert [ln for ln in text.splitlines() if ln.startswith("error: ")] == ["error: aborted"]
     assert not (tmp_path / "m.yaml").exists() and list(tmp_path.iterdir()) == []
+
+
+def _report_mask(conn, parent_end) -> None:
+    conn.send(sorted(int(s) for s in signal.pthread_sigmask(signal.SIG_BLOCK, [])))
+
+
+def test_the_roi_helper_starts_with_the_abort_signals_blocked(monkeypatch):
+    """Until the forked helper has set its own dispositions it must not run the parent's
+    handler, which writes ``error: aborted`` on the terminal they share: the parent's abort
+    sends it SIGTERM, possibly at once (a second ``error: aborted`` line, seen on CI)."""
+    from slosh_cli.io import surface_process
+
+    monkeypatch.setattr(surface_process, "_serve", _report_mask)
+    helper = surface_process.SurfaceProcess()
+    try:
+        blocked = helper._conn.recv()
+    finally:
+        helper.kill()
+        helper._proc.join(timeout=5)
+    assert {int(signal.SIGINT), int(signal.SIGTERM)} <= set(blocked), blocked
+    assert signal.SIGTERM not in signal.pthread_sigmask(signal.SIG_BLOCK, [])   # parent restored

@@ -32,10 +32,16 @@ _ACTIVE: "weakref.WeakSet[SurfaceProcess]" = weakref.WeakSet()
 """The helper processes open in this process (for abort_all)."""
 
 
+_FORK_BLOCKED = frozenset({signal.SIGINT, signal.SIGTERM})
+"""Blocked across the fork until the child has its own dispositions: the child inherits the
+parent's handler (cli/main.py), which writes ``error: aborted`` on the terminal it still shares.
+SIGTERM too: the parent's abort_all sends it, possibly before the child has got this far."""
+
+
 def _quiet_child() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)     # the parent's handler is inherited
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _FORK_BLOCKED)
     if not os.environ.get("SLOSH_DEBUG"):
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, 1)
@@ -80,9 +86,8 @@ class SurfaceProcess:
     def __init__(self) -> None:
         ctx = mp.get_context("fork")
         self._conn, child_end = ctx.Pipe()
-        # SIGINT blocked across the fork: the child must not run the parent's handler before
-        # it has set its own (see _quiet_child)
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        # the child must not run the parent's handler before it has set its own
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _FORK_BLOCKED)
         try:
             self._proc = ctx.Process(target=_serve, args=(child_end, self._conn), daemon=True)
             self._proc.start()
