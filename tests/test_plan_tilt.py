@@ -248,3 +248,21 @@ def test_orientation_tilt_with_the_reactive_method_is_a_usage_error(tmp_path):
                                   "-o", str(out)])
     assert r.exit_code == 2 and "--method reactive" in r.stderr
     assert not out.exists()
+
+
+def test_a_lift_from_a_start_off_its_column_by_rounding_is_not_slowed():
+    """A start from the joints' kinematics is ~1e-8 m off the waypoint's column; the lift is
+    still vertical: the vertical acceleration limit of a sideways move (VERTICAL_SHARE, 0.02 g)
+    must not apply (it made the 0.15 m lift of lift_move_lower take 1.856 s). The jerk-limited
+    rest-to-rest time of 0.15 m at 5 m/s^2 and 100 m/s^3 is 2 sqrt(d / a) + a / j = 0.396 s;
+    the planner's joint rounds may lower the limits by a few per cent (0.416 s measured)."""
+    from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(ROOT / "bench" / "paths" / "lift_move_lower.yaml", alpha_lim_deg=5)
+    start = spec.robot.frame_state(spec.q0).position
+    off = math.hypot(*(start[:2] - spec.waypoints[0].position[:2]))
+    assert 0.0 < off < 1e-6          # the case this test is about
+    tp = plan_tilt(spec.robot, spec.q0, spec.waypoints[:1], spec.limits, spec.liquid,
+                   TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim))
+    assert tp.segment_times[0] <= 1.2 * 0.396, tp.segment_times

@@ -57,6 +57,13 @@ VERTICAL_SHARE = 0.02
 """Largest vertical acceleration, as a share of g, of a segment that moves sideways: the QP's
 linear pendulum leaves out that ``a_z`` scales gravity (``w^2 (1 + a_z / g)``)."""
 
+SIDEWAYS_MIN = 1e-3
+"""m: a segment moves sideways (and gets :data:`VERTICAL_SHARE`) if its horizontal travel is
+longer. A start read from the joints' kinematics is off the waypoints' column by ~1e-8 m, and
+a lift from it is no sideways move: limiting it to 0.02 g made a 0.15 m lift take 1.9 s
+instead of 0.5 s. Below 1 mm (the arrival tolerance) the horizontal slosh is a fraction of a
+degree, and the planner's nonlinear check (with ``a_z``) still bounds it."""
+
 
 @dataclass(frozen=True)
 class TiltOptions:
@@ -195,7 +202,7 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
         fracs = fracs[:-1] / fracs[-1] if len(fracs) > 1 else np.zeros(0)
 
         seg_lim = slim
-        if np.any(dist[:2] > 0):
+        if float(np.hypot(*dist[:2])) > SIDEWAYS_MIN:
             # the QP's pendulum ignores the vertical acceleration (it scales gravity): keep it
             # small while the container moves sideways
             acc = slim.acceleration.copy()
