@@ -36,6 +36,7 @@ import numpy as np
 
 from slosh_cli.core.certify.orientation import axis_tilt_vectors
 from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
+from slosh_cli.core.min_time.passage import passage_fractions
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
@@ -158,6 +159,66 @@ class _Scales:
     wrist: float = 1.0     # the wrist stand-in's angular acceleration and jerk only
 
 
+@dataclass(frozen=True)
+class _Excess:
+    """Per sample, each limit's use as a ratio (> 1: exceeded): joint velocity (N, 6) and
+    acceleration (N - 1, 6), ``alpha_rel`` over its goal (N,), the axis's tilt over its limit
+    (N,)."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    alpha: np.ndarray
+    tilt: np.ndarray
+
+    @staticmethod
+    def of(qd: np.ndarray, alpha: np.ndarray, e_c: np.ndarray, wl, opts: TiltOptions,
+           goal: float) -> "_Excess":
+        r_alpha = alpha / goal if math.isfinite(opts.alpha_lim) else np.zeros(len(alpha))
+        return _Excess(velocity=np.abs(qd) / wl.v_max,
+                       acceleration=np.abs(np.diff(qd, axis=0)) / (wl.a_max * opts.dt),
+                       alpha=r_alpha, tilt=np.linalg.norm(e_c, axis=1) / opts.tilt_max)
+
+    def within(self, k0: int, k1: int) -> "_Excess":
+        """The samples k0..k1 (inclusive)."""
+        return _Excess(self.velocity[k0:k1 + 1], self.acceleration[k0:k1],
+                       self.alpha[k0:k1 + 1], self.tilt[k0:k1 + 1])
+
+    def ok(self) -> bool:
+        return bool(self.velocity.max() <= 1.0 and self.acceleration.max() <= 1.0
+                    and self.alpha.max() <= 1.0 and self.tilt.max() <= 1.0)
+
+
+def _spans(stops: dict[int, int], n: int) -> list[tuple[int, int]]:
+    """Samples (first, last) of each segment; the last one keeps the hold after its stop (the
+    liquid's swing there is what that segment left)."""
+    ends = sorted(stops.values())
+    starts = [0, *ends[:-1]]
+    ends[-1] = n - 1
+    return list(zip(starts, ends))
+
+
+def _rescaled(sc: _Scales, e: _Excess) -> _Scales:
+    """A segment's limits lowered by what its samples exceeded (unchanged if nothing): the
+    angle's and the tilt's share by the ratio, a wrist joint's acceleration by the container's
+    turning, another joint's by the pivot's acceleration and jerk, a velocity by all speeds.
+    Each segment is corrected on its own, so a segment that kept its limits is not slowed for
+    another's sake (lift_move_lower's lift for its lowering)."""
+    r_alpha, r_tilt = float(e.alpha.max()), float(e.tilt.max())
+    r_v, r_a = e.velocity.max(axis=0), e.acceleration.max(axis=0)
+    if r_alpha > 1.0:
+        sc = replace(sc, alpha=sc.alpha * 0.995 / r_alpha)
+    if r_tilt > 1.0:
+        sc = replace(sc, tilt=sc.tilt / (1.005 * r_tilt))
+    if r_v.max() > 1.0:
+        sc = replace(sc, vel=sc.vel / (1.01 * float(r_v.max())))
+    if r_a.max() > 1.0 and int(np.argmax(r_a)) >= 3:
+        # a wrist joint: the container's turning is too quick, the pivot may stay as fast
+        sc = replace(sc, wrist=sc.wrist / (1.01 * float(r_a.max())))
+    elif r_a.max() > 1.0:
+        sc = replace(sc, acc=sc.acc / (1.01 * float(r_a.max())))
+    return sc
+
+
 def _segments(waypoints: list[Waypoint], targets: np.ndarray):
     """(stop index, end target, [(pass-through index, target)]) per stop-to-stop segment."""
     out, vias = [], []
@@ -183,10 +244,27 @@ def _limits(limits: TaskLimits, robot: RobotModel, opts: TiltOptions, sc: _Scale
         rate_jerk=rate_acc / (4 * opts.lp_step), pass_radius=opts.pass_radius)
 
 
+def _passages(pts: np.ndarray, slim: qp.SegmentLimits, opts: TiltOptions) -> np.ndarray:
+    """Shares of the segment's time at which it passes its interior points: the time-optimal
+    timing along them (:func:`slosh_cli.core.min_time.passage.passage_fractions`, as the
+    upright plan uses), with the quasi-static angle of a container tilted to its limit and the
+    liquid at its angle to it; shares of the length if that timing fails. Shares of the length
+    ignore that a motion from rest covers its first metres slowly: on the arc benchmark path they
+    made the tilt plan slower than the upright one."""
+    if len(pts) < 3:
+        return np.zeros(0)
+    angle = min(opts.tilt_max + opts.alpha_lim, math.radians(80.0))
+    f = passage_fractions(pts, slim.velocity, slim.acceleration, angle)
+    if f is not None:
+        return f
+    length = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+    return length[:-1] / length[-1]
+
+
 def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: LiquidModel,
-                 slim: qp.SegmentLimits, opts: TiltOptions, hints: list[int] | None):
-    """The chained segments refined to ``dt``: dict of arrays, stop samples, segment times,
-    samples per segment."""
+                 slims: list[qp.SegmentLimits], opts: TiltOptions, hints: list[int] | None):
+    """The chained segments (``slims``: the limits of each) refined to ``dt``: dict of arrays,
+    stop samples, segment times, samples per segment."""
     sub = max(1, int(round(opts.lp_step / opts.dt)))
     h = sub * opts.dt
     targets = task_targets(waypoints, start)
@@ -194,12 +272,12 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
     parts, stops, seg_times, counts = [], {}, [], []
     k0 = 0
     for j, (stop, tg, vias) in enumerate(_segments(waypoints, targets)):
+        slim = slims[j]
         pts = np.vstack([pos, *[v[:3] for _, v in vias], tg[:3]])
         dist = np.abs(np.diff(pts, axis=0)).sum(axis=0)
         t_kin = max(float(d / slim.velocity[i]) for i, d in enumerate(dist))
         t_min = max(t_kin, yaw_time(tg[3] - yaw0, limits.velocity[3], limits.acceleration[3]))
-        fracs = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
-        fracs = fracs[:-1] / fracs[-1] if len(fracs) > 1 else np.zeros(0)
+        fracs = _passages(pts, slim, opts)
 
         seg_lim = slim
         if float(np.hypot(*dist[:2])) > SIDEWAYS_MIN:
@@ -268,48 +346,37 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
     fs = robot.frame_state(q0)
     start = np.array([*fs.position, fs.yaw])
     wl = robot.limits
-    sc, hints = _Scales(), None
+    n_seg = len(_segments(waypoints, task_targets(waypoints, start)))
+    scales, hints = [_Scales()] * n_seg, None
+    goal = opts.alpha_lim * (1.0 - opts.margin)
     for it in range(1, opts.iterations + 1):
         if progress is not None:
             progress(f"tilt plan, round {it}")
-        slim = _limits(limits, robot, opts, sc)
-        m, stops, seg_times, hints = _plan_motion(start, waypoints, limits, liquid, slim, opts,
+        slims = [_limits(limits, robot, opts, sc) for sc in scales]
+        m, stops, seg_times, hints = _plan_motion(start, waypoints, limits, liquid, slims, opts,
                                                   hints)
         t = np.arange(len(m["p"])) * opts.dt
         axes, e_c = _corrected_axes(liquid, t, m, stops, opts.blend)
-        tilt_excess = float(np.max(np.linalg.norm(e_c, axis=1))) / opts.tilt_max
         rot = tilt_rotations(axes, m["yaw"])
         q = track_poses(robot, q0, m["p"], rot)
         qd = np.gradient(q, opts.dt, axis=0)
         qd[0] = qd[-1] = 0.0
-        r_v = np.max(np.abs(qd), axis=0) / wl.v_max
-        r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
-        in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
         _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
         alpha_lin = np.linalg.norm(simulate_linear(liquid, t, m["a"][:, :2])[:, 0, :] - e_c,
                                    axis=1)
         alpha = np.maximum(alpha_nl, alpha_lin)
-        goal = opts.alpha_lim * (1.0 - opts.margin)
-        a_ok = not math.isfinite(opts.alpha_lim) or float(alpha.max()) <= goal
+        excess = _Excess.of(qd, alpha, e_c, wl, opts, goal)
+        r_v, r_a = excess.velocity.max(axis=0), excess.acceleration.max(axis=0)
+        in_range = np.all(q >= wl.q_min) and np.all(q <= wl.q_max)
         if progress is not None:
             progress(f"tilt plan, round {it}: {sum(seg_times):.3f} s, alpha_rel "
                      f"{math.degrees(float(alpha.max())):.2f} deg, joints x{r_v.max():.2f} velocity, "
                      f"x{r_a.max():.2f} acceleration")
-        if a_ok and r_v.max() <= 1.0 and r_a.max() <= 1.0 and in_range and tilt_excess <= 1.0:
+        spans = _spans(stops, len(t))
+        per_seg = [excess.within(a, b) for a, b in spans]
+        if in_range and all(e.ok() for e in per_seg):
             break
-        new = sc
-        if not a_ok:
-            new = replace(new, alpha=new.alpha * 0.995 * goal / float(alpha.max()))
-        if tilt_excess > 1.0:
-            new = replace(new, tilt=new.tilt / (1.005 * tilt_excess))
-        if r_v.max() > 1.0:
-            new = replace(new, vel=new.vel / (1.01 * float(r_v.max())))
-        if r_a.max() > 1.0 and int(np.argmax(r_a)) >= 3:
-            # a wrist joint: the container's turning is too quick, the pivot may stay as fast
-            new = replace(new, wrist=new.wrist / (1.01 * float(r_a.max())))
-        elif r_a.max() > 1.0:
-            new = replace(new, acc=new.acc / (1.01 * float(r_a.max())))
-        sc = new
+        scales = [_rescaled(sc, e) for sc, e in zip(scales, per_seg)]
     else:
         _refuse(r_v, r_a, alpha, opts, it)
     if not in_range:
