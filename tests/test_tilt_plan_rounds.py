@@ -1,0 +1,65 @@
+"""The tilt planner's correction rounds and pass-through timing (core/tilt_plan/planner.py):
+each segment is corrected by what its own samples exceeded, and pass-through points are passed
+at the time-optimal timing's shares."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slosh_cli.core.tilt_plan import planner as P
+
+
+def _excess(n: int, **peaks) -> P._Excess:
+    e = P._Excess(velocity=np.full((n, 6), 0.5), acceleration=np.full((n - 1, 6), 0.5),
+                  alpha=np.full(n, 0.5), tilt=np.full(n, 0.5))
+    for name, (k, value, joint) in peaks.items():
+        arr = getattr(e, name)
+        if arr.ndim == 2:
+            arr[k, joint] = value
+        else:
+            arr[k] = value
+    return e
+
+
+def test_spans_cover_every_sample_and_the_hold_belongs_to_the_last_segment():
+    spans = P._spans({0: 100, 2: 250}, 400)
+    assert spans == [(0, 100), (100, 399)]
+
+
+def test_only_the_segment_whose_samples_exceed_a_limit_is_slowed():
+    e = _excess(400, acceleration=(300, 1.5, 2))      # joint 3, in the second segment only
+    per_seg = [e.within(a, b) for a, b in P._spans({0: 100, 1: 250}, 400)]
+    assert [s.ok() for s in per_seg] == [True, False]
+    first, second = (P._rescaled(P._Scales(), s) for s in per_seg)
+    assert first == P._Scales()
+    assert math.isclose(second.acc, 1 / (1.01 * 1.5)) and second.wrist == 1.0
+
+
+def test_a_wrist_joint_slows_the_containers_turning_not_the_pivot():
+    e = _excess(50, acceleration=(10, 1.2, 4))        # joint 5
+    sc = P._rescaled(P._Scales(), e)
+    assert math.isclose(sc.wrist, 1 / (1.01 * 1.2)) and sc.acc == 1.0
+
+
+def test_the_angle_and_the_tilt_are_lowered_by_their_ratio():
+    e = _excess(50, alpha=(20, 1.1, None), tilt=(30, 1.05, None))
+    sc = P._rescaled(P._Scales(), e)
+    assert math.isclose(sc.alpha, 0.995 / 1.1) and math.isclose(sc.tilt, 1 / (1.005 * 1.05))
+    assert sc.acc == sc.vel == sc.wrist == 1.0
+
+
+def test_pass_through_shares_follow_a_timing_that_starts_and_ends_at_rest():
+    """Five points equally spaced on a line: a motion from rest covers its first quarter of
+    the length in more than a quarter of its time (shares of the length would say 1/4, 1/2,
+    3/4), symmetrically; the middle at half the time."""
+    pts = np.column_stack([np.linspace(0.0, 0.4, 5), np.zeros(5), np.full(5, 0.4)])
+    opts = P.TiltOptions(alpha_lim=math.radians(10))
+    slim = P.qp.SegmentLimits(velocity=np.ones(3), acceleration=np.full(3, 5.0),
+                              jerk=np.full(3, 100.0), tan_tilt=0.5, tan_alpha=0.1, rate=1.0,
+                              rate_acc=1.0, rate_jerk=1.0)
+    f = P._passages(pts, slim, opts)
+    assert f.shape == (3,) and f[0] > 0.25 + 0.02 and f[2] < 0.75 - 0.02
+    assert abs(f[1] - 0.5) < 0.01 and abs(f[0] + f[2] - 1.0) < 0.01
+    assert P._passages(pts[[0, -1]], slim, opts).shape == (0,)
