@@ -20,6 +20,14 @@ For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit a
 * ``optimal``: `slosh plan --method optimal` (the QP tracks the min-time container trajectory);
 * ``tilt``: `slosh plan --orientation tilt` (the tilt-compensated plan, or the upright optimal
   one where that is faster: the row's ``kept``); verify certifies alpha_rel.
+* ``gsft``: the virtual-quadrotor reference of Arrizabalaga et al., ICRA 2024
+  (core/baselines/gsft.py: a least jerk-and-snap polynomial per segment at the task limits,
+  the container's axis along a + g e_z), tracked on the IRB 140 by this tool's pose IK; verify
+  certifies its alpha_rel as it is (gsft has no angle bound);
+* ``gsft_certified``: the same reference slowed (one factor on every segment's time law, gsft's
+  navigation time, by bisection to 0.1 %) until the certificate passes alpha_lim (1 - 0.5 %)
+  and the IRB 140's joint velocities and accelerations keep their limits: gsft made safe by
+  the one knob it has.
 
 The container baselines (zv, zvd, toppra) are container trajectories (no robot: joint limits are
 not considered); the plan rows are joint trajectories of the IRB 140. Every trajectory is written
@@ -54,7 +62,10 @@ from click.testing import CliRunner
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from slosh_cli.cli.main import main as slosh  # noqa: E402
+from slosh_cli.core.baselines.gsft import gsft_trajectory  # noqa: E402
 from slosh_cli.core.baselines.shaping import shape_trajectory, zv, zvd  # noqa: E402
+from slosh_cli.core.certify.verify import certify  # noqa: E402
+from slosh_cli.core.robot.pose_ik import track_poses  # noqa: E402
 from slosh_cli.core.baselines.toppra import toppra_segment  # noqa: E402
 from slosh_cli.core.liquid.bounds import linear_after_rest_bound  # noqa: E402
 from slosh_cli.core.liquid.model import simulate_linear  # noqa: E402
@@ -66,7 +77,7 @@ from slosh_cli.io.path_file import read_path  # noqa: E402
 from slosh_cli.io.traj_csv import write_trajectory  # noqa: E402
 
 METHODS = ("bound", "bound_no_jerk", "zv", "zvd", "toppra", "paper", "reactive", "reactive_tight", "optimal",
-           "tilt")
+           "tilt", "gsft", "gsft_certified")
 PLAN_ARGS = {"paper": ["--method", "reactive", "--mode", "paper"], "reactive": ["--method", "reactive"],
              "reactive_tight": ["--method", "reactive", "--cone", "tight"],
              "optimal": ["--method", "optimal"], "tilt": ["--orientation", "tilt"]}
@@ -189,6 +200,59 @@ def toppra_path(spec, alpha: float):
     return traj, tg
 
 
+def gsft_on_robot(spec, slow: float):
+    """The gsft reference slowed by ``slow``, as joints of the robot (pose IK), its target per
+    sample (for the overshoot) and the largest joint velocity and acceleration over their
+    limits (as the tilt planner measures them)."""
+    ideal, stops = gsft_trajectory(start_of(spec), spec.waypoints, spec.limits, spec.dt, slow)
+    q = track_poses(spec.robot, spec.q0, ideal.position, ideal.rotation)
+    qd = np.gradient(q, spec.dt, axis=0)
+    qd[0] = qd[-1] = 0.0
+    pos, rot = spec.robot.positions(q)
+    wl = spec.robot.limits
+    r_v = float(np.max(np.abs(qd) / wl.v_max))
+    r_a = float(np.max(np.abs(np.diff(qd, axis=0)) / (wl.a_max * spec.dt)))
+    tg = np.full(ideal.n, max(stops))
+    k0 = 0
+    for idx in sorted(stops, key=stops.get):
+        tg[k0:stops[idx] + 1] = idx
+        k0 = stops[idx] + 1
+    traj = Trajectory(t=ideal.t, position=pos, yaw=ideal.yaw, q=q, qd=qd, velocity=ideal.velocity,
+                      acceleration=ideal.acceleration, rotation=rot)
+    return traj, tg, r_v, r_a
+
+
+def gsft_certified(spec, margin: float = 0.005):
+    """The least slow-down (>= 1, to 0.1 %) of the gsft reference that the certificate passes
+    (alpha_lim (1 - margin), both models, for all time) with the joints within their limits;
+    (trajectory, targets, slow, joint ratios)."""
+    lim = spec.alpha_lim * (1 - margin) if math.isfinite(spec.alpha_lim) else None
+
+    def attempt(slow: float):
+        traj, tg, r_v, r_a = gsft_on_robot(spec, slow)
+        cert = certify(traj, spec.liquid, lim, rotations=traj.rotation)
+        ok = cert.passed is not False and cert.ends_at_rest and r_v <= 1 and r_a <= 1
+        return ok, (traj, tg, slow, r_v, r_a)
+
+    ok, best = attempt(1.0)
+    if ok:
+        return best
+    lo, hi = 1.0, 2.0
+    while not (res := attempt(hi))[0]:
+        lo, hi = hi, 2 * hi
+        if hi > 64:
+            raise SloshError("gsft: no slow-down up to 64x is certified")
+    best = res[1]
+    while hi / lo > 1.001:
+        mid = math.sqrt(lo * hi)
+        ok, cand = attempt(mid)
+        if ok:
+            hi, best = mid, cand
+        else:
+            lo = mid
+    return best
+
+
 def overshoot(positions: np.ndarray, tg: np.ndarray, spec) -> float:
     """Largest excursion beyond a stop along its approach direction while heading for it or
     waiting there (until the next target starts), m."""
@@ -269,11 +333,20 @@ def run_one(path: str, xi: float, alpha: float, methods, tmp: Path) -> list[dict
                     if m in ("zv", "zvd"):
                         traj, tg, scale = shaped(spec, zv if m == "zv" else zvd, spec.alpha_lim)
                         row["acc_scale"] = scale
-                    else:
+                    elif m == "toppra":
                         traj, tg = toppra_path(spec, spec.alpha_lim)
-                    for k in ("robot", "tool", "flange"):
-                        meta.pop(k, None)
-                    meta["source"] = f"bench_baselines {m} (container trajectory, no robot)"
+                    elif m == "gsft":
+                        traj, tg, r_v, r_a = gsft_on_robot(spec, 1.0)
+                        row.update(slow=1.0, joint_velocity_ratio=r_v, joint_acceleration_ratio=r_a)
+                    else:
+                        traj, tg, slow, r_v, r_a = gsft_certified(spec)
+                        row.update(slow=slow, joint_velocity_ratio=r_v, joint_acceleration_ratio=r_a)
+                    if m.startswith("gsft"):
+                        meta["source"] = f"bench_baselines {m} (IRB 140, pose IK)"
+                    else:
+                        for k in ("robot", "tool", "flange"):
+                            meta.pop(k, None)
+                        meta["source"] = f"bench_baselines {m} (container trajectory, no robot)"
                     write_trajectory(csv, traj, meta)
                     row["overshoot_mm"] = 1e3 * overshoot(traj.position, tg, spec)
                 row.update(verify(csv))
@@ -357,7 +430,7 @@ def per_path_summary(rows: list[dict]) -> str:
     """Per path, finite limits: the range of motion time / bound per method (toppra: and its
     largest certified alpha / alpha_lim), and how much faster the optimal mode is than the
     default reactive plan (the figures BENCHMARKS.md quotes)."""
-    meths = ["optimal", "tilt", "reactive", "zv", "zvd", "toppra"]
+    meths = ["optimal", "tilt", "gsft_certified", "reactive", "zv", "zvd", "toppra"]
     out = ["| path | " + " | ".join(meths) + " |", "|---|" + "---|" * len(meths)]
     for p in sorted({r["path"] for r in rows}):
         cells = []
@@ -406,6 +479,10 @@ def table(rows: list[dict]) -> str:
             note = (note + " " if note else "") + f"kept {r['kept']}"
         if r.get("acc_scale") is not None and r["acc_scale"] < 1:
             note = (note + " " if note else "") + f"acc × {r['acc_scale']:.2f}"
+        if r.get("slow") is not None:
+            note = (note + " " if note else "") + (
+                f"time × {r['slow']:.3f}, joints v × {r['joint_velocity_ratio']:.2f} "
+                f"a × {r['joint_acceleration_ratio']:.2f} of their limits")
         out.append(f"| {r['path']} | {r['xi']} | {f(r['alpha_lim_deg'], 'g')} | {r['method']} | "
                    f"{f(r.get('motion_time_s'))} | {f(r.get('ratio'), '.3f')} | {f(r.get('ratio_no_jerk'), '.3f')} | "
                    f"{f(r.get('overshoot_mm'), '.2f')} | {f(r.get('alpha_max_deg'), '.2f')} | "
