@@ -87,9 +87,10 @@ def toppra_segment(waypoints, velocity, acceleration, alpha_lim: float, dt: floa
     Raises:
         ModelError: bad arguments. InfeasibleError: toppra found no parameterisation.
     """
-    import toppra
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
+    from slosh_cli.core.baselines.toppra_import import import_toppra
+
+    toppra = import_toppra()
+    algo, constraint = toppra.algorithm, toppra.constraint
 
     toppra.setup_logging("WARNING")
     wp = np.asarray(waypoints, dtype=float)

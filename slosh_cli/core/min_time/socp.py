@@ -9,6 +9,7 @@ every sample; each constraint family (:mod:`slosh_cli.core.min_time.socp_blocks`
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -43,6 +44,20 @@ def vertical_model(model: LiquidModel, a_z: float) -> LiquidModel:
     return LiquidModel(float(w_eff), model.xi * model.omega_n / float(w_eff), float(g_eff))
 
 
+@functools.lru_cache(maxsize=256)
+def _discretised(model: LiquidModel, dt: float, substeps: int, a_z: float) -> tuple:
+    """The step's and the substeps' discretisations of the model at vertical acceleration
+    ``a_z``, shared by every SOCP and rollout of a run: a plan builds dozens of them for the
+    same few (model, dt) pairs, and each matrix exponential costs milliseconds (scipy's expm
+    on a 4x4: ~1 ms, ~5 % of a plan's time before this cache)."""
+    m = vertical_model(model, a_z)
+    out = [discretise(m, dt), *(discretise(m, dt * j / substeps) for j in range(1, substeps))]
+    for d in out:            # shared from here on: read-only
+        for arr in (d.phi, d.gamma0, d.gamma1):
+            arr.flags.writeable = False
+    return out[0], out[1:]
+
+
 class _Discs:
     """Exact discretisations per vertical acceleration value (cached)."""
 
@@ -53,10 +68,7 @@ class _Discs:
     def __call__(self, a_z: float = 0.0):
         key = round(float(a_z), 12)
         if key not in self._cache:
-            m = vertical_model(self.model, key)
-            d = discretise(m, self.dt)
-            sub = [discretise(m, self.dt * j / self.substeps) for j in range(1, self.substeps)]
-            self._cache[key] = (d, sub)
+            self._cache[key] = _discretised(self.model, self.dt, self.substeps, key)
         return self._cache[key]
 
     def many(self, a_z: np.ndarray) -> list[tuple]:
