@@ -4,7 +4,8 @@ plan, per benchmark path and alpha_lim, every figure from the CLI's own output (
 Per path and alpha_lim:
 * the tilt plan (`slosh plan PATH --alpha-lim A --orientation tilt -o t.csv --json`): motion
   time, per-segment times, largest tilt, joint velocity/acceleration ratios, stop error and
-  overshoot, and which plan it kept (`kept`: `tilt`, or `upright` where the tilted one was not
+  overshoot, and which plan it kept (`kept`: `tilt/qp` or `tilt/flat` by the tilt planner that
+  made it, or `upright` where no tilted one was
   faster: core/tilt_plan/fastest.py);
 * `slosh verify t.csv --alpha-lim A --json` on that file: PASS/FAIL and alpha_rel max of both
   models (the certificate, after-rest included);
@@ -88,7 +89,8 @@ def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
     seg = segments(tp)
     ratios = [s / k for s, k in zip(seg, kin)]
     row.update({
-        "kept": tp["plan_orientation"],
+        "kept": (tp["plan_orientation"] if tp["plan_orientation"] == "upright"
+                 else f"tilt/{tp.get('tilt_planner', 'qp')}"),
         "tilt_time_s": tp["motion_time_s"], "tilt_segments_s": seg, "kinematic_segments_s": kin,
         "segment_ratios": ratios, "max_ratio": max(ratios),
         "tilt_max_deg": tp["tilt_max_deg"],
@@ -134,7 +136,7 @@ def main() -> None:
     rows = []
     print(f"{'path':<16} {'a':>3} {'tilt s':>7} {'kin s':>6} {'ratio':>6} {'upright s':>9} "
           f"{'gain':>6} {'verify':>6} {'lin':>6} {'nonlin':>6} {'tilt':>5} {'jv':>5} {'ja':>5} "
-          f"{'err mm':>7} {'over mm':>7} {'kept':>7}")
+          f"{'err mm':>7} {'over mm':>7} {'kept':>9}")
     for name in args.paths.split(","):
         path = ROOT / "bench" / "paths" / f"{name}.yaml"
         kin = kinematic(path)
@@ -162,7 +164,7 @@ def main() -> None:
                   f"{'PASS' if r['verify_exit'] == 0 else 'FAIL':>6} {va['linear']:>6.2f} "
                   f"{va['nonlinear']:>6.2f} {r['tilt_max_deg']:>5.1f} "
                   f"{r['joint_velocity_ratio']:>5.2f} {r['joint_acceleration_ratio']:>5.2f} "
-                  f"{r['stop_error_mm']:>7.4f} {r['overshoot_mm']:>7.4f} {r['kept']:>7}",
+                  f"{r['stop_error_mm']:>7.4f} {r['overshoot_mm']:>7.4f} {r['kept']:>9}",
                   flush=True)
             if args.plot is not None and not args.plot.exists():
                 plot(r, args.plot)

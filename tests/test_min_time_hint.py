@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.min_time.segment import _bracket, min_time_segment
+from slosh_cli.core.min_time.segment import DOWN_STEPS, _bracket, min_time_segment
 
 GLASS = LiquidModel(22.7, 0.008)
 
@@ -32,8 +32,13 @@ def test_bracket_holds_the_threshold(n_lo, extra, cap_extra, hint):
     assert hi is not None and hi >= n_star and solution(hi) is not None
     assert lo < n_star and (lo < n_lo or solution(lo) is None)
     if hint is not None and n_lo <= hint <= n_cap:
-        # stepping by doubling: a bracket no wider than twice the guess's error (plus one)
-        assert hi - lo <= max(2, 2 * abs(hint - n_star) + 1)
+        below = hint - (2 ** DOWN_STEPS - 1)      # after the steps of 1, 2, 4 down
+        if below >= max(n_star, n_lo):
+            # a hint far too long: the rest from the bottom, for the bisection
+            assert (lo, hi) == (n_lo - 1, below)
+        else:
+            # stepping by doubling: a bracket no wider than twice the guess's error (plus one)
+            assert hi - lo <= max(2, 2 * abs(hint - n_star) + 1)
 
 
 @pytest.mark.parametrize("alpha_deg", [15.0, 5.0])

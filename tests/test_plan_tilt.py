@@ -220,6 +220,7 @@ def test_orientation_tilt_keeps_the_upright_plan_when_that_is_faster(tmp_path, m
         raise NotFaster(f"cannot arrive before {args[5].time_cap:.3f} s")
 
     monkeypatch.setattr(fastest, "plan_tilt", not_faster)
+    monkeypatch.setattr(fastest, "plan_flat", not_faster)
     p = tmp_path / "path.yaml"
     p.write_text(SMALL_PATH)
     out = tmp_path / "traj.csv"
@@ -228,8 +229,10 @@ def test_orientation_tilt_keeps_the_upright_plan_when_that_is_faster(tmp_path, m
     doc = json.loads(r.stdout)
     assert doc["orientation"] == "tilt" and doc["plan_orientation"] == "upright"
     assert doc["upright_motion_time_s"] == doc["motion_time_s"]
-    assert "cannot arrive before" in doc["tilt_plan_note"]
-    assert "# orientation: tilt (the upright plan is kept: cannot arrive before" in out.read_text()
+    assert "flat reference: cannot arrive before" in doc["tilt_plan_note"]
+    assert "tilt QP: cannot arrive before" in doc["tilt_plan_note"]
+    assert ("# orientation: tilt (the upright plan is kept: flat reference: cannot arrive before"
+            in out.read_text())
     tf = read_trajectory(out)
     assert tf.traj.rotation is not None
     robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))

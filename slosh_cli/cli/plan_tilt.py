@@ -1,4 +1,4 @@
-"""``slosh plan --orientation tilt``: the faster of the tilt-compensated plan
+"""``slosh plan --orientation tilt``: the fastest of the tilt-compensated plans
 (slosh_cli.core.tilt_plan) and the upright one (core/tilt_plan/fastest.py). The tilt plan is
 written here as the same trajectory CSV (plus the orientation columns qw, qx, qy, qz), RAPID
 module and plot as the upright plan; an upright plan that wins is written by ``plan_cmd`` as
@@ -40,6 +40,13 @@ def _stops(plan, spec) -> list[dict]:
     return out
 
 
+def _planner_text(plan) -> str:
+    if plan.planner == "flat":
+        return (f"the flat reference (virtual quadrotor, core/tilt_plan/flat.py), "
+                f"{plan.time_scale:.3f}x the time law at the task limits")
+    return "the segment QP (core/tilt_plan/planner.py)"
+
+
 def tilt_options(spec):
     """The tilt planner's options from the path file."""
     from slosh_cli.core.tilt_plan.planner import TiltOptions
@@ -58,8 +65,8 @@ def choose_orientation(spec, path_file: str, quiet: bool, run_opts):
     from slosh_cli.errors import InfeasibleError
 
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
-         f"(at most {math.degrees(spec.tilt_max):g} deg; the upright plan first, kept if the "
-         "tilted one is not faster)", quiet)
+         f"(at most {math.degrees(spec.tilt_max):g} deg; the upright plan first, kept unless a "
+         "tilted one is faster)", quiet)
     status = StatusLine("planning: ", quiet)
     try:
         return fastest_orientation(spec, tilt_options(spec), run_opts, progress=status)
@@ -84,6 +91,7 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (orientation tilt)"
     meta["orientation"] = "tilt"
+    meta["tilt_planner"] = _planner_text(plan)
     meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
     meta["motion_end_s"] = f"{plan.motion_time:.6f}"
     csv_text = trajectory_to_csv(traj, meta)
@@ -110,7 +118,8 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
         "joint_velocity_ratio": plan.joint_velocity_ratio,
         "joint_acceleration_ratio": plan.joint_acceleration_ratio,
         "rounds": plan.iterations, "planning_time_s": plan.planning_time,
-        "plan_orientation": "tilt",
+        "plan_orientation": "tilt", "tilt_planner": plan.planner,
+        "time_scale": plan.time_scale, "tilt_plan_note": choice.tilt_note,
         "upright_motion_time_s": None if math.isnan(choice.upright_time) else choice.upright_time,
         "stops": stops, "samples": len(plan.t), "sample_time_s": spec.dt,
         "outputs": {"csv": out, "rapid": rapid_path, "plot": plot_path},
@@ -125,7 +134,8 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
     click.echo(f"tilt max           {result['tilt_max_deg']:.2f} deg (limit {deg(spec.tilt_max):g})")
     click.echo(f"joints             velocity <= {plan.joint_velocity_ratio.max():.2f}, "
                f"acceleration <= {plan.joint_acceleration_ratio.max():.2f} of the limits")
-    click.echo(f"planned in         {plan.planning_time:.1f} s ({plan.iterations} rounds)")
+    click.echo(f"planned by         {_planner_text(plan)}, in {plan.planning_time:.1f} s "
+               f"({plan.iterations} {'rounds' if plan.planner == 'qp' else 'time scales tried'})")
     if not math.isnan(choice.upright_time):
         click.echo(f"upright plan       {fmt(choice.upright_time)} s (slower: the tilted one is kept)")
     for s in stops:

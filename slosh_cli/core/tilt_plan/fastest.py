@@ -1,13 +1,15 @@
-"""``slosh plan --orientation tilt``: the faster of the tilt-compensated and the upright plan.
+"""``slosh plan --orientation tilt``: the fastest of the upright plan and two tilted ones.
 
 Tilting is a permission, not an obligation: an upright container is a tilt of 0, inside every
 ``limits.tilt_deg``, and ``alpha_rel`` of an upright container is the upright plan's ``alpha``.
 So the upright plan (the default certified minimum-time method, :func:`run_plan`) is a feasible
-answer of the tilt problem, and the tilt planner only has to beat it: it is run with the
-upright motion time as its cap (``TiltOptions.time_cap``) and abandoned as soon as it cannot
-arrive earlier, which also spares its planning where it would lose (measured in BENCHMARKS.md,
-"Tilt compensation": upright wins at 10-15 deg on most benchmark paths and on paths with
-vertical segments).
+answer of the tilt problem, and a tilted plan only has to beat it. Two tilt planners are tried,
+each with the best motion time so far as its cap (``TiltOptions.time_cap``; abandoned as soon as
+it cannot arrive earlier, which also spares its planning where it would lose): first the flat
+reference (:mod:`slosh_cli.core.tilt_plan.flat`, one time scale, seconds to plan), then the
+segment QP (:mod:`slosh_cli.core.tilt_plan.planner`). Measured in BENCHMARKS.md, "Tilt
+compensation": upright wins where the joints bind it already, the QP on most other rows, the
+flat reference where the joints bind the QP's rounds hardest.
 """
 
 from __future__ import annotations
@@ -17,18 +19,20 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from slosh_cli.core.plan_run import PlanRun, RunOptions, run_plan
+from slosh_cli.core.tilt_plan.flat import plan_flat
 from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, TiltPlan, plan_tilt
 from slosh_cli.errors import InfeasibleError, KinematicsError
 
 
 @dataclass(frozen=True)
 class OrientationChoice:
-    """Both plans and which one is kept.
+    """The plans and which one is kept.
 
     Attributes:
-        upright: the upright plan (None: it is infeasible; the tilt plan is kept).
-        tilt: the tilt plan, kept (None: abandoned as not faster, or infeasible: ``tilt_note``
-            says why, and the upright plan is kept).
+        upright: the upright plan (None: it is infeasible; a tilt plan is kept).
+        tilt: the fastest tilt plan, kept (its ``planner`` says which; None: every tilt
+            planner was abandoned as not faster, or infeasible, and the upright plan is kept).
+        tilt_note: why the other tilt planners' plans were not kept.
     """
 
     upright: PlanRun | None
@@ -42,32 +46,45 @@ class OrientationChoice:
 
 def fastest_orientation(problem, tilt_opts: TiltOptions, run_opts: RunOptions,
                         progress: Callable[[str], None] | None = None) -> OrientationChoice:
-    """Plan upright, then tilted with the upright motion time as the cap; keep the faster.
+    """Plan upright, then the flat and the QP tilt plans, each capped by the best so far; keep
+    the fastest (the upright plan on a tie).
 
     Raises:
-        InfeasibleError, KinematicsError: neither orientation has a plan (the tilt plan's
-            reason is raised).
+        InfeasibleError, KinematicsError: no orientation has a plan (the reasons are said).
     """
     upright, up_note = None, ""
     try:
         upright = run_plan(problem, replace(run_opts, progress=_prefixed(progress, "upright")))
     except InfeasibleError as exc:
         up_note = str(exc)
-    cap = math.inf if upright is None else float(upright.plan.motion_time)
-    try:
-        tilt = plan_tilt(problem.robot, problem.q0, problem.waypoints, problem.limits,
-                         problem.liquid, replace(tilt_opts, time_cap=cap),
-                         progress=_prefixed(progress, "tilt"))
-    except NotFaster as exc:
-        return OrientationChoice(upright, None, f"{exc}, the upright plan's time")
-    except (InfeasibleError, KinematicsError) as exc:
-        if upright is None:
-            raise type(exc)(f"{exc}; upright: {up_note}") from exc
-        return OrientationChoice(upright, None, str(exc))
-    if upright is not None and tilt.motion_time >= cap:
-        return OrientationChoice(upright, None, f"the tilted motion takes "
-                                 f"{tilt.motion_time:.3f} s, the upright one {cap:.3f} s")
-    return OrientationChoice(upright, tilt)
+    best_time = math.inf if upright is None else float(upright.plan.motion_time)
+    best, notes, failures = None, [], []
+    planners = (("flat", plan_flat, "flat reference"), ("qp", plan_tilt, "tilt QP"))
+    for name, planner, label in planners:
+        opts = replace(tilt_opts, time_cap=best_time)
+        kwargs = {"progress": _prefixed(progress, label)} if name == "qp" else {}
+        if progress is not None and name == "flat":
+            progress("tilt: the flat reference")
+        try:
+            plan = planner(problem.robot, problem.q0, problem.waypoints, problem.limits,
+                           problem.liquid, opts, **kwargs)
+        except NotFaster as exc:
+            notes.append(f"{label}: {exc}")
+            continue
+        except (InfeasibleError, KinematicsError) as exc:
+            notes.append(f"{label}: {exc}")
+            failures.append(exc)
+            continue
+        if plan.motion_time >= best_time:
+            notes.append(f"{label}: {plan.motion_time:.3f} s, not faster than {best_time:.3f} s")
+            continue
+        best, best_time = plan, plan.motion_time
+    if best is None and upright is None:
+        exc = failures[-1] if failures else InfeasibleError("no plan")
+        raise type(exc)(f"{'; '.join(notes)}; upright: {up_note}") from exc
+    if best is None:
+        return OrientationChoice(upright, None, "; ".join(notes) + " (the upright plan's time)")
+    return OrientationChoice(upright, best, "; ".join(notes))
 
 
 def _prefixed(progress: Callable[[str], None] | None, label: str):

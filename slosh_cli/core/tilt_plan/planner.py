@@ -129,6 +129,8 @@ class TiltPlan:
         motion_time: arrival at the last stop, s.
         joint_velocity_ratio, joint_acceleration_ratio: per joint, the largest over its limit.
         iterations: plans computed; planning_time: their wall-clock time, s.
+        planner: ``"qp"`` (this module) or ``"flat"`` (:mod:`slosh_cli.core.tilt_plan.flat`).
+        time_scale: the flat reference's slow-down (1 for the QP's plans).
     """
 
     t: np.ndarray
@@ -148,6 +150,8 @@ class TiltPlan:
     joint_acceleration_ratio: np.ndarray
     iterations: int
     planning_time: float
+    planner: str = "qp"
+    time_scale: float = 1.0
 
 
 @dataclass(frozen=True)

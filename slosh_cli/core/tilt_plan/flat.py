@@ -1,0 +1,133 @@
+"""The flat candidate of ``slosh plan --orientation tilt``: the virtual-quadrotor reference of
+Arrizabalaga et al., ICRA 2024 (:mod:`slosh_cli.core.baselines.gsft`: a least jerk-and-snap
+polynomial per segment, the container's axis along the specific force ``a + g e_z``), on the
+robot by pose IK, slowed by the least factor that ``verify``'s certificate passes.
+
+Why a second tilt planner: the segment QP (:mod:`slosh_cli.core.tilt_plan.planner`) handles the
+joints by outer rounds that scale its limits, and where the joints bind hardest a 3-4x excess
+in the first round leaves it well inside the limits after the correction; the flat reference
+has one knob (its time scale) on which the joints and the liquid both depend smoothly, and was
+up to 10 % faster there (BENCHMARKS.md, "Motion time against the minimum-time bound": diagonal
+and l_shape at 5-10 deg), while the QP is faster on every other benchmark row. So
+:func:`slosh_cli.core.tilt_plan.fastest.fastest_orientation` keeps the fastest of the upright
+plan, this one and the QP's.
+
+Accepted only if :func:`slosh_cli.core.certify.verify.certify` passes on the joints' own poses
+(forward kinematics of the IK, ``alpha_rel`` of both models for all time, within ``alpha_lim
+(1 - margin)``), every joint keeps its range, velocity and acceleration limits (as the QP's
+planner measures them) and the tilt its limit. The time scale is searched by doubling, then
+geometric bisection to 0.2 %, taking the certificate as monotone in it (a scale found is
+certified either way; a smaller certified one may be missed where it is not).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from slosh_cli.core.baselines.gsft import gsft_trajectory
+from slosh_cli.core.certify.verify import certify
+from slosh_cli.core.liquid.model import LiquidModel
+from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.core.robot.pose_ik import track_poses
+from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
+from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, TiltPlan
+from slosh_cli.core.trajectory import Trajectory
+from slosh_cli.errors import InfeasibleError, KinematicsError
+
+MAX_SLOW = 16.0
+"""The slowest time scale tried without a cap."""
+RESOLUTION = 1.002
+"""The bisection stops when the bracket's ratio is below this."""
+
+
+def plan_flat(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
+              liquid: LiquidModel, opts: TiltOptions) -> TiltPlan:
+    """The flat reference at the least certified time scale (module docstring).
+
+    Raises:
+        NotFaster: no certified scale arrives before ``opts.time_cap``.
+        InfeasibleError: none up to :data:`MAX_SLOW`.
+        KinematicsError: a pose out of the robot's reach.
+    """
+    wall = time.perf_counter()
+    fs = robot.frame_state(q0)
+    start = np.array([*fs.position, fs.yaw])
+    tries = [0]
+
+    def attempt(slow: float) -> TiltPlan | None:
+        tries[0] += 1
+        return _certified(robot, q0, start, waypoints, limits, liquid, opts, slow)
+
+    first_time = _motion_time(start, waypoints, limits, opts, 1.0)
+    hi = min(MAX_SLOW, opts.time_cap / first_time) if math.isfinite(opts.time_cap) else MAX_SLOW
+    if hi <= 1.0:
+        raise NotFaster(f"the flat reference takes {first_time:.3f} s at the task limits")
+    best = attempt(1.0)
+    lo = 1.0
+    if best is None:
+        best = attempt(hi)
+        if best is None:
+            if math.isfinite(opts.time_cap) and hi < MAX_SLOW:
+                raise NotFaster(f"the flat reference is not certified before {opts.time_cap:.3f} s")
+            raise InfeasibleError(f"the flat reference is not certified even {MAX_SLOW:g}x slower")
+        while hi / lo > RESOLUTION:
+            mid = math.sqrt(lo * hi)
+            got = attempt(mid)
+            if got is None:
+                lo = mid
+            else:
+                hi, best = mid, got
+    return _with_cost(best, tries[0], time.perf_counter() - wall)
+
+
+def _motion_time(start, waypoints, limits, opts: TiltOptions, slow: float) -> float:
+    traj, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
+    return float(traj.t[max(stops.values())])
+
+
+def _certified(robot: RobotModel, q0, start, waypoints, limits, liquid: LiquidModel,
+               opts: TiltOptions, slow: float) -> TiltPlan | None:
+    """The plan at time scale ``slow`` if every check passes, else None."""
+    ideal, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
+    try:
+        q = track_poses(robot, q0, ideal.position, ideal.rotation)
+    except KinematicsError:
+        return None
+    wl = robot.limits
+    qd = np.gradient(q, opts.dt, axis=0)
+    qd[0] = qd[-1] = 0.0
+    r_v = np.max(np.abs(qd), axis=0) / wl.v_max
+    r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
+    in_range = bool(np.all(q >= wl.q_min) and np.all(q <= wl.q_max))
+    pos, rot = robot.positions(q)
+    tilt = np.arccos(np.clip(rot[:, 2, 2], -1.0, 1.0))
+    if not (in_range and r_v.max() <= 1.0 and r_a.max() <= 1.0 and tilt.max() <= opts.tilt_max):
+        return None
+    lim = opts.alpha_lim * (1.0 - opts.margin) if math.isfinite(opts.alpha_lim) else None
+    traj = Trajectory(t=ideal.t, position=pos, velocity=ideal.velocity,
+                      acceleration=ideal.acceleration, rotation=rot)
+    cert = certify(traj, liquid, lim, rotations=rot)
+    if cert.passed is False or not cert.ends_at_rest:
+        return None
+    _, alpha = simulate_relative(liquid, ideal.t, ideal.acceleration, rot[:, :, 2],
+                                 angular_velocity(ideal.t, rot))
+    ends = [0, *sorted(stops.values())]
+    return TiltPlan(t=ideal.t, position=pos, rotation=rot, q=q, qd=qd, velocity=ideal.velocity,
+                    acceleration=ideal.acceleration, yaw=ideal.yaw, alpha_rel=alpha, tilt=tilt,
+                    stop_samples=stops,
+                    segment_times=tuple(float(ideal.t[b] - ideal.t[a]) for a, b in zip(ends, ends[1:])),
+                    motion_time=float(ideal.t[ends[-1]]), joint_velocity_ratio=r_v,
+                    joint_acceleration_ratio=r_a, iterations=0, planning_time=0.0,
+                    planner="flat", time_scale=slow)
+
+
+def _with_cost(plan: TiltPlan, tries: int, seconds: float) -> TiltPlan:
+    return replace(plan, iterations=tries, planning_time=seconds)
+
+
+__all__ = ["plan_flat", "MAX_SLOW"]
