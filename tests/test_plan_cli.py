@@ -203,3 +203,19 @@ def test_default_is_the_certified_optimal_method_with_a_progress_line_on_a_termi
     assert json.loads(r.stdout)["method"] == "optimal"  # stdout: the one JSON object only
     r = run(["plan", STRAIGHT, "--alpha-lim", "15", "-o", out, "--json", "--quiet"])
     assert r.exit_code == 0 and "\r" not in r.stderr
+
+
+@pytest.mark.parametrize("waypoints, where, field", [
+    ([{"xyz": [0.45, 0.0, 0.40], "pass": True}, {"xyz": [0.45, 0.0, 0.40]}], "after", 1),
+    ([{"xyz": [0.45, 0.1, 0.40]}, {"xyz": [0.45, 0.1, 0.40005], "pass": True},
+      {"xyz": [0.45, -0.1, 0.40]}], "before", 2),
+])
+def test_a_pass_through_point_on_top_of_its_neighbour_is_refused_with_its_field(
+        tmp_path, waypoints, where, field):
+    """Two points at one place have no passage time each: named in the file, not an error
+    about the planner's internal passage shares."""
+    p = _write(tmp_path, waypoints=waypoints)
+    r = run(["plan", p, "-o", tmp_path / "t.csv"])
+    assert r.exit_code == 2, r.output
+    assert f"field 'waypoints[{field}]'" in r.stderr and f"the point {where} it" in r.stderr
+    assert "via_fractions" not in r.stderr and not (tmp_path / "t.csv").exists()

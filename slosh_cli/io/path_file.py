@@ -146,6 +146,29 @@ def _vec(val: Any, n: int, what: str, err) -> np.ndarray:
     return np.array([_num(v, what, err) for v in val])
 
 
+PASS_POINT_GAP = 1e-4
+"""m: a pass-through waypoint this close to the point before or after it passes nowhere new."""
+
+
+def _check_pass_points(waypoints: list[Waypoint], start: np.ndarray, path, lines) -> None:
+    """A pass-through waypoint must lie apart from its neighbours (the point before it: the
+    previous waypoint or the start, and the next waypoint): the timing through the points
+    passes each at its own time, and two at one place have none (the planners' passage shares
+    are then not increasing)."""
+    points = [start, *(w.position for w in waypoints)]
+    for i, w in enumerate(waypoints):
+        if not w.pass_through:
+            continue
+        for j, where in ((i, "before"), (i + 2, "after")):
+            if np.linalg.norm(np.asarray(w.position) - points[j]) <= PASS_POINT_GAP:
+                other = "the start" if j == 0 else waypoints[j - 1].name
+                raise InputError(
+                    f"{w.name} (pass: true) is at the position of {other}, the point {where} "
+                    f"it (within {1000 * PASS_POINT_GAP:g} mm): a pass-through point must lie "
+                    "elsewhere; remove it (a stop at the same place turns there)",
+                    path=path, line=lines.item("waypoints", i), field=f"waypoints[{i + 1}]")
+
+
 def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     """Read, validate and check a path file (robot, start upright, waypoints reachable).
 
@@ -338,6 +361,7 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     if waypoints[-1].pass_through:
         raise InputError("the last waypoint must be a stop (pass: false)", path=path,
                          line=lines.item("waypoints", len(wdoc) - 1), field=f"waypoints[{len(wdoc)}]")
+    _check_pass_points(waypoints, np.asarray(fs.position, dtype=float), path, lines)
     return PathSpec(robot=robot, robot_label=rlabel, flange=flange, tool=tool, q0=q0, waypoints=waypoints,
                     limits=limits, dt=dt, liquid=liquid, alpha_lim=math.radians(a_deg), settings=settings,
                     path=path, tool_mass=tool_mass, tool_cog=tool_cog, liquid_file=liquid_file,

@@ -37,7 +37,7 @@ from slosh_cli.core.robot.pose_ik import track_poses
 from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
 from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, TiltPlan
 from slosh_cli.core.trajectory import Trajectory
-from slosh_cli.errors import InfeasibleError, KinematicsError
+from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 MAX_SLOW = 16.0
 """The slowest time scale tried without a cap."""
@@ -54,6 +54,13 @@ def plan_flat(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         InfeasibleError: none up to :data:`MAX_SLOW`.
         KinematicsError: a pose out of the robot's reach.
     """
+    try:
+        return _search(robot, q0, waypoints, limits, liquid, opts)
+    except (np.linalg.LinAlgError, ModelError) as exc:   # e.g. a polynomial through points
+        raise InfeasibleError(f"no flat reference: {exc}") from exc   # it cannot be fitted to
+
+
+def _search(robot, q0, waypoints, limits, liquid, opts: TiltOptions) -> TiltPlan:
     wall = time.perf_counter()
     fs = robot.frame_state(q0)
     start = np.array([*fs.position, fs.yaw])
