@@ -212,6 +212,8 @@ def gsft_on_robot(spec, slow: float):
     wl = spec.robot.limits
     r_v = float(np.max(np.abs(qd) / wl.v_max))
     r_a = float(np.max(np.abs(np.diff(qd, axis=0)) / (wl.a_max * spec.dt)))
+    if np.any(q < wl.q_min) or np.any(q > wl.q_max):     # out of a joint's range: unusable
+        r_v = max(r_v, math.inf)
     tg = np.full(ideal.n, max(stops))
     k0 = 0
     for idx in sorted(stops, key=stops.get):

@@ -120,3 +120,22 @@ def test_slowing_stretches_the_time_law():
     assert np.abs(slow.acceleration).max() == pytest.approx(np.abs(fast.acceleration).max() / 4, rel=0.02)
     with pytest.raises(Exception, match="slow must be"):
         gsft.gsft_trajectory(start, wps, LIMITS, 0.004, slow=0.5)
+
+
+def test_falling_faster_than_g_is_refused_and_the_flat_planner_slows_down():
+    """A lowering at 30 m/s^2: the specific force would point down (no container follows it);
+    the flat planner tries slower time laws until one is certified instead of giving up."""
+    from slosh_cli.cli.plan_tilt import tilt_options
+    from slosh_cli.core.tilt_plan.flat import plan_flat
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(ROOT / "bench" / "paths" / "straight.yaml", alpha_lim_deg=10)
+    fs = spec.robot.frame_state(spec.q0)
+    fast = TaskLimits(velocity=np.array([1.0, 1.0, 1.0, 1.5]),
+                      acceleration=np.array([30.0, 30.0, 30.0, 6.0]),
+                      jerk=np.array([3000.0, 3000.0, 3000.0, 50.0]))
+    wps = [Waypoint(position=fs.position - np.array([0.0, 0.0, 0.1]), name="down")]
+    with pytest.raises(Exception, match="downwards by"):
+        gsft.gsft_trajectory(np.array([*fs.position, fs.yaw]), wps, fast, 0.004)
+    plan = plan_flat(spec.robot, spec.q0, wps, fast, spec.liquid, tilt_options(spec))
+    assert plan.time_scale > 1.0 and np.all(plan.acceleration[:, 2] > -G)

@@ -63,3 +63,16 @@ def test_pass_through_shares_follow_a_timing_that_starts_and_ends_at_rest():
     assert f.shape == (3,) and f[0] > 0.25 + 0.02 and f[2] < 0.75 - 0.02
     assert abs(f[1] - 0.5) < 0.01 and abs(f[0] + f[2] - 1.0) < 0.01
     assert P._passages(pts[[0, -1]], slim, opts).shape == (0,)
+
+
+def test_an_angle_excess_right_after_a_stop_also_lowers_the_segment_before():
+    """The swing a segment leaves at its stop shows in the next segment's first samples."""
+    early = _excess(100, alpha=(5, 1.2, None))       # within the 25-sample blend
+    late = _excess(100, alpha=(60, 1.2, None))
+    first = _excess(100)
+    for second, lowered in ((early, True), (late, False)):
+        per_seg = [first, second]
+        scales = [P._rescaled(P._Scales(), e) for e in per_seg]
+        out = P._carried_alpha(scales, per_seg, lead=25)
+        assert out[1] == scales[1]
+        assert (out[0].alpha < 1.0) is lowered

@@ -47,6 +47,9 @@ END_ORDERS = 4
 """Derivatives zero at both ends of a segment: velocity, acceleration, jerk, snap."""
 CONTINUITY = 6
 """Derivatives continuous at an interior point (gsft's ``maxConti``)."""
+MIN_SPECIFIC_FORCE_Z = 0.1
+"""The least upward share of g in the specific force the flat reference accepts: below it the
+axis would lean past ~84 deg (at the task's accelerations; at 0 it would point down)."""
 COST_ORDERS = (3, 4)
 """The derivatives whose squared integral is minimised: jerk and snap (weights 1, 1)."""
 
@@ -149,11 +152,18 @@ def flat_axes(acceleration: np.ndarray) -> np.ndarray:
 
 
 def gsft_trajectory(start: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
-                    dt: float, slow: float = 1.0, settle: float = 0.5) -> tuple[Trajectory, dict[int, int]]:
+                    dt: float, slow: float = 1.0, settle: float = 0.5,
+                    oriented: bool = True) -> tuple[Trajectory, dict[int, int]]:
     """The baseline's container motion from ``start`` (x, y, z, yaw) through the waypoints,
     sampled every ``dt`` s, ``settle`` s of rest after the last stop; and the sample of the
     arrival at each stop (waypoint index -> sample). ``slow`` >= 1 stretches each segment's
-    time law (the same shape, slower)."""
+    time law (the same shape, slower). ``oriented`` False: without the orientation (the
+    positions and the time law only).
+
+    Raises:
+        ModelError: ``slow`` < 1, no stop, or (oriented) a downward acceleration the container
+            cannot follow (:data:`MIN_SPECIFIC_FORCE_Z`).
+    """
     if not slow >= 1.0:
         raise ModelError(f"slow must be >= 1, got {slow}")
     targets = task_targets(waypoints, start)
@@ -190,8 +200,15 @@ def gsft_trajectory(start: np.ndarray, waypoints: list[Waypoint], limits: TaskLi
     parts.append((np.repeat(last[0][-1:], n_hold, axis=0), np.zeros((n_hold, 3)),
                   np.zeros((n_hold, 3)), np.repeat(last[3][-1:], n_hold)))
     pos, vel, acc, yaw = (np.concatenate([p[j] for p in parts]) for j in range(4))
-    rot = tilt_rotations(flat_axes(acc), yaw)
     t = np.arange(len(pos)) * dt
+    if not oriented:
+        return Trajectory(t=t, position=pos, yaw=yaw, velocity=vel, acceleration=acc), stops
+    if np.any(acc[:, 2] + G <= MIN_SPECIFIC_FORCE_Z * G):
+        # falling faster than g: the specific force points down and no container holds the
+        # liquid along it (a slower time law may not: the caller decides)
+        raise ModelError(f"the flat reference accelerates downwards by {-acc[:, 2].min():.3g} "
+                         f"m/s^2, more than g allows a container to follow")
+    rot = tilt_rotations(flat_axes(acc), yaw)
     tilt = np.arccos(np.clip(rot[:, 2, 2], -1.0, 1.0))
     return Trajectory(t=t, position=pos, yaw=yaw, velocity=vel, acceleration=acc, tilt=tilt,
                       rotation=rot), stops

@@ -27,6 +27,8 @@ class _LazyPyplot(types.ModuleType):
     _slosh_stand_in = True
 
     def __getattr__(self, name: str):
+        if sys.modules.get(_PLT) is self:     # asked while toppra is still being imported
+            raise AttributeError(name)
         return getattr(importlib.import_module(_PLT), name)
 
 

@@ -55,7 +55,7 @@ def _discretised(model: LiquidModel, dt: float, substeps: int, a_z: float) -> tu
     for d in out:            # shared from here on: read-only
         for arr in (d.phi, d.gamma0, d.gamma1):
             arr.flags.writeable = False
-    return out[0], out[1:]
+    return out[0], tuple(out[1:])
 
 
 class _Discs:

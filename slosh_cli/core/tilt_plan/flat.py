@@ -93,17 +93,23 @@ def _search(robot, q0, waypoints, limits, liquid, opts: TiltOptions) -> TiltPlan
 
 
 def _motion_time(start, waypoints, limits, opts: TiltOptions, slow: float) -> float:
-    traj, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
+    """The arrival at the last stop; a time law the container cannot follow (falling faster
+    than g) still has one: the task limits' (the search then tries it slower)."""
+    try:
+        traj, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
+    except ModelError:
+        traj, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time,
+                                      oriented=False)
     return float(traj.t[max(stops.values())])
 
 
 def _certified(robot: RobotModel, q0, start, waypoints, limits, liquid: LiquidModel,
                opts: TiltOptions, slow: float) -> TiltPlan | None:
     """The plan at time scale ``slow`` if every check passes, else None."""
-    ideal, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
     try:
+        ideal, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
         q = track_poses(robot, q0, ideal.position, ideal.rotation)
-    except KinematicsError:
+    except (KinematicsError, ModelError):     # out of reach, or falling faster than g
         return None
     wl = robot.limits
     qd = np.gradient(q, opts.dt, axis=0)

@@ -223,6 +223,19 @@ def _rescaled(sc: _Scales, e: _Excess) -> _Scales:
     return sc
 
 
+def _carried_alpha(scales: list[_Scales], per_seg: list[_Excess], lead: int) -> list[_Scales]:
+    """An ``alpha_rel`` excess in the first ``lead`` samples of a segment (the blend after its
+    start stop, where the container comes out of upright) is mostly the swing the segment before
+    left at its stop: that one's angle is lowered by the ratio too."""
+    out = list(scales)
+    for j in range(1, len(per_seg)):
+        a = per_seg[j].alpha
+        if a.max() > 1.0 and int(np.argmax(a)) < lead:
+            sc = out[j - 1]
+            out[j - 1] = replace(sc, alpha=min(sc.alpha, scales[j - 1].alpha * 0.995 / float(a.max())))
+    return out
+
+
 def _segments(waypoints: list[Waypoint], targets: np.ndarray):
     """(stop index, end target, [(pass-through index, target)]) per stop-to-stop segment."""
     out, vias = [], []
@@ -281,7 +294,6 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
         dist = np.abs(np.diff(pts, axis=0)).sum(axis=0)
         t_kin = max(float(d / slim.velocity[i]) for i, d in enumerate(dist))
         t_min = max(t_kin, yaw_time(tg[3] - yaw0, limits.velocity[3], limits.acceleration[3]))
-        fracs = _passages(pts, slim, opts)
 
         seg_lim = slim
         if float(np.hypot(*dist[:2])) > SIDEWAYS_MIN:
@@ -290,6 +302,7 @@ def _plan_motion(start: np.ndarray, waypoints, limits: TaskLimits, liquid: Liqui
             acc = slim.acceleration.copy()
             acc[2] = min(acc[2], VERTICAL_SHARE * liquid.g)
             seg_lim = replace(slim, acceleration=acc)
+        fracs = _passages(pts, seg_lim, opts)    # the timing within the limits the QP keeps
 
         def solve(n, _p=pos, _tg=tg, _liq=liq0, _vias=vias, _f=fracs, _lim=seg_lim):
             via = [(int(round(f * n)), v[:3]) for f, (_, v) in zip(_f, _vias)]
@@ -381,6 +394,7 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         if in_range and all(e.ok() for e in per_seg):
             break
         scales = [_rescaled(sc, e) for sc, e in zip(scales, per_seg)]
+        scales = _carried_alpha(scales, per_seg, int(round(opts.blend / opts.dt)))
     else:
         _refuse(r_v, r_a, alpha, opts, it)
     if not in_range:
