@@ -269,3 +269,27 @@ def test_a_lift_from_a_start_off_its_column_by_rounding_is_not_slowed():
     tp = plan_tilt(spec.robot, spec.q0, spec.waypoints[:1], spec.limits, spec.liquid,
                    TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim))
     assert tp.segment_times[0] <= 1.2 * 0.396, tp.segment_times
+
+
+def test_a_joint_leaving_its_range_is_said_at_once():
+    """A joint range the motion cannot keep is a kinematics error at once (the pose IK keeps
+    the joints in range and says which pose it could not reach; a joint still out of range
+    after the IK is refused the same way after one round), not rounds of slowing down and a
+    message about the angle."""
+    import dataclasses
+
+    from slosh_cli.core.tilt_plan.planner import TiltOptions, plan_tilt
+    from slosh_cli.errors import KinematicsError
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(STRAIGHT, alpha_lim_deg=10)
+    robot = load_robot("irb140", Tool((0, 0, 0.1), (180, 0, 0)))
+    q_min, q_max = robot.limits.q_min.copy(), robot.limits.q_max.copy()
+    q_min[0], q_max[0] = spec.q0[0] - 1e-3, spec.q0[0] + 1e-3   # joint 1 may hardly turn
+    robot.limits = dataclasses.replace(robot.limits, q_min=q_min, q_max=q_max)
+    rounds = []
+    with pytest.raises(KinematicsError, match="out of its range|cannot be reached"):
+        plan_tilt(robot, spec.q0, spec.waypoints, spec.limits, spec.liquid,
+                  TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim),
+                  progress=lambda m: rounds.append(m) if m.endswith("acceleration") else None)
+    assert len(rounds) <= 1

@@ -391,12 +391,12 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
                      f"x{r_a.max():.2f} acceleration")
         spans = _spans(stops, len(t))
         per_seg = [excess.within(a, b) for a, b in spans]
-        if in_range and all(e.ok() for e in per_seg):
-            break
+        if all(e.ok() for e in per_seg):
+            break       # a joint out of its range is refused below: the rounds would not move it
         scales = [_rescaled(sc, e) for sc, e in zip(scales, per_seg)]
         scales = _carried_alpha(scales, per_seg, int(round(opts.blend / opts.dt)))
     else:
-        _refuse(r_v, r_a, alpha, opts, it)
+        _refuse(r_v, r_a, alpha, float(excess.tilt.max()), opts, it)
     if not in_range:
         raise KinematicsError("the tilted motion takes a joint out of its range")
     pos, rot_fk = robot.positions(q)
@@ -439,7 +439,9 @@ def _smoothstep(u: np.ndarray) -> np.ndarray:
     return 10 * u**3 - 15 * u**4 + 6 * u**5
 
 
-def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, opts: TiltOptions, it: int):
+def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, tilt_ratio: float,
+            opts: TiltOptions, it: int):
+    """The limit still exceeded after the rounds, said (InfeasibleError)."""
     if r_v.max() > 1.0:
         j = int(np.argmax(r_v))
         raise InfeasibleError(f"joint {j + 1}'s velocity limit is exceeded {r_v[j]:.3f}x on the "
@@ -448,6 +450,9 @@ def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, opts: TiltOptio
         j = int(np.argmax(r_a))
         raise InfeasibleError(f"joint {j + 1}'s acceleration limit is exceeded {r_a[j]:.3f}x on "
                               f"the tilted motion after {it} rounds of slowing it down")
+    if tilt_ratio > 1.0:
+        raise InfeasibleError(f"the container's tilt reaches {tilt_ratio:.3f}x its limit of "
+                              f"{math.degrees(opts.tilt_max):g} deg after {it} rounds")
     raise InfeasibleError(f"the liquid's angle to the container reaches "
                           f"{math.degrees(float(alpha.max())):.3f} deg > "
                           f"{math.degrees(opts.alpha_lim):g} deg after {it} rounds")
