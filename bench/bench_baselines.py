@@ -25,9 +25,10 @@ For each benchmark path (bench/paths/*.yaml), damping ratio xi and angle limit a
   the container's axis along a + g e_z), tracked on the IRB 140 by this tool's pose IK; verify
   certifies its alpha_rel as it is (gsft has no angle bound);
 * ``gsft_certified``: the same reference slowed (one factor on every segment's time law, gsft's
-  navigation time, by bisection to 0.1 %) until the certificate passes alpha_lim (1 - 0.5 %)
-  and the IRB 140's joint velocities and accelerations keep their limits: gsft made safe by
-  the one knob it has.
+  navigation time, by bisection to 0.2 %) until the certificate passes alpha_lim (1 - 0.5 %)
+  and the IRB 140's joints keep their range, velocity and acceleration limits: gsft made safe
+  by the one knob it has (core/tilt_plan/flat.py, as `--orientation tilt` tries it, without a
+  tilt limit).
 
 The container baselines (zv, zvd, toppra) are container trajectories (no robot: joint limits are
 not considered); the plan rows are joint trajectories of the IRB 140. Every trajectory is written
@@ -62,10 +63,9 @@ from click.testing import CliRunner
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from slosh_cli.cli.main import main as slosh  # noqa: E402
-from slosh_cli.core.baselines.gsft import gsft_trajectory  # noqa: E402
 from slosh_cli.core.baselines.shaping import shape_trajectory, zv, zvd  # noqa: E402
-from slosh_cli.core.certify.verify import certify  # noqa: E402
-from slosh_cli.core.robot.pose_ik import track_poses  # noqa: E402
+from slosh_cli.core.tilt_plan.flat import flat_on_robot, plan_flat  # noqa: E402
+from slosh_cli.core.tilt_plan.planner import TiltOptions  # noqa: E402
 from slosh_cli.core.baselines.toppra import toppra_segment  # noqa: E402
 from slosh_cli.core.liquid.bounds import linear_after_rest_bound  # noqa: E402
 from slosh_cli.core.liquid.model import simulate_linear  # noqa: E402
@@ -200,59 +200,47 @@ def toppra_path(spec, alpha: float):
     return traj, tg
 
 
-def gsft_on_robot(spec, slow: float):
-    """The gsft reference slowed by ``slow``, as joints of the robot (pose IK), its target per
-    sample (for the overshoot) and the largest joint velocity and acceleration over their
-    limits (as the tilt planner measures them)."""
-    ideal, stops = gsft_trajectory(start_of(spec), spec.waypoints, spec.limits, spec.dt, slow)
-    q = track_poses(spec.robot, spec.q0, ideal.position, ideal.rotation)
-    qd = np.gradient(q, spec.dt, axis=0)
-    qd[0] = qd[-1] = 0.0
-    pos, rot = spec.robot.positions(q)
-    wl = spec.robot.limits
-    r_v = float(np.max(np.abs(qd) / wl.v_max))
-    r_a = float(np.max(np.abs(np.diff(qd, axis=0)) / (wl.a_max * spec.dt)))
-    if np.any(q < wl.q_min) or np.any(q > wl.q_max):     # out of a joint's range: unusable
-        r_v = max(r_v, math.inf)
-    tg = np.full(ideal.n, max(stops))
+def gsft_on_robot(spec, slow: float = 1.0):
+    """The gsft reference slowed by ``slow`` as joints of the robot
+    (:func:`slosh_cli.core.tilt_plan.flat.flat_on_robot`), its target per sample (for the
+    overshoot) and the largest joint velocity and acceleration over their limits (inf if a
+    joint leaves its range)."""
+    fr = flat_on_robot(spec.robot, spec.q0, start_of(spec), spec.waypoints, spec.limits, spec.dt,
+                       slow, 0.5)
+    return (_joint_trajectory(fr.ideal, fr.q, fr.qd, fr.position, fr.rotation), _targets(fr.stops, fr.ideal.n),
+            float(fr.velocity_ratio.max()) if fr.in_range else math.inf,
+            float(fr.acceleration_ratio.max()))
+
+
+def gsft_certified(spec):
+    """The least slow-down of the gsft reference that the certificate passes (alpha_lim
+    (1 - 0.5 %), both models, for all time) with the joints within their range and limits:
+    :func:`slosh_cli.core.tilt_plan.flat.plan_flat` (to 0.2 %) without a tilt limit (gsft has
+    none; 79.9 deg is the largest the planner accepts) and without a cap; (trajectory,
+    targets, slow, joint ratios)."""
+    opts = TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim, tilt_max=math.radians(79.9))
+    try:
+        p = plan_flat(spec.robot, spec.q0, spec.waypoints, spec.limits, spec.liquid, opts)
+    except SloshError as exc:
+        raise SloshError(f"gsft: {exc}") from exc
+    return (_joint_trajectory(p, p.q, p.qd, p.position, p.rotation), _targets(p.stop_samples, len(p.t)),
+            p.time_scale, float(p.joint_velocity_ratio.max()), float(p.joint_acceleration_ratio.max()))
+
+
+def _joint_trajectory(motion, q, qd, position, rotation) -> Trajectory:
+    """A joint trajectory with the container's planned velocity and acceleration."""
+    return Trajectory(t=motion.t, position=position, yaw=motion.yaw, q=q, qd=qd,
+                      velocity=motion.velocity, acceleration=motion.acceleration, rotation=rotation)
+
+
+def _targets(stops: dict[int, int], n: int) -> np.ndarray:
+    """The waypoint each sample heads for or waits at (the last stop's through the hold)."""
+    tg = np.full(n, max(stops))
     k0 = 0
     for idx in sorted(stops, key=stops.get):
         tg[k0:stops[idx] + 1] = idx
         k0 = stops[idx] + 1
-    traj = Trajectory(t=ideal.t, position=pos, yaw=ideal.yaw, q=q, qd=qd, velocity=ideal.velocity,
-                      acceleration=ideal.acceleration, rotation=rot)
-    return traj, tg, r_v, r_a
-
-
-def gsft_certified(spec, margin: float = 0.005):
-    """The least slow-down (>= 1, to 0.1 %) of the gsft reference that the certificate passes
-    (alpha_lim (1 - margin), both models, for all time) with the joints within their limits;
-    (trajectory, targets, slow, joint ratios)."""
-    lim = spec.alpha_lim * (1 - margin) if math.isfinite(spec.alpha_lim) else None
-
-    def attempt(slow: float):
-        traj, tg, r_v, r_a = gsft_on_robot(spec, slow)
-        cert = certify(traj, spec.liquid, lim, rotations=traj.rotation)
-        ok = cert.passed is not False and cert.ends_at_rest and r_v <= 1 and r_a <= 1
-        return ok, (traj, tg, slow, r_v, r_a)
-
-    ok, best = attempt(1.0)
-    if ok:
-        return best
-    lo, hi = 1.0, 2.0
-    while not (res := attempt(hi))[0]:
-        lo, hi = hi, 2 * hi
-        if hi > 64:
-            raise SloshError("gsft: no slow-down up to 64x is certified")
-    best = res[1]
-    while hi / lo > 1.001:
-        mid = math.sqrt(lo * hi)
-        ok, cand = attempt(mid)
-        if ok:
-            hi, best = mid, cand
-        else:
-            lo = mid
-    return best
+    return tg
 
 
 def overshoot(positions: np.ndarray, tg: np.ndarray, spec) -> float:

@@ -59,15 +59,11 @@ def fastest_orientation(problem, tilt_opts: TiltOptions, run_opts: RunOptions,
         up_note = str(exc)
     best_time = math.inf if upright is None else float(upright.plan.motion_time)
     best, notes, failures = None, [], []
-    planners = (("flat", plan_flat, "flat reference"), ("qp", plan_tilt, "tilt QP"))
-    for name, planner, label in planners:
+    for planner, label in ((plan_flat, "flat reference"), (plan_tilt, "tilt QP")):
         opts = replace(tilt_opts, time_cap=best_time)
-        kwargs = {"progress": _prefixed(progress, label)} if name == "qp" else {}
-        if progress is not None and name == "flat":
-            progress("tilt: the flat reference")
         try:
             plan = planner(problem.robot, problem.q0, problem.waypoints, problem.limits,
-                           problem.liquid, opts, **kwargs)
+                           problem.liquid, opts, progress=_prefixed(progress, label))
         except NotFaster as exc:
             notes.append(f"{label}: {exc}")
             continue

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,7 +36,13 @@ from slosh_cli.core.paths import TaskLimits, Waypoint
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.robot.pose_ik import track_poses
 from slosh_cli.core.tilt_plan.pendulum import angular_velocity, simulate_relative
-from slosh_cli.core.tilt_plan.planner import NotFaster, TiltOptions, TiltPlan
+from slosh_cli.core.tilt_plan.planner import (
+    NotFaster,
+    TiltOptions,
+    TiltPlan,
+    joint_rates,
+    joint_use,
+)
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
@@ -46,7 +53,8 @@ RESOLUTION = 1.002
 
 
 def plan_flat(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limits: TaskLimits,
-              liquid: LiquidModel, opts: TiltOptions) -> TiltPlan:
+              liquid: LiquidModel, opts: TiltOptions,
+              progress: Callable[[str], None] | None = None) -> TiltPlan:
     """The flat reference at the least certified time scale (module docstring).
 
     Raises:
@@ -54,6 +62,8 @@ def plan_flat(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         InfeasibleError: none up to :data:`MAX_SLOW`.
         KinematicsError: a pose out of the robot's reach.
     """
+    if progress is not None:
+        progress("searching its time scale")
     try:
         return _search(robot, q0, waypoints, limits, liquid, opts)
     except (np.linalg.LinAlgError, ModelError) as exc:   # e.g. a polynomial through points
@@ -103,44 +113,80 @@ def _motion_time(start, waypoints, limits, opts: TiltOptions, slow: float) -> fl
     return float(traj.t[max(stops.values())])
 
 
+@dataclass(frozen=True)
+class FlatOnRobot:
+    """The flat reference at one time scale as joints (SI): the container motion ``ideal``
+    (its stops: waypoint index -> sample), the joints ``q``, ``qd``, their largest velocity and
+    acceleration over the limits per joint, whether they stay in range, and the container's
+    poses from the joints' kinematics (``position``, ``rotation``, ``tilt``)."""
+
+    ideal: Trajectory
+    stops: dict[int, int]
+    q: np.ndarray
+    qd: np.ndarray
+    velocity_ratio: np.ndarray
+    acceleration_ratio: np.ndarray
+    in_range: bool
+    position: np.ndarray
+    rotation: np.ndarray
+    tilt: np.ndarray
+
+    @property
+    def within_joint_limits(self) -> bool:
+        return bool(self.in_range and self.velocity_ratio.max() <= 1.0
+                    and self.acceleration_ratio.max() <= 1.0)
+
+
+def flat_on_robot(robot: RobotModel, q0, start, waypoints, limits: TaskLimits, dt: float,
+                  slow: float, settle: float) -> FlatOnRobot:
+    """The flat reference slowed by ``slow``, tracked by the pose IK from ``q0``.
+
+    Raises:
+        KinematicsError: a pose out of reach. ModelError: falling faster than g.
+    """
+    ideal, stops = gsft_trajectory(start, waypoints, limits, dt, slow, settle)
+    q = track_poses(robot, q0, ideal.position, ideal.rotation)
+    wl = robot.limits
+    qd = joint_rates(q, dt)
+    r_v, r_a = joint_use(qd, wl, dt)
+    pos, rot = robot.positions(q)
+    return FlatOnRobot(ideal=ideal, stops=stops, q=q, qd=qd, velocity_ratio=r_v.max(axis=0),
+                       acceleration_ratio=r_a.max(axis=0),
+                       in_range=bool(np.all(q >= wl.q_min) and np.all(q <= wl.q_max)),
+                       position=pos, rotation=rot,
+                       tilt=np.arccos(np.clip(rot[:, 2, 2], -1.0, 1.0)))
+
+
 def _certified(robot: RobotModel, q0, start, waypoints, limits, liquid: LiquidModel,
                opts: TiltOptions, slow: float) -> TiltPlan | None:
     """The plan at time scale ``slow`` if every check passes, else None."""
     try:
-        ideal, stops = gsft_trajectory(start, waypoints, limits, opts.dt, slow, opts.settle_time)
-        q = track_poses(robot, q0, ideal.position, ideal.rotation)
+        fr = flat_on_robot(robot, q0, start, waypoints, limits, opts.dt, slow, opts.settle_time)
     except (KinematicsError, ModelError):     # out of reach, or falling faster than g
         return None
-    wl = robot.limits
-    qd = np.gradient(q, opts.dt, axis=0)
-    qd[0] = qd[-1] = 0.0
-    r_v = np.max(np.abs(qd), axis=0) / wl.v_max
-    r_a = np.max(np.abs(np.diff(qd, axis=0)), axis=0) / (wl.a_max * opts.dt)
-    in_range = bool(np.all(q >= wl.q_min) and np.all(q <= wl.q_max))
-    pos, rot = robot.positions(q)
-    tilt = np.arccos(np.clip(rot[:, 2, 2], -1.0, 1.0))
-    if not (in_range and r_v.max() <= 1.0 and r_a.max() <= 1.0 and tilt.max() <= opts.tilt_max):
+    if not (fr.within_joint_limits and fr.tilt.max() <= opts.tilt_max):
         return None
+    ideal, rot = fr.ideal, fr.rotation
     lim = opts.alpha_lim * (1.0 - opts.margin) if math.isfinite(opts.alpha_lim) else None
-    traj = Trajectory(t=ideal.t, position=pos, velocity=ideal.velocity,
+    traj = Trajectory(t=ideal.t, position=fr.position, velocity=ideal.velocity,
                       acceleration=ideal.acceleration, rotation=rot)
     cert = certify(traj, liquid, lim, rotations=rot)
     if cert.passed is False or not cert.ends_at_rest:
         return None
     _, alpha = simulate_relative(liquid, ideal.t, ideal.acceleration, rot[:, :, 2],
                                  angular_velocity(ideal.t, rot))
-    ends = [0, *sorted(stops.values())]
-    return TiltPlan(t=ideal.t, position=pos, rotation=rot, q=q, qd=qd, velocity=ideal.velocity,
-                    acceleration=ideal.acceleration, yaw=ideal.yaw, alpha_rel=alpha, tilt=tilt,
-                    stop_samples=stops,
+    ends = [0, *sorted(fr.stops.values())]
+    return TiltPlan(t=ideal.t, position=fr.position, rotation=rot, q=fr.q, qd=fr.qd,
+                    velocity=ideal.velocity, acceleration=ideal.acceleration, yaw=ideal.yaw,
+                    alpha_rel=alpha, tilt=fr.tilt, stop_samples=fr.stops,
                     segment_times=tuple(float(ideal.t[b] - ideal.t[a]) for a, b in zip(ends, ends[1:])),
-                    motion_time=float(ideal.t[ends[-1]]), joint_velocity_ratio=r_v,
-                    joint_acceleration_ratio=r_a, iterations=0, planning_time=0.0,
-                    planner="flat", time_scale=slow)
+                    motion_time=float(ideal.t[ends[-1]]), joint_velocity_ratio=fr.velocity_ratio,
+                    joint_acceleration_ratio=fr.acceleration_ratio, iterations=0,
+                    planning_time=0.0, planner="flat", time_scale=slow)
 
 
 def _with_cost(plan: TiltPlan, tries: int, seconds: float) -> TiltPlan:
     return replace(plan, iterations=tries, planning_time=seconds)
 
 
-__all__ = ["plan_flat", "MAX_SLOW"]
+__all__ = ["plan_flat", "flat_on_robot", "FlatOnRobot", "MAX_SLOW"]

@@ -163,6 +163,20 @@ class _Scales:
     wrist: float = 1.0     # the wrist stand-in's angular acceleration and jerk only
 
 
+def joint_rates(q: np.ndarray, dt: float) -> np.ndarray:
+    """Joint velocities (N, nq) of joints sampled every ``dt`` s, by central differences; zero
+    at the first and last sample (a plan starts and ends at rest)."""
+    qd = np.gradient(q, dt, axis=0)
+    qd[0] = qd[-1] = 0.0
+    return qd
+
+
+def joint_use(qd: np.ndarray, wl, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample, the joints' velocity (N, nq) and, per step, acceleration (N - 1, nq) over
+    their limits (``wl``: :class:`slosh_cli.core.robot.model.JointLimits`)."""
+    return np.abs(qd) / wl.v_max, np.abs(np.diff(qd, axis=0)) / (wl.a_max * dt)
+
+
 @dataclass(frozen=True)
 class _Excess:
     """Per sample, each limit's use as a ratio (> 1: exceeded): joint velocity (N, 6) and
@@ -178,9 +192,9 @@ class _Excess:
     def of(qd: np.ndarray, alpha: np.ndarray, e_c: np.ndarray, wl, opts: TiltOptions,
            goal: float) -> "_Excess":
         r_alpha = alpha / goal if math.isfinite(opts.alpha_lim) else np.zeros(len(alpha))
-        return _Excess(velocity=np.abs(qd) / wl.v_max,
-                       acceleration=np.abs(np.diff(qd, axis=0)) / (wl.a_max * opts.dt),
-                       alpha=r_alpha, tilt=np.linalg.norm(e_c, axis=1) / opts.tilt_max)
+        r_v, r_a = joint_use(qd, wl, opts.dt)
+        return _Excess(velocity=r_v, acceleration=r_a, alpha=r_alpha,
+                       tilt=np.linalg.norm(e_c, axis=1) / opts.tilt_max)
 
     def within(self, k0: int, k1: int) -> "_Excess":
         """The samples k0..k1 (inclusive)."""
@@ -376,8 +390,7 @@ def plan_tilt(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint], limi
         axes, e_c = _corrected_axes(liquid, t, m, stops, opts.blend)
         rot = tilt_rotations(axes, m["yaw"])
         q = track_poses(robot, q0, m["p"], rot)
-        qd = np.gradient(q, opts.dt, axis=0)
-        qd[0] = qd[-1] = 0.0
+        qd = joint_rates(q, opts.dt)
         _, alpha_nl = simulate_relative(liquid, t, m["a"], axes, angular_velocity(t, rot))
         alpha_lin = np.linalg.norm(simulate_linear(liquid, t, m["a"][:, :2])[:, 0, :] - e_c,
                                    axis=1)
@@ -458,4 +471,5 @@ def _refuse(r_v: np.ndarray, r_a: np.ndarray, alpha: np.ndarray, tilt_ratio: flo
                           f"{math.degrees(opts.alpha_lim):g} deg after {it} rounds")
 
 
-__all__ = ["TiltOptions", "TiltPlan", "NotFaster", "plan_tilt", "DEFAULT_TILT_DEG", "KinematicsError"]
+__all__ = ["TiltOptions", "TiltPlan", "NotFaster", "plan_tilt", "joint_rates", "joint_use",
+           "DEFAULT_TILT_DEG", "KinematicsError"]
