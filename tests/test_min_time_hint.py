@@ -32,7 +32,7 @@ def test_bracket_holds_the_threshold(n_lo, extra, cap_extra, hint):
     assert hi is not None and hi >= n_star and solution(hi) is not None
     assert lo < n_star and (lo < n_lo or solution(lo) is None)
     if hint is not None and n_lo <= hint <= n_cap:
-        below = hint - (2 ** DOWN_STEPS - 1)      # after the steps of 1, 2, 4 down
+        below = hint - (2 ** DOWN_STEPS - 1)      # after the steps of 1, 2, 4, ... down
         if below >= max(n_star, n_lo):
             # a hint far too long: the rest from the bottom, for the bisection
             assert (lo, hi) == (n_lo - 1, below)

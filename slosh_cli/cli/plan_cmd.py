@@ -173,7 +173,10 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
     _check_work(spec, method)
+    from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
+
+    warm_up.start()  # the certificate's compiled kernels load while the plan is solved
     from slosh_cli.core.reactive.checks import check_plan
 
     choice = None

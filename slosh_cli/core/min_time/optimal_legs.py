@@ -224,8 +224,12 @@ def plan_legs(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits,
         def plan_one(lim: TaskLimits, carried: bool = False, prev=prev, wp=wp, i=i, vias=vias,
                      s0=s0, last=last, built=built, s_extra=s_extra) -> Leg:
             # a re-plan with lower limits lasts a little longer than the previous one; one with
-            # higher limits (a dropped joint scaling) is closer to the earlier build's leg
-            hint = last[0] if last[1] is None or _not_higher(lim, last[1]) else built
+            # higher limits (a dropped joint scaling) is closer to the earlier build's leg, and
+            # without one no longer than the previous re-plan (a search down from a feasible
+            # length: the coarse step's guess was 2.7x too long for lift_move_lower's lowering
+            # at 5 deg with raised limits)
+            higher = last[1] is not None and not _not_higher(lim, last[1])
+            hint = built if higher and built is not None else last[0]
             cap = carried_cap(built) if carried and built is not None else None
             leg = _plan_leg(prev, wp, i, vias, targets, lim, liquid, alpha, s0, opts, hint, cap,
                             s_extra)

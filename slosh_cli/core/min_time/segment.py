@@ -431,17 +431,20 @@ def search(solution, n_lo: int, n_cap: int, hint: int | None,
     return lo, hi, {k: done[k] for k in asked}
 
 
-DOWN_STEPS = 3
-"""Feasible steps below a hint (1, 2, 4 samples) before the search bisects from the bottom."""
+DOWN_STEPS = 5
+"""Feasible steps below a hint (1, 2, 4, 8, 16 samples) before the search bisects from the
+bottom. The arc at 5 deg, whose coarse hint is 15 samples long (448 for 433), needs 4; with 3
+the rest was 9 bisection steps up from the analytic minimum (23 % more samples solved on the
+critical path; every other benchmark row searches the same either way)."""
 
 
 def _bracket(solution, n_lo: int, n_cap: int, hint: int | None) -> tuple[int, int | None]:
     """(lo, hi): ``lo`` known infeasible (or below ``n_lo``), ``hi`` feasible (None: nothing up
     to ``n_cap`` is). Without a hint: grow from ``n_lo`` by 1.5x; with one: step outwards from it
     by 1, 2, 4, ... samples (down while feasible, up while not). Downwards at most
-    :data:`DOWN_STEPS` steps: a hint still feasible 7 samples below is far too long (the coarse
-    fit's lowering of lift_move_lower at 5 deg: 276 samples for a leg of 105), and the rest is
-    bisected from ``n_lo`` up, on SOCPs shorter than the hint's instead of longer ones."""
+    :data:`DOWN_STEPS` steps: a hint still feasible 31 samples below is far too long (a coarse
+    fit of lift_move_lower's lowering at 5 deg once gave 276 samples for a leg of 105), and the
+    rest is bisected from ``n_lo`` up, on SOCPs shorter than the hint's instead of longer ones."""
     if hint is None or not n_lo <= hint <= n_cap:
         lo, hi = n_lo - 1, n_lo
         while solution(hi) is None:

@@ -337,17 +337,26 @@ def _smoothness(n: int, a_max: np.ndarray, nvar: int) -> sp.csc_matrix:
     return sp.triu(pmat, format="csc")
 
 
+ATTEMPTS = ((1e-7, False), (1e-7, True), (1e-6, True), (1e-8, True))
+"""(static regularisation, iterative refinement) of clarabel's tries, in order. The first skips
+the KKT solves' iterative refinement: on these banded problems it is a quarter to a third of
+the solve time and changes no planned motion time or angle on the benchmark paths (bench/
+bench_plan_time.py); a try that neither solves nor proves infeasibility is repeated with it,
+then with more or less regularisation (long problems with via points need that)."""
+
+
 def solve_socp(socp: Socp) -> np.ndarray | None:
     """clarabel's solution, or None if infeasible. A numerical failure is not an infeasibility
-    certificate: it is retried with more static regularisation of the KKT system (long problems
-    with via points need it)."""
+    certificate: it is retried (:data:`ATTEMPTS`). A solution is only a candidate either way:
+    :func:`slosh_cli.core.min_time.rollout.feasible` re-checks it by simulation."""
     import clarabel
 
     rows = socp.rows
     cones = clarabel_cones(rows.cones)
     q = np.zeros(socp.layout.nvar)
-    for reg in (1e-7, 1e-6, 1e-8):
-        settings = quiet_settings(max_iter=200, static_regularization_constant=reg)
+    for reg, refine in ATTEMPTS:
+        settings = quiet_settings(max_iter=200, static_regularization_constant=reg,
+                                  iterative_refinement_enable=refine)
         try:
             sol = clarabel.DefaultSolver(socp.p, q, rows.a, rows.b, cones, settings).solve()
         except Exception as exc:  # clarabel raises on malformed data
