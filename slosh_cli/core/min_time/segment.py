@@ -377,13 +377,15 @@ def search(solution, n_lo: int, n_cap: int, hint: int | None,
            workers: int = 2) -> tuple[int, int | None, dict]:
     """The smallest feasible N of :func:`_sequential` (lo, hi, and the solutions by N that the
     search asked for), with ``workers - 1`` SOCPs solved speculatively beside each one it asks
-    for while it brackets (all answers so far the same: it steps through runs of them): the probe
-    it would ask for next if this one got the same answer again (the first: feasible with a
-    hint, infeasible without; the other answer's if that would end the search). Bisection is
-    sequential (either answer as likely: half the guesses would be wasted). clarabel releases the GIL while it solves, so on two cores a right
-    guess saves a round; the answers are the same function of N either way, so the result is
-    the sequential search's exactly (a wrong guess costs CPU time only). An error in a
-    speculative solve is raised only if the search then asks for that N."""
+    for: the probe it would ask for next if this one got the same answer again (the first:
+    feasible with a hint, infeasible without; the other answer's if that would end the search).
+    While it brackets the search steps through runs of the same answer, so the guess is mostly
+    right; while it bisects it is right about half the time, and bisecting up from the analytic
+    minimum it meets runs of "infeasible" too (the arc at 5 deg: 11 rounds instead of 15, the
+    other benchmark rows 1-4 fewer, bench/bench_plan_time.py). clarabel releases the GIL while
+    it solves, so on two cores a right guess saves a round; the answers are the same function of
+    N either way, so the result is the sequential search's exactly (a wrong guess costs CPU time
+    only). An error in a speculative solve is raised only if the search then asks for that N."""
     done: dict[int, object] = {}
 
     def answer(n: int):
@@ -411,10 +413,7 @@ def search(solution, n_lo: int, n_cap: int, hint: int | None,
     last_ok = hint is not None  # first guess: an earlier length fits, the analytic minimum not
     with ThreadPoolExecutor(max_workers=workers - 1) as pool:
         while (n := _next_probe({k: done[k] for k in asked}, n_lo, n_cap, hint)) is not None:
-            bracketing = len({done[k] is None for k in asked}) < 2
-            if n not in done and not bracketing:
-                done[n] = solution(n)  # bisection: either answer as likely, no guess
-            elif n not in done:
+            if n not in done:
                 known = {k: done[k] for k in asked}
                 # guess the answer the search got last (it steps through runs of the same
                 # answer while bracketing); the other one if that guess would end the search
