@@ -176,7 +176,8 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
 
-    warm_up.start()  # the certificate's compiled kernels load while the plan is solved
+    if math.isfinite(spec.alpha_lim) and (method == "optimal" or orientation == "tilt"):
+        warm_up.start()  # the certificate's compiled kernels load while the plan is solved
     from slosh_cli.core.reactive.checks import check_plan
 
     choice = None
