@@ -51,3 +51,24 @@ def test_hint_finds_the_same_minimum(alpha_deg, offset):
     assert np.allclose(got.acceleration, ref.acceleration, atol=1e-6)
     if abs(offset) <= 1:
         assert got.n_solves <= 3 < ref.n_solves
+
+
+def test_a_level_segment_is_planned_without_the_vertical_block():
+    """A start a few 1e-8 m off the waypoint's height (a path's start_deg through the forward
+    kinematics) is planned as level: the same length as the exactly level move, both ends met,
+    and the vertical model (with a 1 mm rise, kept) still lengthens a move that really rises."""
+    from slosh_cli.core.min_time.segment import VERTICAL_MIN, SegmentOptions, _segment
+
+    p0, p1 = np.array([0.45, 0.25, 0.40]), np.array([0.45, -0.25, 0.40])
+    opts = SegmentOptions(jerk=100.0, vertical=True)
+    args = (GLASS, 1.0, 5.0, np.radians(10.0), 0.01)
+    assert not _segment(p0 + [0, 0, 4e-8], p1, *args, opts).vertical
+    assert _segment(p0 + [0, 0, 2 * VERTICAL_MIN], p1, *args, opts).vertical
+    via = SegmentOptions(jerk=100.0, vertical=True, via=[[0.45, 0.0, 0.41]])
+    assert _segment(p0, p1, *args, via).vertical          # level ends, a via point above them
+    level = min_time_segment(p0, p1, *args, jerk=100.0, vertical=True)
+    nearly = min_time_segment(p0 + [0, 0, 4e-8], p1, *args, jerk=100.0, vertical=True)
+    assert nearly.n == level.n
+    assert np.allclose(nearly.position[[0, -1]], [p0 + [0, 0, 4e-8], p1], atol=1e-12)
+    rising = min_time_segment(p0, p1 + [0, 0, 1e-3], *args, jerk=100.0, vertical=True)
+    assert rising.n >= level.n

@@ -164,6 +164,7 @@ class SegmentOptions:
             rest-to-rest profile within the limits, a small QP) and fixed; the horizontal SOCP
             has exact time-varying ZOH dynamics for it. Off for the bound (paper model, z free).
             The result's ``tilt``/``alpha`` are the paper model's (what the planner's QP uses).
+            A level segment (heights within :data:`VERTICAL_MIN`) is planned without it.
         s0_free: the initial slosh state is a variable, any state whose free oscillation stays
             <= alpha_lim (the arrival condition of a previous segment): the best state a
             previous segment could leave, so the time is a lower bound for a segment that
@@ -271,8 +272,27 @@ def _segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: floa
                    alpha_lim=float(alpha_lim), dt=float(dt), limit_mode=opts.limit_mode,
                    terminal=cone_kind(opts.terminal, MIN_TIME_KINDS), sample_bound=sample,
                    substeps=int(opts.substeps), via=via, via_fractions=fractions, s0=s0,
-                   vertical=bool(opts.vertical), s0_free=bool(opts.s0_free),
+                   vertical=bool(opts.vertical) and _moves_vertically(p0, p1, via),
+                   s0_free=bool(opts.s0_free),
                    liquids=liquids, liquids_s0=extra_s0)
+
+
+VERTICAL_MIN = 1e-6
+"""m: a segment whose start, via points and end differ in height by at most this is planned
+as level (``vertical`` off: the paper model alone, z free between its ends). A path's start is
+the forward kinematics of its ``start_deg``, which misses a waypoint's height by 3e-8 to 4e-8 m
+on the benchmark paths; that used to plan a vertical motion of 4e-8 m (a QP per SOCP) and
+constrain a second slosh model seeing its ~1e-6 m/s^2, identical to the first to a part in
+1e7 -- a second state block, its cones, in every SOCP (SOCPs a third smaller without it). A
+micrometre over a leg of 50 ms is a vertical acceleration of ~2e-3 m/s^2 (a quarter-thousandth
+of g); the certificate (`slosh verify`) is computed on the final motion with its real vertical
+acceleration either way."""
+
+
+def _moves_vertically(p0: np.ndarray, p1: np.ndarray, via: np.ndarray) -> bool:
+    """Whether the segment's heights (start, via points, end) differ by more than VERTICAL_MIN."""
+    z = np.concatenate([[p0[2], p1[2]], via[:, 2]])
+    return bool(np.ptp(z) > VERTICAL_MIN)
 
 
 def min_time_segment(p0, p1, model: LiquidModel, velocity, acceleration, alpha_lim: float,
