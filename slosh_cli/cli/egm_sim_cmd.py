@@ -9,6 +9,7 @@ import click
 from slosh_cli.cli.common import EXIT_OK, emit_json, info
 from slosh_cli.cli.options import NUMBER
 from slosh_cli.errors import InputError
+from slosh_cli.io.csv_table import parse_numbers
 
 
 @click.command(name="egm-sim")
@@ -45,11 +46,11 @@ def egm_sim(port, traj, start_deg, duration, drop, seed, silent_after, kp, lp_hz
             raise InputError("needs joint columns (q1_deg ...)", path=traj, field="q1_deg")
         q0 = tuple(math.degrees(v) for v in tf.traj.q[0])
     else:
-        try:
-            q0 = tuple(float(v) for v in start_deg.split(","))
-        except ValueError as exc:
+        vals = parse_numbers(start_deg)
+        if vals is None:
             raise InputError(f"--start-deg must be comma-separated numbers, got '{start_deg}'",
-                             field="--start-deg") from exc
+                             field="--start-deg")
+        q0 = tuple(vals)
     try:
         opts = SimOptions(q0_deg=q0, v_max_deg=(200.0, 200.0, 260.0, 360.0, 360.0, 450.0)[:len(q0)] if len(q0) <= 6
                           else (), kp=kp, lp_hz=lp_hz, drop=drop, seed=seed, silent_after=silent_after,

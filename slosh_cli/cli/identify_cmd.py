@@ -15,16 +15,14 @@ from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
 from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError
+from slosh_cli.io.csv_table import parse_numbers
 
 
 def _roi_flag(text: str | None):
     if text is None:
         return None
-    try:
-        vals = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise InputError(f"--roi must be CX,CY,R in pixels, got '{text}'", field="--roi") from None
-    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+    vals = parse_numbers(text)
+    if vals is None or len(vals) != 3:
         raise InputError(f"--roi must be CX,CY,R in pixels, got '{text}'", field="--roi")
     if vals[2] <= 0:
         raise InputError(f"empty ROI: radius must be > 0 pixels, got {vals[2]:g}", field="--roi")

@@ -10,12 +10,16 @@ from slosh_cli.errors import InputError, shown
 class Number(click.ParamType):
     """A number flag: digits, optional sign, point and exponent, finite (``nan``, ``inf`` and
     Python-only spellings such as ``1_000`` are refused, as in the files); ``inf`` only where
-    it means "no limit" (``allow_inf``)."""
+    it means "no limit" (``allow_inf``); ``minimum`` refuses a value below it, or equal to it
+    where ``open_min`` (a time step of 0 s)."""
 
     name = "number"
 
-    def __init__(self, allow_inf: bool = False) -> None:
+    def __init__(self, allow_inf: bool = False, minimum: float | None = None,
+                 open_min: bool = False) -> None:
         self.allow_inf = allow_inf
+        self.minimum = minimum
+        self.open_min = open_min
 
     def convert(self, value, param, ctx):
         import math
@@ -34,11 +38,16 @@ class Number(click.ParamType):
         if math.isnan(val) or (math.isinf(val) and not (self.allow_inf and val > 0)):
             self.fail(f"'{shown(str(value), 30)}' is not a finite number"
                       + (" (inf: no limit)" if self.allow_inf else ""), param, ctx)
+        if self.minimum is not None and (val < self.minimum or (self.open_min and val == self.minimum)):
+            self.fail(f"{val:g} is out of range: it must be {'>' if self.open_min else '>='} "
+                      f"{self.minimum:g}", param, ctx)
         return val
 
 
 NUMBER = Number()
 NUMBER_OR_INF = Number(allow_inf=True)
+POSITIVE = Number(minimum=0.0, open_min=True)
+NON_NEGATIVE = Number(minimum=0.0)
 
 
 def liquid_options(f):

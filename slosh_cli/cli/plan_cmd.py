@@ -12,7 +12,7 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, StatusLine, emit_json, fmt, info, warn
-from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF, OutputFile
+from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
 
 if TYPE_CHECKING:
@@ -109,7 +109,7 @@ def _check_work(spec, method: str) -> None:
               help="Sloshing angle limit, deg (overrides the file's alpha_lim_deg).")
 @click.option("--rapid", "rapid_path", type=OutputFile(), default=None,
               help="Also write a RAPID module (MoveAbsJ \\T:=) replaying the trajectory.")
-@click.option("--rapid-spacing", type=NUMBER, default=None,
+@click.option("--rapid-spacing", type=POSITIVE, default=None,
               help="Time between RAPID points, s (default 0.048).")
 @click.option("--cone", type=click.Choice(["envelope", "tight"]), default=None,
               help="Anti-spill cone: the paper's envelope or the tight singular-value bound "

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import click
 
 from slosh_cli.cli.common import EXIT_OK, emit_json, info, warn
-from slosh_cli.cli.options import NUMBER, OutputFile
+from slosh_cli.cli.options import NON_NEGATIVE, POSITIVE, OutputFile
 from slosh_cli.errors import InputError
+from slosh_cli.io.csv_table import parse_number, parse_numbers
 
 STREAM_HOLDS_S = 0.1 + 2.0
 """The default start and end holds of 'slosh stream' (s), covered by the EGM module's run time."""
@@ -24,6 +25,7 @@ class ModuleSpec:
     name: str | None = None
     spacing: float | None = None
     min_segment: float | None = None
+    flags: str = "--spacing/--min-segment"
 
 
 def tooldata(meta: dict, where: str):
@@ -34,18 +36,12 @@ def tooldata(meta: dict, where: str):
     tool = parse_tool(meta.get("tool", "0,0,0"))
     cog = None
     if "tool_cog_m" in meta:
-        try:
-            cog = tuple(float(v) for v in meta["tool_cog_m"].split(","))
-        except ValueError:
-            cog = ()
+        cog = tuple(parse_numbers(meta["tool_cog_m"]) or ())
         if len(cog) != 3:
             raise InputError(f"tool_cog_m must be x,y,z in m, got '{meta['tool_cog_m']}'", path=where, field="tool_cog_m")
     if "tool_mass_kg" in meta:
-        try:
-            mass = float(meta["tool_mass_kg"])
-        except ValueError:
-            mass = -1.0
-        if not mass > 0:
+        mass = parse_number(meta["tool_mass_kg"].strip())
+        if mass is None or not mass > 0 or not math.isfinite(mass):
             raise InputError(f"tool_mass_kg must be a mass > 0 kg, got '{meta['tool_mass_kg']}'",
                              path=where, field="tool_mass_kg")
         return ToolData(tool=tool, mass=mass, cog=cog, assumed=False)
@@ -112,11 +108,13 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
     t_end = tf.meta_float("motion_end_s")
     end = None if t_end is None else int(np.argmin(np.abs(traj.t - (traj.t[0] + t_end))))
     try:
-        opts = ReplayOptions(spacing=spec.spacing or DEFAULT_SPACING,
-                             min_segment=MIN_SEGMENT if spec.min_segment is None else spec.min_segment)
+        spacing = DEFAULT_SPACING if spec.spacing is None else spec.spacing
+        # a spacing below the default shortest move keeps every point: the shortest move follows it
+        min_segment = min(MIN_SEGMENT, spacing) if spec.min_segment is None else spec.min_segment
+        opts = ReplayOptions(spacing=spacing, min_segment=min_segment)
         pts = replay_points(traj.t, traj.q, traj.qd, opts, end=end)
     except ModelError as exc:
-        raise InputError(str(exc), field="--rapid-spacing/--min-segment") from exc
+        raise InputError(str(exc), field=spec.flags) from exc
     header += ["the replay is NOT the certified motion: MoveAbsJ \\T gives each move its time, but the",
                "controller chooses the profile inside it and blends in the zones; 'slosh stream' (EGM)",
                "executes the sampled trajectory itself"]
@@ -133,7 +131,8 @@ def rapid_for_plan(traj, meta: dict, path_file: str, out_path: str, spacing: flo
     from slosh_cli.io.traj_csv import TrajectoryFile
 
     tf = TrajectoryFile(traj=traj, meta={k: str(v) for k, v in meta.items()}, path=str(path_file))
-    text, _ = module_text(tf, out_path, ModuleSpec(spacing=spacing), f"slosh plan {path_file}")
+    text, _ = module_text(tf, out_path, ModuleSpec(spacing=spacing, flags="--rapid-spacing"),
+                          f"slosh plan {path_file}")
     return text
 
 
@@ -142,8 +141,9 @@ def rapid_for_plan(traj, meta: dict, path_file: str, out_path: str, spacing: flo
 @click.option("-o", "--output", "out", required=True, type=OutputFile(), help="RAPID module to write (.mod).")
 @click.option("--egm", is_flag=True, help="The EGM module that hands the robot to 'slosh stream' (instead of a MoveAbsJ replay).")
 @click.option("--name", default=None, help="Procedure name (default: slosh_ + the output file's stem).")
-@click.option("--spacing", type=NUMBER, default=None, help="s between replayed points (default 0.048).")
-@click.option("--min-segment", type=NUMBER, default=None, help="s, the shortest move emitted (default 0.024).")
+@click.option("--spacing", type=POSITIVE, default=None, help="s between replayed points (default 0.048).")
+@click.option("--min-segment", type=NON_NEGATIVE, default=None,
+              help="s, the shortest move emitted (default 0.024, or the spacing if shorter).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
 def rapid(traj, out, egm, name, spacing, min_segment, as_json, quiet):

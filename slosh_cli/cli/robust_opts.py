@@ -16,7 +16,8 @@ import math
 
 import click
 
-from slosh_cli.errors import InputError
+from slosh_cli.errors import InputError, shown
+from slosh_cli.io.csv_table import parse_numbers
 
 TANK_OMEGA_REL = 0.02
 """Spread of a tank-theory omega_n (first-mode formula of an upright cylinder), relative."""
@@ -33,15 +34,11 @@ class NumberOrRange(click.ParamType):
         if isinstance(value, (float, tuple)):
             return value
         text = str(value)
-        try:
-            if ":" in text:
-                lo, hi = (float(x) for x in text.split(":"))
-                if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                    raise ValueError
-                return (lo, hi)
-            return float(text)
-        except ValueError:
-            self.fail(f"expected a number or a range LO:HI with LO <= HI, got {text!r}", param, ctx)
+        vals = parse_numbers(text, sep=":")
+        if vals is None or len(vals) > 2 or (len(vals) == 2 and not vals[0] <= vals[1]):
+            self.fail(f"expected a number or a range LO:HI with LO <= HI, got {shown(text, 30)!r}",
+                      param, ctx)
+        return vals[0] if len(vals) == 1 else (vals[0], vals[1])
 
 
 def liquid_range_options(f):

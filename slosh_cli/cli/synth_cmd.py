@@ -10,6 +10,7 @@ from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress
 from slosh_cli.cli.options import NUMBER, OutputFile
 from slosh_cli.errors import InputError, ModelError
+from slosh_cli.io.csv_table import parse_numbers
 
 _FLAGS = {"duration": "--duration", "fps": "--fps", "distance": "--distance",
           "camera_tilt_deg": "--camera-tilt-deg", "radius": "--radius", "fill": "--fill",
@@ -34,11 +35,8 @@ def _crop(text: str | None):
 def _pair(text: str | None) -> tuple[float, float]:
     if text is None:
         return (0.0, 0.0)
-    try:
-        vals = [float(v) for v in text.split(",")]
-    except ValueError:
-        vals = []
-    if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+    vals = parse_numbers(text)
+    if vals is None or len(vals) != 2:
         raise InputError(f"--shake-end must be DX,DY in metres, got '{text}'", field="--shake-end")
     return (vals[0], vals[1])
 

@@ -61,6 +61,17 @@ def parse_number(cell: str) -> float | None:
     return None
 
 
+def parse_numbers(text: str, sep: str = ",") -> list[float] | None:
+    """The finite numbers of a flag or metadata value like ``0.1,0,-2`` (spaces around each
+    allowed), or None if any is not a finite number as :func:`parse_number` reads it: one reader
+    for every comma-separated list the tool takes, so ``1_0``, ``nan`` or ``inf`` mean the same
+    (refused) in all of them."""
+    vals = [parse_number(cell.strip()) for cell in text.split(sep)]
+    if any(v is None or not math.isfinite(v) for v in vals):
+        return None
+    return vals
+
+
 def read_table(path: str | Path, min_rows: int = 2) -> Table:
     """Read a numeric CSV: metadata lines, then one header row, then numbers only."""
     path = str(path)

@@ -4,13 +4,13 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError, shown
 from slosh_cli.io.input_file import read_text
+from slosh_cli.io.yaml_doc import finite_number
 
 
 def read_intrinsics(path: str | Path) -> Intrinsics:
@@ -33,7 +33,7 @@ def read_intrinsics(path: str | Path) -> Intrinsics:
             raise InputError(f"missing key '{key}'", path=path, field=key)
     m = doc["intrinsic_matrix"]
     if (not isinstance(m, list) or len(m) != 9
-            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in m)):
+            or not all(finite_number(x) is not None for x in m)):
         raise InputError("intrinsic_matrix must be 9 numbers, column-major "
                          "[fx,0,0, 0,fy,0, cx,cy,1]", path=path, field="intrinsic_matrix")
     w, h = doc["width"], doc["height"]

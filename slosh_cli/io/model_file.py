@@ -25,7 +25,7 @@ from typing import Any
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
-from slosh_cli.io.yaml_doc import dump_yaml, read_yaml_doc
+from slosh_cli.io.yaml_doc import dump_yaml, finite_number, read_yaml_doc
 
 _KNOWN = ("omega_n", "xi", "omega_n_std", "xi_std", "source", "xi_is_estimate", "frequency_hz")
 
@@ -65,10 +65,11 @@ def _number(doc: dict, key: str, path: str, required: bool) -> float | None:
             raise InputError(f"missing required key '{key}' (a number)", path=path, field=key)
         return None
     val = doc[key]
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+    num = finite_number(val)
+    if num is None:
         raise InputError(f"'{key}' must be a finite number, got {shown(val)!r}", path=path,
                          field=key)
-    return float(val)
+    return num
 
 
 def model_from_mapping(doc: Any, path: str) -> ModelFile:

@@ -48,10 +48,10 @@ from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.core.tilt_plan.planner import DEFAULT_TILT_DEG
-from slosh_cli.errors import InputError, KinematicsError
+from slosh_cli.errors import InputError, KinematicsError, shown
 from slosh_cli.io.model_file import ModelFile, model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
-from slosh_cli.io.yaml_doc import read_yaml
+from slosh_cli.io.yaml_doc import finite_number, read_yaml
 
 START_TILT_TOL_DEG = 0.1
 """Largest container tilt accepted at the start configuration, deg."""
@@ -131,13 +131,14 @@ class _Lines:
 
 
 def _num(val: Any, what: str, err, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-        raise err(f"{what} must be a finite number, got {val!r}")
-    if positive and not val > 0:
-        raise err(f"{what} must be > 0, got {val}")
-    if nonneg and val < 0:
-        raise err(f"{what} must be >= 0, got {val}")
-    return float(val)
+    num = finite_number(val)
+    if num is None:
+        raise err(f"{what} must be a finite number, got {shown(val)}")
+    if positive and not num > 0:
+        raise err(f"{what} must be > 0, got {num:g}")
+    if nonneg and num < 0:
+        raise err(f"{what} must be >= 0, got {num:g}")
+    return num
 
 
 def _vec(val: Any, n: int, what: str, err) -> np.ndarray:

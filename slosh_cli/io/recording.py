@@ -35,7 +35,7 @@ from slosh_cli.io.csv_table import parse_number
 from slosh_cli.io.frame_source import FrameSource, PngFrames, check_increasing, read_depth_png
 from slosh_cli.io.input_file import read_text, require_regular
 from slosh_cli.io.intrinsics_file import intrinsics_json, read_intrinsics
-from slosh_cli.io.yaml_doc import dump_yaml, read_yaml
+from slosh_cli.io.yaml_doc import dump_yaml, finite_number, read_yaml
 
 
 # ----------------------------------------------------------------------------- PNG frames
@@ -64,7 +64,7 @@ def _roi_from_yaml(doc: dict, path: str) -> tuple[float, float, float] | None:
         return None
     circle = roi.get("circle") if isinstance(roi, dict) else None
     if (not isinstance(circle, list) or len(circle) != 3
-            or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in circle)):
+            or not all(finite_number(x) is not None for x in circle)):
         raise InputError("roi must be {circle: [cx, cy, r]} in pixels", path=path, field="roi")
     if circle[2] <= 0:
         raise InputError(f"roi radius must be > 0 pixels, got {circle[2]}", path=path, field="roi")
@@ -76,7 +76,7 @@ def _container_from_yaml(doc: dict, path: str) -> dict[str, float] | None:
     if cont is None:
         return None
     if not isinstance(cont, dict) or not all(
-            isinstance(cont.get(k), (int, float)) and cont.get(k) > 0 for k in ("radius", "fill")):
+            (finite_number(cont.get(k)) or 0) > 0 for k in ("radius", "fill")):
         raise InputError("container must be {radius: m, fill: m} with both > 0", path=path,
                          field="container")
     return {"radius": float(cont["radius"]), "fill": float(cont["fill"])}
@@ -93,9 +93,9 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
     table_path = root / "frames.csv"
     t_arr, files = _listed_frames(_frames_csv_rows(table_path), table_path, root, "t")
     scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
-    if not isinstance(scale, (int, float)) or not scale > 0:
-        raise InputError(f"depth_scale must be > 0 units per metre, got {scale!r}", path=ypath,
-                         field="depth_scale")
+    if not (finite_number(scale) or 0) > 0:
+        raise InputError(f"depth_scale must be a finite number > 0 of units per metre, got "
+                         f"{shown(scale)}", path=ypath, field="depth_scale")
     return PngFrames("folder", str(root), k, float(scale), t_arr, files,
                      _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.errors import InputError, KinematicsError, shown
+from slosh_cli.io.csv_table import parse_numbers
 from slosh_cli.io.input_file import read_text
 from slosh_cli.io.native_output import captured_stderr
 
@@ -53,11 +54,10 @@ def load_robot(spec: str, tool: Tool = Tool(), flange: str | None = None,
 
 def parse_tool(text: str) -> Tool:
     """Parse a tool flag ``X,Y,Z[,ROLL,PITCH,YAW]`` (m, deg)."""
-    try:
-        vals = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
-    except ValueError as exc:
-        raise InputError(f"tool must be 'x,y,z[,roll,pitch,yaw]' in m and deg, got '{text}'",
-                         field="tool") from exc
+    vals = parse_numbers(text.strip().rstrip(","))
+    if vals is None:
+        raise InputError(f"tool must be 'x,y,z[,roll,pitch,yaw]' in m and deg, got '{shown(text)}'",
+                         field="tool")
     if len(vals) not in (3, 6):
         raise InputError(f"tool must have 3 or 6 numbers (x,y,z m [,roll,pitch,yaw deg]), got {len(vals)}",
                          field="tool")

@@ -19,6 +19,7 @@ What PyYAML's ``safe_load`` alone would let through, and this reader refuses or 
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,6 +85,22 @@ class _StrictLoader(yaml.SafeLoader):
         if low.endswith((".inf", ".nan")):
             return float(low.replace(".", ""))
         return float(value)
+
+
+def finite_number(val: Any) -> float | None:
+    """``val`` as a float if it is a finite number of a parsed document, else None.
+
+    A boolean is not a number here (``True`` is an ``int`` to Python: ``depth_scale: true`` would
+    be 1), and neither is an integer too large for a float (YAML and JSON integers have no size
+    limit: ``float(10**400)`` raises OverflowError).
+    """
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        return None
+    try:
+        num = float(val)
+    except OverflowError:
+        return None
+    return num if math.isfinite(num) else None
 
 
 _StrictLoader.yaml_implicit_resolvers = {
