@@ -11,7 +11,7 @@ import numpy as np
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import NUMBER, OutputFile, resolve_liquid, robot_options
+from slosh_cli.cli.options import NON_NEGATIVE, NUMBER, OutputFile, resolve_liquid, robot_options
 from slosh_cli.cli.robust_opts import (
     liquid_range_options,
     print_robust,
@@ -51,7 +51,7 @@ AFTER_PERIODS = 3.0
 @click.option("--joint-limits", "joint_limits", type=click.Choice(["fail", "warn"]), default="fail",
               show_default=True, help="A joint trajectory outside the robot's position or speed "
               "limits: fail (exit 1) or only warn.")
-@click.option("--position-noise-m", "position_noise", type=click.FloatRange(min=0.0), default=0.0,
+@click.option("--position-noise-m", "position_noise", type=NON_NEGATIVE, default=0.0,
               show_default=True, help="Standard deviation of the position columns' noise, m (widens "
               "the check of velocity/acceleration columns against them; default: exact to their "
               "printed digits).")
@@ -90,6 +90,9 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
     lim_rad = None if alpha_lim is None else math.radians(alpha_lim)
     fc = certify_file(tf, mf.model, lim_rad, robot, flange, tool, points_per_period, position_noise)
     cert, violations = fc.cert, fc.violations
+    if tf.traj.q is not None and violations is None:
+        warn("the joint columns are not checked against any joint limits: no robot is known "
+             "(give --robot irb140 or FILE.urdf, or a '# robot:' line)")
     if box is not None and cert.relative and cert.max_tilt > ROBUST_TILT_TOL:
         # the robust bound (core/certify/robust.py) is proven for the upright linear model, which
         # a turn about the vertical does not change; a tilt would (|tau - tau_c|)
@@ -235,7 +238,8 @@ def _check_columns(tf, positions, position_noise) -> None:
         unit = "m/s^2" if d.quantity == "acceleration" else "m/s"
         cols = ", ".join(tf.columns[prefix + a] for a in _AXES)
         src = ", ".join(tf.columns[a] for a in _AXES) if t.position is not None else "the joints' forward kinematics"
-        what = "second difference" if d.quantity == "acceleration" else "difference over the interval"
+        what = (f"second difference on samples {d.span:.3g} s apart" if d.quantity == "acceleration"
+                else f"difference over {d.span:.3g} s")
         raise InputError(f"the {d.quantity} columns ({cols}) contradict the positions ({src}): at "
                          f"t = {t.t[d.index]:g} s along {_AXES[d.axis]} the positions' {what} gives "
                          f"{d.implied:.6g} {unit}, the columns {d.given:.6g} {unit} (tolerance "

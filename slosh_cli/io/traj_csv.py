@@ -46,9 +46,9 @@ from pathlib import Path
 import numpy as np
 
 from slosh_cli.core.trajectory import Trajectory
-from slosh_cli.errors import InputError, ModelError
+from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
-from slosh_cli.io.csv_table import Table, read_table
+from slosh_cli.io.csv_table import Table, parse_number, read_table
 
 _UNITS = {
     "time": {"s": 1.0, "ms": 1e-3},
@@ -86,11 +86,10 @@ class TrajectoryFile:
         """A numeric metadata value, or None if absent; InputError naming the line if not a number."""
         if key not in self.meta:
             return None
-        try:
-            val = float(self.meta[key])
-        except ValueError:
-            raise InputError(f"metadata '{key}' must be a number, got '{self.meta[key]}'",
-                             path=self.path, line=self.meta_lines.get(key), field=key) from None
+        val = parse_number(self.meta[key].strip())
+        if val is None:
+            raise InputError(f"metadata '{key}' must be a number, got '{shown(self.meta[key])}'",
+                             path=self.path, line=self.meta_lines.get(key), field=key)
         if not np.isfinite(val):
             raise InputError(f"metadata '{key}' must be finite", path=self.path,
                              line=self.meta_lines.get(key), field=key)
@@ -196,6 +195,7 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         raise InputError("missing the time column 't_s'", path=path, line=table.header_line, field="t_s")
     table.require_increasing(cols["t"][0])
     t = get("t")
+    _check_sample_time(t, table, path)
     position = group(["x", "y", "z"], "the container position")
     nq = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "q"], default=0)
     q = group([f"q{i}" for i in range(1, nq + 1)], "the joint positions") if nq else None
@@ -222,6 +222,28 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         raise InputError(str(exc), path=path) from exc
     return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
                           lines=np.asarray(table.lines), columns={k: v[0] for k, v in cols.items()})
+
+
+SAMPLE_TIME_FACTOR = 1.5
+"""How far the median step of ``t_s`` may be from a ``# sample_time:`` line (a file decimated or
+logged with jitter stays within it; times in ms against a 0.004 s sample time do not)."""
+
+
+def _check_sample_time(t: np.ndarray, table, path: str) -> None:
+    """Refuse a time column that contradicts the file's own ``# sample_time:`` (s)."""
+    if "sample_time" not in table.meta or t.size < 2:
+        return
+    line = table.meta_lines.get("sample_time")
+    dt = parse_number(table.meta["sample_time"].strip())
+    if dt is None or not (np.isfinite(dt) and dt > 0):
+        raise InputError(f"metadata 'sample_time' must be a number of seconds > 0, got "
+                         f"'{shown(table.meta['sample_time'])}'", path=path, line=line,
+                         field="sample_time")
+    step = float(np.median(np.diff(t)))
+    if not dt / SAMPLE_TIME_FACTOR <= step <= dt * SAMPLE_TIME_FACTOR:
+        raise InputError(f"the time column steps by {step:g} s (median) but the file says "
+                         f"'sample_time: {dt:g}' s: t_s must be in seconds (or the metadata "
+                         "line corrected)", path=path, line=line, field="sample_time")
 
 
 def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:

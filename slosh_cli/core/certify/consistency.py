@@ -21,6 +21,15 @@ jerk inside a controller cycle) + 1 % of the value + the rest thresholds of
 :mod:`.pivot` (1e-4 m/s, 1e-3 m/s^2: differences below what verify calls rest). A contradiction is a
 difference beyond all of these: zero accelerations of a moving container, the wrong sign or a
 5 % scale error, a time shift of many samples.
+
+Every check runs at every scale: on the samples k - m, k, k + m for m = 1, 2, 4, ... up to half
+the file. At m = 1 the noise of the positions is amplified by 1/h^2 (6 mm/s^2 per um at 4 ms): a
+noise of 0.1 mm, or positions printed to the mm, would hide any acceleration column, zeros
+included. At a step of m samples the same noise counts 1/m^2 as much, and the exact comparison
+still holds: the second divided difference of the positions equals that of the double integral
+of the file's acceleration (exact for its linear or held semantics), which is its hat-weighted
+average. The interpolation allowance at scale m is the largest of the local ones (from the
+acceleration or velocity columns' own changes) inside the window.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ class Discrepancy:
         axis: 0, 1, 2 for x, y, z.
         given: what the columns say there; implied: what the positions say.
         tolerance: the allowed difference there.
+        span: the step of the difference, s (the next sample's, or m samples' at scale m).
     """
 
     quantity: str
@@ -50,6 +60,7 @@ class Discrepancy:
     given: float
     implied: float
     tolerance: float
+    span: float = 0.0
 
 
 def _variation(x: np.ndarray) -> np.ndarray:
@@ -66,52 +77,131 @@ def _allowance(given: np.ndarray, implied: np.ndarray) -> np.ndarray:
             + 0.01 * np.maximum(np.abs(given), np.abs(implied)))
 
 
-def _worst(quantity, given, implied, tol) -> Discrepancy | None:
+def _worst(quantity, given, implied, tol, m: int, t: np.ndarray,
+           centred: bool = True) -> Discrepancy | None:
+    """The largest excess over the tolerance on the rows of scale m (row j: sample j + m of a
+    centred difference, else the interval from sample j), or None."""
     excess = np.abs(given - implied) - tol
-    k, ax = np.unravel_index(int(np.argmax(excess)), excess.shape)
-    if excess[k, ax] <= 0:
+    j, ax = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    if excess[j, ax] <= 0:
         return None
-    return Discrepancy(quantity, int(k), int(ax), float(given[k, ax]), float(implied[k, ax]),
-                       float(tol[k, ax]))
+    k = int(j) + (m if centred else 0)
+    return Discrepancy(quantity, k, int(ax), float(given[j, ax]), float(implied[j, ax]),
+                       float(tol[j, ax]), float(t[k + m] - t[k]))
+
+
+def _scales(n: int) -> list[int]:
+    """Sample strides m = 1, 2, 4, ... with 2 m < n (the nodes k - m, k, k + m exist)."""
+    out, m = [], 1
+    while 2 * m < n:
+        out.append(m)
+        m *= 2
+    return out
+
+
+class _WindowMax:
+    """The largest value of an array within r rows either side, r widened on demand (r -> 2 r + 1:
+    the maximum of the radius-r windows at the row and r + 1 rows either side)."""
+
+    def __init__(self, w: np.ndarray) -> None:
+        self.w, self.r = w, 0
+
+    def radius(self, m: int) -> np.ndarray:
+        """The window maxima of radius at least m."""
+        while self.r < m:
+            s, w = self.r + 1, self.w
+            pad = np.concatenate([np.repeat(w[:1], s, axis=0), w, np.repeat(w[-1:], s, axis=0)])
+            self.w, self.r = np.maximum(np.maximum(pad[:-2 * s], pad[2 * s:]), w), 2 * self.r + 1
+        return self.w
+
+
+def _double_integral(t: np.ndarray, acc: np.ndarray, hold: str) -> np.ndarray:
+    """The double integral of the acceleration from t[0], exact for its linear or held (ZOH)
+    semantics between samples (zero value and slope at t[0])."""
+    h = np.diff(t)[:, None]
+    if hold == "zoh":
+        d1, d2 = h * acc[:-1], 0.5 * h**2 * acc[:-1]
+    else:
+        d1, d2 = 0.5 * h * (acc[:-1] + acc[1:]), h**2 * (2 * acc[:-1] + acc[1:]) / 6.0
+    v = np.vstack([np.zeros((1, acc.shape[1])), np.cumsum(d1, axis=0)])
+    return np.vstack([np.zeros((1, acc.shape[1])), np.cumsum(h * v[:-1] + d2, axis=0)])
+
+
+def _second_difference(t: np.ndarray, x: np.ndarray, m: int):
+    """The second divided difference on the samples k - m, k, k + m, and the spacings."""
+    hm, hp = (t[m:-m] - t[:-2 * m])[:, None], (t[2 * m:] - t[m:-m])[:, None]
+    return 2.0 * ((x[2 * m:] - x[m:-m]) / hp - (x[m:-m] - x[:-2 * m]) / hm) / (hm + hp), hm, hp
 
 
 def acceleration_discrepancy(t: np.ndarray, pos: np.ndarray, acc: np.ndarray, hold: str,
                              position_noise: float = 0.0) -> Discrepancy | None:
-    """The worst sample where the acceleration columns contradict the positions, or None."""
+    """The worst sample and scale where the acceleration columns contradict the positions, or
+    None."""
     if t.size < 3:
         return None
-    hm, hp = np.diff(t)[:-1, None], np.diff(t)[1:, None]
-    span = hm + hp
-    implied = 2.0 * ((pos[2:] - pos[1:-1]) / hp - (pos[1:-1] - pos[:-2]) / hm) / span
-    a_prev, a_k, a_next = acc[:-2], acc[1:-1], acc[2:]
-    if hold == "zoh":
-        given = (hm * a_prev + hp * a_k) / span
-    else:
-        given = (hm * (a_prev + 2 * a_k) + hp * (2 * a_k + a_next)) / (3 * span)
-    allowance = _allowance(given, implied)
-    w_abs = 4.0 / (hm * hp)                       # sum of |weights| of the divided difference
-    w_rms = 2.0 * np.sqrt(1 / hp**2 + (1 / hp + 1 / hm) ** 2 + 1 / hm**2) / span
-    tol = (0.5 * column_resolution(pos) * w_abs + 0.5 * column_resolution(acc)
-           + 6.0 * position_noise * w_rms + allowance + REST_ACC)
-    found = _worst("acceleration", given, implied, tol)
-    return None if found is None else Discrepancy(found.quantity, found.index + 1, found.axis,
-                                                  found.given, found.implied, found.tolerance)
+    a2 = None
+    res_pos, res_acc = column_resolution(pos), column_resolution(acc)
+    for m in _scales(t.size):
+        implied, hm, hp = _second_difference(t, pos, m)
+        span = hm + hp
+        if m == 1:      # the hat average of the acceleration directly: no cumulative sums
+            a_prev, a_k, a_next = acc[:-2], acc[1:-1], acc[2:]
+            if hold == "zoh":
+                given = (hm * a_prev + hp * a_k) / span
+            else:
+                given = (hm * (a_prev + 2 * a_k) + hp * (2 * a_k + a_next)) / (3 * span)
+            # interpolation allowance per sample; wider windows take the acceleration columns'
+            # own changes only (the positions' would carry their noise, amplified 1/h^2)
+            here = 0.5 * np.maximum(_variation(given), _variation(implied))
+            own = np.zeros_like(acc)
+            own[1:-1] = 0.5 * _variation(given)
+            window = _WindowMax(own)
+        else:
+            a2 = _double_integral(t, acc, hold) if a2 is None else a2
+            given = _second_difference(t, a2, m)[0]
+            here = window.radius(m)[m:-m]
+        w_abs = 4.0 / (hm * hp)                   # sum of |weights| of the divided difference
+        w_rms = 2.0 * np.sqrt(1 / hp**2 + (1 / hp + 1 / hm) ** 2 + 1 / hm**2) / span
+        allowance = here + 0.01 * np.maximum(np.abs(given), np.abs(implied))
+        tol = (0.5 * res_pos * w_abs + 0.5 * res_acc + 6.0 * position_noise * w_rms + allowance
+               + REST_ACC)
+        found = _worst("acceleration", given, implied, tol, m, t)
+        if found is not None:
+            return found
+    return None
 
 
 def velocity_discrepancy(t: np.ndarray, pos: np.ndarray, vel: np.ndarray,
                          acc: np.ndarray | None = None, hold: str = "linear",
                          position_noise: float = 0.0) -> Discrepancy | None:
-    """The worst interval where the velocity columns contradict the positions, or None."""
+    """The worst interval and scale where the velocity columns contradict the positions, or
+    None."""
     h = np.diff(t)[:, None]
-    implied = np.diff(pos, axis=0) / h
     if acc is not None:
         if hold == "zoh":
-            given = vel[:-1] + 0.5 * h * acc[:-1]
+            mean = vel[:-1] + 0.5 * h * acc[:-1]
         else:
-            given = vel[:-1] + h * (2 * acc[:-1] + acc[1:]) / 6.0
+            mean = vel[:-1] + h * (2 * acc[:-1] + acc[1:]) / 6.0
     else:
-        given = 0.5 * (vel[:-1] + vel[1:])
-    allowance = _allowance(given, implied)
-    tol = (column_resolution(pos) / h + 0.5 * column_resolution(vel) + allowance
-           + 6.0 * position_noise * np.sqrt(2.0) / h + REST_SPEED)
-    return _worst("velocity", given, implied, tol)
+        mean = 0.5 * (vel[:-1] + vel[1:])
+    v1 = np.vstack([np.zeros((1, vel.shape[1])), np.cumsum(h * mean, axis=0)])
+    res_pos, res_vel = column_resolution(pos), column_resolution(vel)
+    for m in _scales(t.size + 1):
+        dt = (t[m:] - t[:-m])[:, None]
+        if m == 1:
+            implied, given = np.diff(pos, axis=0) / dt, mean
+            here = 0.5 * np.maximum(_variation(given), _variation(implied))
+            own = np.zeros_like(vel)
+            own[:-1] = 0.5 * _variation(given)
+            window = _WindowMax(own)
+        else:
+            implied, given = (pos[m:] - pos[:-m]) / dt, (v1[m:] - v1[:-m]) / dt
+            # radius m around the interval's first sample covers its m intervals
+            here = window.radius(m)[:-m]
+        allowance = here + 0.01 * np.maximum(np.abs(given), np.abs(implied))
+        tol = (res_pos / dt + 0.5 * res_vel + allowance + 6.0 * position_noise * np.sqrt(2.0) / dt
+               + REST_SPEED)
+        found = _worst("velocity", given, implied, tol, m, t, centred=False)
+        if found is not None:
+            return found
+    return None
