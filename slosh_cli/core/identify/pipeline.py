@@ -218,6 +218,31 @@ def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located
     return Located(choose_roi(frames, ref_m, opts), ref_m, time.perf_counter())
 
 
+MAX_GAP_STEPS = 30.0
+"""Longest step between two frames of the analysed span, in median frame steps (1 s at 30 fps):
+a burst of dropped frames is fitted through (the model is evaluated at the frames' own times);
+a longer jump is a clock or listing error or two recordings joined, and a fit across it would
+report a decay over the whole jump (a listing with its times shifted by 100 s from frame 150 on
+gave xi 0.0003 for 0.008)."""
+
+
+def _check_gaps(t_rel: np.ndarray, span: np.ndarray) -> None:
+    """IdentificationError at the first jump in the frames' timestamps inside ``span``."""
+    t = t_rel[span]
+    if t.size < 3:
+        return
+    steps = np.diff(t)
+    med = float(np.median(steps))
+    jump = np.nonzero(steps > MAX_GAP_STEPS * med)[0]
+    if jump.size:
+        k = int(jump[0])
+        raise IdentificationError(
+            f"the frames' timestamps jump by {steps[k]:.3f} s between {t[k]:.3f} and "
+            f"{t[k + 1]:.3f} s after the first frame ({steps[k] / med:.0f} median frame steps of "
+            f"{med * 1e3:.1f} ms): a free decay needs one contiguous recording; fix the "
+            "timestamps or give --start/--end on one side of the jump")
+
+
 def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
              located: Located | None = None, on_progress: Progress | None = None
              ) -> Identification:
@@ -241,6 +266,7 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     t_rel = frames.t - frames.t[0]
     span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
         t_rel <= (np.inf if opts.end is None else opts.end))
+    _check_gaps(t_rel, span)
     ok, reasons = _accepted(planes, span, opts)
     moving = None if planes.ring is None else moving_frames(
         planes.ring / frames.depth_scale, loc.reference_m[ring.rows, ring.cols],

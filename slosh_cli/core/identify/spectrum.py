@@ -40,6 +40,10 @@ def lomb_scargle(t: np.ndarray, y: np.ndarray, omega: np.ndarray) -> np.ndarray:
     return 2.0 * (yc_tau * yc_tau / cc_tau + ys_tau * ys_tau / ss_tau) * (n / 4.0)
 
 
+GRID_ELEMENTS = 2_000_000
+"""Largest (samples x frequencies) block of the periodogram computed at once (16 MB a grid)."""
+
+
 def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[float, float]:
     """Angular frequency of the strongest spectral peak of both components, and the ratio of its
     power to the median power (Lomb-Scargle, for non-uniform timestamps)."""
@@ -53,10 +57,14 @@ def spectrum_peak(t: np.ndarray, y: np.ndarray, f_min: float = 0.3) -> tuple[flo
     def power_at(freqs: np.ndarray) -> np.ndarray:
         w = 2 * np.pi * freqs
         pw = np.zeros_like(w)
+        # in blocks of frequencies: the (N, K) phase grid of a long recording (9000 frames by
+        # 4500 frequencies for 5 min at 30 fps) would otherwise take gigabytes
+        step = max(1, GRID_ELEMENTS // t.size)
         for j in range(y.shape[1]):
             yj = y[:, j] - np.mean(y[:, j])
             if np.any(yj):
-                pw += lomb_scargle(t, yj, w)
+                for b in range(0, w.size, step):
+                    pw[b:b + step] += lomb_scargle(t, yj, w[b:b + step])
         return pw
 
     freqs = np.arange(f_min, f_max, df)
