@@ -161,6 +161,43 @@ def test_bad_realsense_files(tmp_path):
     assert r.exit_code == 2 and "depth scale must be > 0" in r.stderr
 
 
+@pytest.mark.parametrize("keep_topics, drop_topic, named", [
+    # only /file_version left: librealsense crashed (segmentation fault) on opening it
+    ("name = '/file_version'", None, "/device_0/info"),
+    # a stream's description gone: librealsense hung on opening it
+    (None, "/device_0/sensor_0/Depth_0/info", "/device_0/sensor_0/Depth_0/info"),
+    # an option's value gone (its description kept): librealsense hung
+    (None, "/device_0/sensor_0/option/Depth_Units/value", "Depth_Units/value"),
+])
+def test_incomplete_db3_is_refused_before_librealsense_opens_it(db3, tmp_path, keep_topics,
+                                                                  drop_topic, named):
+    """A .db3 missing the description messages librealsense reads when it opens a file is one
+    error line (exit 2) naming what is missing, never a crash or a hang of the process."""
+    import shutil
+    import sqlite3
+
+    bad = tmp_path / "cut.db3"
+    shutil.copy(db3[0], bad)
+    con = sqlite3.connect(bad)
+    if keep_topics:
+        con.execute(f"DELETE FROM messages WHERE topic_id NOT IN "
+                    f"(SELECT id FROM topics WHERE {keep_topics})")
+    else:
+        con.execute("DELETE FROM messages WHERE topic_id IN (SELECT id FROM topics WHERE name = ?)",
+                    (drop_topic,))
+        con.execute("DELETE FROM topics WHERE name = ?", (drop_topic,))
+    con.commit()
+    con.close()
+    before = bad.read_bytes()
+    p = subprocess.run([sys.executable, "-m", "slosh_cli", "identify", str(bad), "--json"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "not a complete RealSense recording" in lines[0], p.stderr
+    assert named in lines[0] and str(bad) in lines[0] and p.stdout == ""
+    assert bad.read_bytes() == before
+
+
 def test_stream_index_on_a_folder(db3):
     r = run("identify", db3[1], "--stream-index", 0)
     assert r.exit_code == 2 and "RealSense recordings" in r.stderr

@@ -35,7 +35,7 @@ import numpy as np
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
 from slosh_cli.io.frame_source import ArrayFrames, PngBlobFrames, check_increasing
-from slosh_cli.io.realsense_db3 import depth_payloads
+from slosh_cli.io.realsense_db3 import check_complete, depth_payloads
 from slosh_cli.io.intrinsics_file import read_intrinsics
 
 SUFFIXES = (".bag", ".db3")
@@ -158,6 +158,8 @@ def read_realsense(path: Path, intrinsics: str | None, depth_scale: float | None
     InputError if the file cannot be played, holds no depth frame, has several depth streams and
     no ``stream_index``, or its timestamps do not strictly increase."""
     rs = rs_module(path)
+    if path.suffix.lower() == ".db3":
+        check_complete(path)
     with quiet_stdout():
         try:
             dev = rs.context().load_device(str(path))

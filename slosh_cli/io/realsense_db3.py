@@ -21,14 +21,24 @@ sensor ``S``:
 
 Anything else (another layout, a count that does not match, a payload that is not a 16-bit PNG)
 gives None, and the caller plays the file back with librealsense instead.
+
+Before librealsense opens a ``.db3`` at all, :func:`check_complete` refuses one that lacks the
+description messages librealsense reads when it opens the file: with ``/device_0/info``, a
+sensor's ``info`` or any option value missing it crashed (segmentation fault, pyrealsense2
+2.58), with a stream's ``Depth_I/info`` or an option's value missing it hung, instead of raising
+an error (measured by deleting each topic's messages of a recording it wrote). Corrupted or
+truncated messages it does refuse with an error of its own, so they are left to it.
 """
 
 from __future__ import annotations
 
+import re
 import sqlite3
 from pathlib import Path
 
 import numpy as np
+
+from slosh_cli.errors import InputError
 
 _PNG = b"\x89PNG\r\n\x1a\n"
 _HEADER = 12     # compressedDepth's ConfigHeader: format (int32) and two float32 depth params
@@ -53,6 +63,53 @@ def depth_payloads(path: Path, sensor: int, stream: int) -> tuple[np.ndarray, li
         return None
     finally:
         con.close()
+
+
+_SENSOR = re.compile(r"^/device_(\d+)/sensor_(\d+)/")
+_STREAM = re.compile(r"^(/device_\d+/sensor_\d+/[A-Za-z]+_\d+)/")
+
+
+def check_complete(path: Path) -> None:
+    """InputError unless every description message librealsense needs to open ``path`` is
+    there (the module docstring): ``/device_0/info``; per sensor ``S`` its ``info`` and at least
+    one option value; per stream its ``info``; per option described its value; every ``info``
+    and option ``value`` topic with a message. A file that is not a rosbag2 SQLite database is left to librealsense's own error."""
+    try:
+        con = sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True)
+        try:
+            counts = dict(con.execute(
+                "SELECT t.name, COUNT(m.id) FROM topics t LEFT JOIN messages m "
+                "ON m.topic_id = t.id GROUP BY t.id"))
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return
+    missing = _missing(counts)
+    if missing:
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        raise InputError(
+            "not a complete RealSense recording (cut off, or edited?): no message on "
+            + ", ".join(missing[:3]) + more + "; record it again (a .db3 that "
+            "'rs-record' or realsense-viewer finished writing)", path=str(path))
+
+
+def _missing(counts: dict[str, int]) -> list[str]:
+    """The description topics without a message, in the order a reader would look for them."""
+    need = {"/device_0/info"}
+    for name in counts:
+        if (m := _SENSOR.match(name)):
+            base = f"/device_{m[1]}/sensor_{m[2]}"
+            need.add(f"{base}/info")
+            if not any(n.startswith(f"{base}/option/") and n.endswith("/value") and counts[n]
+                       for n in counts):
+                need.add(f"{base}/option/<any>/value")
+        if (m := _STREAM.match(name)) and "/option/" not in name:
+            need.add(f"{m[1]}/info")
+        if name.endswith("/info") or (name.endswith("/value") and "/option/" in name):
+            need.add(name)
+        if "/option/" in name and name.endswith("/description"):  # an option is read as both
+            need.add(name.removesuffix("/description") + "/value")
+    return sorted(n for n in need if not counts.get(n))
 
 
 def _read(con: sqlite3.Connection, base: str):
@@ -107,4 +164,4 @@ def _raw(msg) -> np.ndarray | None:
     return img.reshape(msg.height, msg.width).astype(np.uint16)
 
 
-__all__ = ["depth_payloads", "stream_topic"]
+__all__ = ["check_complete", "depth_payloads", "stream_topic"]
