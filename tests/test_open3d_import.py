@@ -4,8 +4,6 @@ and the viewer still there when it is (a fresh interpreter each: open3d may be l
 import subprocess
 import sys
 
-import pytest
-
 CODE = """
 import sys
 from slosh_cli.core.identify.open3d_import import import_open3d

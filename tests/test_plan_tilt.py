@@ -17,9 +17,8 @@ from reference_plan_tilt import alpha_rel_from_poses
 from slosh_cli.cli.main import main
 from slosh_cli.core.tilt_plan.orientation import axes_from_tangents, tilt_rotations
 from slosh_cli.io.robot_file import load_robot
-from slosh_cli.io.traj_csv import matrix_quaternions, quaternion_matrices, read_trajectory, trajectory_to_csv
+from slosh_cli.io.traj_csv import matrix_quaternions, read_trajectory
 from slosh_cli.core.robot.model import Tool
-from slosh_cli.core.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 STRAIGHT = ROOT / "bench" / "paths" / "straight.yaml"

@@ -4,7 +4,6 @@ time scale the certificate and the joints allow, and chosen only where it is the
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import replace
 from pathlib import Path
 
