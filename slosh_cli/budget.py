@@ -69,10 +69,11 @@ def check_min_path_time(t_min: float, max_time: float, what: str, path: str | No
 
 def check_slosh_time(distances, liquid, alpha_lim: float, max_up_acc: float, max_time: float,
                      path: str | None = None, what: str = "the path",
-                     flag: str = "alpha_lim_deg") -> None:
+                     flag: str = "alpha_lim_deg", time_flag: str | None = None) -> None:
     """A sloshing limit so small that the liquid itself cannot travel the stops' distances
     within ``max_time`` (core/liquid/bounds.py min_move_time: its pendulum accelerates at about
-    g tan(alpha_lim) at most)."""
+    g tan(alpha_lim) at most). ``time_flag``: the flag that set ``max_time``, if the user can
+    (then either may be what to change)."""
     from slosh_cli.core.liquid.bounds import min_move_time
 
     g_eff = liquid.g + max(0.0, max_up_acc)
@@ -80,8 +81,10 @@ def check_slosh_time(distances, liquid, alpha_lim: float, max_up_acc: float, max
     if t_min > max_time:
         raise _refuse(f"alpha limit {math.degrees(alpha_lim):.3g} deg: the liquid cannot travel "
                       f"{what} in less than {t_min:.4g} s (its pendulum accelerates at most at "
-                      f"about g tan(alpha_lim)), more than the {max_time:g} s planned: raise the "
-                      "limit (--alpha-lim, deg)", flag, path)
+                      f"about g tan(alpha_lim)), more than the {max_time:g} s planned"
+                      + (f" ({time_flag}): raise {time_flag} or the limit (--alpha-lim, deg)"
+                         if time_flag else ": raise the limit (--alpha-lim, deg)"),
+                      flag if time_flag is None else f"{flag}/{time_flag}", path)
 
 
 def check_segment_samples(max_time: float, dt: float) -> None:

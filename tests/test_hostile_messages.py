@@ -102,6 +102,34 @@ def test_flag_range_errors_name_the_flag():
     assert r.exit_code == 2 and "field '--xi'" in _only_error_line(r.stderr)
 
 
+@pytest.mark.parametrize("args, blamed", [
+    # a flag's value is not the path file's line (was "sample_path.yaml:12, field 'alpha_lim_deg'")
+    (["plan", DATA / "sample_path.yaml", "--alpha-lim", "89", "-o", "OUT"], "field '--alpha-lim'"),
+    # --max-time is what made the segment impossible as much as the limit (was '--alpha-lim' only)
+    (["bound", DATA / "sample_path.yaml", "--alpha-lim", "15", "--max-time", "0.01"],
+     "raise --max-time or the limit"),
+    (["verify", DATA / "sample_traj.csv", "--omega-n", "22", "--xi", "0:0.01"], "field '--xi'"),
+    (["synth", "OUT", "--omega-n", "20", "--xi", "0.01", "--shake-cycles", "-1"],
+     "field '--shake-cycles'"),
+])
+def test_errors_blame_what_the_user_gave(tmp_path, args, blamed):
+    out = tmp_path / "out"
+    r = invoke(*[str(out) if a == "OUT" else a for a in args])
+    line = _only_error_line(r.stderr)
+    assert r.exit_code == 2 and blamed in line, line
+    assert not out.exists()
+    if args[0] == "plan":
+        assert "sample_path.yaml" not in line
+
+
+def test_an_empty_robot_is_not_the_working_directory(tmp_path):
+    text = (DATA / "sample_path.yaml").read_text()
+    p = tmp_path / "p.yaml"
+    p.write_text(text.replace("robot: irb140", "robot: ''", 1))
+    line = _only_error_line(invoke("plan", p, "-o", tmp_path / "t.csv").stderr)
+    assert "unknown robot ''" in line and "irb140" in line and "folder" not in line
+
+
 def test_model_file_range_errors_carry_the_line(tmp_path):
     m = tmp_path / "m.yaml"
     m.write_text("# a model\nomega_n: 22.7\n\nxi: 1.5\n")

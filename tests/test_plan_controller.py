@@ -56,3 +56,30 @@ def test_infeasible_task_rows_fall_back_and_keep_the_hard_constraints(robot):
     assert info.fallback
     assert np.linalg.norm(ctrl.fs.velocity[3:5]) < 1e-6
     assert np.all(np.abs(info.u) <= robot.limits.a_max + 1e-9)
+
+
+def test_an_infeasible_cycle_is_said_with_its_place_on_the_path(monkeypatch, tmp_path):
+    """The QP's own message names only the joints; the plan's error adds the time, the waypoint
+    being approached and the container's position (one line, no output written)."""
+    from pathlib import Path
+
+    from conftest import invoke
+
+    DATA = Path(__file__).resolve().parents[1] / "data"
+
+    calls = {"n": 0}
+    real_step = Controller.step
+
+    def failing_step(self, ref_pos, ref_vel):
+        calls["n"] += 1
+        if calls["n"] == 300:
+            raise InfeasibleError("the controller's QP is infeasible (test)")
+        return real_step(self, ref_pos, ref_vel)
+
+    monkeypatch.setattr(Controller, "step", failing_step)
+    out = tmp_path / "t.csv"
+    res = invoke("plan", DATA / "sample_path.yaml", "--method", "reactive", "-o", out, "--quiet")
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert res.exit_code in (1, 2) and len(lines) == 1, res.output
+    assert "on the way to waypoint 1" in lines[0] and "at t = 1.196 s" in lines[0], lines[0]
+    assert "QP is infeasible (test)" in lines[0] and not out.exists()

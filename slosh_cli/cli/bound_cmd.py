@@ -65,7 +65,8 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
         budget.check_slosh_time([d], spec.liquid, spec.alpha_lim,
                                 float(spec.limits.acceleration[2]), max_time, spec.path,
-                                what="a segment", flag="--alpha-lim")
+                                what="a segment", flag="--alpha-lim",
+                                time_flag="--max-time")
     lim = spec.alpha_lim
     fs = spec.robot.frame_state(spec.q0)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)

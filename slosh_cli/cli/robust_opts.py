@@ -90,8 +90,10 @@ def resolve_box(mf, ranges, robust_k):
         w_lo, w_hi, z_lo, z_hi = m.omega_n - dw, m.omega_n + dw, m.xi - dz, m.xi + dz
     try:
         return ParamBox(w_lo, w_hi, z_lo, z_hi)
-    except ModelError as exc:
-        raise InputError(str(exc), field="omega_n/xi") from exc
+    except ModelError as exc:   # the flags that gave the range, or the model file's spread
+        which = "xi" if str(exc).startswith("xi") else "omega_n"
+        field = f"--{which.replace('_', '-')}" if ranges is not None else f"{which}_std"
+        raise InputError(str(exc), field=field) from exc
 
 
 def robust_dict(rc) -> dict:

@@ -16,7 +16,9 @@ _FLAGS = {"duration": "--duration", "fps": "--fps", "distance": "--distance",
           "camera_tilt_deg": "--camera-tilt-deg", "radius": "--radius", "fill": "--fill",
           "height": "--height", "amplitude_deg": "--amplitude-deg", "still_s": "--still",
           "noise_scale": "--noise-scale", "dropout": "--dropout", "jitter_s": "--jitter-ms",
-          "drop_frames": "--drop-frames"}
+          "drop_frames": "--drop-frames", "excite_cycles": "--shake-cycles",
+          "shake_move": "--shake-move", "shake_end": "--shake-end", "omega_n": "--omega-n",
+          "xi": "--xi"}
 """SynthConfig parameter -> the flag that sets it (for messages)."""
 
 

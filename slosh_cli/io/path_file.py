@@ -308,8 +308,10 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     else:
         a_deg = math.inf
     if math.isfinite(a_deg) and a_deg >= 60:
-        raise InputError(f"alpha limit {a_deg} deg is outside the small-angle model (< 60 deg)",
-                         path=path, line=lines.top.get("alpha_lim_deg"), field="alpha_lim_deg")
+        msg = f"alpha limit {a_deg:g} deg is outside the small-angle model (< 60 deg)"
+        if alpha_lim_deg is not None:   # the flag's value: the file's line is not to blame
+            raise InputError(msg, field="--alpha-lim")
+        raise InputError(msg, path=path, line=lines.top.get("alpha_lim_deg"), field="alpha_lim_deg")
 
     # planner settings
     settings = {}

@@ -34,7 +34,7 @@ def load_robot(spec: str, tool: Tool = Tool(), flange: str | None = None,
         name = spec
     else:
         p = Path(spec)
-        if p.suffix.lower() != ".urdf" and not p.exists():
+        if not spec.strip() or (p.suffix.lower() != ".urdf" and not p.exists()):
             raise InputError(f"unknown robot '{spec}': use one of {', '.join(BUILTIN)} or a .urdf file",
                              field="robot")
         xml = read_text(p, "URDF file", 64 * 1024 * 1024)

@@ -43,7 +43,7 @@ from slosh_cli.core.reactive.reference import (
 from slosh_cli.core.reactive.slosh_scale import bound_function, leg_ranges, shape_limits
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.core.trajectory import Trajectory
-from slosh_cli.errors import KinematicsError, ModelError
+from slosh_cli.errors import InfeasibleError, KinematicsError, ModelError
 
 MODES = ("consistent", "paper")
 RESYNC = (1e-4, 5e-3)
@@ -200,7 +200,12 @@ def _simulate(ctrl: Controller, reference: ReferenceSource, opts: PlanOptions) -
             rec.motion_end = k
         if rec.motion_end is not None and k - rec.motion_end >= n_settle:
             break
-        info = ctrl.step(ref.position, ref.velocity)
+        try:
+            info = ctrl.step(ref.position, ref.velocity)
+        except InfeasibleError as exc:   # say where on the path: the joints alone do not
+            raise InfeasibleError(
+                f"at t = {k * dt:.3f} s, on the way to waypoint {ref.target + 1} (container at "
+                f"{np.round(x[:3], 4).tolist()} m): {exc}") from exc
         rec.cycle_t.append(time.perf_counter() - t0)
         rec.cycle_cpu.append(time.thread_time() - c0)
         rec.solve_t.append(info.solve_s)

@@ -87,7 +87,7 @@ class SynthConfig:
             ("amplitude_deg", lambda: 0 < self.amplitude_deg <= 20,
              "amplitude must be in (0, 20] deg"),
             ("still_s", lambda: self.still_s >= 0, "still must be >= 0 s"),
-            ("excite_cycles", lambda: self.excite_cycles >= 1, "excite cycles must be >= 1"),
+            ("excite_cycles", lambda: self.excite_cycles >= 1, "shake (excitation) cycles must be >= 1"),
             ("noise_scale", lambda: self.noise_scale >= 0, "noise scale must be >= 0"),
             ("dropout", lambda: 0 <= self.dropout < 0.5, "dropout must be in [0, 0.5)"),
             ("flying", lambda: 0 <= self.flying <= 1, "flying must be in [0, 1]"),
