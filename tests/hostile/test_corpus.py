@@ -77,6 +77,14 @@ def _session_alive(sid: int) -> list[int]:
     return pids
 
 
+def _signal_group(pid: int, sig: int) -> None:
+    """Signal the run's process group, if it is still there (a run that ended first has none)."""
+    try:
+        os.killpg(pid, sig)
+    except ProcessLookupError:
+        pass
+
+
 def _run(argv: list[str], cwd: Path, case) -> tuple[int, str, str, float, float]:
     """(exit code or -signal, stdout, stderr, seconds, peak RSS MiB) of one real CLI run."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -87,13 +95,15 @@ def _run(argv: list[str], cwd: Path, case) -> tuple[int, str, str, float, float]
         proc = subprocess.Popen([sys.executable, "-m", "slosh_cli", *argv], stdout=out,
                                 stderr=err, stdin=subprocess.DEVNULL, cwd=cwd, env=env,
                                 start_new_session=True, preexec_fn=_default_sigint)
-        killer = threading.Timer(case.max_s, lambda: os.killpg(proc.pid, signal.SIGKILL))
-        killer.start()
+        timers = [threading.Timer(case.max_s, _signal_group, (proc.pid, signal.SIGKILL))]
         if case.interrupt_after is not None:
-            threading.Timer(case.interrupt_after,
-                            lambda: os.killpg(proc.pid, signal.SIGINT)).start()
+            timers.append(threading.Timer(case.interrupt_after, _signal_group,
+                                          (proc.pid, signal.SIGINT)))
+        for timer in timers:
+            timer.start()
         _, status, usage = os.wait4(proc.pid, 0)
-        killer.cancel()
+        for timer in timers:
+            timer.cancel()
         proc.returncode = os.waitstatus_to_exitcode(status)
     seconds = time.monotonic() - t0
     deadline = time.monotonic() + 5.0
