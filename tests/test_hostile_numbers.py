@@ -157,5 +157,5 @@ def test_a_jump_in_a_recordings_timestamps(tmp_path):
     shifted = [lines[0]] + lines[1:k] + [
         f"{float(ln.split(',')[0]) + 100.0:.6f},{ln.split(',')[1]}" for ln in lines[k:]]
     table.write_text("\n".join(shifted) + "\n")
-    line = one_line_error(invoke("identify", rec, "--quiet"), "timestamps jump by")
+    line = one_line_error(invoke("identify", rec, "--quiet"), f"{rec}: the frames' timestamps jump by")
     assert "--start/--end" in line

@@ -85,7 +85,7 @@ def test_too_many_corrupt(copy, tmp_path):
         f.write_bytes(b"not a png")
     out = tmp_path / "m.yaml"
     r = run("identify", copy, "-o", out, "--jobs", 1, "--quiet")
-    assert r.exit_code == 2 and r.stderr.startswith("error: too few usable frames")
+    assert r.exit_code == 2 and r.stderr.startswith(f"error: {copy}: too few usable frames")
     assert "107 unreadable" in r.stderr or "unreadable" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
 

@@ -14,7 +14,7 @@ import numpy as np
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
 from slosh_cli.cli.options import NUMBER, OutputFile
-from slosh_cli.errors import InputError
+from slosh_cli.errors import IdentificationError, InputError
 from slosh_cli.io.csv_table import parse_numbers
 
 
@@ -113,13 +113,17 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
             helper = None
         reader = stack.enter_context(FrameReader(source, threads))
         frames = pipeline_frames(reader, helper)
-        located = locate(frames, opts)
-        roi = located.roi
-        info(f"{len(source)} frames, ROI ({roi.source}): {roi.describe()} ({roi.rays.size} "
-             "pixels)", quiet or as_json)
-        with progress(range(len(source)), length=len(source), label="fitting planes",
-                      quiet=quiet) as bar:
-            res = identify_frames(frames, opts, located, on_progress=getattr(bar, "update", None))
+        try:   # what the recording does not allow: the one line names the recording
+            located = locate(frames, opts)
+            roi = located.roi
+            info(f"{len(source)} frames, ROI ({roi.source}): {roi.describe()} ({roi.rays.size} "
+                 "pixels)", quiet or as_json)
+            with progress(range(len(source)), length=len(source), label="fitting planes",
+                          quiet=quiet) as bar:
+                res = identify_frames(frames, opts, located,
+                                      on_progress=getattr(bar, "update", None))
+        except IdentificationError as exc:
+            raise IdentificationError(f"{source.path}: {exc}") from exc
     container = {**(source.container or {}), **({"radius": radius} if radius is not None else {}),
                  **({"fill": fill} if fill is not None else {})}
     tank = None
