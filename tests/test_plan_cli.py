@@ -219,3 +219,20 @@ def test_a_pass_through_point_on_top_of_its_neighbour_is_refused_with_its_field(
     assert r.exit_code == 2, r.output
     assert f"field 'waypoints[{field}]'" in r.stderr and f"the point {where} it" in r.stderr
     assert "via_fractions" not in r.stderr and not (tmp_path / "t.csv").exists()
+
+
+def test_no_plan_in_either_orientation_is_exit_2_as_upright(monkeypatch, tmp_path):
+    """--orientation tilt without any plan: the same one line and exit code as an upright plan
+    that cannot be found (it was exit 1, which means a limit exceeded by a given motion)."""
+    from slosh_cli.core.tilt_plan import fastest
+    from slosh_cli.errors import InfeasibleError
+
+    def no_plan(*args, **kwargs):
+        raise InfeasibleError("no plan in either orientation (test)")
+
+    monkeypatch.setattr(fastest, "fastest_orientation", no_plan)
+    out = tmp_path / "t.csv"
+    r = run(["plan", STRAIGHT, "--orientation", "tilt", "--alpha-lim", 10, "-o", out, "--quiet"])
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.exit_code == 2 and lines == [f"error: {STRAIGHT}: no plan in either orientation (test)"], r.stderr
+    assert not out.exists()

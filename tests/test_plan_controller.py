@@ -81,5 +81,5 @@ def test_an_infeasible_cycle_is_said_with_its_place_on_the_path(monkeypatch, tmp
     res = invoke("plan", DATA / "sample_path.yaml", "--method", "reactive", "-o", out, "--quiet")
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert res.exit_code in (1, 2) and len(lines) == 1, res.output
-    assert "on the way to waypoint 1" in lines[0] and "at t = 1.196 s" in lines[0], lines[0]
+    assert lines[0].startswith(f"error: {DATA / 'sample_path.yaml'}: at t = 1.196 s, on the way to waypoint 1"), lines[0]
     assert "QP is infeasible (test)" in lines[0] and not out.exists()

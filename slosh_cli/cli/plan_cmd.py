@@ -4,6 +4,7 @@ scheme), write the joint trajectory (CSV for ``slosh verify``, optional RAPID mo
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from typing import TYPE_CHECKING
@@ -11,9 +12,10 @@ from typing import TYPE_CHECKING
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, StatusLine, emit_json, fmt, info, warn
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
+from slosh_cli.errors import InfeasibleError
 
 if TYPE_CHECKING:
     from slosh_cli.core.plan_run import ReferenceReport
@@ -82,6 +84,15 @@ def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
         "legs": [_leg_dict(leg) for leg in res.legs], "samples": res.trajectory.n,
         "sample_time_s": spec.dt,
     }
+
+
+@contextlib.contextmanager
+def _failure_named(path_file: str):
+    """A path without a plan within its limits: the one error line names the path file."""
+    try:
+        yield
+    except InfeasibleError as exc:
+        raise InfeasibleError(f"{path_file}: {exc}") from exc
 
 
 def _check_work(spec, method: str) -> None:
@@ -181,29 +192,28 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     from slosh_cli.core.reactive.checks import check_plan
 
     choice = None
-    if orientation == "tilt":
-        from slosh_cli.cli.plan_tilt import choose_orientation, write_tilted
+    with _failure_named(path_file):
+        if orientation == "tilt":
+            from slosh_cli.cli.plan_tilt import choose_orientation, write_tilted
 
-        choice = choose_orientation(spec, path_file, quiet, RunOptions(mode=mode, cone=cone))
-        if choice is None:
-            return EXIT_FAILED
-        if choice.tilt is not None:
-            return write_tilted(choice, spec, path_file, out, rapid_path, rapid_spacing,
-                                plot_path, as_json)
-        info(f"the upright plan is kept ({choice.tilt_note})", quiet)
-        run = choice.upright
-    else:
-        info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode "
-             f"{mode}, cone {cone}", quiet)
-        status = StatusLine("planning: ", quiet)
-        try:
-            run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method,
-                                            progress=status, box=box))
-        finally:
-            status.clear()
-    res = run.plan
-    check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
-               [w.name for w in spec.waypoints])
+            choice = choose_orientation(spec, path_file, quiet, RunOptions(mode=mode, cone=cone))
+            if choice.tilt is not None:
+                return write_tilted(choice, spec, path_file, out, rapid_path, rapid_spacing,
+                                    plot_path, as_json)
+            info(f"the upright plan is kept ({choice.tilt_note})", quiet)
+            run = choice.upright
+        else:
+            info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode "
+                 f"{mode}, cone {cone}", quiet)
+            status = StatusLine("planning: ", quiet)
+            try:
+                run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method,
+                                                progress=status, box=box))
+            finally:
+                status.clear()
+        res = run.plan
+        check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
+                   [w.name for w in spec.waypoints])
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     if box is not None:

@@ -60,20 +60,15 @@ def tilt_options(spec):
 
 def choose_orientation(spec, path_file: str, quiet: bool, run_opts):
     """The upright plan (``run_opts``: the plan command's mode and cone) and the tilt plan
-    (core/tilt_plan/fastest.py), or None (the error said, exit 1) if neither exists."""
+    (core/tilt_plan/fastest.py); InfeasibleError or KinematicsError if neither exists."""
     from slosh_cli.core.tilt_plan.fastest import fastest_orientation
-    from slosh_cli.errors import InfeasibleError
 
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
          f"(at most {math.degrees(spec.tilt_max):g} deg; the upright plan first, kept unless a "
          "tilted one is faster)", quiet)
     status = StatusLine("planning: ", quiet)
-    try:
+    try:   # no plan in either orientation: an InfeasibleError, exit 2 as for an upright plan
         return fastest_orientation(spec, tilt_options(spec), run_opts, progress=status)
-    except InfeasibleError as exc:
-        status.clear()
-        click.echo(f"error: {exc}", err=True)
-        return None
     finally:
         status.clear()
 
