@@ -122,6 +122,14 @@ def test_errors_blame_what_the_user_gave(tmp_path, args, blamed):
         assert "sample_path.yaml" not in line
 
 
+def test_a_robust_box_past_zero_blames_robust(tmp_path):
+    m = tmp_path / "m.yaml"
+    m.write_text("omega_n: 22.7\nxi: 0.008\nxi_std: 0.002\nomega_n_std: 0.02\n")
+    line = _only_error_line(invoke("verify", DATA / "sample_traj.csv", "--model", m,
+                                   "--robust", 5).stderr)
+    assert "field '--robust'" in line and "-0.002:0.018 " in line and "smaller K" in line
+
+
 def test_an_empty_robot_is_not_the_working_directory(tmp_path):
     text = (DATA / "sample_path.yaml").read_text()
     p = tmp_path / "p.yaml"

@@ -128,12 +128,44 @@ def test_zero_accelerations_are_refused_with_a_position_noise(noise):
     assert acceleration_discrepancy(t, pos, 0 * acc, "linear", position_noise=noise) is not None
 
 
+@pytest.mark.parametrize("rate_hz, t_decimals", [(1024, 6), (1024, 7), (300, 6), (250.03, 6)])
+def test_a_time_column_rounded_to_its_digits_is_consistent(rate_hz, t_decimals):
+    """A sample time the time column cannot print exactly (1024 Hz to 1 us): each printed time is
+    up to half a digit off the sample's, which moves a 0.6 m/s sample by up to 0.3 um; the
+    longer strides' tolerance counts it (it refused slosh plan's own output at 1024 Hz). Zero
+    accelerations on the same grid are still refused."""
+    t_true = np.arange(0, 1.6, 1.0 / rate_hz)
+    pos, acc = _min_jerk(t_true)
+    t = np.round(t_true, t_decimals)
+    pos, acc = np.round(pos, 9), np.round(acc, 9)
+    assert acceleration_discrepancy(t, pos, acc, "linear") is None
+    assert acceleration_discrepancy(t, pos, 0 * acc, "linear") is not None
+
+
 def test_a_time_column_in_ms_against_its_sample_time(tmp_path):
     t = np.arange(0, 1.6, 0.004)
     pos, _ = _min_jerk(t)
     p = tmp_path / "ms.csv"
     write_trajectory(p, Trajectory(t=1000 * t, position=pos), {**META, "sample_time": 0.004})
-    one_line_error(invoke("verify", p), "sample_time", "t_s must be in seconds", str(p))
+    one_line_error(invoke("verify", p), "sample_time", "is 't_s' in the unit its name says",
+                   str(p))
+
+
+@pytest.mark.parametrize("keep, line", [(2, "# sample_time: 0.004"), (10, "# sample_time: 0.004"),
+                                        (1, "# sample_time: 0.004 s"), (1, "# sample_time: 0")])
+def test_sample_time_is_informational_short_of_a_unit_error(tmp_path, keep, line):
+    """Every keep-th row of the sample trajectory (decimated, the line kept) or a sample_time
+    line that is not one number: verify certifies it as before (only a unit's factor between
+    the line and the time column is refused)."""
+    lines = (DATA / "sample_traj.csv").read_text().splitlines()
+    head = [ln for ln in lines if ln.startswith("#")]
+    header, rows = lines[len(head)], lines[len(head) + 1:]
+    head = [line if ln.startswith("# sample_time:") else ln for ln in head]
+    p = tmp_path / "d.csv"
+    tail = [rows[-1]] if (len(rows) - 1) % keep else []
+    p.write_text("\n".join(head + [header] + rows[::keep] + tail) + "\n")
+    res = invoke("verify", p)
+    assert res.exit_code == 0, res.output
 
 
 def test_joint_columns_without_a_robot_are_said_unchecked(tmp_path):
@@ -148,6 +180,25 @@ def test_joint_columns_without_a_robot_are_said_unchecked(tmp_path):
 
 
 # ----------------------------------------------------------------------------- recordings
+def test_a_second_of_dropped_frames_is_fitted_through(tmp_path):
+    """1.2 s of frames missing in the free decay (a camera's dropout): identified as without it
+    (the frames keep their own times)."""
+    rec = tmp_path / "rec"
+    shutil.copytree(DATA / "sample_recording", rec)
+    table = rec / "frames.csv"
+    lines = table.read_text().splitlines()
+    kept = [lines[0]] + [ln for ln in lines[1:] if not 3.0 < float(ln.split(",")[0]) < 4.2]
+    assert len(lines) - len(kept) > 30
+    table.write_text("\n".join(kept) + "\n")
+    import json
+
+    res = invoke("identify", rec, "--quiet", "--json")
+    assert res.exit_code == 0, res.output
+    fit = json.loads(res.stdout)
+    assert fit["omega_n"] == pytest.approx(21.23, rel=0.005)
+    assert fit["xi"] == pytest.approx(0.008, rel=0.10)
+
+
 def test_a_jump_in_a_recordings_timestamps(tmp_path):
     rec = tmp_path / "rec"
     shutil.copytree(DATA / "sample_recording", rec)

@@ -90,10 +90,13 @@ def resolve_box(mf, ranges, robust_k):
         w_lo, w_hi, z_lo, z_hi = m.omega_n - dw, m.omega_n + dw, m.xi - dz, m.xi + dz
     try:
         return ParamBox(w_lo, w_hi, z_lo, z_hi)
-    except ModelError as exc:   # the flags that gave the range, or the model file's spread
+    except ModelError as exc:   # the flags that gave the range, or K times the model's spread
         which = "xi" if str(exc).startswith("xi") else "omega_n"
-        field = f"--{which.replace('_', '-')}" if ranges is not None else f"{which}_std"
-        raise InputError(str(exc), field=field) from exc
+        if ranges is not None:
+            raise InputError(str(exc), field=f"--{which.replace('_', '-')}") from exc
+        raise InputError(f"{exc}: --robust {robust_k:g} times the model's spread of {which} "
+                         "reaches past it; give a smaller K or the range itself (--omega-n LO:HI "
+                         "--xi LO:HI)", path=getattr(mf, "path", None), field="--robust") from exc
 
 
 def robust_dict(rc) -> dict:

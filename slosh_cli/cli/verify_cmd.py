@@ -242,7 +242,9 @@ def _check_columns(tf, positions, position_noise) -> None:
                 else f"difference over {d.span:.3g} s")
         raise InputError(f"the {d.quantity} columns ({cols}) contradict the positions ({src}): at "
                          f"t = {t.t[d.index]:g} s along {_AXES[d.axis]} the positions' {what} gives "
-                         f"{d.implied:.6g} {unit}, the columns {d.given:.6g} {unit} (tolerance "
+                         f"{d.implied:.6g} {unit}, the columns "
+                         + ("" if d.stride == 1 else "averaged over it ")
+                         + f"{d.given:.6g} {unit} (tolerance "
                          f"{d.tolerance:.3g} {unit}: printed resolution, --position-noise-m, interpolation)",
                          path=tf.path, line=tf.line_of(d.index), field=tf.columns[prefix + _AXES[d.axis]])
 

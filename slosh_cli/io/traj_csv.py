@@ -195,7 +195,7 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         raise InputError("missing the time column 't_s'", path=path, line=table.header_line, field="t_s")
     table.require_increasing(cols["t"][0])
     t = get("t")
-    _check_sample_time(t, table, path)
+    _check_sample_time(t, table, path, cols["t"][0])
     position = group(["x", "y", "z"], "the container position")
     nq = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "q"], default=0)
     q = group([f"q{i}" for i in range(1, nq + 1)], "the joint positions") if nq else None
@@ -224,26 +224,27 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
                           lines=np.asarray(table.lines), columns={k: v[0] for k, v in cols.items()})
 
 
-SAMPLE_TIME_FACTOR = 1.5
-"""How far the median step of ``t_s`` may be from a ``# sample_time:`` line (a file decimated or
-logged with jitter stays within it; times in ms against a 0.004 s sample time do not)."""
+SAMPLE_TIME_FACTOR = 20.0
+"""How far the median step of the time column may be from a ``# sample_time:`` line (s) before
+the file is refused as contradicting itself. The line is otherwise informational, so only a
+unit error is refused: times in ms under ``t_s`` against ``sample_time: 0.004`` (1000x), not a
+file decimated or resampled with the line kept (2-10x)."""
 
 
-def _check_sample_time(t: np.ndarray, table, path: str) -> None:
-    """Refuse a time column that contradicts the file's own ``# sample_time:`` (s)."""
+def _check_sample_time(t: np.ndarray, table, path: str, column: str) -> None:
+    """Refuse a time column (``column``, already in s) that contradicts the file's own
+    ``# sample_time:`` by a unit's factor; a line that is not one number > 0 is not checked."""
     if "sample_time" not in table.meta or t.size < 2:
         return
-    line = table.meta_lines.get("sample_time")
     dt = parse_number(table.meta["sample_time"].strip())
     if dt is None or not (np.isfinite(dt) and dt > 0):
-        raise InputError(f"metadata 'sample_time' must be a number of seconds > 0, got "
-                         f"'{shown(table.meta['sample_time'])}'", path=path, line=line,
-                         field="sample_time")
+        return
     step = float(np.median(np.diff(t)))
     if not dt / SAMPLE_TIME_FACTOR <= step <= dt * SAMPLE_TIME_FACTOR:
-        raise InputError(f"the time column steps by {step:g} s (median) but the file says "
-                         f"'sample_time: {dt:g}' s: t_s must be in seconds (or the metadata "
-                         "line corrected)", path=path, line=line, field="sample_time")
+        raise InputError(f"the time column '{column}' steps by {step:g} s (median) but the file "
+                         f"says 'sample_time: {dt:g}' (s): is '{column}' in the unit its name "
+                         "says? (or correct the metadata line)", path=path,
+                         line=table.meta_lines.get("sample_time"), field="sample_time")
 
 
 def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:

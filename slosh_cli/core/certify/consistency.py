@@ -14,7 +14,8 @@ comparison is exact for the file's own semantics, and its tolerance states its n
   the trapezoid (v_k + v_k+1) / 2 without acceleration columns.
 
 Tolerance = rounding (each column exact to half its printed step, :func:`.pivot.column_resolution`,
-bounded through the weights of the difference) + 6 standard deviations of an optional position
+bounded through the weights of the difference; the time column's as a position error of the
+speed times half its step) + 6 standard deviations of an optional position
 noise + the signal's own variation (half the larger change of either side between neighbouring
 samples: a motion sampled at its samples is not exactly linear or held between them, e.g. the
 jerk inside a controller cycle) + 1 % of the value + the rest thresholds of
@@ -52,6 +53,8 @@ class Discrepancy:
         given: what the columns say there; implied: what the positions say.
         tolerance: the allowed difference there.
         span: the step of the difference, s (the next sample's, or m samples' at scale m).
+        stride: m, the samples per step of the difference (above 1, ``given`` is the columns'
+            average over the step as the difference weights it, not one printed value).
     """
 
     quantity: str
@@ -61,6 +64,7 @@ class Discrepancy:
     implied: float
     tolerance: float
     span: float = 0.0
+    stride: int = 1
 
 
 def _variation(x: np.ndarray) -> np.ndarray:
@@ -70,11 +74,6 @@ def _variation(x: np.ndarray) -> np.ndarray:
     out[:-1] = d
     out[1:] = np.maximum(out[1:], d)
     return out
-
-
-def _allowance(given: np.ndarray, implied: np.ndarray) -> np.ndarray:
-    return (0.5 * np.maximum(_variation(given), _variation(implied))
-            + 0.01 * np.maximum(np.abs(given), np.abs(implied)))
 
 
 def _worst(quantity, given, implied, tol, m: int, t: np.ndarray,
@@ -87,7 +86,7 @@ def _worst(quantity, given, implied, tol, m: int, t: np.ndarray,
         return None
     k = int(j) + (m if centred else 0)
     return Discrepancy(quantity, k, int(ax), float(given[j, ax]), float(implied[j, ax]),
-                       float(tol[j, ax]), float(t[k + m] - t[k]))
+                       float(tol[j, ax]), float(t[k + m] - t[k]), m)
 
 
 def _scales(n: int) -> list[int]:
@@ -115,6 +114,33 @@ class _WindowMax:
         return self.w
 
 
+def _position_error(t: np.ndarray, pos: np.ndarray) -> _WindowMax:
+    """Per sample and axis, how far a position may be from the motion at its printed time: half
+    its printed step, plus the speed times half the time column's printed step (t printed to
+    1 us at 1024 Hz moves a 1 m/s sample by up to 0.5 um, which a second difference on 2 ms
+    turns into 0.5 m/s^2); window maxima of it for the nodes of each stride."""
+    speed = np.zeros_like(pos)
+    if t.size > 1:
+        v = np.abs(np.diff(pos, axis=0)) / np.diff(t)[:, None]
+        speed[:-1], speed[1:] = v, np.maximum(speed[1:], v)
+    return _WindowMax(0.5 * column_resolution(pos) + _time_error(t) * speed)
+
+
+def _time_error(t: np.ndarray) -> float:
+    """How far a printed time may be from the sample's time, s: 0 for a grid whose every step is
+    a whole multiple of the median step (a fixed sample time, samples dropped or not: printed as
+    it is, 0.004 is 0.004), else half the time column's printed step (1024 Hz printed to 1 us, a
+    jittered log)."""
+    if t.size < 2:
+        return 0.0
+    steps = np.diff(t)
+    med = float(np.median(steps))
+    ratio = steps / med
+    if np.all(np.abs(ratio - np.round(ratio)) <= 1e-9 * np.maximum(1.0, ratio)):
+        return 0.0
+    return 0.5 * column_resolution(t)
+
+
 def _double_integral(t: np.ndarray, acc: np.ndarray, hold: str) -> np.ndarray:
     """The double integral of the acceleration from t[0], exact for its linear or held (ZOH)
     semantics between samples (zero value and slope at t[0])."""
@@ -140,7 +166,8 @@ def acceleration_discrepancy(t: np.ndarray, pos: np.ndarray, acc: np.ndarray, ho
     if t.size < 3:
         return None
     a2 = None
-    res_pos, res_acc = column_resolution(pos), column_resolution(acc)
+    res_acc = column_resolution(acc)
+    err = _position_error(t, pos)
     for m in _scales(t.size):
         implied, hm, hp = _second_difference(t, pos, m)
         span = hm + hp
@@ -163,8 +190,8 @@ def acceleration_discrepancy(t: np.ndarray, pos: np.ndarray, acc: np.ndarray, ho
         w_abs = 4.0 / (hm * hp)                   # sum of |weights| of the divided difference
         w_rms = 2.0 * np.sqrt(1 / hp**2 + (1 / hp + 1 / hm) ** 2 + 1 / hm**2) / span
         allowance = here + 0.01 * np.maximum(np.abs(given), np.abs(implied))
-        tol = (0.5 * res_pos * w_abs + 0.5 * res_acc + 6.0 * position_noise * w_rms + allowance
-               + REST_ACC)
+        tol = (err.radius(m)[m:-m] * w_abs + 0.5 * res_acc + 6.0 * position_noise * w_rms
+               + allowance + REST_ACC)
         found = _worst("acceleration", given, implied, tol, m, t)
         if found is not None:
             return found
@@ -185,7 +212,8 @@ def velocity_discrepancy(t: np.ndarray, pos: np.ndarray, vel: np.ndarray,
     else:
         mean = 0.5 * (vel[:-1] + vel[1:])
     v1 = np.vstack([np.zeros((1, vel.shape[1])), np.cumsum(h * mean, axis=0)])
-    res_pos, res_vel = column_resolution(pos), column_resolution(vel)
+    res_vel = column_resolution(vel)
+    err = _position_error(t, pos)
     for m in _scales(t.size + 1):
         dt = (t[m:] - t[:-m])[:, None]
         if m == 1:
@@ -199,8 +227,8 @@ def velocity_discrepancy(t: np.ndarray, pos: np.ndarray, vel: np.ndarray,
             # radius m around the interval's first sample covers its m intervals
             here = window.radius(m)[:-m]
         allowance = here + 0.01 * np.maximum(np.abs(given), np.abs(implied))
-        tol = (res_pos / dt + 0.5 * res_vel + allowance + 6.0 * position_noise * np.sqrt(2.0) / dt
-               + REST_SPEED)
+        tol = (2.0 * err.radius(m)[:-m] / dt + 0.5 * res_vel + allowance
+               + 6.0 * position_noise * np.sqrt(2.0) / dt + REST_SPEED)
         found = _worst("velocity", given, implied, tol, m, t, centred=False)
         if found is not None:
             return found

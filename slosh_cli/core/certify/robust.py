@@ -39,9 +39,9 @@ class ParamBox:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.omega_lo) and 0 < self.omega_lo <= self.omega_hi < np.inf):
-            raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo}:{self.omega_hi}")
+            raise ModelError(f"omega_n range must satisfy 0 < lo <= hi, got {self.omega_lo:.6g}:{self.omega_hi:.6g}")
         if not (0 < self.xi_lo <= self.xi_hi < 1):
-            raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo}:{self.xi_hi} "
+            raise ModelError(f"xi range must satisfy 0 < lo <= hi < 1, got {self.xi_lo:.6g}:{self.xi_hi:.6g} "
                              "(an undamped liquid: the bound between liquids uses the decay)")
 
     @classmethod

@@ -218,28 +218,27 @@ def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located
     return Located(choose_roi(frames, ref_m, opts), ref_m, time.perf_counter())
 
 
-MAX_GAP_STEPS = 30.0
-"""Longest step between two frames of the analysed span, in median frame steps (1 s at 30 fps):
-a burst of dropped frames is fitted through (the model is evaluated at the frames' own times);
-a longer jump is a clock or listing error or two recordings joined, and a fit across it would
-report a decay over the whole jump (a listing with its times shifted by 100 s from frame 150 on
-gave xi 0.0003 for 0.008)."""
+MAX_GAP_SHARE = 0.5
+"""Largest share of the analysed span one step between two frames may take. Dropped frames,
+even a second of them, are fitted through (the model is evaluated at the frames' own times:
+a 1.2 s dropout in the sample recording gives omega_n and xi as without it); a span that is
+mostly one jump is a clock or listing error or two recordings joined, and a fit across it
+reports a decay over the whole jump (a listing with its times shifted by 100 s from frame 150
+on gave xi 0.0003 for 0.008)."""
 
 
 def _check_gaps(t_rel: np.ndarray, span: np.ndarray) -> None:
-    """IdentificationError at the first jump in the frames' timestamps inside ``span``."""
+    """IdentificationError if one jump in the frames' timestamps is most of ``span``."""
     t = t_rel[span]
     if t.size < 3:
         return
     steps = np.diff(t)
-    med = float(np.median(steps))
-    jump = np.nonzero(steps > MAX_GAP_STEPS * med)[0]
-    if jump.size:
-        k = int(jump[0])
+    k = int(np.argmax(steps))
+    if steps[k] > MAX_GAP_SHARE * (t[-1] - t[0]):
         raise IdentificationError(
             f"the frames' timestamps jump by {steps[k]:.3f} s between {t[k]:.3f} and "
-            f"{t[k + 1]:.3f} s after the first frame ({steps[k] / med:.0f} median frame steps of "
-            f"{med * 1e3:.1f} ms): a free decay needs one contiguous recording; fix the "
+            f"{t[k + 1]:.3f} s after the first frame, more than the {t[-1] - t[0] - steps[k]:.3f} s "
+            "recorded around it: a free decay needs one recording on one clock; fix the "
             "timestamps or give --start/--end on one side of the jump")
 
 
