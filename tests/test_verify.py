@@ -26,7 +26,7 @@ def test_constant_velocity_does_not_slosh(glass):
     assert cert.nonlinear.during_bound < 1e-9
     # it never stops, so nothing is certified after it
     assert not cert.ends_at_rest and cert.passed is False
-    assert any("still moves" in w for w in cert.warnings)
+    assert any("may still move" in w for w in cert.warnings)
 
 
 def test_bound_is_above_a_dense_resimulation_and_tight(glass):

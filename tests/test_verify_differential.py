@@ -217,12 +217,14 @@ def test_mujoco_ball_joint_pendulum_agrees_and_verify_covers_it(w, xi, gap, amp)
 def test_a_motion_of_a_few_samples_is_bounded_tightly(samples, dist_m):
     """A rest-to-rest move of a few 4 ms samples (much shorter than a natural period): the
     between-points bound on the sample step alone was 6-38 % above the truth here; the grid
-    now puts MIN_MOTION_POINTS points over the sampled part (core/certify/verify.py)."""
+    now puts MIN_MOTION_POINTS points over the sampled part (core/certify/verify.py). Four
+    samples of hold after it: the file's evidence that it ends at rest (the slope at a last
+    sample that ends the motion is known only to its error, h^2 |jerk| / 3 = 4 mm/s here)."""
     model = LiquidModel(22.7, 0.008)
-    t = np.arange(samples) * 0.004
-    s = t / t[-1]
-    pos = np.zeros((samples, 3))
-    pos[:, 0] = dist_m * (10 * s**3 - 15 * s**4 + 6 * s**5)   # short enough to end at rest
+    t = np.arange(samples + 4) * 0.004
+    s = np.clip(t / t[samples - 1], 0, 1)
+    pos = np.zeros((t.size, 3))
+    pos[:, 0] = dist_m * (10 * s**3 - 15 * s**4 + 6 * s**5)
     cert = certify(Trajectory(t=t, position=pos), model, None)
     assert cert.ends_at_rest
     ref = reference_maxima(model.omega_n, model.xi, pieces_from_positions(t, pos),

@@ -115,7 +115,7 @@ def test_not_at_rest_at_the_end_exits_1_also_without_a_limit(tmp_path):
     assert res.exit_code == 1, res.output
     r = json.loads(res.stdout)
     assert r["ends_at_rest"] is False and r["pass"] is False
-    assert any("still moves" in w for w in r["warnings"])
+    assert any("may still move" in w for w in r["warnings"])
 
 
 def test_position_only_file_cut_while_moving_is_not_at_rest(tmp_path):
@@ -226,3 +226,44 @@ def test_turning_angle_at_small_angles_and_nearly_planar_swings(glass, h_rel):
     ndot = np.array([0.0, h_rel * a * w, 0.0])  # at the end of the major axis
     bound = nonlinear_after_rest_bound(glass, n, ndot)
     assert a - 1e-12 <= bound <= a * (1 + 1e-4)
+
+
+@pytest.mark.parametrize("rate_hz, speed, mm", [(250, 0.05, False), (100, 0.15, True),
+                                                (250, 0.0025, False)])
+def test_a_container_still_moving_at_the_end_is_never_at_rest(tmp_path, rate_hz, speed, mm):
+    """Positions-only files moving at constant speed up to their last sample, printed on a grid
+    as coarse as the motion's step (0.2 mm at 250 Hz; whole mm at 100 Hz): the rounding of such
+    a grid was once added to the rest threshold (speed <= 1 mm/s + error), which let 0.05 and
+    0.15 m/s pass as rest. The estimate plus its error must be below it."""
+    from conftest import invoke
+
+    t = np.arange(301) / rate_hz
+    x = 0.4 + speed * t
+    p = tmp_path / "moving.csv"
+    if mm:
+        rows = [f"{ti:.2f},{round(1000 * xi)},0,400" for ti, xi in zip(t, x)]
+        p.write_text("t_s,x_mm,y_mm,z_mm\n" + "\n".join(rows) + "\n")
+    else:
+        rows = [f"{ti:.3f},{xi:.9f},0.000000000,0.400000000" for ti, xi in zip(t, x)]
+        p.write_text("t_s,x_m,y_m,z_m\n" + "\n".join(rows) + "\n")
+    res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008, "--alpha-lim", 60)
+    assert res.exit_code == 1, res.output
+    assert "NOT at rest" in res.stdout and "may still move" in res.stderr
+
+
+def test_a_hold_printed_to_a_tenth_of_a_mm_is_at_rest(tmp_path):
+    """The other side: positions printed to 0.1 mm that stop and hold for 2.5 s are at rest (the
+    longer strides see the hold that the last three samples' rounding hides: 3 samples 10 ms
+    apart allow 0.1 mm / 10 ms = 10 mm/s). Whole mm would need about 10 s of hold or velocity
+    columns (README, "verify")."""
+    from conftest import invoke
+
+    t = np.arange(0, 4.0, 0.01)
+    s = np.clip(t / 1.5, 0, 1)
+    x = 0.4 + 0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    rows = [f"{ti:.2f},{1000 * xi:.1f},0,400" for ti, xi in zip(t, x)]
+    p = tmp_path / "held.csv"
+    p.write_text("t_s,x_mm,y_mm,z_mm\n" + "\n".join(rows) + "\n")
+    res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008)
+    assert res.exit_code == 0, res.output
+    assert "container at rest after it" in res.stdout

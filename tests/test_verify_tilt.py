@@ -216,7 +216,7 @@ def test_a_container_still_turning_at_the_last_sample_is_not_at_rest(glass):
     rot = Rotation.from_rotvec(np.outer(0.5 * t, [1.0, 0, 0])).as_matrix()   # 0.5 rad/s to the end
     traj = Trajectory(t=t, position=np.zeros((t.size, 3)))
     cert = certify(traj, glass, None, rotations=rot)
-    assert not cert.ends_at_rest and any("still turns" in w for w in cert.warnings)
+    assert not cert.ends_at_rest and any("may still turn" in w for w in cert.warnings)
 
 
 # -- the IRB 140 tilting the container 15 deg and back while it moves

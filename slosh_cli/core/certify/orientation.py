@@ -23,12 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from slosh_cli.core.certify.pivot import end_slope_bound
 from slosh_cli.errors import ModelError
 
 REST_RATE = 1e-4
 """Turning rate below which the container counts as not turning, rad/s (as REST_SPEED, m/s)."""
 END_RATE_TOL = 1e-3
 """A container turning faster than this at the last sample (rad/s) does not end at rest."""
+END_RATE_SAMPLES = 97
+"""The last samples whose orientations estimate the end rate (strides up to 32 samples)."""
 UPRIGHT_TOL = 1e-9
 """Largest tilt (rad) and turn between samples of a container treated as upright and still."""
 _POLE = 1e-6
@@ -72,26 +75,18 @@ class ContainerOrientation:
         return float(self.t[idx[0]]), float(self.t[idx[-1] + 1])
 
     def end_rate(self) -> tuple[float, float]:
-        """The turning rate at the last sample and the tolerance to compare it with, rad/s.
+        """The turning rate at the last sample, at most, and the rest threshold, rad/s.
 
-        As the container's end speed from its positions (:func:`.pivot._end_speed`): the slope
-        at the last sample of the parabola through the last three orientations (their rotation
-        vectors from the last one), plus its error, about h^2 |third derivative| / 3.
+        As the container's end speed from its positions (:func:`.pivot.end_slope_bound`): the
+        slope at the last sample of the parabolas through the last orientations (their rotation
+        vectors from the last one) plus its error, the smallest over the strides tried.
         """
         if self.t.size < 3:
             return float(np.linalg.norm(self.omega[-1])), END_RATE_TOL
+        k = min(END_RATE_SAMPLES, self.t.size)
         last = Rotation.from_matrix(self.rot[-1])
-        k = min(4, self.t.size)
         r = (last.inv() * Rotation.from_matrix(self.rot[-k:])).as_rotvec()  # body frame, r[-1] = 0
-        t0, t1, t2 = self.t[-3], self.t[-2], self.t[-1]
-        w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
-        w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
-        w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
-        rate = float(np.linalg.norm(w0 * r[-3] + w1 * r[-2] + w2 * r[-1]))
-        tol = END_RATE_TOL
-        if k == 4:
-            tol += float(np.linalg.norm(r[-1] - 3 * r[-2] + 3 * r[-3] - r[-4])) / (3.0 * (t2 - t1))
-        return rate, tol
+        return end_slope_bound(self.t[-k:], r), END_RATE_TOL
 
     def omega_at(self, times: np.ndarray) -> np.ndarray:
         """Angular velocity on the interval starting at each time (0 from the last sample on)."""

@@ -46,9 +46,9 @@ class PivotMotion:
         v_start, v_end: container velocity at the ends used by the interpolation, m/s.
         motion_start, motion_end: first/last time the container moves (speed or acceleration
             above the rest thresholds), s.
-        end_speed: the container's speed at the last sample as the file states it, m/s.
-        end_speed_tol: the speed above which it does not end at rest (END_SPEED_TOL plus the
-            estimate's own error, for positions-only files), m/s.
+        end_speed: the container's speed at the last sample, at most (the estimate plus its
+            errors, :func:`end_slope_bound`), m/s.
+        end_speed_tol: the speed above which it does not end at rest (END_SPEED_TOL), m/s.
         end_speed_source: where end_speed comes from (for messages).
     """
 
@@ -126,30 +126,59 @@ def column_resolution(values: np.ndarray) -> float:
     return floor
 
 
-def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, str]:
-    """The container's speed at the last sample, the tolerance to compare it with, its source.
+def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
+    """An upper estimate of |dx/dt| at the last sample of the rows ``x`` (N, k) at times ``t``.
 
-    Velocity columns if any. Otherwise the slope at the last sample of the parabola through the
-    last three positions: exact for a constant acceleration; otherwise off by about h^2 |j| / 3
-    (j the jerk, estimated by the third difference of the last four samples over h^3), and by at
-    most 2 q / h (uniform steps) for positions printed with resolution q.
+    Per stride m = 1, 2, 4, ...: the slope at the last sample of the parabola through the
+    samples N-1-2m, N-1-m, N-1 (exact for a constant second derivative), plus its errors: the
+    rows' rounding (each exact to half ``resolution``, one per column or one for all, through
+    the weights) and, where four
+    samples are there, the third difference's term (about h^2 |d3x/dt3| / 3). The smallest
+    such sum over the strides: a long hold shows a rest that the last three samples' rounding
+    hides (positions printed to the mm). The slope plus its error, never the slope alone, is
+    what must be below a rest threshold: the container could be moving by that error.
     """
+    n = t.size
+    res = float(np.linalg.norm(np.broadcast_to(np.asarray(resolution, float), (x.shape[1],))))
+    if n < 2:
+        return 0.0
+    if n < 3:
+        return float(np.linalg.norm((x[-1] - x[-2]) / (t[-1] - t[-2])) + res / (t[-1] - t[-2]))
+    best, m = np.inf, 1
+    while 2 * m < n:
+        t0, t1, t2 = t[-1 - 2 * m], t[-1 - m], t[-1]
+        w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
+        w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
+        w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
+        v = w0 * x[-1 - 2 * m] + w1 * x[-1 - m] + w2 * x[-1]
+        err = 0.5 * res * (abs(w0) + abs(w1) + abs(w2))
+        if 3 * m < n:
+            third = x[-1] - 3 * x[-1 - m] + 3 * x[-1 - 2 * m] - x[-1 - 3 * m]
+            err += float(np.linalg.norm(third)) / (3.0 * (t2 - t1))
+        best = min(best, float(np.linalg.norm(v)) + err)
+        m *= 2
+    return best
+
+
+def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, str]:
+    """The container's speed at the last sample, at most (:func:`end_slope_bound`), the rest
+    threshold to compare it with, and its source: the velocity columns' last row plus its
+    rounding if there are velocity columns, else the positions."""
     if traj.velocity is not None:
-        return float(np.linalg.norm(traj.velocity[-1])), END_SPEED_TOL, "velocity columns"
-    t, x = traj.t, np.asarray(positions, dtype=float)
-    if t.size < 3:
-        v = (x[-1] - x[-2]) / (t[-1] - t[-2])
-        return float(np.linalg.norm(v)), END_SPEED_TOL, "positions (last difference)"
-    t0, t1, t2 = t[-3], t[-2], t[-1]
-    w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
-    w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
-    w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
-    v = w0 * x[-3] + w1 * x[-2] + w2 * x[-1]
-    tol = END_SPEED_TOL + 0.5 * column_resolution(x) * (abs(w0) + abs(w1) + abs(w2))
-    if t.size >= 4:
-        jerk_term = np.linalg.norm(x[-1] - 3 * x[-2] + 3 * x[-3] - x[-4]) / (3.0 * (t2 - t1))
-        tol += float(jerk_term)
-    return float(np.linalg.norm(v)), float(tol), "positions (last three samples)"
+        v = traj.velocity[-1]
+        err = 0.5 * float(np.linalg.norm(varying_resolution(traj.velocity)))
+        return float(np.linalg.norm(v) + err), END_SPEED_TOL, "velocity columns"
+    x = np.asarray(positions, dtype=float)
+    return (end_slope_bound(traj.t, x, varying_resolution(x)), END_SPEED_TOL,
+            "positions' last samples")
+
+
+def varying_resolution(values: np.ndarray) -> np.ndarray:
+    """Per column, its printed step (:func:`column_resolution`), 0 for a column of one value:
+    a file that prints the same number on every row says that coordinate does not change (its
+    rounding is the same on every row and cancels in every difference)."""
+    v = np.asarray(values, dtype=float)
+    return np.array([column_resolution(c) if np.ptp(c) > 0 else 0.0 for c in v.T])
 
 
 def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:

@@ -142,7 +142,7 @@ class Certificate:
 def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
     msgs = []
     if motion.end_speed > motion.end_speed_tol:
-        msgs.append(f"the container still moves at {motion.end_speed:.3g} m/s at the last sample "
+        msgs.append(f"the container may still move at up to {motion.end_speed:.3g} m/s at the last sample "
                     f"(from the {motion.end_speed_source}; at rest is <= {motion.end_speed_tol:.2g} m/s)")
     if traj.qd is not None:
         k = int(np.argmax(np.abs(traj.qd[-1])))
@@ -158,7 +158,7 @@ def _turning_motion(motion, orient, ends_at_rest: bool, warnings: list[str]):
     rate, rate_tol = orient.end_rate()
     if rate > rate_tol:
         ends_at_rest = False
-        warnings.append(f"the container still turns at {np.degrees(rate):.3g} deg/s at the last "
+        warnings.append(f"the container may still turn at up to {np.degrees(rate):.3g} deg/s at the last "
                         f"sample (at rest is <= {np.degrees(rate_tol):.2g} deg/s): nothing can be "
                         "certified after the trajectory")
     span = orient.turning_span()
