@@ -60,11 +60,12 @@ def check_plan_cycles(dt: float, max_time: float, settle_time: float, path: str 
 
 def check_min_path_time(t_min: float, max_time: float, what: str, path: str | None = None,
                         line: int | None = None, field: str = "limits") -> None:
-    """A path whose velocity limits alone need longer than the command simulates."""
+    """A path whose limits alone need longer than the command simulates."""
     if t_min > max_time:
-        raise _refuse(f"{what} needs at least {t_min:.4g} s with the path's velocity limits "
-                      f"alone, more than the {max_time:g} s simulated: check the limits "
-                      "(velocity in m/s, yaw_velocity_deg in deg/s)", field, path, line)
+        raise _refuse(f"{what} needs at least {t_min:.4g} s with the path's velocity, "
+                      f"acceleration and jerk limits, more than the {max_time:g} s simulated: "
+                      "check the limits (m/s, m/s^2, m/s^3; yaw in deg/s, deg/s^2, deg/s^3)",
+                      field, path, line)
 
 
 def check_slosh_time(distances, liquid, alpha_lim: float, max_up_acc: float, max_time: float,
@@ -94,7 +95,8 @@ def check_segment_samples(max_time: float, dt: float) -> None:
         raise _refuse(f"--max-time {max_time:g} s at --dt {dt:g} s allows {n:.3g} samples per "
                       f"segment; the minimum-time problems are limited to {MAX_SEGMENT_SAMPLES} "
                       f"samples (each problem is solved several times in the search): raise --dt (>= "
-                      f"{max_time / MAX_SEGMENT_SAMPLES:.2g} s) or lower --max-time", "--dt")
+                      f"{max_time / MAX_SEGMENT_SAMPLES:.2g} s) or lower --max-time",
+                      "--max-time/--dt")
 
 
 def check_pass_through(waypoints, path: str | None = None) -> None:

@@ -109,7 +109,7 @@ def test_plan_sample_time_of_a_microsecond_is_refused(tmp_path):
 
 def test_plan_with_a_micrometre_per_second_limit_is_refused(tmp_path):
     p = _path(tmp_path, "limits: {velocity: 1.0", "limits: {velocity: 1.0e-6")
-    _refused(_timed("plan", p, "-o", tmp_path / "o.csv"), "velocity limits alone")
+    _refused(_timed("plan", p, "-o", tmp_path / "o.csv"), "with the path's velocity, acceleration and jerk limits")
 
 
 def test_bound_dt_of_ten_microseconds_is_refused():

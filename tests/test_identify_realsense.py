@@ -158,7 +158,7 @@ def test_bad_realsense_files(tmp_path):
     r = run("identify", bad, "--json")
     assert r.exit_code == 2 and "cannot open RealSense .db3" in r.stderr and r.stdout == ""
     r = run("identify", DATA / "synth_depth.bag", "--depth-scale", -1)
-    assert r.exit_code == 2 and "depth scale must be > 0" in r.stderr
+    assert r.exit_code == 2 and "'--depth-scale': -1 is out of range" in r.stderr
 
 
 @pytest.mark.parametrize("keep_topics, drop_topic, named", [

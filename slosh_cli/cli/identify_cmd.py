@@ -13,9 +13,10 @@ import numpy as np
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
-from slosh_cli.cli.options import NUMBER, OutputFile
+from slosh_cli.cli.options import NUMBER, Number, OutputFile
 from slosh_cli.errors import IdentificationError, InputError
 from slosh_cli.io.csv_table import parse_numbers
+from slosh_cli.io.recording import DEPTH_SCALE_RANGE
 
 
 def _roi_flag(text: str | None):
@@ -42,8 +43,9 @@ def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
 @click.argument("recording", type=click.Path())
 @click.option("--intrinsics", "intrinsics_path", default=None, metavar="FILE",
               help="Open3D PinholeCameraIntrinsic JSON (overrides the recording's).")
-@click.option("--depth-scale", type=NUMBER, default=None,
-              help="Depth units per metre (default: metadata, 1000; TUM 5000).")
+@click.option("--depth-scale", type=Number(minimum=DEPTH_SCALE_RANGE[0],
+                                          maximum=DEPTH_SCALE_RANGE[1]), default=None,
+              help="Depth units per metre (default: metadata, 1000; TUM 5000; 1 to 1e6).")
 @click.option("--roi", "roi_text", default=None, metavar="CX,CY,R",
               help="Disc of liquid surface in pixels (default: metadata, else automatic).")
 @click.option("--start", type=NUMBER, default=None, help="Start of the free decay, s after the first frame.")

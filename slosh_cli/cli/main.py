@@ -15,7 +15,7 @@ import click
 
 from slosh_cli import __version__
 from slosh_cli.cli.common import EXIT_ABORTED, EXIT_INPUT, EXIT_INTERNAL
-from slosh_cli.errors import InternalCheckError, SloshError
+from slosh_cli.errors import InternalCheckError, SloshError, shown
 
 # name -> module:attribute. Modules are imported only when their command runs (or for --help),
 # so `slosh --help` and `slosh --version` stay fast and import no heavy library.
@@ -92,6 +92,13 @@ class SloshGroup(click.Group):
             _fail(str(exc), EXIT_INPUT, debug)
         except click.ClickException as exc:
             _fail(exc.format_message(), exc.exit_code, debug)
+        except OSError as exc:
+            if exc.filename is None:   # not about a path the user gave: a bug
+                _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for "
+                      "the traceback)", EXIT_INTERNAL, debug)
+            # a path the system refuses before any reader opens it (a name too long, a
+            # component that is not a folder, no permission): the user's input, exit 2
+            _fail(f"{shown(str(exc.filename), 80)}: {exc.strerror or exc}", EXIT_INPUT, debug)
         except RecursionError as exc:   # a nesting no reader expected: still a bug, but say so
             _fail(f"internal error: RecursionError: {exc} (run again with --debug for the "
                   "traceback)", EXIT_INTERNAL, debug)

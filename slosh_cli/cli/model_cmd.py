@@ -50,10 +50,12 @@ def model(radius, fill, liquid, nu, output, as_json):
         raise InputError(f"tank theory fails for --radius {radius:g} m, --fill {fill:g} m: {exc}",
                          field="--radius/--fill") from exc
     problem = liquid_problem(omega, xi)
-    if problem is not None:
+    if problem is not None:   # xi alone out of range with a plausible omega_n: the viscosity
+        flags = ("--nu" if problem[0] == "xi" and liquid_problem(omega, 0.01) is None
+                 and nu is not None else "--radius/--fill")
         raise InputError(f"tank theory gives omega_n {omega:.4g} rad/s, xi {xi:.4g} for --radius "
                          f"{radius:g} m and --fill {fill:g} m (nu {nu_val:g} m^2/s): "
-                         f"{problem[1]}; radius and fill are in m", field="--radius/--fill")
+                         f"{problem[1]}; radius and fill are in m, nu in m^2/s", field=flags)
     lm = LiquidModel(omega_n=omega, xi=xi)
     mf = ModelFile(model=lm, xi_is_estimate=True,
                    source=f"tank theory, upright cylinder R = {radius:g} m, h = {fill:g} m; "

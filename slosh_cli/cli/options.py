@@ -16,10 +16,11 @@ class Number(click.ParamType):
     name = "number"
 
     def __init__(self, allow_inf: bool = False, minimum: float | None = None,
-                 open_min: bool = False) -> None:
+                 open_min: bool = False, maximum: float | None = None) -> None:
         self.allow_inf = allow_inf
         self.minimum = minimum
         self.open_min = open_min
+        self.maximum = maximum
 
     def convert(self, value, param, ctx):
         import math
@@ -41,6 +42,8 @@ class Number(click.ParamType):
         if self.minimum is not None and (val < self.minimum or (self.open_min and val == self.minimum)):
             self.fail(f"{val:g} is out of range: it must be {'>' if self.open_min else '>='} "
                       f"{self.minimum:g}", param, ctx)
+        if self.maximum is not None and val > self.maximum:
+            self.fail(f"{val:g} is out of range: it must be <= {self.maximum:g}", param, ctx)
         return val
 
 
@@ -48,6 +51,13 @@ NUMBER = Number()
 NUMBER_OR_INF = Number(allow_inf=True)
 POSITIVE = Number(minimum=0.0, open_min=True)
 NON_NEGATIVE = Number(minimum=0.0)
+MAX_WAIT_S = 86400.0
+"""The longest time a flag may ask a command to run, hold or wait (a day): beyond it a value is
+a typo (and 1e300 s overflows the clocks it is added to)."""
+SECONDS = Number(minimum=0.0, open_min=True, maximum=MAX_WAIT_S)
+SECONDS_OR_ZERO = Number(minimum=0.0, maximum=MAX_WAIT_S)
+SEED = click.IntRange(0, 2**32 - 1)
+"""A random seed: numpy's generators take 0 .. 2^32 - 1 here."""
 
 
 def liquid_options(f):

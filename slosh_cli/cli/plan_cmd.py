@@ -98,12 +98,12 @@ def _failure_named(path_file: str):
 def _check_work(spec, method: str) -> None:
     """Refuse, before planning, a path that asks for more than the planner may do (budget.py)."""
     from slosh_cli import budget
-    from slosh_cli.core.paths import min_travel_time, stop_distances
+    from slosh_cli.core.paths import min_path_time, stop_distances
     from slosh_cli.core.reactive.planner import PlanOptions
 
     fs = spec.robot.frame_state(spec.q0)
     start = np.array([*fs.position, fs.yaw])
-    t_min = min_travel_time(spec.waypoints, start, spec.limits)
+    t_min = min_path_time(spec.waypoints, start, spec.limits)
     budget.check_min_path_time(t_min, PlanOptions.max_time, "the path", spec.path)
     budget.check_slosh_time(stop_distances(spec.waypoints, start), spec.liquid, spec.alpha_lim,
                             float(spec.limits.acceleration[2]), PlanOptions.max_time, spec.path)

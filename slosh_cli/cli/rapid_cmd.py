@@ -48,7 +48,9 @@ def tooldata(meta: dict, where: str):
     return ToolData(tool=tool, mass=DEFAULT_TOOL_MASS_KG, cog=cog, assumed=True)
 
 
-def _certificate_lines(tf) -> list[str]:
+def certificate_lines(tf, says: str = "the module says so") -> list[str]:
+    """The certificate of ``tf`` as comment lines, with a warning on stderr when it does not pass
+    (a limit exceeded, joints beyond the robot's limits, or nothing to certify with)."""
     from slosh_cli.cli.options import resolve_liquid
     from slosh_cli.cli.verify_cmd import certify_file
 
@@ -58,14 +60,14 @@ def _certificate_lines(tf) -> list[str]:
         fc = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
         cert, violations = fc.cert, fc.violations
     except InputError as exc:
-        warn(f"{tf.path}: not certified ({exc.message}); the module says so")
+        warn(f"{tf.path}: not certified ({exc.message}); {says}")
         return ["NOT CERTIFIED: " + exc.message]
     lin, non = (math.degrees(cert.models[m].alpha_max) for m in ("linear", "nonlinear"))
     verdict = {True: "PASS", False: "FAIL", None: "no limit given"}[cert.passed]
     if violations:
         verdict = "FAIL (joints beyond the robot's limits)"
     if cert.passed is not True or violations:
-        warn(f"{tf.path}: the trajectory is not certified ({verdict}); the module says so")
+        warn(f"{tf.path}: the trajectory is not certified ({verdict}); {says}")
     return [f"certified (slosh verify) for the sampled trajectory of {tf.path}:",
             f"  liquid omega_n {mf.model.omega_n:.6g} rad/s, xi {mf.model.xi:.4g} (linear and nonlinear pendulum)",
             f"  alpha_max {lin:.3f} deg (linear), {non:.3f} deg (nonlinear) for all time; limit "
@@ -99,7 +101,7 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
               "(container frame on tool0: m, deg)",
               f"tooldata {name}_tool: mass {tool.mass:g} kg" + (" (ASSUMED: no tool.mass_kg in the path file)"
                                                               if tool.assumed else "")]
-    header += _certificate_lines(tf)
+    header += certificate_lines(tf)
     q_deg = np.degrees(traj.q)
     if spec.egm:
         qd = traj.qd if traj.qd is not None else np.gradient(traj.q, traj.t, axis=0)

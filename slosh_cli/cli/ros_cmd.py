@@ -37,9 +37,14 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
         msg = joint_trajectory(tf.traj, frame_id)
     except InputError as exc:
         raise InputError(exc.message, path=traj, field=exc.field) from exc
+    from slosh_cli.cli.rapid_cmd import certificate_lines
+
+    # warns as rapid does (not certified, joints out of range); the YAML's comment says it too
+    cert = certificate_lines(tf, "the YAML's comment says so" if yaml_path else "exported as is")
     if yaml_path:
         write_yaml(yaml_path, msg, f"trajectory_msgs/msg/JointTrajectory from {traj} (slosh ros)\n"
-                                   "execute as is: re-timing (MoveIt TOTG, Ruckig smoothing) voids the certificate")
+                                   "execute as is: re-timing (MoveIt TOTG, Ruckig smoothing) voids the certificate\n"
+                                   + "\n".join(cert))
     if mcap_path:
         write_mcap(mcap_path, msg)
     outputs.commit()

@@ -9,7 +9,14 @@ from pathlib import Path
 import click
 
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, info, warn
-from slosh_cli.cli.options import NUMBER, OutputFile
+from slosh_cli.cli.options import (
+    MAX_WAIT_S,
+    POSITIVE,
+    SECONDS,
+    SECONDS_OR_ZERO,
+    Number,
+    OutputFile,
+)
 from slosh_cli.errors import InputError
 
 EXIT_INTERRUPTED = 130
@@ -25,19 +32,19 @@ _KEEP_META = ("robot", "flange", "tool", "tool_mass_kg", "tool_cog_m", "omega_n"
 @click.option("--bind", "host", default="0.0.0.0", show_default=True,
               help="Local address to listen on: the PC's address on the robot's network "
                    "(127.0.0.1 for a simulated controller on this machine).")
-@click.option("--start-tol", "start_tol_deg", default=0.1, show_default=True, type=NUMBER,
+@click.option("--start-tol", "start_tol_deg", default=0.1, show_default=True, type=POSITIVE,
               help="deg: start only when every fed-back joint is this close to the first sample.")
-@click.option("--start-hold", default=0.1, show_default=True, type=NUMBER,
+@click.option("--start-hold", default=0.1, show_default=True, type=SECONDS_OR_ZERO,
               help="s the first sample is held once the robot matches it (covers EGMRunJoint \\RampInTime).")
-@click.option("--end-hold", default=2.0, show_default=True, type=NUMBER,
+@click.option("--end-hold", default=2.0, show_default=True, type=SECONDS_OR_ZERO,
               help="s the last sample is held after the motion, or until the robot ends the session.")
-@click.option("--max-deviation", "max_dev_deg", default=3.0, show_default=True, type=NUMBER,
+@click.option("--max-deviation", "max_dev_deg", default=3.0, show_default=True, type=POSITIVE,
               help="deg: stop (and hold) if a fed-back joint is farther than this from the reference.")
-@click.option("--silence-ms", default=200.0, show_default=True, type=NUMBER,
+@click.option("--silence-ms", default=200.0, show_default=True, type=Number(minimum=0.0, open_min=True, maximum=1000 * MAX_WAIT_S),
               help="ms without a message after which the robot counts as having stopped answering.")
-@click.option("--wait-robot", default=30.0, show_default=True, type=NUMBER,
+@click.option("--wait-robot", default=30.0, show_default=True, type=SECONDS,
               help="s to wait for the robot's first message.")
-@click.option("--wait-start", default=10.0, show_default=True, type=NUMBER,
+@click.option("--wait-start", default=10.0, show_default=True, type=SECONDS,
               help="s to wait for the robot to be at the first sample.")
 @click.option("--log", "log_path", type=OutputFile(), default=None,
               help="Trajectory CSV of the fed-back joints (plan time t_s, q1_deg..): 'slosh verify' it.")

@@ -8,7 +8,7 @@ import click
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress
-from slosh_cli.cli.options import NUMBER, OutputFile
+from slosh_cli.cli.options import NUMBER, SEED, OutputFile
 from slosh_cli.errors import InputError, ModelError
 from slosh_cli.io.csv_table import parse_numbers
 
@@ -78,7 +78,7 @@ def _pair(text: str | None) -> tuple[float, float]:
 @click.option("--with-roi", is_flag=True, help="Write the true ROI into recording.yaml.")
 @click.option("--with-colour", is_flag=True,
               help="RealSense output: record a colour stream beside the depth stream.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=SEED, default=0, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius, fill,

@@ -91,6 +91,21 @@ def min_travel_time(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLi
     return float(np.sum(np.max(legs, axis=1)))
 
 
+def min_path_time(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimits) -> float:
+    """A lower bound of the path's time with all its limits, s: :func:`min_travel_time`, or each
+    stop-to-stop segment (pass-through waypoints inside) at least the per-axis rest-to-rest
+    time that the acceleration and jerk limits allow on its straight per-axis distance d,
+    2 sqrt(d / a) (bang-bang acceleration) and (32 d / j)^(1/3) (bang-bang jerk), if longer."""
+    targets = task_targets(waypoints, start)
+    stops = np.vstack([np.asarray(start, dtype=float)[None, :4],
+                       targets[[not w.pass_through for w in waypoints]]])
+    d = np.abs(np.diff(stops, axis=0))
+    rest = np.maximum(2.0 * np.sqrt(d / np.asarray(limits.acceleration)[None, :]),
+                      np.cbrt(32.0 * d / np.asarray(limits.jerk)[None, :]))
+    return max(min_travel_time(waypoints, start, limits),
+               float(np.sum(np.max(rest, axis=1), initial=0.0)))
+
+
 def stop_distances(waypoints: list[Waypoint], start: np.ndarray) -> list[float]:
     """Straight-line distances (m) from stop to stop (the start pose first), pass-through
     waypoints skipped."""

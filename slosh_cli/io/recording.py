@@ -38,6 +38,11 @@ from slosh_cli.io.intrinsics_file import intrinsics_json, read_intrinsics
 from slosh_cli.io.yaml_doc import dump_yaml, finite_number, read_yaml
 
 
+DEPTH_SCALE_RANGE = (1.0, 1e6)
+"""Depth units per metre a recording may have: 1 m to 1 um per unit (cameras write 1000, mm,
+or 10000; TUM 5000): outside it a value is a typo, and every depth would be out of range."""
+
+
 # ----------------------------------------------------------------------------- PNG frames
 def encode_depth_png(img: np.ndarray) -> bytes:
     import cv2
@@ -93,9 +98,10 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
     table_path = root / "frames.csv"
     t_arr, files = _listed_frames(_frames_csv_rows(table_path), table_path, root, "t")
     scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
-    if not (finite_number(scale) or 0) > 0:
-        raise InputError(f"depth_scale must be a finite number > 0 of units per metre, got "
-                         f"{shown(scale)}", path=ypath, field="depth_scale")
+    lo, hi = DEPTH_SCALE_RANGE
+    if not lo <= (finite_number(scale) or 0) <= hi:
+        raise InputError(f"depth_scale must be a number of depth units per metre in {lo:g} to "
+                         f"{hi:g} (1000: mm), got {shown(scale)}", path=ypath, field="depth_scale")
     return PngFrames("folder", str(root), k, float(scale), t_arr, files,
                      _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
 

@@ -44,6 +44,10 @@ from slosh_cli.errors import ModelError
 KINECT_V2 = Intrinsics(512, 424, 365.0, 365.0, 255.5, 205.5)
 
 
+MAX_SHAKE_PAST_S = 60.0
+"""How long after the recording's end its shake may go on, s (simulated, never seen)."""
+
+
 @dataclass(frozen=True)
 class SynthConfig:
     """Everything that defines a synthetic recording (SI units, angles in degrees)."""
@@ -88,6 +92,10 @@ class SynthConfig:
              "amplitude must be in (0, 20] deg"),
             ("still_s", lambda: self.still_s >= 0, "still must be >= 0 s"),
             ("excite_cycles", lambda: self.excite_cycles >= 1, "shake (excitation) cycles must be >= 1"),
+            # the amplitude is set at the shake's end, so the render simulates up to it
+            ("excite_cycles", lambda: self.still_s + self.excite_cycles * 2 * np.pi / self.omega_n
+             <= self.duration + MAX_SHAKE_PAST_S, f"the shake (cycles x periods of omega_n) "
+             f"must end within {MAX_SHAKE_PAST_S:g} s after the recording"),
             ("noise_scale", lambda: self.noise_scale >= 0, "noise scale must be >= 0"),
             ("dropout", lambda: 0 <= self.dropout < 0.5, "dropout must be in [0, 0.5)"),
             ("flying", lambda: 0 <= self.flying <= 1, "flying must be in [0, 1]"),

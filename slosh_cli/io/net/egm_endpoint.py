@@ -16,6 +16,7 @@ Joint values on the wire are degrees and deg/s (EGM's units); SI everywhere else
 
 from __future__ import annotations
 
+import errno
 import socket
 import time
 from dataclasses import dataclass
@@ -63,8 +64,12 @@ class EgmEndpoint(EGM):
             sock.bind((host, port))
         except OSError as exc:
             sock.close()
-            raise InputError(f"cannot listen on UDP {host}:{port}: {exc.strerror or exc} "
-                             "(is another program using the port?)", field="--port") from exc
+            if exc.errno == errno.EADDRINUSE:   # the port; anything else is the address
+                raise InputError(f"cannot listen on UDP {host}:{port}: {exc.strerror or exc} "
+                                 "(is another program using the port?)", field="--port") from exc
+            raise InputError(f"cannot listen on UDP {host}:{port}: {exc.strerror or exc} (give "
+                             "an address of this machine on the robot's network, or 127.0.0.1)",
+                             field="--bind") from exc
         # the attributes EGM.__init__ would set, without its bind to every interface
         self.socket = sock
         self.send_sequence_number = 0
