@@ -85,3 +85,24 @@ def test_ros_export_says_when_the_joints_are_beyond_the_robot(tmp_path):
     assert res.exit_code == 0, res.output
     assert "joints beyond the robot's limits" in res.stderr
     assert "joints beyond the robot's limits" in (tmp_path / "bad.yaml").read_text()
+
+
+def test_a_missing_listed_frame_is_named(tmp_path):
+    """A file frames.csv lists but the folder lacks: still skipped and counted, now named."""
+    import shutil
+
+    rec = tmp_path / "rec"
+    shutil.copytree(DATA / "sample_recording", rec)
+    (rec / "depth" / "000010.png").unlink()
+    res = invoke("identify", rec, "--quiet", "--json")
+    assert res.exit_code == 0, res.output
+    assert "1 listed frame file(s) missing" in res.stderr and "000010.png" in res.stderr
+
+
+def test_a_quoted_number_in_a_path_file_says_so(tmp_path):
+    p = tmp_path / "p.yaml"
+    text = (DATA / "sample_path.yaml").read_text()
+    assert "alpha_lim_deg: 15 " in text
+    p.write_text(text.replace("alpha_lim_deg: 15 ", "alpha_lim_deg: '15' "))
+    line = one_line(invoke("plan", p, "-o", tmp_path / "t.csv"))
+    assert "field 'alpha_lim_deg'" in line and "a quoted number" in line

@@ -109,6 +109,10 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
             stack.enter_context(helper)
         source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
         _check_span(source, start, end)
+        missing = source.missing() if hasattr(source, "missing") else []
+        if missing:
+            warn(f"{source.path}: {len(missing)} listed frame file(s) missing (first: "
+                 f"{missing[0]}): skipped, counted as unreadable")
         opts = _options(source, roi_given, start, end, min_cycles)
         if helper is not None and opts.roi_circle is not None:   # the recording names its ROI
             helper.kill()   # no waiting for its open3d import

@@ -118,6 +118,12 @@ class PngFrames:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    def missing(self) -> list[str]:
+        """The listed frame files that are not there (skipped and counted as unreadable)."""
+        import os
+
+        return [f for f in self.files if not os.path.exists(f)]
+
     def read(self, i: int) -> np.ndarray | None:
         img = read_depth_png(self.files[i], self.intrinsics)
         if img is None:

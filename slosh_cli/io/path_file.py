@@ -49,6 +49,7 @@ from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.core.tilt_plan.planner import DEFAULT_TILT_DEG
 from slosh_cli.errors import InputError, KinematicsError, shown
+from slosh_cli.io.csv_table import parse_number
 from slosh_cli.io.model_file import ModelFile, model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
 from slosh_cli.io.yaml_doc import finite_number, read_yaml
@@ -133,7 +134,9 @@ class _Lines:
 def _num(val: Any, what: str, err, positive: bool = False, nonneg: bool = False) -> float:
     num = finite_number(val)
     if num is None:
-        raise err(f"{what} must be a finite number, got {shown(val)}")
+        quoted = isinstance(val, str) and parse_number(val.strip()) is not None
+        got = f"the text '{shown(val)}' (a quoted number: unquote it)" if quoted else shown(val)
+        raise err(f"{what} must be a finite number, got {got}")
     if positive and not num > 0:
         raise err(f"{what} must be > 0, got {num:g}")
     if nonneg and num < 0:

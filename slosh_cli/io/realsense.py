@@ -100,7 +100,8 @@ def _choose(rs, dev, path: Path, stream_index: int | None):
     indices = [p.stream_index() for _, p, _ in streams]
     if stream_index is not None:
         if stream_index not in indices:
-            raise InputError(f"no depth stream with index {stream_index}; the recording has "
+            raise InputError(f"no depth stream with index {stream_index}; the recording's "
+                             f"depth stream{'s have' if len(indices) > 1 else ' has'} index "
                              f"{', '.join(map(str, indices))}", path=str(path),
                              field="--stream-index")
         return streams[indices.index(stream_index)]
