@@ -106,3 +106,23 @@ def test_a_quoted_number_in_a_path_file_says_so(tmp_path):
     p.write_text(text.replace("alpha_lim_deg: 15 ", "alpha_lim_deg: '15' "))
     line = one_line(invoke("plan", p, "-o", tmp_path / "t.csv"))
     assert "field 'alpha_lim_deg'" in line and "a quoted number" in line
+
+
+@pytest.mark.parametrize("old, new, command", [
+    ("velocity: 1.0,", "velocity: 1.0e9,", ["plan", "--alpha-lim", "inf", "--method", "optimal"]),
+    ("acceleration: 5.0,", "acceleration: 1.0e9,", ["bound"]),
+])
+def test_a_limit_far_beyond_reach_plans_as_the_reachable_one(tmp_path, old, new, command):
+    """A velocity or acceleration limit no motion of the path can come near (1e9) plans and
+    bounds as one at 10x the reachable value: the SOCP said 'no rest-to-rest motion' for it."""
+    import json
+
+    p = tmp_path / "p.yaml"
+    text = (DATA / "sample_path.yaml").read_text()
+    assert old in text
+    p.write_text(text.replace(old, new))
+    name, *flags = command
+    out = ["-o", tmp_path / "t.csv"] if name == "plan" else []
+    res = invoke(name, p, *flags, *out, "--json", *(["--quiet"] if name == "plan" else []))
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)

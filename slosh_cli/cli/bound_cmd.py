@@ -10,6 +10,7 @@ import numpy as np
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF
+from slosh_cli.cli.plan_cmd import with_reachable_limits
 from slosh_cli.cli.robust_opts import bound_liquids, box_dict, box_options, spec_with_box
 from slosh_cli.errors import InputError
 
@@ -59,6 +60,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     spec, box = spec_with_box(spec, None, box_omega_n, box_xi, robust_k)
+    spec = with_reachable_limits(spec)
     budget.check_pass_through(spec.waypoints, spec.path)
     budget.check_segments(spec.waypoints, spec.path)
     fs0 = spec.robot.frame_state(spec.q0)

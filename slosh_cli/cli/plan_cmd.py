@@ -95,6 +95,15 @@ def _failure_named(path_file: str):
         raise InfeasibleError(f"{path_file}: {exc}") from exc
 
 
+def with_reachable_limits(spec):
+    """``spec`` with limits the path can never come near lowered (core/paths.reachable_limits)."""
+    from slosh_cli.core.paths import reachable_limits
+
+    fs = spec.robot.frame_state(spec.q0)
+    limits = reachable_limits(spec.limits, spec.waypoints, np.array([*fs.position, fs.yaw]))
+    return spec if limits is spec.limits else dataclasses.replace(spec, limits=limits)
+
+
 def _check_work(spec, method: str) -> None:
     """Refuse, before planning, a path that asks for more than the planner may do (budget.py)."""
     from slosh_cli import budget
@@ -184,6 +193,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
     _check_work(spec, method)
+    spec = with_reachable_limits(spec)
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
 

@@ -6,6 +6,7 @@ The task is the container frame's (x, y, z, yaw) in the robot base frame: metres
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,6 +105,28 @@ def min_path_time(waypoints: list[Waypoint], start: np.ndarray, limits: TaskLimi
                       np.cbrt(32.0 * d / np.asarray(limits.jerk)[None, :]))
     return max(min_travel_time(waypoints, start, limits),
                float(np.sum(np.max(rest, axis=1), initial=0.0)))
+
+
+REACHABLE_MARGIN = 10.0
+"""How far above what the path can ever reach a limit is kept as given (reachable_limits)."""
+
+
+def reachable_limits(limits: TaskLimits, waypoints: list[Waypoint], start: np.ndarray) -> TaskLimits:
+    """The limits with a velocity or acceleration no motion of this path can come near lowered
+    to REACHABLE_MARGIN times what it can reach: a rest-to-rest motion whose axis travels D in
+    total (the legs' per-axis distances summed, taken as at least 1 m or 1 rad) reaches at most the acceleration
+    (j^2 D / 2)^(1/3) (bang-bang jerk) and the speed sqrt(a D) (bang-bang acceleration). Such a
+    limit never binds, so lowering it changes no plan; it keeps the solvers' numbers in range
+    (a velocity limit of 1e9 m/s made the minimum-time SOCP report no solution)."""
+    pts = np.vstack([np.asarray(start, dtype=float)[None, :4], task_targets(waypoints, start)])
+    # at least 1 m (1 rad): only limits far beyond any path of a robot cell are touched
+    travel = np.maximum(np.sum(np.abs(np.diff(pts, axis=0)), axis=0), 1.0)
+    jerk = np.asarray(limits.jerk, dtype=float)
+    acc = np.minimum(limits.acceleration, REACHABLE_MARGIN * np.cbrt(jerk**2 * travel / 2.0))
+    vel = np.minimum(limits.velocity, REACHABLE_MARGIN * np.sqrt(acc * travel))
+    if np.array_equal(acc, limits.acceleration) and np.array_equal(vel, limits.velocity):
+        return limits
+    return dataclasses.replace(limits, velocity=vel, acceleration=acc)
 
 
 def stop_distances(waypoints: list[Waypoint], start: np.ndarray) -> list[float]:
