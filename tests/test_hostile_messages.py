@@ -185,3 +185,13 @@ def test_unix_epoch_timestamps_give_the_same_certificate(tmp_path):
         assert got["models"][name]["t_max_s"] == pytest.approx(
             ref["models"][name]["t_max_s"] + 1.7e9, abs=1e-3)
     assert got["motion_end_s"] == pytest.approx(ref["motion_end_s"] + 1.7e9, abs=1e-3)
+
+
+@pytest.mark.parametrize("sep", [";", "\t"])
+def test_a_csv_with_another_separator_says_so(tmp_path, sep):
+    """It was "'0;0;0;0' is not a number" with the whole header as the field."""
+    p = tmp_path / "t.csv"
+    p.write_text(sep.join(["t_s", "x_m", "y_m", "z_m"]) + "\n"
+                 + "\n".join(sep.join([str(0.004 * i), "0", "0", "0"]) for i in range(5)) + "\n")
+    line = _only_error_line(invoke("verify", p, "--omega-n", 22.7, "--xi", 0.01).stderr)
+    assert f"{p}:1" in line and "not commas" in line

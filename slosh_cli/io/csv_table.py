@@ -100,6 +100,12 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
             continue
         cells = [c.strip() for c in line.split(",")]
         if columns is None:
+            if len(cells) == 1:   # one name with ';' or tabs in it: another separator
+                sep = next((s for s in (";", "\t", "|") if s in line), None)
+                if sep is not None:
+                    raise InputError(f"the header is separated by {sep!r}, not commas: write the "
+                                     "file comma-separated (t_s,x_m,y_m,...), decimals with a "
+                                     "point", path=path, line=lineno)
             columns = cells
             header_line = lineno
             _check_header(columns, path, lineno)
