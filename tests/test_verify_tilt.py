@@ -136,6 +136,12 @@ def test_quaternion_norm_is_checked_with_the_line(tmp_path):
     with pytest.raises(InputError) as e:
         read_trajectory(bad)
     assert e.value.line == 3 and e.value.field == "qw" and "norm 0.9" in str(e.value)
+    # a unit quaternion printed to 4 decimals is exact to its digits (norm 1 +- 1e-4): read
+    q = np.array([np.cos(0.3), np.sin(0.3) * 0.6, np.sin(0.3) * 0.8, 0.0])
+    four = _csv(tmp_path, hdr, ["0,0,0,0," + ",".join(f"{v:.4f}" for v in q),
+                                "1,0,0,0," + ",".join(f"{v:.4f}" for v in q)])
+    assert abs(np.linalg.norm(np.round(q, 4)) - 1) > 1e-6
+    assert read_trajectory(four).traj.rotation.shape == (2, 3, 3)
     part = _csv(tmp_path, "t_s,x_m,y_m,z_m,qw,qx,qy", ["0,0,0,0,1,0,0", "1,0,0,0,1,0,0"])
     with pytest.raises(InputError, match="all of qw, qx, qy, qz; missing qz"):
         read_trajectory(part)
