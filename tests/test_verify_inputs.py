@@ -52,8 +52,11 @@ def test_zero_accelerations_while_the_container_moves_half_a_metre(tmp_path):
     res = invoke("verify", p)
     assert_one_line_error(res, "acceleration columns (ax_mps2, ay_mps2, az_mps2) contradict the positions",
                           "x_m", "along x", "field 'ax_mps2'")
+    # found on the shortest stride that shows it (the one-step difference's tolerance counts
+    # t's printed rounding, 0.5 ms here, times the speed), where the positions accelerate and
+    # the columns say 0
     d = acceleration_discrepancy(t, pos, 0 * acc, "linear")
-    assert abs(d.implied) == pytest.approx(np.max(np.abs(acc[:, 0])), rel=0.01)
+    assert d is not None and d.given == 0 and abs(d.implied) > d.tolerance > 0
 
 
 def test_accelerations_of_the_wrong_sign_or_scale_are_refused():

@@ -251,19 +251,41 @@ def test_a_container_still_moving_at_the_end_is_never_at_rest(tmp_path, rate_hz,
     assert "NOT at rest" in res.stdout and "may still move" in res.stderr
 
 
-def test_a_hold_printed_to_a_tenth_of_a_mm_is_at_rest(tmp_path):
-    """The other side: positions printed to 0.1 mm that stop and hold for 2.5 s are at rest (the
-    longer strides see the hold that the last three samples' rounding hides: 3 samples 10 ms
-    apart allow 0.1 mm / 10 ms = 10 mm/s). Whole mm would need about 10 s of hold or velocity
-    columns (README, "verify")."""
+def test_a_hold_printed_to_the_micrometre_is_at_rest(tmp_path):
+    """The other side: positions printed to 1 um at 100 Hz that stop and hold are at rest (the
+    last three samples' rounding allows 0.2 mm/s). Coarser digits cannot show a rest at this
+    rate (README, "verify": velocity columns or finer digits)."""
     from conftest import invoke
 
     t = np.arange(0, 4.0, 0.01)
     s = np.clip(t / 1.5, 0, 1)
     x = 0.4 + 0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5)
-    rows = [f"{ti:.2f},{1000 * xi:.1f},0,400" for ti, xi in zip(t, x)]
+    rows = [f"{ti:.2f},{xi:.6f},0,0.4" for ti, xi in zip(t, x)]
     p = tmp_path / "held.csv"
-    p.write_text("t_s,x_mm,y_mm,z_mm\n" + "\n".join(rows) + "\n")
+    p.write_text("t_s,x_m,y_m,z_m\n" + "\n".join(rows) + "\n")
     res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008)
     assert res.exit_code == 0, res.output
     assert "container at rest after it" in res.stdout
+
+
+@pytest.mark.parametrize("case", ["late_start", "aliased"])
+def test_a_motion_only_the_last_samples_show_is_not_rest(tmp_path, case):
+    """A long rest that starts to move in its last 4 samples (0.02 m/s at the end), or a 2 mm
+    oscillation whose period is 32 samples (22 mm/s at the end): a longer stride's parabola
+    sees a rest in both; only the last samples can say (an earlier version took the smallest
+    bound over strides and certified both)."""
+    from conftest import invoke
+
+    h, n = 0.01, 300
+    t = np.arange(n) * h
+    if case == "late_start":
+        s = np.clip(t - t[n - 5], 0, None)
+        x = 0.5 * 0.5 * s**2
+    else:
+        x = 0.002 * np.sin(2 * np.pi * t / (32 * h))
+    rows = [f"{ti:.2f},{xi:.9f},0,0.4" for ti, xi in zip(t, x)]
+    p = tmp_path / "late.csv"
+    p.write_text("t_s,x_m,y_m,z_m\n" + "\n".join(rows) + "\n")
+    res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008, "--alpha-lim", 60)
+    assert res.exit_code == 1, res.output
+    assert "NOT at rest" in res.stdout

@@ -60,7 +60,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     spec, box = spec_with_box(spec, None, box_omega_n, box_xi, robust_k)
-    spec = with_reachable_limits(spec)
+    spec = with_reachable_limits(spec, jerk_limited=use_jerk)
     budget.check_pass_through(spec.waypoints, spec.path)
     budget.check_segments(spec.waypoints, spec.path)
     fs0 = spec.robot.frame_state(spec.q0)

@@ -95,12 +95,13 @@ def _failure_named(path_file: str):
         raise InfeasibleError(f"{path_file}: {exc}") from exc
 
 
-def with_reachable_limits(spec):
+def with_reachable_limits(spec, jerk_limited: bool = True):
     """``spec`` with limits the path can never come near lowered (core/paths.reachable_limits)."""
     from slosh_cli.core.paths import reachable_limits
 
     fs = spec.robot.frame_state(spec.q0)
-    limits = reachable_limits(spec.limits, spec.waypoints, np.array([*fs.position, fs.yaw]))
+    limits = reachable_limits(spec.limits, spec.waypoints, np.array([*fs.position, fs.yaw]),
+                              jerk_limited)
     return spec if limits is spec.limits else dataclasses.replace(spec, limits=limits)
 
 

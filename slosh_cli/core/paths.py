@@ -111,7 +111,8 @@ REACHABLE_MARGIN = 10.0
 """How far above what the path can ever reach a limit is kept as given (reachable_limits)."""
 
 
-def reachable_limits(limits: TaskLimits, waypoints: list[Waypoint], start: np.ndarray) -> TaskLimits:
+def reachable_limits(limits: TaskLimits, waypoints: list[Waypoint], start: np.ndarray,
+                     jerk_limited: bool = True) -> TaskLimits:
     """The limits with a velocity or acceleration no motion of this path can come near lowered
     to REACHABLE_MARGIN times what it can reach: a rest-to-rest motion whose axis travels D in
     total (the legs' per-axis distances summed, taken as at least 1 m or 1 rad) reaches at most the acceleration
@@ -122,7 +123,9 @@ def reachable_limits(limits: TaskLimits, waypoints: list[Waypoint], start: np.nd
     # at least 1 m (1 rad): only limits far beyond any path of a robot cell are touched
     travel = np.maximum(np.sum(np.abs(np.diff(pts, axis=0)), axis=0), 1.0)
     jerk = np.asarray(limits.jerk, dtype=float)
-    acc = np.minimum(limits.acceleration, REACHABLE_MARGIN * np.cbrt(jerk**2 * travel / 2.0))
+    acc = np.asarray(limits.acceleration, dtype=float)
+    if jerk_limited:   # without the jerk limit (bound --no-jerk) any acceleration is reachable
+        acc = np.minimum(acc, REACHABLE_MARGIN * np.cbrt(jerk**2 * travel / 2.0))
     vel = np.minimum(limits.velocity, REACHABLE_MARGIN * np.sqrt(acc * travel))
     if np.array_equal(acc, limits.acceleration) and np.array_equal(vel, limits.velocity):
         return limits

@@ -127,16 +127,10 @@ def _position_error(t: np.ndarray, pos: np.ndarray) -> _WindowMax:
 
 
 def _time_error(t: np.ndarray) -> float:
-    """How far a printed time may be from the sample's time, s: 0 for a grid whose every step is
-    a whole multiple of the median step (a fixed sample time, samples dropped or not: printed as
-    it is, 0.004 is 0.004), else half the time column's printed step (1024 Hz printed to 1 us, a
-    jittered log)."""
+    """How far a printed time may be from the sample's time, s: half the time column's printed
+    step. A grid that looks exact (0.004, 0.008, ...) may be a jittered log printed to 1 ms, so
+    it is not taken as exact (the longer strides still see a contradiction)."""
     if t.size < 2:
-        return 0.0
-    steps = np.diff(t)
-    med = float(np.median(steps))
-    ratio = steps / med
-    if np.all(np.abs(ratio - np.round(ratio)) <= 1e-9 * np.maximum(1.0, ratio)):
         return 0.0
     return 0.5 * column_resolution(t)
 

@@ -30,8 +30,8 @@ REST_RATE = 1e-4
 """Turning rate below which the container counts as not turning, rad/s (as REST_SPEED, m/s)."""
 END_RATE_TOL = 1e-3
 """A container turning faster than this at the last sample (rad/s) does not end at rest."""
-END_RATE_SAMPLES = 97
-"""The last samples whose orientations estimate the end rate (strides up to 32 samples)."""
+END_RATE_SAMPLES = 4
+"""The last samples whose orientations estimate the end rate (pivot.end_slope_bound)."""
 UPRIGHT_TOL = 1e-9
 """Largest tilt (rad) and turn between samples of a container treated as upright and still."""
 _POLE = 1e-6
@@ -78,8 +78,8 @@ class ContainerOrientation:
         """The turning rate at the last sample, at most, and the rest threshold, rad/s.
 
         As the container's end speed from its positions (:func:`.pivot.end_slope_bound`): the
-        slope at the last sample of the parabolas through the last orientations (their rotation
-        vectors from the last one) plus its error, the smallest over the strides tried.
+        slope at the last sample of the parabola through the last three orientations (their
+        rotation vectors from the last one) plus its error.
         """
         if self.t.size < 3:
             return float(np.linalg.norm(self.omega[-1])), END_RATE_TOL

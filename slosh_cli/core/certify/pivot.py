@@ -127,16 +127,17 @@ def column_resolution(values: np.ndarray) -> float:
 
 
 def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
-    """An upper estimate of |dx/dt| at the last sample of the rows ``x`` (N, k) at times ``t``.
+    """An upper estimate of |dx/dt| at the last sample of the rows ``x`` (N, k) at times ``t``:
+    the slope at the last sample of the parabola through the last three samples (exact for a
+    constant second derivative), plus its errors: the rows' rounding (each exact to half
+    ``resolution``, one per column or one for all, through the weights) and, where four samples
+    are there, the third difference's term (about h^2 |d3x/dt3| / 3).
 
-    Per stride m = 1, 2, 4, ...: the slope at the last sample of the parabola through the
-    samples N-1-2m, N-1-m, N-1 (exact for a constant second derivative), plus its errors: the
-    rows' rounding (each exact to half ``resolution``, one per column or one for all, through
-    the weights) and, where four
-    samples are there, the third difference's term (about h^2 |d3x/dt3| / 3). The smallest
-    such sum over the strides: a long hold shows a rest that the last three samples' rounding
-    hides (positions printed to the mm). The slope plus its error, never the slope alone, is
-    what must be below a rest threshold: the container could be moving by that error.
+    The slope plus its error, never the slope alone, is what must be below a rest threshold: the
+    container could be moving by that error. Only the last samples can say so: a longer stride
+    would miss a motion that starts in its last samples or repeats at the stride, so a file
+    printed too coarsely for its sample rate cannot show a rest (positions to the mm at 100 Hz
+    allow 0.35 m/s); velocity columns, or finer digits, can.
     """
     n = t.size
     res = float(np.linalg.norm(np.broadcast_to(np.asarray(resolution, float), (x.shape[1],))))
@@ -144,20 +145,15 @@ def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
         return 0.0
     if n < 3:
         return float(np.linalg.norm((x[-1] - x[-2]) / (t[-1] - t[-2])) + res / (t[-1] - t[-2]))
-    best, m = np.inf, 1
-    while 2 * m < n:
-        t0, t1, t2 = t[-1 - 2 * m], t[-1 - m], t[-1]
-        w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
-        w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
-        w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
-        v = w0 * x[-1 - 2 * m] + w1 * x[-1 - m] + w2 * x[-1]
-        err = 0.5 * res * (abs(w0) + abs(w1) + abs(w2))
-        if 3 * m < n:
-            third = x[-1] - 3 * x[-1 - m] + 3 * x[-1 - 2 * m] - x[-1 - 3 * m]
-            err += float(np.linalg.norm(third)) / (3.0 * (t2 - t1))
-        best = min(best, float(np.linalg.norm(v)) + err)
-        m *= 2
-    return best
+    t0, t1, t2 = t[-3], t[-2], t[-1]
+    w0 = (t2 - t1) / ((t0 - t1) * (t0 - t2))
+    w1 = (t2 - t0) / ((t1 - t0) * (t1 - t2))
+    w2 = (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1))
+    v = w0 * x[-3] + w1 * x[-2] + w2 * x[-1]
+    err = 0.5 * res * (abs(w0) + abs(w1) + abs(w2))
+    if n >= 4:
+        err += float(np.linalg.norm(x[-1] - 3 * x[-2] + 3 * x[-3] - x[-4])) / (3.0 * (t2 - t1))
+    return float(np.linalg.norm(v)) + err
 
 
 def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, str]:
@@ -165,8 +161,8 @@ def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, s
     threshold to compare it with, and its source: the velocity columns' last row plus its
     rounding if there are velocity columns, else the positions."""
     if traj.velocity is not None:
-        v = traj.velocity[-1]
-        err = 0.5 * float(np.linalg.norm(varying_resolution(traj.velocity)))
+        v = traj.velocity[-1]   # the last value itself is known to half its column's step
+        err = 0.5 * column_resolution(traj.velocity) * np.sqrt(v.size)
         return float(np.linalg.norm(v) + err), END_SPEED_TOL, "velocity columns"
     x = np.asarray(positions, dtype=float)
     return (end_slope_bound(traj.t, x, varying_resolution(x)), END_SPEED_TOL,
