@@ -289,3 +289,18 @@ def test_a_motion_only_the_last_samples_show_is_not_rest(tmp_path, case):
     res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008, "--alpha-lim", 60)
     assert res.exit_code == 1, res.output
     assert "NOT at rest" in res.stdout
+
+
+def test_a_heading_still_turning_at_the_end_is_not_rest(tmp_path):
+    """A yaw column turning at 0.015 rad/s up to its last sample (positions still): the heading
+    was left out of the rest check, and the file was certified at rest."""
+    from conftest import invoke
+
+    t = np.arange(300) * 0.01
+    yaw = np.degrees(np.where(t > 2.9, 0.015 * (t - 2.9), 0.0))
+    rows = [f"{ti:.2f},0.4,0,0.4,{y:.9f}" for ti, y in zip(t, yaw)]
+    p = tmp_path / "yaw.csv"
+    p.write_text("t_s,x_m,y_m,z_m,yaw_deg\n" + "\n".join(rows) + "\n")
+    res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008, "--alpha-lim", 60)
+    assert res.exit_code == 1, res.output
+    assert "NOT at rest" in res.stdout and "turn about the vertical" in res.stderr

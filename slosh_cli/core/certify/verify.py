@@ -33,13 +33,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PPoly
 
-from slosh_cli.core.certify.orientation import container_orientation
+from slosh_cli.core.certify.orientation import END_RATE_TOL, container_orientation
 from slosh_cli.core.certify.pivot import (
     END_SPEED_TOL,
+    end_slope_bound,
     evaluation_grid,
     interval_inputs,
     pivot_motion,
     rest_extended,
+    varying_resolution,
 )
 from slosh_cli.core.certify.tilted import (
     TiltedInput,
@@ -144,6 +146,15 @@ def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
     if motion.end_speed > motion.end_speed_tol:
         msgs.append(f"the container may still move at up to {motion.end_speed:.3g} m/s at the last sample "
                     f"(from the {motion.end_speed_source}; at rest is <= {motion.end_speed_tol:.2g} m/s)")
+    if traj.yaw is not None and traj.rotation is None and traj.t.size > 1:
+        # a heading column turning at the end: the robot still moves (the orientation's own
+        # check covers files with the full rotation)
+        yaw = np.asarray(traj.yaw, dtype=float)[:, None]
+        rate = end_slope_bound(traj.t, yaw, varying_resolution(yaw))
+        if rate > END_RATE_TOL:
+            msgs.append(f"the container may still turn about the vertical at up to "
+                        f"{np.degrees(rate):.3g} deg/s at the last sample (at rest is <= "
+                        f"{np.degrees(END_RATE_TOL):.2g} deg/s)")
     if traj.qd is not None:
         k = int(np.argmax(np.abs(traj.qd[-1])))
         if abs(traj.qd[-1, k]) > END_JOINT_SPEED_TOL:
