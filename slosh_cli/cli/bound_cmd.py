@@ -10,7 +10,6 @@ import numpy as np
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF
-from slosh_cli.cli.plan_cmd import with_reachable_limits
 from slosh_cli.cli.robust_opts import bound_liquids, box_dict, box_options, spec_with_box
 from slosh_cli.errors import InputError
 
@@ -60,21 +59,20 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     budget.check_segment_samples(max_time, dt)
     spec = read_path(path_file, alpha_lim_deg=alpha_lim)
     spec, box = spec_with_box(spec, None, box_omega_n, box_xi, robust_k)
-    spec = with_reachable_limits(spec, jerk_limited=use_jerk)
     budget.check_pass_through(spec.waypoints, spec.path)
     budget.check_segments(spec.waypoints, spec.path)
-    fs0 = spec.robot.frame_state(spec.q0)
-    for d in stop_distances(spec.waypoints, np.asarray(fs0.position)):
+    fs = spec.robot.frame_state(spec.q0)
+    for d in stop_distances(spec.waypoints, np.asarray(fs.position)):
         budget.check_slosh_time([d], spec.liquid, spec.alpha_lim,
                                 float(spec.limits.acceleration[2]), max_time, spec.path,
                                 what="a segment", flag="--alpha-lim",
                                 time_flag="--max-time")
     lim = spec.alpha_lim
-    fs = spec.robot.frame_state(spec.q0)
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
     jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
     liquids = () if box is None else bound_liquids(box, spec, fs)
-    segs = path_bounds(np.array([*fs.position, fs.yaw]), spec.waypoints, spec.liquid, spec.limits,
+    solved = spec.with_reachable_limits(jerk_limited=use_jerk).limits   # the JSON: the file's
+    segs = path_bounds(spec.start_task(), spec.waypoints, spec.liquid, solved,
                        lim, dt, terminal=terminal, use_jerk=use_jerk, max_time=max_time,
                        on_segment=lambda g: info(f"segment {g.start} -> {g.end}: {g.time:.3f} s "
                                                  f"({g.solve_time:.2f} s to solve)", quiet=as_json),

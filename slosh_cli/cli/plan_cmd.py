@@ -95,24 +95,13 @@ def _failure_named(path_file: str):
         raise InfeasibleError(f"{path_file}: {exc}") from exc
 
 
-def with_reachable_limits(spec, jerk_limited: bool = True):
-    """``spec`` with limits the path can never come near lowered (core/paths.reachable_limits)."""
-    from slosh_cli.core.paths import reachable_limits
-
-    fs = spec.robot.frame_state(spec.q0)
-    limits = reachable_limits(spec.limits, spec.waypoints, np.array([*fs.position, fs.yaw]),
-                              jerk_limited)
-    return spec if limits is spec.limits else dataclasses.replace(spec, limits=limits)
-
-
 def _check_work(spec, method: str) -> None:
     """Refuse, before planning, a path that asks for more than the planner may do (budget.py)."""
     from slosh_cli import budget
     from slosh_cli.core.paths import min_path_time, stop_distances
     from slosh_cli.core.reactive.planner import PlanOptions
 
-    fs = spec.robot.frame_state(spec.q0)
-    start = np.array([*fs.position, fs.yaw])
+    start = spec.start_task()
     t_min = min_path_time(spec.waypoints, start, spec.limits)
     budget.check_min_path_time(t_min, PlanOptions.max_time, "the path", spec.path)
     budget.check_slosh_time(stop_distances(spec.waypoints, start), spec.liquid, spec.alpha_lim,
@@ -194,7 +183,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
     _check_work(spec, method)
-    spec = with_reachable_limits(spec)
+    spec = spec.with_reachable_limits()
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
 

@@ -33,6 +33,7 @@ be reachable upright (checked with inverse kinematics, seeded from the previous 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,7 +44,7 @@ import yaml
 
 from slosh_cli.budget import check_plan_cycles
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.paths import TaskLimits, Waypoint
+from slosh_cli.core.paths import TaskLimits, Waypoint, reachable_limits
 from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
@@ -85,6 +86,17 @@ class PathSpec:
     """The liquid with its standard errors and provenance (``--robust K`` reads them)."""
     tilt_max: float = math.radians(DEFAULT_TILT_DEG)
     """The largest container tilt from vertical allowed by ``--orientation tilt``, rad."""
+
+    def start_task(self) -> np.ndarray:
+        """The container's (x, y, z, yaw) at the start joints (m, rad)."""
+        fs = self.robot.frame_state(self.q0)
+        return np.array([*fs.position, fs.yaw])
+
+    def with_reachable_limits(self, jerk_limited: bool = True) -> PathSpec:
+        """This path with the limits no motion of it can come near lowered, for the solvers
+        (core/paths.reachable_limits); itself if none is."""
+        limits = reachable_limits(self.limits, self.waypoints, self.start_task(), jerk_limited)
+        return self if limits is self.limits else dataclasses.replace(self, limits=limits)
 
     def meta(self) -> dict[str, str]:
         """Trajectory CSV metadata so that ``slosh verify`` re-checks with the same models."""
