@@ -52,8 +52,8 @@ def depth_payloads(path: Path, sensor: int, stream: int) -> tuple[np.ndarray, li
     """(capture timestamps ms (N,), per frame its PNG bytes or raw uint16 array (height, width),
     ``"png"`` or ``"raw"``) of depth stream ``stream`` of sensor ``sensor``, or None if the file
     is not laid out as the module docstring says."""
-    try:   # read-only, the path as a file URI (a '#' or '?' in it stays part of the name)
-        con = sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True)
+    try:
+        con = _connect(path)
     except sqlite3.Error:
         return None
     try:
@@ -69,13 +69,20 @@ _SENSOR = re.compile(r"^/device_(\d+)/sensor_(\d+)/")
 _STREAM = re.compile(r"^(/device_\d+/sensor_\d+/[A-Za-z]+_\d+)/")
 
 
+def _connect(path: Path) -> sqlite3.Connection:
+    """The recording opened read-only, its path as a file URI (a '#' or '?' in it stays part of
+    the name)."""
+    return sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True)
+
+
 def check_complete(path: Path) -> None:
     """InputError unless every description message librealsense needs to open ``path`` is
     there (the module docstring): ``/device_0/info``; per sensor ``S`` its ``info`` and at least
     one option value; per stream its ``info``; per option described its value; every ``info``
-    and option ``value`` topic with a message. A file that is not a rosbag2 SQLite database is left to librealsense's own error."""
+    and option ``value`` topic with a message. A file that is not a rosbag2 SQLite database is
+    left to librealsense's own error."""
     try:
-        con = sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True)
+        con = _connect(path)
         try:
             counts = dict(con.execute(
                 "SELECT t.name, COUNT(m.id) FROM topics t LEFT JOIN messages m "
@@ -94,14 +101,15 @@ def check_complete(path: Path) -> None:
 
 
 def _missing(counts: dict[str, int]) -> list[str]:
-    """The description topics without a message, in the order a reader would look for them."""
+    """The description topics without a message, sorted by name."""
     need = {"/device_0/info"}
+    valued = {n.split("/option/")[0] for n, c in counts.items()
+              if c and "/option/" in n and n.endswith("/value")}   # sensors with an option value
     for name in counts:
         if (m := _SENSOR.match(name)):
             base = f"/device_{m[1]}/sensor_{m[2]}"
             need.add(f"{base}/info")
-            if not any(n.startswith(f"{base}/option/") and n.endswith("/value") and counts[n]
-                       for n in counts):
+            if base not in valued:
                 need.add(f"{base}/option/<any>/value")
         if (m := _STREAM.match(name)) and "/option/" not in name:
             need.add(f"{m[1]}/info")
