@@ -137,7 +137,7 @@ def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
     container could be moving by that error. Only the last samples can say so: a longer stride
     would miss a motion that starts in its last samples or repeats at the stride, so a file
     printed too coarsely for its sample rate cannot show a rest (positions to the mm at 100 Hz
-    allow 0.35 m/s); velocity columns, or finer digits, can.
+    allow 0.2 m/s on one moving axis); velocity columns, or finer digits, can.
     """
     n = t.size
     res = float(np.linalg.norm(np.broadcast_to(np.asarray(resolution, float), (x.shape[1],))))
