@@ -29,8 +29,9 @@ qw,qx,qy,qz    (none: dimensionless)       orientation of the container frame in
 
 The orientation is a unit quaternion, scalar first (``q`` and ``-q`` are the same rotation),
 the rotation of the container frame in the robot base frame; its z axis is the container's axis,
-pointing up out of the liquid when upright. All four columns or none; a row within
-``QUAT_NORM_TOL`` plus the columns' printed step of unit norm is normalised, any other is
+pointing up out of the liquid when upright. All four columns or none; a row is normalised
+where a quaternion of norm within ``QUAT_NORM_TOL`` of 1 lies within half a printed step
+(:func:`slosh_cli.core.certify.resolution.column_resolution`) of each component; any other is
 refused with its line.
 
 A file needs ``t`` and either all of ``x, y, z`` or the joints ``q1 .. qN``. Metadata keys
@@ -144,17 +145,20 @@ def _rotations(table: Table, cols: dict, path: str) -> np.ndarray | None:
                          path=path, line=table.header_line, field=missing[0])
     quat = np.stack([table.column(c) for c in _QUAT], axis=1)
     norm = np.linalg.norm(quat, axis=1)
-    from slosh_cli.core.certify.pivot import column_resolution
+    from slosh_cli.core.certify.resolution import column_resolution
 
-    # exact to its printed digits, as every column: four components each within half their step
-    # move the norm by up to that step (6 decimals: 1e-6; the tool writes 12)
-    tol = QUAT_NORM_TOL + max(column_resolution(quat[:, i]) for i in range(4))
-    bad = np.nonzero(np.abs(norm - 1.0) > tol)[0]
+    # exact to its printed digits, as every column: refused only where no unit quaternion lies
+    # within half a printed step of every component (the box's nearest and farthest norms)
+    half = 0.5 * np.array([column_resolution(quat[:, i]) for i in range(4)])
+    near = np.linalg.norm(np.maximum(np.abs(quat) - half, 0.0), axis=1)
+    far = np.linalg.norm(np.abs(quat) + half, axis=1)
+    bad = np.nonzero((far < 1.0 - QUAT_NORM_TOL) | (near > 1.0 + QUAT_NORM_TOL))[0]
     if bad.size:
         k = int(bad[0])
         raise InputError(f"the quaternion (qw, qx, qy, qz) has norm {norm[k]:.9g}; a unit quaternion "
-                         f"is needed (norm within {tol:.3g} of 1 at its printed digits)", path=path,
-                         line=int(table.lines[k]), field="qw")
+                         f"is needed (norm within {QUAT_NORM_TOL:.0e} of 1, each component to half "
+                         f"its column's printed step)", path=path, line=int(table.lines[k]),
+                         field="qw")
     return quaternion_matrices(quat / norm[:, None])
 
 

@@ -9,12 +9,12 @@ from slosh_cli.core.certify.pivot import (
     REST_ACC,
     REST_SPEED,
     PivotMotion,
-    column_resolution,
     evaluation_grid,
     interval_inputs,
     pivot_motion,
     rest_extended,
 )
+from slosh_cli.core.certify.resolution import column_resolution
 from slosh_cli.core.certify.verify import (
     END_JOINT_SPEED_TOL,
     END_SPEED_TOL,

@@ -13,7 +13,7 @@ comparison is exact for the file's own semantics, and its tolerance states its n
   exactly h (2 a_k + a_k+1) / 6 + v_k (linear acceleration columns), h a_k / 2 + v_k (ZOH), or
   the trapezoid (v_k + v_k+1) / 2 without acceleration columns.
 
-Tolerance = rounding (each column exact to half its printed step, :func:`.pivot.column_resolution`,
+Tolerance = rounding (each column exact to half its printed step, :func:`.resolution.column_resolution`,
 bounded through the weights of the difference; the time column's as a position error of the
 speed times half its step) + 6 standard deviations of an optional position
 noise + the signal's own variation (half the larger change of either side between neighbouring
@@ -39,7 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.pivot import REST_ACC, REST_SPEED, column_resolution
+from slosh_cli.core.certify.pivot import REST_ACC, REST_SPEED
+from slosh_cli.core.certify.resolution import column_resolution
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ that leaves its range or exceeds its speed limit (the limits of the robot model,
 ``<limit lower upper velocity>``). Speeds are the qd columns where given, and always the mean
 speed over each sample interval, |q_k+1 - q_k| / h (a lower bound of the peak speed of any motion
 through the samples). A value counts as beyond its limit only by more than its own printed
-resolution (:func:`.pivot.column_resolution`: half a step for positions and qd, a step over h
+resolution (:func:`.resolution.column_resolution`: half a step for positions and qd, a step over h
 for the mean speed) and 1e-9 relative.
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.pivot import column_resolution
+from slosh_cli.core.certify.resolution import column_resolution
 from slosh_cli.core.robot.model import JointLimits
 
 

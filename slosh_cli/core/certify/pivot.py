@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
+from slosh_cli.core.certify.resolution import column_resolution, varying_resolution
 from slosh_cli.core.trajectory import Trajectory
 
 REST_SPEED = 1e-4
@@ -108,24 +109,6 @@ def pivot_motion(traj: Trajectory, positions: np.ndarray) -> PivotMotion:
                        end_speed_source=source)
 
 
-def column_resolution(values: np.ndarray) -> float:
-    """The step a column was printed with: the largest 10^-d (d = 3..12, SI units) of which
-    every value is a multiple (up to float rounding), else the float64 rounding of its largest
-    value. Never coarser than 1e-3: a column of zeros or integers says nothing about its
-    resolution.
-
-    This is the noise model of the consistency checks: a value is exact to half this step.
-    """
-    v = np.asarray(values, dtype=float).ravel()
-    big = float(np.max(np.abs(v), initial=0.0))
-    floor = 4.0 * np.finfo(float).eps * max(big, 1e-300)
-    for d in range(3, 13):
-        scaled = v * 10.0**d
-        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-6 + 1e-12 * np.abs(scaled)):
-            return max(10.0**-d, floor)
-    return floor
-
-
 def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
     """An upper estimate of |dx/dt| at the last sample of the rows ``x`` (N, k) at times ``t``:
     the slope at the last sample of the parabola through the last three samples (exact for a
@@ -167,14 +150,6 @@ def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, s
     x = np.asarray(positions, dtype=float)
     return (end_slope_bound(traj.t, x, varying_resolution(x)), END_SPEED_TOL,
             "positions' last samples")
-
-
-def varying_resolution(values: np.ndarray) -> np.ndarray:
-    """Per column, its printed step (:func:`column_resolution`), 0 for a column of one value:
-    a file that prints the same number on every row says that coordinate does not change (its
-    rounding is the same on every row and cancels in every difference)."""
-    v = np.asarray(values, dtype=float)
-    return np.array([column_resolution(c) if np.ptp(c) > 0 else 0.0 for c in v.T])
 
 
 def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:

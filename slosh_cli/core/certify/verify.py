@@ -41,8 +41,8 @@ from slosh_cli.core.certify.pivot import (
     interval_inputs,
     pivot_motion,
     rest_extended,
-    varying_resolution,
 )
+from slosh_cli.core.certify.resolution import varying_resolution
 from slosh_cli.core.certify.tilted import (
     TiltedInput,
     linear_relative,

@@ -1,0 +1,96 @@
+"""The printed resolution of a column (core/certify/resolution.py): every value parsed from a
+printed column is within half the returned step of the number that was printed, for fixed
+decimals, significant digits (C printf's %g, C++ ostream's default) and full precision; and a
+trajectory printed with significant digits verifies as the same trajectory printed in full."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import invoke
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from slosh_cli.core.certify.resolution import column_resolution, varying_resolution
+
+FORMATS = ([f"%.{n}f" for n in range(3, 10)] + [f"%.{n}g" for n in range(3, 11)]
+           + [f"%.{n}e" for n in range(2, 10)] + ["repr"])
+
+
+def _printed(values: np.ndarray, fmt: str) -> np.ndarray:
+    if fmt == "repr":
+        return np.array([float(repr(float(v))) for v in values])
+    return np.array([float(fmt % v) for v in values])
+
+
+@settings(max_examples=300, deadline=None)
+@given(fmt=st.sampled_from(FORMATS), seed=st.integers(0, 2**32 - 1),
+       decades=st.integers(0, 6), n=st.integers(2, 200), scale_exp=st.integers(-4, 2))
+def test_every_value_is_within_half_a_step_of_what_was_printed(fmt, seed, decades, n, scale_exp):
+    # measured data: continuous values across up to `decades` decades, both signs, some zeros
+    rng = np.random.default_rng(seed)
+    true = 10.0 ** (scale_exp - rng.uniform(0, decades, n)) * rng.choice([-1, 1], n)
+    true[rng.uniform(size=n) < 0.05] = 0.0
+    parsed = _printed(true, fmt)
+    step = column_resolution(parsed)
+    assert np.all(np.abs(parsed - true) <= 0.5 * step * (1 + 1e-9) + 1e-300), (fmt, step)
+
+
+@pytest.mark.parametrize("fmt, expected", [
+    ("%.6f", 1e-6), ("%.9f", 1e-9), ("%.3f", 1e-3),
+    ("%.6g", 1e-6),       # values up to 0.6 and down to 1e-5: the large values' step
+    ("%.4e", 1e-5),
+])
+def test_the_step_is_the_printers(fmt, expected):
+    rng = np.random.default_rng(3)
+    v = np.concatenate([rng.uniform(0.1, 0.6, 400), rng.uniform(1e-5, 1e-4, 40)])
+    assert column_resolution(_printed(v, fmt)) == pytest.approx(expected, rel=1e-12)
+
+
+def test_short_numbers_and_integers_are_not_coarse_printers():
+    assert column_resolution(np.array([1.0, 0.9])) == pytest.approx(0.1)   # one decimal
+    assert column_resolution(np.array([0.0, 1.0, 2.0])) == 1e-3            # integers say nothing
+    assert column_resolution(np.zeros(4)) == 1e-3
+    # a held short value beside a motion printed to 9 decimals: the motion's step
+    held = np.array([0.45] * 100 + [0.249999936, 0.123456789])
+    assert column_resolution(held) == pytest.approx(1e-9)
+    assert list(varying_resolution(np.array([[1.0, 0.5], [1.0, 0.25]]))) == [0.0, 0.01]
+
+
+def test_tiny_and_full_precision_values():
+    assert column_resolution(np.array([3.5e-307, 8.7e-306])) < 1e-300       # no overflow
+    rng = np.random.default_rng(0)
+    full = rng.uniform(-1, 1, 50)
+    assert column_resolution(full) <= 4 * np.finfo(float).eps
+
+
+def _write(path, header_lines, columns, data, fmt):
+    with open(path, "w") as f:
+        f.write("\n".join(header_lines) + "\n" + ",".join(columns) + "\n")
+        for row in data:
+            f.write(",".join(fmt % v for v in row) + "\n")
+
+
+@pytest.mark.parametrize("fmt", ["%.6g", "%.7g"])
+def test_a_plan_printed_with_significant_digits_verifies_as_printed_in_full(tmp_path, fmt):
+    # slosh plan's CSV (positions, velocities, accelerations at 250 Hz), rewritten as a C++
+    # logger would: before, %.6g was refused (the velocity and acceleration columns' small values
+    # near the stops set a step of 1e-10 for the whole column)
+    plan = tmp_path / "plan.csv"
+    r = invoke("plan", "data/sample_path.yaml", "--alpha-lim", "15", "-o", plan)
+    assert r.exit_code == 0, r.output
+    lines = plan.read_text().splitlines()
+    header = [ln for ln in lines if ln.startswith("#")]
+    columns = lines[len(header)].split(",")
+    data = np.loadtxt(plan, delimiter=",", comments="#", skiprows=len(header) + 1)
+    printed = tmp_path / "g.csv"
+    _write(printed, header, columns, data, fmt)
+    full = invoke("verify", plan, "--json")
+    short = invoke("verify", printed, "--json")
+    assert full.exit_code == 0 and short.exit_code == 0, short.output
+    a, b = json.loads(full.output), json.loads(short.output)
+    for model in ("linear", "nonlinear"):
+        assert b["models"][model]["alpha_max_deg"] == pytest.approx(
+            a["models"][model]["alpha_max_deg"], abs=0.05)
