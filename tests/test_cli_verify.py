@@ -198,3 +198,15 @@ def test_model_command_writes_and_never_clobbers(tmp_path):
     assert out.read_text() == good
     res = invoke("model", "--radius", "0.035", "--fill", "0.08", "--liquid", "milk", "--nu", "1e-6")
     assert_one_line_error(res, "either --liquid or --nu")
+
+
+def test_dash_reads_the_trajectory_from_standard_input(tmp_path):
+    # '-' is the standard input, as for cat: a pipeline's output verifies as its file does
+    cmd = [sys.executable, "-m", "slosh_cli", "verify", "-", "--json"]
+    piped = subprocess.run(cmd, input=Path(SAMPLE).read_bytes(), capture_output=True, timeout=120)
+    assert piped.returncode == 0, piped.stderr
+    direct = invoke("verify", SAMPLE, "--json")
+    a, b = json.loads(direct.output), json.loads(piped.stdout)
+    assert a["models"] == b["models"] and b["file"] == "-"
+    empty = subprocess.run(cmd, input=b"", capture_output=True, timeout=120)
+    assert empty.returncode == 2 and empty.stderr.decode().startswith("error: -: empty file")

@@ -10,17 +10,22 @@
 
 Files that a file *lists* (the frames of a recording) must be regular files
 (:func:`require_regular`): opening a FIFO blocks until someone writes to it, so a FIFO among
-them would hang the reader; a file named on the command line may be a pipe (``<(cat f)``).
+them would hang the reader; a file named on the command line may be a pipe (``<(cat f)``), and
+``-`` is the standard input, as for ``cat`` (``slosh plan ... -o /dev/stdout | ... | slosh verify -``).
 """
 
 from __future__ import annotations
 
 import os
 import stat
+import sys
 from pathlib import Path
 
 from slosh_cli.errors import InputError
 from slosh_cli.io.outputs import note_input
+
+STDIN = "-"
+"""The name of the standard input among input files."""
 
 MAX_TEXT_BYTES = 256 * 1024 * 1024
 """Largest text input read (a trajectory CSV of an hour at 250 Hz is about 150 MB)."""
@@ -35,6 +40,8 @@ def read_text(path: str | os.PathLike, what: str, max_bytes: int = MAX_TEXT_BYTE
         max_bytes: the largest size accepted.
     """
     path = str(path)
+    if path == STDIN:
+        return decode_text(_read_stdin(what, max_bytes), path, what)
     if Path(path).is_dir():
         raise InputError(f"is a folder, expected a {what}", path=path)
     try:
@@ -49,6 +56,17 @@ def read_text(path: str | os.PathLike, what: str, max_bytes: int = MAX_TEXT_BYTE
                          "far smaller (wrong file?)", path=path)
     note_input(path)
     return decode_text(data, path, what)
+
+
+def _read_stdin(what: str, max_bytes: int) -> bytes:
+    if sys.stdin is None or sys.stdin.isatty():
+        raise InputError(f"'-' reads the {what} from the standard input, which is a terminal "
+                         "here; pipe the file in or give its name", path=STDIN)
+    data = sys.stdin.buffer.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise InputError(f"{what} on the standard input is larger than "
+                         f"{max_bytes // (1024 * 1024)} MiB (wrong input?)", path=STDIN)
+    return data
 
 
 def decode_text(data: bytes, path: str, what: str) -> str:
