@@ -132,7 +132,7 @@ def test_joint_only_file_without_robot(tmp_path):
 def test_tilting_joint_trajectory_is_certified_relative_to_the_container(tmp_path):
     t = np.arange(0, 1.5, 0.004)
     q = np.tile(np.radians([0, 20, 10, 0, 60, 0]), (t.size, 1))
-    q[:, 4] += np.radians(10) * np.clip(t / 1.0, 0, 1)
+    q[:, 4] += np.radians(10) * np.clip((t - 0.1) / 1.0, 0, 1)   # from rest: a log starts before
     p = tmp_path / "tilt.csv"
     write_trajectory(p, Trajectory(t=t, q=q), {"robot": "irb140", "tool": "0,0,0.10,180,0,0",
                                                  "omega_n": 22.7, "xi": 0.008})

@@ -304,3 +304,44 @@ def test_a_heading_still_turning_at_the_end_is_not_rest(tmp_path):
     res = invoke("verify", p, "--omega-n", 22.7, "--xi", 0.008, "--alpha-lim", 60)
     assert res.exit_code == 1, res.output
     assert "NOT at rest" in res.stdout and "turn about the vertical" in res.stderr
+
+
+@pytest.mark.parametrize("columns", ["velocity", "positions"])
+def test_a_log_that_starts_mid_motion_is_not_certified(tmp_path, columns):
+    """The models start with the liquid at rest, which only a container at rest at the first
+    sample can be taken to have: the sample file cut 0.4 s into its motion (0.3-0.6 m/s) is not
+    certified (it passed, with a warning, before: its liquid may already slosh)."""
+    from slosh_cli.io.traj_csv import read_trajectory
+
+    full = read_trajectory("data/sample_traj.csv").traj
+    k = int(np.searchsorted(full.t, 0.4))
+    vel = full.velocity[k:] if columns == "velocity" else None
+    cut = Trajectory(t=full.t[k:] - full.t[k], position=full.position[k:], velocity=vel)
+    assert np.linalg.norm(full.velocity[k]) > 0.1
+    res = invoke("verify", _write(tmp_path / "cut.csv", cut), "--json", "--alpha-lim", "45")
+    assert res.exit_code == 1, res.output
+    r = json.loads(res.stdout)
+    assert r["starts_at_rest"] is False and r["pass"] is False and r["ends_at_rest"] is True
+    assert any("first sample" in w and "nothing is certified" in w for w in r["warnings"])
+    text = invoke("verify", tmp_path / "cut.csv", "--alpha-lim", "45")
+    assert "does not start at rest" in text.stdout
+    whole = json.loads(invoke("verify", "data/sample_traj.csv", "--json").stdout)
+    assert whole["starts_at_rest"] is True and whole["pass"] is True
+
+
+@pytest.mark.parametrize("step_m", [3e-12, 1e-10, 1e-7])
+def test_tiny_swings_are_bounded_not_rounded_to_zero(step_m):
+    """A step of picometres to 0.1 um, then a sparse hold: the swing is 3e-9 to 3e-6 rad. Its
+    1 - cos is below float64's resolution of n_z at the smallest, and the nonlinear bound was
+    9e-18 deg (the bound by n_z, fed an n_z'' that is all rounding there) or 0.04 % below the
+    truth. At these angles both models are the linear one to 1e-12 relative: the reference's
+    linear maximum is the truth for both."""
+    glass = LiquidModel(omega_n=22.708, xi=0.0073)
+    t = np.array([0.0, 0.001, 0.002, 10.0, 20.0, 30.0])
+    pos = np.zeros((t.size, 3))
+    pos[1:, 0] = step_m
+    cert = certify(Trajectory(t=t, position=pos), glass, None)
+    truth = reference_maxima(glass.omega_n, glass.xi, pieces_from_positions(t, pos))["linear"][0]
+    for name in ("linear", "nonlinear"):
+        ours = cert.models[name].alpha_max
+        assert truth <= ours <= LOOSE * truth, (name, ours, truth)

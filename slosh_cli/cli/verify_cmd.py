@@ -293,6 +293,7 @@ def _result_dict(cert, traj, mf, model_source, alpha_lim_deg, t0: float = 0.0) -
         "pass": cert.passed,
         "motion_start_s": cert.motion_start + t0,
         "motion_end_s": cert.motion_end + t0,
+        "starts_at_rest": cert.starts_at_rest,
         "ends_at_rest": cert.ends_at_rest,
         "max_tilt_deg": None if cert.max_tilt is None else deg(cert.max_tilt),
         "end_tilt_deg": None if cert.end_tilt is None else deg(cert.end_tilt),
@@ -332,7 +333,10 @@ def _print_table(r: dict, lim_source) -> None:
         verdict = "FAIL" if jl["action"] == "fail" else "warning"
         click.echo(f"  {verdict}: {len(jl['violations'])} joint limit(s) exceeded, the robot cannot make "
                    "this motion (see the warnings); the sloshing verdict:")
-    if not r["ends_at_rest"]:
+    if not r["starts_at_rest"]:
+        click.echo("  FAIL: the trajectory does not start at rest: the liquid's state at its first "
+                   "sample is unknown, nothing is certified")
+    elif not r["ends_at_rest"]:
         click.echo("  FAIL: the trajectory does not end at rest: nothing is certified after it")
     elif lim is None:
         click.echo("  no limit given (--alpha-lim): nothing to pass or fail")

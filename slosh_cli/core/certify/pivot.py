@@ -51,6 +51,7 @@ class PivotMotion:
             errors, :func:`end_slope_bound`), m/s.
         end_speed_tol: the speed above which it does not end at rest (END_SPEED_TOL), m/s.
         end_speed_source: where end_speed comes from (for messages).
+        start_speed: the same at the first sample (from the first samples), m/s.
     """
 
     acc: PPoly
@@ -62,6 +63,7 @@ class PivotMotion:
     end_speed: float = 0.0
     end_speed_tol: float = END_SPEED_TOL
     end_speed_source: str = "velocity columns"
+    start_speed: float = 0.0
 
 
 def _linear_ppoly(t: np.ndarray, a: np.ndarray, hold: str) -> PPoly:
@@ -103,10 +105,11 @@ def pivot_motion(traj: Trajectory, positions: np.ndarray) -> PivotMotion:
     else:
         start = float(t[max(idx[0] - 1, 0)])
         end = float(t[min(idx[-1] + 1, t.size - 1)])
-    end_speed, tol, source = _end_speed(traj, positions)
+    end_speed, tol, source = _edge_speed(traj, positions, last=True)
+    start_speed, _, _ = _edge_speed(traj, positions, last=False)
     return PivotMotion(acc=acc, hold=hold, v_start=np.asarray(v0, float), v_end=np.asarray(v1, float),
                        motion_start=start, motion_end=end, end_speed=end_speed, end_speed_tol=tol,
-                       end_speed_source=source)
+                       end_speed_source=source, start_speed=start_speed)
 
 
 def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
@@ -139,17 +142,21 @@ def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
     return float(np.linalg.norm(v)) + err
 
 
-def _end_speed(traj: Trajectory, positions: np.ndarray) -> tuple[float, float, str]:
-    """The container's speed at the last sample, at most (:func:`end_slope_bound`), the rest
-    threshold to compare it with, and its source: the velocity columns' last row plus its
-    rounding if there are velocity columns, else the positions."""
+def _edge_speed(traj: Trajectory, positions: np.ndarray, last: bool) -> tuple[float, float, str]:
+    """The container's speed at the last (or the first) sample, at most
+    (:func:`end_slope_bound`), the rest threshold to compare it with, and its source: the
+    velocity columns' row plus its rounding if there are velocity columns, else the positions'
+    samples at that end (time reversed for the first)."""
     if traj.velocity is not None:
-        v = traj.velocity[-1]   # the last value itself is known to half its column's step
+        v = traj.velocity[-1 if last else 0]   # known to half its column's step
         err = 0.5 * column_resolution(traj.velocity) * np.sqrt(v.size)
         return float(np.linalg.norm(v) + err), END_SPEED_TOL, "velocity columns"
     x = np.asarray(positions, dtype=float)
-    return (end_slope_bound(traj.t, x, varying_resolution(x)), END_SPEED_TOL,
-            "positions' last samples")
+    res = varying_resolution(x)
+    if last:
+        return end_slope_bound(traj.t, x, res), END_SPEED_TOL, "positions' last samples"
+    return (end_slope_bound(-traj.t[:4][::-1], x[:4][::-1], res), END_SPEED_TOL,
+            "positions' first samples")
 
 
 def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:

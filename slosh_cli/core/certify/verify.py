@@ -114,6 +114,9 @@ class Certificate:
     warnings: tuple[str, ...] = ()
     end_tilt: float | None = None
     """The container's tilt at the last sample (held after it), rad; None without orientation."""
+    starts_at_rest: bool = True
+    """False: the container moves at the first sample, so the liquid's state there is unknown and
+    nothing is certified (a log that starts mid-motion: the liquid may already slosh)."""
     relative: bool = False
     """True: the angles are alpha_rel, to the container's axis (it tilts or turns); False: to the
     vertical (an upright container: the same angle)."""
@@ -123,9 +126,10 @@ class Certificate:
         return {"linear": self.linear, "nonlinear": self.nonlinear}
 
     def model_passed(self, name: str) -> bool | None:
-        """False if the trajectory does not end at rest (nothing is certified after it), else
-        whether the model stays within the limit; None without a limit."""
-        if not self.ends_at_rest:
+        """False if the trajectory does not start and end at rest (the liquid's state at the
+        first sample is unknown; nothing is certified after the last), else whether the model
+        stays within the limit; None without a limit."""
+        if not (self.ends_at_rest and self.starts_at_rest):
             return False
         if self.alpha_lim is None:
             return None
@@ -134,11 +138,30 @@ class Certificate:
     @property
     def passed(self) -> bool | None:
         """True if both models stay within the limit for all time; False if either can exceed it
-        or the trajectory does not end at rest; None (ending at rest) without a limit."""
+        or the trajectory does not start and end at rest; None (at rest at both ends) without a
+        limit."""
         results = [self.model_passed(n) for n in ("linear", "nonlinear")]
         if False in results:
             return False
         return None if None in results else True
+
+
+def _rest_at_start(traj: Trajectory, motion, warnings: list[str]) -> bool:
+    """Whether the container is at rest at the first sample, by the end's thresholds: the
+    models start with the liquid at rest, which only a container at rest can be taken to have."""
+    moving = motion.start_speed > END_SPEED_TOL
+    if moving:
+        warnings.append(f"the container may move at up to {motion.start_speed:.3g} m/s at the first "
+                        f"sample (at rest is <= {END_SPEED_TOL:.2g} m/s): the liquid's state there is "
+                        "unknown, so nothing is certified (a log must start before the motion)")
+    if traj.qd is not None:
+        k = int(np.argmax(np.abs(traj.qd[0])))
+        if abs(traj.qd[0, k]) > END_JOINT_SPEED_TOL:
+            moving = True
+            warnings.append(f"joint {k + 1} moves at {np.degrees(traj.qd[0, k]):.3g} deg/s at the "
+                            f"first sample (at rest is <= {np.degrees(END_JOINT_SPEED_TOL):.2g} "
+                            "deg/s): the liquid's state there is unknown, so nothing is certified")
+    return not moving
 
 
 def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
@@ -199,6 +222,14 @@ def _linear(model: LiquidModel, grid, a_start, a_end, after_from: float | None):
     return mag, upper, margin, after, after_margin
 
 
+def nonlinear_atol(linear_max: float) -> float:
+    """The nonlinear integration's absolute tolerance on n for a swing of about ``linear_max``
+    rad (the linear model's maximum): 1e-11 down to swings of 0.1 rad, then in proportion, to
+    1e-6 rad at least. An absolute error of 1e-11 is 0.3 % of a 3e-9 rad swing, and the
+    certificate must not fall below the truth at any amplitude."""
+    return 1e-11 * min(1.0, max(float(linear_max), 1e-6) / 0.1)
+
+
 def _nonlinear_upper(model: LiquidModel, y, a_start, a_end, grid):
     """Angle bounds per interval, n'' at each interval's ends from its own input."""
     n, nd = y[:, :3], y[:, 3:]
@@ -209,7 +240,8 @@ def _nonlinear_upper(model: LiquidModel, y, a_start, a_end, grid):
 
 def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: float, h: float,
                           chunk_periods: float = 3.0,
-                          rot_end: np.ndarray | None = None) -> tuple[float, float]:
+                          rot_end: np.ndarray | None = None,
+                          atol: float = 1e-11) -> tuple[float, float]:
     """(bound for all time after ``y_end`` with the pivot at rest, what its closed form adds).
 
     The turning-angle bound (:func:`nonlinear_after_rest_bound`) is exact at a turning point of
@@ -243,7 +275,7 @@ def _nonlinear_free_bound(model: LiquidModel, y_end: np.ndarray, simulated_max: 
         step = h * min(1.0, w / np.sqrt(max(2.0 * eps, 1e-300)))
         grid = np.linspace(0.0, chunk, int(np.ceil(chunk / step)) + 1)
         zero = np.zeros((grid.size - 1, 3))
-        ys = simulate_nonlinear(model, rest, grid, state0=y)
+        ys = simulate_nonlinear(model, rest, grid, state0=y, atol=atol)
         if rot_end is None:
             up = _nonlinear_upper(model, ys, zero, zero, grid)[0]
         else:
@@ -311,8 +343,7 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         raise ModelError("certify needs container positions (N, 3)")
     motion = pivot_motion(traj, pos)
     ends_at_rest, warnings = _rest_at_end(traj, motion)
-    if np.linalg.norm(motion.v_start) > END_SPEED_TOL:
-        warnings.append("the container moves at the first sample; the liquid is assumed at rest there")
+    starts_at_rest = _rest_at_start(traj, motion, warnings)
     orient = max_tilt = end_tilt = None
     if rotations is not None:
         orient = container_orientation(traj.t, rotations)
@@ -337,12 +368,13 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         lin_parts = linear_relative(model, grid, a_start, a_end, tin, after_from)
     lin = _finish("linear", grid, *lin_parts[:3], motion_end, *lin_parts[3:])
     # -- nonlinear model (full 3-D pivot acceleration; damping relative to the container)
+    atol = nonlinear_atol(lin.alpha_max)
     if tin is None:
-        y = simulate_nonlinear(model, acc, grid)
+        y = simulate_nonlinear(model, acc, grid, atol=atol)
         alpha = sloshing_angle(y[:, :3])
         up_alpha, _ = _nonlinear_upper(model, y, a_start, a_end, grid)
     else:
-        y = simulate_nonlinear(model, acc, grid, omega=tin.piece_omegas(acc.x))
+        y = simulate_nonlinear(model, acc, grid, omega=tin.piece_omegas(acc.x), atol=atol)
         alpha = relative_angles(y, tin.rot)
         up_alpha, _ = nonlinear_relative_upper(model, y, a_start, a_end, grid, tin.rot, tin.omega)
     used = grid[1:] <= t_last + 1e-12  # after the last sample the free swing is simulated again
@@ -355,8 +387,10 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
         rest_iv = (grid[:-1] >= motion_end - 1e-12) & (grid[1:] <= t_last + 1e-12)
         simulated = float(np.max(up_alpha[rest_iv], initial=0.0))
         after_nl, after_nl_margin = _nonlinear_free_bound(
-            model, y[k_last], simulated, h, rot_end=None if orient is None else orient.rot[-1])
+            model, y[k_last], simulated, h, rot_end=None if orient is None else orient.rot[-1],
+            atol=atol)
     nl = _finish("nonlinear", grid, alpha, up_alpha, nl_margin, motion_end, after_nl, after_nl_margin)
     return Certificate(linear=lin, nonlinear=nl, alpha_lim=alpha_lim, motion_start=motion.motion_start,
                        motion_end=motion_end, ends_at_rest=ends_at_rest, max_tilt=max_tilt,
-                       warnings=tuple(warnings), end_tilt=end_tilt, relative=tin is not None)
+                       warnings=tuple(warnings), end_tilt=end_tilt, relative=tin is not None,
+                       starts_at_rest=starts_at_rest)

@@ -8,7 +8,7 @@ import numpy as np
 
 from slosh_cli.core.liquid.cone import ConeKind, free_response_coefficients
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.liquid.nonlinear import energy
+from slosh_cli.core.liquid.nonlinear import energy, versine
 
 
 def linear_after_rest_bound(model: LiquidModel, tau: np.ndarray, tau_dot: np.ndarray) -> float:
@@ -94,7 +94,7 @@ def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarr
     n = np.asarray(n, dtype=float)
     nd = np.asarray(ndot, dtype=float)
     nu = n / np.linalg.norm(n)
-    eps = 0.5 * float(nd @ nd) + model.omega_n**2 * (1.0 - nu[2])
+    eps = 0.5 * float(nd @ nd) + model.omega_n**2 * float(versine(nu))
     h = float(nu[0] * nd[1] - nu[1] * nd[0])
     # never below the present angle (near a circular orbit the two roots merge and the root is
     # known only to ~1e-8 relative: rounding of a double root)
@@ -104,6 +104,11 @@ def nonlinear_after_rest_bound(model: LiquidModel, n: np.ndarray, ndot: np.ndarr
         return theta
     q = (eps - 0.5 * h * h) / model.omega_n**2
     return np.pi if q >= 2.0 else _half_versine_angle(q * (1.0 + 1e-10))
+
+
+VERSINE_MIN = 1e-12
+"""Below this 1 - cos(alpha) (alpha ~1.4e-6 rad) the computed n_z'' is rounding; see
+:func:`angle_between_samples_bound`."""
 
 
 def angle_between_samples_bound(n: np.ndarray, n_dd: np.ndarray, t: np.ndarray,
@@ -129,8 +134,16 @@ def angle_between_samples_bound(n: np.ndarray, n_dd: np.ndarray, t: np.ndarray,
     h2 = np.diff(t) ** 2 / 8.0 * safety
     n_dd = np.abs(np.asarray(n_dd, dtype=float))
     per = n_dd if n_dd.ndim == 3 else np.stack([n_dd[:-1], n_dd[1:]], axis=1)  # (M-1, 2, 3)
-    z_lo = np.minimum(nu[:-1, 2], nu[1:, 2]) - h2 * per[:, :, 2].max(axis=1)
-    by_z = np.arccos(np.clip(z_lo, -1.0, 1.0))
+    # 1 - n_z from the versine, not from n_z: n_z is 1.0 in float64 below ~1e-8 rad. And n_z''
+    # is computed as a difference of terms of order w^2 (g (1 - n_z^2) / L - |n'|^2 n_z), so its
+    # rounding (~eps w^2) is its size where the versine is below ~1e-12: the bound by n_z is
+    # used only above that (the one by |n_xy| holds at any small angle)
+    vers = versine(nu)
+    drop = h2 * per[:, :, 2].max(axis=1)
+    z_lo = np.minimum(nu[:-1, 2], nu[1:, 2]) - drop
+    v_hi = np.maximum(vers[:-1], vers[1:])
+    by_z = np.where(v_hi >= VERSINE_MIN, 2.0 * np.arcsin(np.sqrt(np.clip(v_hi + drop, 0.0, 2.0) / 2.0)),
+                    np.pi)
     s = np.linalg.norm(nu[:, :2], axis=1)
     s_up, _ = between_samples_bound(s, np.linalg.norm(per[:, :, :2], axis=2), t, safety)
     by_s = np.where(z_lo > 0.0, np.arcsin(np.clip(s_up, 0.0, 1.0)), np.pi)

@@ -109,8 +109,18 @@ def sloshing_angle(n: np.ndarray) -> np.ndarray:
     return np.arctan2(np.hypot(n[..., 0], n[..., 1]), n[..., 2])
 
 
+def versine(n: np.ndarray) -> np.ndarray:
+    """1 - cos(alpha) of the angle between n and e_z (robust to |n| != 1), without the
+    cancellation of 1 - n_z: sin^2 / (1 + cos) where cos > 0. Below ~1e-8 rad, 1 - n_z is 0 in
+    float64 while the angle is not, and a bound computed from it would be 0."""
+    n = np.asarray(n, dtype=float)
+    norm = np.linalg.norm(n, axis=-1)
+    c = n[..., 2] / norm
+    s2 = (n[..., 0] ** 2 + n[..., 1] ** 2) / norm**2
+    return np.where(c > 0.0, s2 / (1.0 + np.maximum(c, 0.0)), 1.0 - c)
+
+
 def energy(model: LiquidModel, n: np.ndarray, ndot: np.ndarray) -> np.ndarray:
     """Pendulum energy per unit mass in the pivot's rest frame, J/kg (zero at upright rest)."""
     L = model.length
-    nu = n / np.linalg.norm(n, axis=-1, keepdims=True)
-    return 0.5 * L * L * np.sum(ndot * ndot, axis=-1) + model.g * L * (1.0 - nu[..., 2])
+    return 0.5 * L * L * np.sum(ndot * ndot, axis=-1) + model.g * L * versine(n)
