@@ -148,6 +148,23 @@ def test_via_point_is_passed_and_costs_time():
     assert r.time >= direct.time  # the straight move is a relaxation: a lower bound
 
 
+@pytest.mark.parametrize("via_z, end_z", [(0.40, 0.335), (0.36, 0.40), (0.45, 0.40)])
+def test_a_via_point_at_another_height_than_the_ends(via_z, end_z):
+    """The vertical motion is planned before the SOCP (to keep it convex) and must pass each
+    pass-through point's height at its sample: it went from the start's height to the end's,
+    so a leg from 0.335 m up to a pass-through point at 0.40 m and on was infeasible at every
+    length ('no rest-to-rest motion of at most 60 s') and the default plan failed."""
+    lim = np.radians(14.9)
+    start = np.array([0.52, 0.0, 0.335])
+    corner = [0.45, 0.25, via_z]
+    goal = [0.45, -0.25, end_z]
+    r = min_time_segment(start, goal, GLASS, 1.0, 5.0, lim, DT, via=[corner], jerk=100.0,
+                         vertical=True, max_time=10.0)
+    assert np.min(np.linalg.norm(r.position - corner, axis=1)) <= 1e-6
+    assert np.max(r.alpha) <= lim * (1 + 1e-6)
+    assert r.time <= 3.0
+
+
 def test_initial_oscillation_is_accounted_for():
     lim = np.radians(10.0)
     first = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT)

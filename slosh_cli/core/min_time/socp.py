@@ -89,12 +89,15 @@ class _Discs:
 
 
 def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: float,
-               j_max: float | None) -> np.ndarray | None:
+               j_max: float | None, via: tuple[tuple[int, float], ...] = ()) -> np.ndarray | None:
     """The gentlest rest-to-rest vertical motion in n samples (least sum of squared ZOH
-    accelerations) within the limits, or None if there is none (a small clarabel QP)."""
+    accelerations) within the limits, at the height of each pass-through point ``via`` (sample,
+    z) at its sample (the SOCP fixes the point there: a profile that ignored them made a leg
+    whose pass-through point is at another height than its ends infeasible at every length), or
+    None if there is none (a small clarabel QP)."""
     import clarabel
 
-    if z1 == z0:
+    if z1 == z0 and all(z == z0 for _, z in via):
         return np.zeros(n)
     # variables x = [a_0..a_(n-1), v_0..v_n] (sparse): v_(k+1) = v_k + dt a_k, v_0 = v_n = 0,
     # z_n - z0 = sum_k (dt v_k + dt^2/2 a_k)
@@ -104,7 +107,12 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
                          (np.concatenate([k, k, k]), np.concatenate([n + 1 + k, n + k, k]))),
                         shape=(n, nv))
     ends = sp.csc_matrix(([1.0, 1.0], ([0, 1], [n, 2 * n])), shape=(2, nv))
-    disp = sp.csc_matrix(np.concatenate([np.full(n, 0.5 * dt * dt), np.full(n, dt), [0.0]])[None, :])
+    def disp_to(m: int) -> np.ndarray:   # z_m - z0 as a row over x
+        row = np.zeros(nv)
+        row[:m], row[n:n + m] = 0.5 * dt * dt, dt
+        return row
+
+    disp = sp.csc_matrix(np.vstack([disp_to(n)] + [disp_to(k) for k, _ in via]))
     eye_a = sp.hstack([sp.eye(n), sp.csc_matrix((n, n + 1))], format="csc")
     eye_v = sp.hstack([sp.csc_matrix((n - 1, n + 1)), sp.eye(n - 1), sp.csc_matrix((n - 1, 1))],
                       format="csc")
@@ -116,8 +124,9 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
         ineq += [dmat, -dmat]
         bi += [np.full(n + 1, j_max * dt)] * 2
     amat = sp.vstack([dyn, ends, disp] + ineq, format="csc")
-    bvec = np.concatenate([np.zeros(n + 2), [z1 - z0]] + bi)
-    cones = [clarabel.ZeroConeT(n + 3), clarabel.NonnegativeConeT(amat.shape[0] - n - 3)]
+    n_eq = n + 3 + len(via)
+    bvec = np.concatenate([np.zeros(n + 2), [z1 - z0], [z - z0 for _, z in via]] + bi)
+    cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(amat.shape[0] - n_eq)]
     pmat = sp.block_diag([sp.eye(n) / a_max**2, sp.csc_matrix((n + 1, n + 1))], format="csc")
     sol = clarabel.DefaultSolver(pmat, np.zeros(nv), amat, bvec, cones, quiet_settings()).solve()
     if not solved(sol.status):
@@ -252,8 +261,9 @@ class SegmentSocp:
         seg = self.seg
         if not (seg.vertical and seg.slosh):
             return np.zeros(n)
+        via = tuple((k, float(w[2])) for k, w in zip(seg.via_indices(n), seg.via))
         return _z_profile(seg.p0[2], seg.p1[2], n, seg.dt, seg.v_max[2], seg.a_max[2],
-                          None if seg.j_max is None else seg.j_max[2])
+                          None if seg.j_max is None else seg.j_max[2], via)
 
     def families(self, n: int) -> tuple[Layout, dict[str, Block]] | None:
         """The constraint families for n samples by name, in row order (None if the vertical
