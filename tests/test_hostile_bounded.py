@@ -256,6 +256,21 @@ def test_a_fifo_listed_in_frames_csv_is_refused_without_blocking(tmp_path):
     _refused(_timed("identify", rec, "--jobs", "1"), "not a regular file", "frames.csv:6")
 
 
+@pytest.mark.parametrize("key, line", [("model", "model: fifo"),
+                                       ("robot", "robot: {urdf: fifo, flange: tool0}")])
+def test_a_fifo_named_in_a_path_file_is_refused_without_blocking(tmp_path, key, line):
+    # files named inside files must be regular (io/input_file.py): the read blocked forever
+    os.mkfifo(tmp_path / "fifo")
+    text = (DATA / "sample_path.yaml").read_text().splitlines()
+    prefix = "liquid:" if key == "model" else "robot:"
+    k = next(i for i, ln in enumerate(text) if ln.startswith(prefix))
+    text[k] = line
+    path = tmp_path / "p.yaml"
+    path.write_text("\n".join(text) + "\n")
+    _refused(_timed("plan", path, "-o", tmp_path / "o.csv"), "not a regular file",
+             f"p.yaml:{k + 1}")
+
+
 def test_a_4_mb_header_line_is_read_in_linear_time(tmp_path):
     from slosh_cli.io.csv_table import read_table
 

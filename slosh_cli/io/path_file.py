@@ -51,6 +51,7 @@ from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.core.tilt_plan.planner import DEFAULT_TILT_DEG
 from slosh_cli.errors import InputError, KinematicsError, shown
 from slosh_cli.io.csv_table import parse_number
+from slosh_cli.io.input_file import require_regular
 from slosh_cli.io.model_file import ModelFile, model_from_mapping, read_model
 from slosh_cli.io.robot_file import format_tool, load_robot
 from slosh_cli.io.yaml_doc import finite_number, read_yaml
@@ -221,6 +222,9 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
             raise err_for("robot")("a URDF robot needs 'flange': the name of the flange frame")
         urdf = Path(rspec["urdf"])
         rlabel = str(urdf if urdf.is_absolute() else base / urdf)
+        # a file named inside a file must be a regular file: a FIFO would block the read
+        # (io/input_file.py; only files named on the command line may be pipes)
+        require_regular(rlabel, "URDF file", listing=path, line=lines.top.get("robot"))
     elif isinstance(rspec, str):
         rlabel = rspec
     else:
@@ -310,7 +314,9 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         if not isinstance(mpath, str):
             raise err_for("model")("model must be the path of a model file (model.yaml)")
         mp = Path(mpath)
-        liquid_file = read_model(mp if mp.is_absolute() else base / mp)
+        mp = mp if mp.is_absolute() else base / mp
+        require_regular(str(mp), "model file", listing=path, line=lines.top.get("model"))
+        liquid_file = read_model(mp)
     liquid = liquid_file.model
 
     # alpha limit
