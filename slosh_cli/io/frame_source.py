@@ -167,11 +167,15 @@ def decode_depth_png(data: bytes, path: str | None, k: Intrinsics | None = None)
     claiming gigapixels is an input error, not an allocation)."""
     import cv2
 
+    from slosh_cli.io.png_rows import intact as png_intact
+
     if k is not None and data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR":
         w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
         if (w, h) != (k.width, k.height):
             raise InputError(f"image is {w}x{h} pixels, the intrinsics say {k.width}x{k.height}",
                              path=path)
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and not png_intact(data):
+        return None        # damaged: libpng would say so on fd 2 (see io/png_rows.py)
     try:
         img = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
     except cv2.error:      # e.g. a size OpenCV refuses: corrupt, as an undecodable file is
