@@ -56,6 +56,21 @@ def test_a_huge_yaml_integer_in_a_model_file(tmp_path):
                    "finite number")
 
 
+@pytest.mark.parametrize("width, matrix0, field", [
+    ("true", "365", "width"),                  # a bool is an int in Python: it was read as 1
+    ("1" + "0" * 5000, "365", "width"),        # int() of 5000 digits: a message about sys limits
+    ("512", "1" + "0" * 5000, "intrinsic_matrix"),
+    ("512.0", "365", "width"),
+])
+def test_intrinsics_numbers(tmp_path, width, matrix0, field):
+    k = tmp_path / "k.json"
+    k.write_text(f'{{"width": {width}, "height": 424, "intrinsic_matrix": '
+                 f'[{matrix0},0,0,0,365,0,256,212,1]}}')
+    line = one_line_error(invoke("identify", DATA / "sample_recording", "--intrinsics", k,
+                                 "--quiet"), str(k), f"field '{field}'")
+    assert "sys" not in line
+
+
 @pytest.mark.parametrize("value", ["true", "false", HUGE, ".inf"])
 def test_depth_scale_must_be_a_finite_positive_number(tmp_path, value):
     rec = tmp_path / "rec"

@@ -19,7 +19,7 @@ def read_intrinsics(path: str | Path) -> Intrinsics:
     text = read_text(path, "intrinsics file (Open3D PinholeCameraIntrinsic JSON: width, height, "
                      "intrinsic_matrix)", 1024 * 1024)
     try:
-        doc = json.loads(text, object_pairs_hook=_unique_keys)
+        doc = json.loads(text, object_pairs_hook=_unique_keys, parse_int=_int_or_float)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg}", path=path, line=exc.lineno) from None
     except ValueError as exc:
@@ -37,12 +37,24 @@ def read_intrinsics(path: str | Path) -> Intrinsics:
         raise InputError("intrinsic_matrix must be 9 numbers, column-major "
                          "[fx,0,0, 0,fy,0, cx,cy,1]", path=path, field="intrinsic_matrix")
     w, h = doc["width"], doc["height"]
-    if not (isinstance(w, int) and isinstance(h, int) and w > 0 and h > 0):
-        raise InputError("width and height must be positive integers", path=path, field="width")
+    for key, v in (("width", w), ("height", h)):
+        if not (type(v) is int and 0 < v <= MAX_PIXELS):   # bool is an int in Python: not here
+            raise InputError(f"{key} must be a whole number of pixels, 1 to {MAX_PIXELS}, got "
+                             f"{shown(v)}", path=path, field=key)
     try:
         return Intrinsics(int(w), int(h), float(m[0]), float(m[4]), float(m[6]), float(m[7]))
     except Exception as exc:  # ModelError from validation
         raise InputError(str(exc), path=path, field="intrinsic_matrix") from exc
+
+
+MAX_PIXELS = 100_000
+"""Largest image width or height accepted, pixels (depth cameras have under 2000)."""
+
+
+def _int_or_float(digits: str) -> int | float:
+    """A JSON integer: an int, or a float when it has more digits than any camera value (Python
+    refuses to convert integers of over 4300 digits, with a message about sys limits)."""
+    return int(digits) if len(digits) <= 18 else float(digits)
 
 
 def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
