@@ -225,3 +225,13 @@ def test_a_jump_in_a_recordings_timestamps(tmp_path):
     table.write_text("\n".join(shifted) + "\n")
     line = one_line_error(invoke("identify", rec, "--quiet"), f"{rec}: the frames' timestamps jump by")
     assert "--start/--end" in line
+
+
+def test_joint_accelerations_beyond_any_arm_are_refused_at_once(tmp_path):
+    # 1e300 deg/s^2 simulated 60 s, then blamed the limits; 1e6 still plans (checked by hand)
+    text = (DATA / "sample_path.yaml").read_text().replace(
+        "limits:", "joint_acceleration_deg: [1e300, 1e300, 1e300, 1e300, 1e300, 1e300]\nlimits:", 1)
+    p = tmp_path / "p.yaml"
+    p.write_text(text)
+    one_line_error(invoke("plan", p, "-o", tmp_path / "o.csv"), "field 'joint_acceleration_deg'",
+                   "at most 1e+06 deg/s^2")

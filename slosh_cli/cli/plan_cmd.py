@@ -213,7 +213,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
                 status.clear()
         res = run.plan
         check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
-                   [w.name for w in spec.waypoints])
+                   [w.name for w in spec.waypoints], mode)
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     if box is not None:

@@ -163,6 +163,11 @@ def _vec(val: Any, n: int, what: str, err) -> np.ndarray:
     return np.array([_num(v, what, err) for v in val])
 
 
+MAX_JOINT_ACC_DEG = 1e6
+"""Largest joint acceleration limit accepted, deg/s^2: 100x what an industrial arm's joints do
+(the IRB 140's default, core/robot/model.py: hundreds of deg/s^2); 1e300 made the controller's
+QP fail to arrive and the run blame the limits after 60 s of simulation."""
+
 PASS_POINT_GAP = 1e-4
 """m: a pass-through waypoint this close to the point before or after it passes nowhere new."""
 
@@ -247,6 +252,10 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         if not isinstance(val, list):
             raise e("joint_acceleration_deg must be a list of numbers (deg/s^2), one per joint")
         acc_deg = [_num(v, "joint_acceleration_deg", e, positive=True) for v in val]
+        if max(acc_deg, default=0.0) > MAX_JOINT_ACC_DEG:
+            raise e(f"joint_acceleration_deg must be at most {MAX_JOINT_ACC_DEG:g} deg/s^2, got "
+                    f"{max(acc_deg):g} (an arm's joints accelerate at hundreds to thousands of "
+                    "deg/s^2)")
     try:
         robot = load_robot(rlabel, tool, flange, acc_deg)
     except InputError as exc:

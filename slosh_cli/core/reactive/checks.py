@@ -21,7 +21,7 @@ TILT_LIMIT_DEG = 0.1
 
 
 def check_plan(res: PlanResult, limits: JointLimits, dt: float, alpha_lim: float,
-               waypoint_names: list[str]) -> None:
+               waypoint_names: list[str], mode: str = "consistent") -> None:
     """Raise if ``res`` did not arrive or breaks a limit (which error: see the module docstring).
 
     Args:
@@ -29,12 +29,16 @@ def check_plan(res: PlanResult, limits: JointLimits, dt: float, alpha_lim: float
         dt: sample time, s (joint accelerations are checked as velocity steps).
         alpha_lim: the sloshing limit, rad (inf: none).
         waypoint_names: names of the path's waypoints, for the message.
+        mode: the generator's mode ("consistent" or "paper"), for the message's advice.
     """
     if not res.arrived:
         missing = [s for s in res.stops if not s.arrived]
         which = waypoint_names[missing[0].waypoint] if missing else "the last stop"
         raise InfeasibleError(f"the controller did not reach {which} within the simulated time "
-                              f"({res.trajectory.duration:.1f} s); try --mode consistent or lower limits")
+                              f"({res.trajectory.duration:.1f} s); "
+                              + ("try --mode consistent or lower limits" if mode == "paper" else
+                                 "check the path's limits and joint_acceleration_deg (SI units, "
+                                 "joints in deg/s^2)"))
     traj = res.trajectory
     tol = 1e-9
     if np.any(traj.q < limits.q_min - tol) or np.any(traj.q > limits.q_max + tol):
