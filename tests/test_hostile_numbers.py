@@ -235,3 +235,36 @@ def test_joint_accelerations_beyond_any_arm_are_refused_at_once(tmp_path):
     p.write_text(text)
     one_line_error(invoke("plan", p, "-o", tmp_path / "o.csv"), "field 'joint_acceleration_deg'",
                    "at most 1e+06 deg/s^2")
+
+
+def _recording(tmp_path, edit):
+    rec = tmp_path / "rec"
+    shutil.copytree(DATA / "sample_recording", rec)
+    lines = (rec / "frames.csv").read_text().splitlines()
+    (rec / "frames.csv").write_text("\n".join(edit(lines)) + "\n")
+    return rec
+
+
+def test_frame_timestamps_in_ms_are_named_as_such(tmp_path):
+    # read as seconds they are 33 s apart: it said "record too short for a spectrum"
+    def ms(lines):
+        return [ln if not ln[0].isdigit() else
+                f"{float(ln.split(',')[0]) * 1000:.3f},{ln.split(',')[1]}" for ln in lines]
+    one_line_error(invoke("identify", _recording(tmp_path, ms), "--quiet"), "frames.csv",
+                   "field 't'", "frames/s", "in ms")
+
+
+def test_quoted_frames_csv_cells_are_read_and_missing_frames_named(tmp_path):
+    def quoted(lines):
+        return ['"t","file"'] + [f'{ln.split(",")[0]},"{ln.split(",")[1]}"' for ln in lines
+                                 if ln[0].isdigit()]
+    r = invoke("identify", _recording(tmp_path, quoted), "--quiet", "--json")
+    assert r.exit_code == 0, r.stderr
+    shutil.rmtree(tmp_path / "rec")
+
+    def moved(lines):
+        return [ln.replace(",depth/", ",elsewhere/") for ln in lines]
+    line = one_line_error(invoke("identify", _recording(tmp_path, moved), "--quiet"),
+                          "frames.csv:2", "none of the 297 listed frame files exists",
+                          "elsewhere/000000.png")
+    assert "corrupt" not in line

@@ -177,8 +177,15 @@ def read_reference(reader: FrameReader, indices: list[int]) -> list[np.ndarray]:
     reader.prefetch(indices)
     images = [img for img in (reader.image(i) for i in indices) if img is not None]
     if not images:
+        src = reader.source
+        gone = set(src.missing()) if hasattr(src, "missing") else set()
+        if any(src.files[i] in gone for i in indices):
+            first = next(f for f in src.files if f in gone)
+            raise InputError(f"frame files not found: '{first}' and {len(gone) - 1} more of the "
+                             f"{len(src.files)} listed (paths are relative to the recording "
+                             "folder)", path=src.path)
         raise InputError("none of the reference frames near the end of the record could be read "
-                         "(corrupt PNGs?)", path=reader.source.path)
+                         "(corrupt PNGs?)", path=src.path)
     return images
 
 

@@ -59,6 +59,12 @@ def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
     return img
 
 
+MAX_FRAME_INTERVAL = 0.5
+"""Largest median time between frames accepted, s: a liquid sloshing at omega_n >= 5 rad/s
+(a 1.3 s period; tank theory gives 10-30 rad/s for cups and beakers) needs at least 2 frames per
+period, and a recording whose timestamps are in ms read as s is 30 s between frames."""
+
+
 def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
     """InputError at the first timestamp that is not finite or does not increase (its line, or
     its frame number if ``lines`` is None)."""
@@ -76,6 +82,12 @@ def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name
         raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}"
                          + where, path=path, line=None if lines is None else list(lines)[k],
                          field=name)
+    if t.size > 2 and float(np.median(np.diff(t))) > MAX_FRAME_INTERVAL:
+        step = float(np.median(np.diff(t)))
+        raise InputError(f"the frames are {step:.4g} s apart (median; {1 / step:.3g} frames/s): "
+                         f"a depth camera records 5 to 100 frames/s, and a sloshing liquid needs "
+                         f"more than {1 / MAX_FRAME_INTERVAL:g}; timestamps are read as seconds "
+                         "(in ms or us?)", path=path, field=name)
 
 
 def read_depth_png(path: str, k: Intrinsics | None = None) -> np.ndarray | None:

@@ -113,7 +113,7 @@ def _frames_csv_rows(table_path: Path):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
-        cells = [c.strip() for c in line.split(",")]
+        cells = [_unquoted(c.strip()) for c in line.split(",")]
         if not header:
             if cells != ["t", "file"]:
                 raise InputError(f"header must be 't,file', got '{shown(line)}'", path=str(table_path),
@@ -123,6 +123,11 @@ def _frames_csv_rows(table_path: Path):
         if len(cells) != 2:
             raise InputError("expected 2 values: t,file", path=str(table_path), line=lineno)
         yield lineno, cells[0], cells[1]
+
+
+def _unquoted(cell: str) -> str:
+    """A CSV cell without the double quotes a spreadsheet puts around it (``"depth/0.png"``)."""
+    return cell[1:-1].strip() if len(cell) >= 2 and cell[0] == cell[-1] == '"' else cell
 
 
 def _depth_txt_rows(listing: Path):
@@ -140,16 +145,20 @@ def _depth_txt_rows(listing: Path):
 def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndarray, list[str]]:
     """Timestamps (s) and frame paths from (line, time cell, file cell) rows; InputError naming
     the line if a timestamp is bad, none is listed or they do not strictly increase."""
-    t, files, lines = [], [], []
+    t, files, lines, found = [], [], [], 0
     for lineno, t_cell, f_cell in rows:
         t.append(_timestamp(t_cell, listing, lineno, field))
         frame = str(root / f_cell)
         # a missing or corrupt frame is skipped and counted later; a FIFO would block the decoder
-        require_regular(frame, "frame", str(listing), lineno, missing_ok=True)
+        found += require_regular(frame, "frame", str(listing), lineno, missing_ok=True) is not None
         files.append(frame)
         lines.append(lineno)
     if not t:
         raise InputError("no frames listed", path=str(listing))
+    if not found:
+        raise InputError(f"none of the {len(files)} listed frame files exists (the first: "
+                         f"'{shown(files[0], 200)}'; paths are relative to the recording folder)",
+                         path=str(listing), line=lines[0])
     t_arr = np.array(t)
     check_increasing(t_arr, str(listing), lines, field)
     return t_arr, files
