@@ -46,14 +46,20 @@ def emit_json(obj: Any) -> None:
 
 
 def warn(message: str) -> None:
-    """One line ``warning: ...`` on stderr."""
-    click.echo(f"warning: {message}", err=True)
+    """One line ``warning: ...`` on stderr: on one line as the ``error:`` line is (main.py's
+    _one_line), since a file name or a value quoted in it may hold a newline."""
+    from slosh_cli.cli.main import _one_line
+
+    click.echo(f"warning: {_one_line(message)}", err=True)
 
 
 def info(message: str, quiet: bool = False) -> None:
-    """A progress/status line on stderr (never on stdout, which may carry JSON)."""
+    """A progress/status line on stderr (never on stdout, which may carry JSON); one line, as
+    :func:`warn`."""
     if not quiet:
-        click.echo(message, err=True)
+        from slosh_cli.cli.main import _one_line
+
+        click.echo(_one_line(message), err=True)
 
 
 def is_terminal() -> bool:

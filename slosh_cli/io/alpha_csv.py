@@ -22,6 +22,7 @@ import numpy as np
 from slosh_cli.errors import InputError
 from slosh_cli.io.atomic import atomic_write_text
 from slosh_cli.io.csv_table import read_table
+from slosh_cli.io.text_line import meta_line
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ def write_alpha_csv(path: str | Path, t: np.ndarray, tilt_deg: np.ndarray,
     """Write per-frame tilt components (N, 2) in degrees, and their magnitude."""
     tilt_deg = np.asarray(tilt_deg, dtype=float)
     alpha = np.hypot(tilt_deg[:, 0], tilt_deg[:, 1])
-    lines = [f"# {k}: {v}" for k, v in (meta or {}).items()]
+    lines = [meta_line(k, v) for k, v in (meta or {}).items()]   # one line each (io/text_line.py)
     lines.append("t_s,tilt_a_deg,tilt_b_deg,alpha_deg")
     for tk, (a, b), al in zip(np.asarray(t, dtype=float), tilt_deg, alpha):
         lines.append(f"{tk:.6f},{a:.6f},{b:.6f},{al:.6f}")

@@ -41,6 +41,7 @@ import numpy as np
 from slosh_cli.core.execute.replay_points import ReplayPoints
 from slosh_cli.core.robot.model import Tool
 from slosh_cli.errors import InputError
+from slosh_cli.io.text_line import one_line
 
 DEFAULT_TOOL_MASS_KG = 1.0
 """Payload assumed when the path file gives no ``tool.mass_kg`` (with a warning): 1 kg."""
@@ -51,7 +52,41 @@ ZONE = "z1"
 START_TOL_DEG = 0.1
 """Largest joint offset from the first point at which the procedure starts, deg."""
 
-_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,27}")
+IDENT_MAX = 32
+"""Longest RAPID identifier (ABB, Technical reference manual - RAPID kernel: identifiers)."""
+SUFFIXES = ("_mod", "_tool")
+"""What the writers append to the procedure name: the module, the tooldata."""
+NAME_MAX = IDENT_MAX - max(len(s) for s in SUFFIXES)
+"""Longest procedure name (27): ``<name>_tool`` must still be an identifier."""
+STRING_MAX = 80
+"""Longest RAPID string value (ABB, RAPID kernel: string constants hold up to 80 characters)."""
+
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+
+RESERVED_WORDS = frozenset("""
+    ALIAS AND BACKWARD CASE CONNECT CONST DEFAULT DIV DO ELSE ELSEIF ENDFOR ENDFUNC ENDIF
+    ENDMODULE ENDPROC ENDRECORD ENDTEST ENDTRAP ENDWHILE ERROR EXIT FALSE FOR FROM FUNC GOTO IF
+    INOUT LOCAL MOD MODULE NOSTEPIN NOT NOVIEW OR PERS PROC RAISE READONLY RECORD RETRY RETURN
+    STEP SYSMODULE TASK TEST THEN TO TRAP TRUE TRYNEXT UNDO VAR VIEWONLY WHILE WITH XOR
+""".split())
+"""RAPID's reserved words, which no identifier may be (RAPID is case-insensitive: compared in
+upper case). ABB's list (Technical reference manual - RAPID kernel, "Reserved words"), which
+also holds every keyword of the grammar the tests check modules with (rapidchecker's
+``RESERVED_WORD``, rapidchecker/parser/tokens.py in the venv: TASK among them;
+tests/test_output_text_safety.py checks this list against it)."""
+
+MODULE_NAMES = frozenset(n.upper() for n in """
+    num bool jointtarget tooldata egmident egm_minmax
+    MoveAbsJ WaitTime TPWrite Stop CJointT Abs
+    EGMReset EGMGetId EGMSetupUC EGMActJoint EGMRunJoint
+    v1000 fine z1 ROB_1 EGM_STOP_HOLD ERRNO ERR_UDPUC_COMM
+    n_points jt dur stop dwell start_tol now off i jt_start run_time conv egm_id
+    main
+""".split())
+"""Names the modules of this file and io/rapid_egm.py use, which the procedure's name must not
+shadow or repeat: data types, instructions, functions and predefined data (ABB, Technical
+reference manual - RAPID Instructions, Functions and Data types), the modules' own data and
+variables, and ``main`` (the cell's own entry procedure, beside which the module loads)."""
 
 
 @dataclass(frozen=True)
@@ -84,12 +119,50 @@ def _q(v: float) -> str:
     return f"{round(v, 9) + 0.0:.9g}"
 
 
-def check_name(name: str) -> str:
-    """A RAPID identifier for the procedure (the module adds ``_mod`` and the tool ``_tool``)."""
-    if not _NAME.fullmatch(name):
-        raise InputError(f"the procedure name must be a RAPID identifier of at most 28 characters "
-                         f"(a letter, then letters, digits or _), got '{name}'", field="--name")
+_VALID_NAME = (f"a RAPID identifier of at most {NAME_MAX} characters (a letter, then letters, "
+               "digits or _), in any case neither a RAPID reserved word (PROC, IF, TRUE, ...) nor "
+               "a name the module uses (num, MoveAbsJ, stop, ...)")
+
+
+def check_name(name: str, field: str = "--name") -> str:
+    """A RAPID identifier for the procedure, and the identifiers made from it (the module adds
+    ``_mod`` and the tool ``_tool``): InputError on ``field`` saying what is valid."""
+    shown_name = one_line(name, ascii_only=True)
+    if not _NAME.fullmatch(name) or len(name) > NAME_MAX:
+        raise InputError(f"the procedure name must be {_VALID_NAME}, got '{shown_name}'", field=field)
+    for ident in (name, *(name + s for s in SUFFIXES)):
+        word = ident.upper()   # RAPID is case-insensitive: PROC, Proc and proc are one word
+        if word in RESERVED_WORDS or word in MODULE_NAMES:
+            what = "a RAPID reserved word" if word in RESERVED_WORDS else "a name the module uses"
+            made = "" if ident == name else f" (the name makes '{ident}')"
+            raise InputError(f"'{ident}' is {what}{made}; the procedure name must be {_VALID_NAME}",
+                             field=field)
     return name
+
+
+def rapid_comment(text: str) -> str:
+    """A ``!`` comment line's text: a comment runs to the end of the line, so free text (a file
+    name, a metadata value) must hold no line break; ASCII only (io/text_line.py)."""
+    return one_line(text, ascii_only=True)
+
+
+def rapid_string(text: str) -> str:
+    """``text`` as a RAPID string literal, quotes included: ``"`` and ``\\`` written twice,
+    every other character outside printable ASCII as its ISO 8859-1 code ``\\hh`` (RAPID's
+    character set; ``?`` beyond it), at most STRING_MAX characters (RAPID kernel: strings)."""
+    out = []
+    for ch in text:
+        o = ord(ch)
+        if ch in '"\\':
+            out.append(ch * 2)
+        elif 0x20 <= o < 0x7f:
+            out.append(ch)
+        else:
+            out.append(f"\\{o:02X}" if o < 0x100 else "?")
+    if len(text) > STRING_MAX:
+        raise InputError(f"a RAPID string holds at most {STRING_MAX} characters, got {len(text)}: "
+                         f"'{one_line(text[:40], ascii_only=True)}...'")
+    return '"' + "".join(out) + '"'
 
 
 def name_from_file(path: str) -> str:
@@ -97,7 +170,7 @@ def name_from_file(path: str) -> str:
     from pathlib import Path
 
     stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(path).stem)
-    return ("slosh_" + stem)[:28].rstrip("_") or "slosh_traj"
+    return ("slosh_" + stem)[:NAME_MAX].rstrip("_") or "slosh_traj"
 
 
 def jointtarget(q_deg: np.ndarray) -> str:
@@ -124,8 +197,9 @@ def start_guard(name: str, first: str) -> list[str]:
         d = f"Abs(now.robax.rax_{ax} - {first}.robax.rax_{ax})"
         lines.append(f"    IF {d} > off off := {d};")
     lines += ["    IF off > start_tol THEN",
-              f'      TPWrite "{name}: not at the first point; largest joint offset (deg)"\\Num:=off;',
-              f'      TPWrite "{name}: move there with the container upright, then start again";',
+              f"      TPWrite {rapid_string(f'{name}: not at the first point; largest joint offset (deg)')}"
+              "\\Num:=off;",
+              f"      TPWrite {rapid_string(f'{name}: move there, container upright, then start again')};",
               "      Stop;",
               "      RETURN;",
               "    ENDIF"]
@@ -140,11 +214,11 @@ def replay_module(q_deg: np.ndarray, pts: ReplayPoints, name: str, tool: ToolDat
     if n < 2:
         raise InputError("the trajectory is too short for a RAPID module (needs 2 points)")
     lines = [f"MODULE {name}_mod"]
-    lines += [f"  ! {c}" for c in header]
+    lines += [f"  ! {rapid_comment(c)}" for c in header]
     lines += [f"  ! {n} points ({int(pts.fine.sum())} stops: fine; the others {ZONE}), motion time "
               f"{float(np.sum(pts.dur) + np.sum(pts.dwell[:-1])):.3f} s",
               "  ! jt: joints in deg; dur{i}: s, time of the move to point i; dwell{i}: s waited there"]
-    lines += [f"  ! {note}" for note in pts.notes]
+    lines += [f"  ! {rapid_comment(note)}" for note in pts.notes]
     lines += [f"  LOCAL CONST num n_points := {n};", f"  LOCAL CONST jointtarget jt{{{n}}} := ["]
     lines += _array([jointtarget(q_deg[k]) for k in pts.index], 1)
     lines += ["  ];", f"  LOCAL CONST num dur{{{n}}} := ["]
@@ -186,10 +260,15 @@ __all__ = [
     "START_TOL_DEG",
     "ZONE",
     "ToolData",
+    "MODULE_NAMES",
+    "NAME_MAX",
+    "RESERVED_WORDS",
     "check_name",
     "jointtarget",
     "name_from_file",
     "parse_replay",
+    "rapid_comment",
+    "rapid_string",
     "replay_module",
     "start_guard",
 ]

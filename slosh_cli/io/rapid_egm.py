@@ -35,7 +35,15 @@ import math
 
 import numpy as np
 
-from slosh_cli.io.rapid import START_TOL_DEG, ToolData, check_name, jointtarget, start_guard
+from slosh_cli.io.rapid import (
+    START_TOL_DEG,
+    ToolData,
+    check_name,
+    jointtarget,
+    rapid_comment,
+    rapid_string,
+    start_guard,
+)
 
 CONVERGENCE_DEG = 0.1
 LP_FILTER_HZ = 100
@@ -53,10 +61,11 @@ def egm_module(q_deg: np.ndarray, qd_deg: np.ndarray, duration: float, name: str
     max_speed = math.ceil(max(10.0, 1.5 * float(np.max(np.abs(qd_deg)))))
     run_time = math.ceil(10 * (duration + hold_s + 1.0)) / 10
     lines = [f"MODULE {name}_mod"]
-    lines += [f"  ! {c}" for c in header]
+    lines += [f"  ! {rapid_comment(c)}" for c in header]
     lines += ["  ! Executes the trajectory over EGM joint streaming: run 'slosh stream TRAJ.csv' on the PC first.",
               "  ! Needs RobotWare option 689-1 Externally Guided Motion, and the transmission protocol",
-              f'  ! "{device}" (UDPUC) pointed at the PC\'s address and the port of slosh stream (6510).',
+              f"  ! \"{rapid_comment(device)}\" (UDPUC) pointed at the PC's address and the port of slosh "
+              "stream (6510).",
               f"  LOCAL CONST jointtarget jt_start := {jointtarget(q_deg[0])};",
               f"  LOCAL CONST num start_tol := {START_TOL_DEG:g};",
               f"  LOCAL CONST num run_time := {run_time:g};",
@@ -69,7 +78,8 @@ def egm_module(q_deg: np.ndarray, qd_deg: np.ndarray, duration: float, name: str
     lines += start_guard(name, "jt_start")
     lines += ["    EGMReset egm_id;",
               "    EGMGetId egm_id;",
-              f'    EGMSetupUC ROB_1, egm_id, "{config}", "{device}" \\Joint \\CommTimeout:=1;',
+              f"    EGMSetupUC ROB_1, egm_id, {rapid_string(config)}, {rapid_string(device)} \\Joint "
+              "\\CommTimeout:=1;",
               f"    EGMActJoint egm_id \\Tool:={name}_tool \\J1:=conv \\J2:=conv \\J3:=conv \\J4:=conv "
               f"\\J5:=conv \\J6:=conv \\LpFilter:={LP_FILTER_HZ} \\SampleRate:={SAMPLE_RATE_MS} "
               f"\\MaxPosDeviation:={max_pos} \\MaxSpeedDeviation:={max_speed};",
@@ -78,7 +88,7 @@ def egm_module(q_deg: np.ndarray, qd_deg: np.ndarray, duration: float, name: str
               "    EGMReset egm_id;",
               "  ERROR",
               "    IF ERRNO = ERR_UDPUC_COMM THEN",
-              f'      TPWrite "{name}: no answer from slosh stream (EGM communication timeout); robot held";',
+              f"      TPWrite {rapid_string(f'{name}: EGM timeout, no answer from slosh stream; held')};",
               "      EGMReset egm_id;",
               "      RETURN;",
               "    ENDIF",

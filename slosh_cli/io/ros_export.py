@@ -23,6 +23,7 @@ from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError
 from slosh_cli.io import outputs
 from slosh_cli.io.atomic import atomic_write_text
+from slosh_cli.io.text_line import one_line
 from slosh_cli.io.yaml_doc import dump_yaml
 
 TOPIC = "/slosh/joint_trajectory"
@@ -49,7 +50,9 @@ def joint_trajectory(traj: Trajectory, frame_id: str = "") -> dict:
 
 
 def write_yaml(path: str | Path, msg: dict, comment: str) -> None:
-    text = "".join(f"# {line}\n" for line in comment.splitlines())
+    # each line of the comment a comment line, and the control characters left in a line (a file
+    # name may hold ESC or NUL) escaped: YAML readers refuse them even in a comment (io/text_line.py)
+    text = "".join(f"# {one_line(line)}\n" for line in comment.splitlines())
     atomic_write_text(path, text + dump_yaml(msg, default_flow_style=None, width=120))
 
 

@@ -51,6 +51,7 @@ from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
 from slosh_cli.io.csv_table import Table, parse_number, read_table
+from slosh_cli.io.text_line import meta_line
 
 _UNITS = {
     "time": {"s": 1.0, "ms": 1e-3},
@@ -289,7 +290,9 @@ def trajectory_to_csv(traj: Trajectory, meta: dict | None = None) -> str:
     meta = dict(meta or {})
     if traj.acceleration is not None:
         meta.setdefault("acceleration_hold", traj.acc_hold)
-    lines = [f"# {k}: {v}" for k, v in meta.items()]
+    # a value may be free text (source: the path file's name): one line each, or the file would
+    # not read back (io/text_line.py)
+    lines = [meta_line(k, v) for k, v in meta.items()]
     lines.append(",".join(names))
     data = np.hstack(blocks)
     row_fmt = ",".join(fmts)
