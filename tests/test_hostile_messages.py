@@ -195,3 +195,28 @@ def test_a_csv_with_another_separator_says_so(tmp_path, sep):
                  + "\n".join(sep.join([str(0.004 * i), "0", "0", "0"]) for i in range(5)) + "\n")
     line = _only_error_line(invoke("verify", p, "--omega-n", 22.7, "--xi", 0.01).stderr)
     assert f"{p}:1" in line and "not commas" in line
+
+
+def _joint_file(tmp_path, tool="0,0,0.1,180,0,0", rows=None):
+    lines = ["# robot: irb140", f"# tool: {tool}", "# omega_n: 22.7", "# xi: 0.008",
+             "t_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg"]
+    lines += rows or [f"{0.004 * k:.3f},{0.01 * min(k, 50):.4f},20,10,0,60,0" for k in range(300)]
+    p = tmp_path / "j.csv"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+@pytest.mark.parametrize("command", [["verify"], ["rapid", "-o", "x.mod"]])
+def test_a_bad_tool_line_is_named_with_its_file_and_line(tmp_path, command):
+    p = _joint_file(tmp_path, tool="1,2")
+    r = invoke(command[0], p, *[str(tmp_path / a) if a.endswith(".mod") else a for a in command[1:]])
+    assert r.exit_code == 2
+    assert r.stderr.strip().splitlines()[-1].startswith(f"error: {p}:2, field 'tool': tool must have 3 or 6")
+
+
+def test_a_rapid_replay_of_too_few_points_says_why(tmp_path):
+    p = _joint_file(tmp_path, rows=["0,0,20,10,0,60,0", "0.004,0,20,10,0,60,0"])
+    r = invoke("rapid", p, "-o", tmp_path / "x.mod")
+    assert r.exit_code == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: {p}: a RAPID replay needs at least 2 points") and "2 rows" in last

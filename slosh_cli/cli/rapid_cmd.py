@@ -28,12 +28,18 @@ class ModuleSpec:
     flags: str = "--spacing/--min-segment"
 
 
-def tooldata(meta: dict, where: str):
-    """The tooldata of the file's tool (``tool``, ``tool_mass_kg``, ``tool_cog_m`` metadata)."""
+def tooldata(tf):
+    """The tooldata of the trajectory file's tool (``tool``, ``tool_mass_kg``, ``tool_cog_m``
+    metadata); InputError naming the file's line."""
     from slosh_cli.io.rapid import DEFAULT_TOOL_MASS_KG, ToolData
     from slosh_cli.io.robot_file import parse_tool
 
-    tool = parse_tool(meta.get("tool", "0,0,0"))
+    meta, where = tf.meta, tf.path
+    try:
+        tool = parse_tool(meta.get("tool", "0,0,0"))
+    except InputError as exc:
+        raise InputError(exc.message, path=where, line=tf.meta_lines.get("tool"),
+                         field="tool") from exc
     cog = None
     if "tool_cog_m" in meta:
         cog = tuple(parse_numbers(meta["tool_cog_m"]) or ())
@@ -92,7 +98,7 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
     if traj.q is None:
         raise InputError("a RAPID module needs joint positions (q1_deg ...)", path=tf.path, field="q1_deg")
     name = check_name(spec.name or name_from_file(out_path))
-    tool = tooldata(tf.meta, tf.path)
+    tool = tooldata(tf)
     if tool.assumed:
         warn(f"no tool mass in {tf.path} (path file tool.mass_kg, tool.cog_m): the tooldata assumes "
              f"{tool.mass:g} kg at the container frame origin; a wrong payload degrades the "
@@ -117,6 +123,11 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
         pts = replay_points(traj.t, traj.q, traj.qd, opts, end=end)
     except ModelError as exc:
         raise InputError(str(exc), field=spec.flags) from exc
+    if pts.n < 2:
+        raise InputError(f"a RAPID replay needs at least 2 points, and the trajectory's {traj.n} "
+                         f"rows ({float(traj.t[-1] - traj.t[0]):.3g} s) give {pts.n}: the robot "
+                         f"moves too little or too briefly between them (--spacing {spacing:g} s)",
+                         path=tf.path)
     header += ["the replay is NOT the certified motion: MoveAbsJ \\T gives each move its time, but the",
                "controller chooses the profile inside it and blends in the zones; 'slosh stream' (EGM)",
                "executes the sampled trajectory itself"]

@@ -155,7 +155,13 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     if t.q is not None and robot_spec:
         from slosh_cli.core.certify.joint_limits import joint_limit_violations
 
-        tool_obj = parse_tool(tool or tf.meta.get("tool", "0,0,0"))
+        try:
+            tool_obj = parse_tool(tool or tf.meta.get("tool", "0,0,0"))
+        except InputError as exc:   # blame the flag, or the file's line
+            if tool:
+                raise InputError(exc.message, field="--tool") from exc
+            raise InputError(exc.message, path=tf.path, line=tf.meta_lines.get("tool"),
+                             field="tool") from exc
         rob = load_robot(robot_spec, tool_obj, flange or tf.meta.get("flange"))
         if rob.nq != t.q.shape[1]:
             raise InputError(f"the file has {t.q.shape[1]} joint columns, robot '{robot_spec}' has "
