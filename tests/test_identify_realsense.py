@@ -456,3 +456,19 @@ def test_nan_timestamps_in_a_folder_are_an_input_error(tmp_path):
         check_increasing(np.array([0.0, 0.1, np.nan, 0.3]), "x.csv", [2, 3, 4, 5], "t")
     with pytest.raises(InputError, match="not a number"):
         check_increasing(np.array([0.0, np.inf]), "x.db3", None, "timestamp")
+
+
+def test_depth_units_outside_any_camera_are_refused(tmp_path):
+    # a .db3 whose depth sensor says 1e30 m per unit: every depth out of range, and the message
+    # was "could not find the liquid surface"; the folder's depth_scale was range-checked already
+    from slosh_cli.core.identify.camera import Intrinsics
+    from slosh_cli.io.realsense import write_realsense
+
+    k = Intrinsics(64, 48, 60.0, 60.0, 32.0, 24.0)
+    frames = [(i / 30, np.full((48, 64), 800, np.uint16)) for i in range(10)]
+    p = tmp_path / "u.db3"
+    write_realsense(p, k, frames, depth_scale=1e-30, fps=30)
+    r = run("identify", str(p), "--quiet")
+    assert r.exit_code == 2, r.output
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith(f"error: {p}, field 'depth_units'") and "--depth-scale" in line, line

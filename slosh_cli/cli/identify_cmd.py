@@ -16,7 +16,7 @@ from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
 from slosh_cli.cli.options import NUMBER, Number, OutputFile
 from slosh_cli.errors import IdentificationError, InputError
 from slosh_cli.io.csv_table import parse_numbers
-from slosh_cli.io.recording import DEPTH_SCALE_RANGE
+from slosh_cli.io.frame_source import DEPTH_SCALE_RANGE
 
 
 def _roi_flag(text: str | None):

@@ -59,6 +59,11 @@ def check_shape(img: np.ndarray, k: Intrinsics, path: str | None) -> np.ndarray:
     return img
 
 
+DEPTH_SCALE_RANGE = (1.0, 1e6)
+"""Depth units per metre a recording may have: 1 m to 1 um per unit (cameras write 1000, mm,
+or 10000; TUM 5000): outside it a value is a typo, and every depth would be out of range."""
+
+
 MAX_FRAME_INTERVAL = 0.5
 """Largest median time between frames accepted, s: a liquid sloshing at omega_n >= 5 rad/s
 (a 1.3 s period; tank theory gives 10-30 rad/s for cups and beakers) needs at least 2 frames per

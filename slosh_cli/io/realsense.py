@@ -34,7 +34,12 @@ import numpy as np
 
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError
-from slosh_cli.io.frame_source import ArrayFrames, PngBlobFrames, check_increasing
+from slosh_cli.io.frame_source import (
+    DEPTH_SCALE_RANGE,
+    ArrayFrames,
+    PngBlobFrames,
+    check_increasing,
+)
 from slosh_cli.io.realsense_db3 import check_complete, depth_payloads
 from slosh_cli.io.intrinsics_file import read_intrinsics
 
@@ -120,8 +125,12 @@ def _depth_scale(rs, sensor, path: Path, depth_scale: float | None) -> float:
         # (0.001, not 0.0010000000475), so that 1 mm units give 1000 units per metre exactly
         units = float(np.format_float_positional(
             np.float32(sensor.get_option(rs.option.depth_units))))
-        if units > 0:
+        lo, hi = DEPTH_SCALE_RANGE
+        if units > 0 and lo <= 1.0 / units <= hi:
             return 1.0 / units
+        raise InputError(f"the depth sensor's depth units are {units:g} m, outside {1 / hi:g} to "
+                         f"{1 / lo:g} m (1 mm: 0.001); give --depth-scale UNITS_PER_M (1000 for 1 mm "
+                         "units)", path=str(path), field="depth_units")
     raise InputError("the depth sensor records no depth units; give --depth-scale "
                      "UNITS_PER_M (1000 for 1 mm units)", path=str(path), field="depth_units")
 

@@ -32,15 +32,18 @@ import numpy as np
 from slosh_cli.core.identify.camera import Intrinsics
 from slosh_cli.errors import InputError, shown
 from slosh_cli.io.csv_table import parse_number
-from slosh_cli.io.frame_source import FrameSource, PngFrames, check_increasing, read_depth_png
+from slosh_cli.io.frame_source import (
+    DEPTH_SCALE_RANGE,
+    FrameSource,
+    PngFrames,
+    check_increasing,
+    read_depth_png,
+)
 from slosh_cli.io.input_file import read_text, require_regular
 from slosh_cli.io.intrinsics_file import intrinsics_json, read_intrinsics
 from slosh_cli.io.yaml_doc import dump_yaml, finite_number, read_yaml
 
 
-DEPTH_SCALE_RANGE = (1.0, 1e6)
-"""Depth units per metre a recording may have: 1 m to 1 um per unit (cameras write 1000, mm,
-or 10000; TUM 5000): outside it a value is a typo, and every depth would be out of range."""
 
 
 # ----------------------------------------------------------------------------- PNG frames
