@@ -220,3 +220,12 @@ def test_a_rapid_replay_of_too_few_points_says_why(tmp_path):
     assert r.exit_code == 2
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith(f"error: {p}: a RAPID replay needs at least 2 points") and "2 rows" in last
+
+
+def test_synth_onto_an_existing_realsense_file_says_file_not_folder(tmp_path):
+    pytest.importorskip("pyrealsense2")
+    out = tmp_path / "x.db3"
+    out.write_bytes(b"keep")
+    r = invoke("synth", out, "--omega-n", "22", "--xi", "0.01", "--duration", "1", "--quiet")
+    assert r.exit_code == 2 and out.read_bytes() == b"keep"
+    assert "folder" not in r.stderr and "file" in r.stderr, r.stderr

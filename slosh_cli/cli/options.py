@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import click
 
 from slosh_cli.errors import InputError, shown
@@ -117,8 +119,8 @@ class OutputFile(click.ParamType):
 
     name = "file"
 
-    def __init__(self, folder: bool = False) -> None:
-        self.folder = folder
+    def __init__(self, folder: bool | Callable[[str], bool] = False) -> None:
+        self.folder = folder   # or a function of the path: synth writes a folder or a .db3 file
 
     def convert(self, value, param, ctx):
         from slosh_cli.io import outputs
@@ -126,7 +128,8 @@ class OutputFile(click.ParamType):
         if value is None:
             return None
         flag = _flag_name(param)
-        outputs.claim(value, flag, folder=self.folder)
+        folder = self.folder(str(value)) if callable(self.folder) else self.folder
+        outputs.claim(value, flag, folder=folder)
         return value
 
 

@@ -22,6 +22,11 @@ _FLAGS = {"duration": "--duration", "fps": "--fps", "distance": "--distance",
 """SynthConfig parameter -> the flag that sets it (for messages)."""
 
 
+def is_realsense_name(path) -> bool:
+    """Whether the output is a RealSense file (.bag, .db3) rather than a recording folder."""
+    return str(path).lower().endswith((".bag", ".db3"))
+
+
 def _crop(text: str | None):
     if text is None:
         return None
@@ -44,7 +49,7 @@ def _pair(text: str | None) -> tuple[float, float]:
 
 
 @click.command("synth")
-@click.argument("out_dir", type=OutputFile(folder=True))
+@click.argument("out_dir", type=OutputFile(folder=lambda p: not is_realsense_name(p)))
 @click.option("--omega-n", type=NUMBER, required=True, help="Natural frequency, rad/s.")
 @click.option("--xi", type=NUMBER, required=True, help="Damping ratio.")
 @click.option("--duration", type=NUMBER, default=10.0, show_default=True, help="Record length, s.")
@@ -100,7 +105,7 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
     from slosh_cli.io.model_file import liquid_problem
     from slosh_cli.io.recording import write_recording
 
-    realsense = str(out_dir).lower().endswith((".bag", ".db3"))
+    realsense = is_realsense_name(out_dir)
     if realsense and with_roi:
         raise InputError("--with-roi needs a folder recording (a RealSense file has no place for "
                          "it)", field="--with-roi")
