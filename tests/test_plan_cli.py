@@ -110,7 +110,7 @@ def _write(tmp_path, **changes):
                  "yaw_acceleration_deg": 360}}, "limit 'velocity' must be > 0"),
     ({"liquid": None}, "either inline"),
     ({"liquid": {"omega_n": 22.7, "xi": 1.5}}, "xi must satisfy"),
-    ({"liquid": None, "model": "missing_model.yaml"}, "model file not found"),
+    ({"liquid": None, "model": "missing_model.yaml"}, "missing_model.yaml' not found"),
     ({"waypoints": [{"xyz": [0.45, 0.25, 0.40]}, {"xyz": [1.5, 0.0, 0.4]}]}, "waypoint 2 at (1.5, 0, 0.4)"),
     ({"start_deg": [0, 20, 10, 0, 30, 0]}, "not upright"),
 ])
