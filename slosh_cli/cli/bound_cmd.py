@@ -14,6 +14,11 @@ from slosh_cli.cli.robust_opts import bound_liquids, box_dict, box_options, spec
 from slosh_cli.errors import InputError
 
 
+SLOW_SAMPLES = 3000
+"""Samples over all segments beyond which bound says that it will take minutes (a 3181-sample
+segment took 41 s to solve on the 2-core machine of BENCHMARKS.md)."""
+
+
 @click.command()
 @click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
 @click.option("--alpha-lim", "alpha_lim", type=NUMBER_OR_INF, default=None,
@@ -48,7 +53,7 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     trapezoid time. See docs/bound.md.
     """
     from slosh_cli.core.min_time.path_bound import path_bounds
-    from slosh_cli.core.paths import stop_distances
+    from slosh_cli.core.paths import min_path_time, stop_distances
     from slosh_cli.io.path_file import read_path
 
     if not (math.isfinite(dt) and 0 < dt <= 1.0):
@@ -67,6 +72,10 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
                                 float(spec.limits.acceleration[2]), max_time, spec.path,
                                 what="a segment", flag="--alpha-lim",
                                 time_flag="--max-time")
+    t_min = min_path_time(spec.waypoints, spec.start_task(), spec.limits)
+    if t_min / dt > SLOW_SAMPLES:   # each SOCP grows with the samples: say so before minutes pass
+        info(f"bound: the segments need at least {t_min:.4g} s of motion ({t_min / dt:.0f} samples "
+             f"at --dt {dt:g} s): this takes minutes (a larger --dt is faster)", quiet=as_json)
     lim = spec.alpha_lim
     vel, acc = np.asarray(spec.limits.velocity), np.asarray(spec.limits.acceleration)
     jerk = np.asarray(spec.limits.jerk)[:3] if use_jerk else None
