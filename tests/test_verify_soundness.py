@@ -325,6 +325,9 @@ def test_a_log_that_starts_mid_motion_is_not_certified(tmp_path, columns):
     assert any("first sample" in w and "nothing is certified" in w for w in r["warnings"])
     text = invoke("verify", tmp_path / "cut.csv", "--alpha-lim", "45")
     assert "does not start at rest" in text.stdout
+    box = invoke("verify", tmp_path / "cut.csv", "--alpha-lim", "45", "--json",
+                 "--omega-n", "22:23.4", "--xi", "0.007:0.009")
+    assert box.exit_code == 1 and json.loads(box.stdout)["robust"]["pass"] is False
     whole = json.loads(invoke("verify", "data/sample_traj.csv", "--json").stdout)
     assert whole["starts_at_rest"] is True and whole["pass"] is True
 

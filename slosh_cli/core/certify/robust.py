@@ -90,7 +90,8 @@ class RobustCertificate:
         """The linear bound over the box and the nonlinear model at the worst liquid within the limit."""
         if self.alpha_lim is None:
             return None
-        return bool(self.at_worst.ends_at_rest and self.linear_bound <= self.alpha_lim
+        return bool(self.at_worst.ends_at_rest and self.at_worst.starts_at_rest
+                    and self.linear_bound <= self.alpha_lim
                     and self.at_worst.nonlinear.alpha_max <= self.alpha_lim)
 
 
