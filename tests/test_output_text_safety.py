@@ -128,8 +128,10 @@ def test_file_names_with_control_characters(ch, joint_csv, tmp_path):
         assert not any(ln.startswith("b.csv") for ln in r.stderr.splitlines())
     r = invoke("ros", traj, "--yaml", tmp_path / "t.yaml", "--quiet")
     assert r.exit_code == 0, r.output
-    doc = yaml.safe_load((tmp_path / "t.yaml").read_text())   # refuses ESC, DEL in a comment
+    text = (tmp_path / "t.yaml").read_text()
+    doc = yaml.safe_load(text)   # refuses ESC, DEL in a comment
     assert doc["joint_names"][0] == "joint_1"
+    assert not any(ln.startswith("# b.csv") for ln in text.splitlines())   # the name on one line
 
 
 def test_undecodable_file_name(joint_csv, tmp_path):

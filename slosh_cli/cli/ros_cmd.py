@@ -42,9 +42,12 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
     # warns as rapid does (not certified, joints out of range); the YAML's comment says it too
     cert = certificate_lines(tf, "the YAML's comment says so" if yaml_path else "exported as is")
     if yaml_path:
-        write_yaml(yaml_path, msg, f"trajectory_msgs/msg/JointTrajectory from {traj} (slosh ros)\n"
+        from slosh_cli.io.text_line import one_line
+
+        # one comment line per line of this text: the file's name escaped (it may hold a newline)
+        write_yaml(yaml_path, msg, f"trajectory_msgs/msg/JointTrajectory from {one_line(traj)} (slosh ros)\n"
                                    "execute as is: re-timing (MoveIt TOTG, Ruckig smoothing) voids the certificate\n"
-                                   + "\n".join(cert))
+                                   + "\n".join(one_line(c) for c in cert))
     if mcap_path:
         write_mcap(mcap_path, msg)
     outputs.commit()
