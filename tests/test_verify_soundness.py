@@ -348,3 +348,16 @@ def test_tiny_swings_are_bounded_not_rounded_to_zero(step_m):
     for name in ("linear", "nonlinear"):
         ours = cert.models[name].alpha_max
         assert truth <= ours <= LOOSE * truth, (name, ours, truth)
+
+
+@pytest.mark.parametrize("rate_hz, dur", [(250, 0.5), (1000, 0.3), (50, 1.0)])
+def test_a_move_that_starts_on_its_first_sample_starts_still(tmp_path, rate_hz, dur):
+    """Positions only, a minimum-jerk move from its first sample (v = a = 0 there, jerk up to
+    ~60 / dur^3): still at the start. With the end's bound (third difference included) it was
+    refused at 250 Hz (1.45 mm/s against 1 mm/s; review of the start rule)."""
+    t = np.arange(0, dur + 1.0, 1.0 / rate_hz)
+    s = np.clip(t / dur, 0, 1)
+    x = 0.3 * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    p = _write(tmp_path / "mj.csv", Trajectory(t=t, position=np.column_stack([x, 0 * t, 0 * t])))
+    r = json.loads(invoke("verify", p, "--json").stdout)
+    assert r["starts_at_rest"] is True and r["ends_at_rest"] is True, r["warnings"]

@@ -314,7 +314,8 @@ def _print_table(r: dict, lim_source) -> None:
     click.echo(f"  liquid: omega_n {m['omega_n']:.3f} rad/s ({m['omega_n'] / (2 * math.pi):.3f} Hz), "
                f"xi {m['xi']:.4f} ({m['source']})")
     rest = "at rest after it" if r["ends_at_rest"] else "NOT at rest at the end"
-    click.echo(f"  motion: {r['motion_start_s']:.3f} s to {r['motion_end_s']:.3f} s, container {rest}")
+    click.echo(f"  motion: {r['motion_start_s']:.3f} s to {r['motion_end_s']:.3f} s, container {rest}"
+               "; the liquid taken at rest at the first sample")
     if r["max_tilt_deg"] is not None:
         click.echo(f"  container tilt from vertical: max {r['max_tilt_deg']:.3f} deg, "
                    f"{r['end_tilt_deg']:.3f} deg at the end (orientation from the "

@@ -155,7 +155,11 @@ def _edge_speed(traj: Trajectory, positions: np.ndarray, last: bool) -> tuple[fl
     res = varying_resolution(x)
     if last:
         return end_slope_bound(traj.t, x, res), END_SPEED_TOL, "positions' last samples"
-    return (end_slope_bound(-traj.t[:4][::-1], x[:4][::-1], res), END_SPEED_TOL,
+    # the start: the slope of the first three samples and their rounding, without the third
+    # difference's term (a move that starts on its first sample with a jerk, at rest there, has
+    # one of h^2 j / 3: 0.8 mm/s at 250 Hz and 144 m/s^3), against a looser threshold: this only
+    # tells a log cut while the container moves (core/certify/verify.py START_SPEED_TOL)
+    return (end_slope_bound(-traj.t[:3][::-1], x[:3][::-1], res), END_SPEED_TOL,
             "positions' first samples")
 
 

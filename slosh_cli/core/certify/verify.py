@@ -71,6 +71,12 @@ __all__ = [
 
 END_JOINT_SPEED_TOL = 1e-3
 """A joint faster than this at the last sample (rad/s, from the qd columns): not at rest."""
+START_SPEED_TOL = 1e-2
+"""A container faster than this at the first sample (m/s) is a log cut while it moves, and is not
+certified; 10x the end's threshold, as the start's speed is estimated without the end's
+third-difference bound (core/certify/pivot.py _edge_speed)."""
+START_JOINT_SPEED_TOL = 1e-2
+"""The same for a joint's speed column at the first sample, rad/s (0.57 deg/s)."""
 MAX_FREE_PERIODS = 400.0
 """Longest free swing the nonlinear after-rest bound simulates, in natural periods."""
 
@@ -147,19 +153,22 @@ class Certificate:
 
 
 def _rest_at_start(traj: Trajectory, motion, warnings: list[str]) -> bool:
-    """Whether the container is at rest at the first sample, by the end's thresholds: the
-    models start with the liquid at rest, which only a container at rest can be taken to have."""
-    moving = motion.start_speed > END_SPEED_TOL
+    """Whether the container is still at the first sample: the models start with the liquid at
+    rest there (an assumption no file can prove: a log cut at a standstill inside a motion looks
+    the same), and a container that moves there shows a log cut while moving. Looser than the
+    end's test, which must bound the speed (the rest after the last sample is certified): a
+    motion that starts on its first sample with a jerk is at rest there."""
+    moving = motion.start_speed > START_SPEED_TOL
     if moving:
-        warnings.append(f"the container may move at up to {motion.start_speed:.3g} m/s at the first "
-                        f"sample (at rest is <= {END_SPEED_TOL:.2g} m/s): the liquid's state there is "
+        warnings.append(f"the container moves at about {motion.start_speed:.3g} m/s at the first "
+                        f"sample (still is <= {START_SPEED_TOL:.2g} m/s): the liquid's state there is "
                         "unknown, so nothing is certified (a log must start before the motion)")
     if traj.qd is not None:
         k = int(np.argmax(np.abs(traj.qd[0])))
-        if abs(traj.qd[0, k]) > END_JOINT_SPEED_TOL:
+        if abs(traj.qd[0, k]) > START_JOINT_SPEED_TOL:
             moving = True
             warnings.append(f"joint {k + 1} moves at {np.degrees(traj.qd[0, k]):.3g} deg/s at the "
-                            f"first sample (at rest is <= {np.degrees(END_JOINT_SPEED_TOL):.2g} "
+                            f"first sample (still is <= {np.degrees(START_JOINT_SPEED_TOL):.2g} "
                             "deg/s): the liquid's state there is unknown, so nothing is certified")
     return not moving
 
