@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from slosh_cli.core.certify.resolution import column_resolution, varying_resolution
 
-FORMATS = ([f"%.{n}f" for n in range(3, 10)] + [f"%.{n}g" for n in range(3, 11)]
+FORMATS = ([f"%.{n}f" for n in range(3, 10)] + [f"%.{n}g" for n in range(3, 11)] + ["%.15g"]
            + [f"%.{n}e" for n in range(2, 10)] + ["repr"])
 
 
@@ -63,7 +63,9 @@ def test_tiny_and_full_precision_values():
     assert column_resolution(np.array([3.5e-307, 8.7e-306])) < 1e-300       # no overflow
     rng = np.random.default_rng(0)
     full = rng.uniform(-1, 1, 50)
-    assert column_resolution(full) <= 4 * np.finfo(float).eps
+    assert column_resolution(full) <= 1e-14      # read as 15 digits: DBL_DIG (%.15g)
+    dbl_dig = np.array([float(f"{v:.15g}") for v in rng.uniform(0.45, 1.2, 200)])
+    assert column_resolution(dbl_dig) == pytest.approx(1e-14)   # 15 digits of values >= 1
 
 
 def _write(path, header_lines, columns, data, fmt):

@@ -32,9 +32,12 @@ MIN_SIGNIFICANT = 3
 """The fewest significant digits read as a significant-digit printer: values of one or two
 digits (1, 0.9, 0.25) are short numbers, not evidence of ``%.2g``."""
 
-_MAX_DIGITS = 14
-"""Beyond this many significant digits a value is taken as printed in full (float64 rounding):
-10^d times a value of 15 or more digits is no longer an integer to within float rounding."""
+_MAX_DIGITS = 15
+"""Beyond this many significant digits a value is taken as printed in full (float64 rounding).
+15 is C's DBL_DIG (``%.15g``, ``setprecision(15)``, a spreadsheet's 15 digits), which must be
+read as 15 digits (half a step of 10^(e-14), 5 times float64's rounding); at 15 digits the test
+of a multiple passes for any double, so a value printed in full is read as 15 digits too, a
+step ~20 times its float64 rounding: coarser, never finer."""
 
 
 def column_resolution(values: np.ndarray) -> float:
