@@ -292,3 +292,22 @@ def test_a_joint_leaving_its_range_is_said_at_once():
                   TiltOptions(dt=spec.dt, alpha_lim=spec.alpha_lim),
                   progress=lambda m: rounds.append(m) if m.endswith("acceleration") else None)
     assert len(rounds) <= 1
+
+
+def test_stop_report_of_a_tilt_plan_counts_only_the_approach():
+    """Two stops on one line: the second leg goes on in the approach direction of the first, which
+    the report counted as the first stop's overshoot (135 mm on a fuzzed collinear path)."""
+    from types import SimpleNamespace
+
+    from slosh_cli.cli.plan_tilt import _stops
+
+    t = np.arange(0, 2.0, 0.01)
+    x = np.interp(t, [0, 0.8, 1.0, 1.8, 2.0], [0, 0.1, 0.1, 0.2, 0.2])
+    x = x + np.where((t > 0.8) & (t < 0.9), 0.002 * np.sin((t - 0.8) * np.pi / 0.1), 0.0)
+    pos = np.column_stack([x, 0 * t, 0 * t])
+    plan = SimpleNamespace(t=t, position=pos, stop_samples={0: 90, 2: 199})
+    wps = [SimpleNamespace(position=np.array(p), name=n) for p, n in
+           (([0.1, 0, 0], "a"), ([0.15, 0, 0], "via"), ([0.2, 0, 0], "b"))]
+    rep = _stops(plan, SimpleNamespace(waypoints=wps))
+    assert rep[0]["overshoot_m"] == pytest.approx(0.002, abs=1e-4)   # the real one, not 0.1 m
+    assert rep[1]["overshoot_m"] == pytest.approx(0.0, abs=1e-12)

@@ -23,20 +23,31 @@ def _trajectory(plan):
 
 
 def _stops(plan, spec) -> list[dict]:
-    """Per stop: arrival time, error and overshoot along the approach (m)."""
-    out, prev = [], np.asarray(plan.position[0])
+    """Per stop: arrival time, error and overshoot (m), as the upright plans report them
+    (core/reactive/plan_result.py stop_report): the largest excursion beyond the stop along the
+    direction from the waypoint before it (a pass-through one too), from where the leg passes that
+    waypoint until the arrival (the last stop: to the end, settling included). Until the *next*
+    stop, a path that goes on in the same direction counted the next leg's travel as overshoot
+    (135 mm on a collinear path)."""
+    out = []
     ends = sorted(plan.stop_samples.items())
-    for j, (i, k) in enumerate(ends):
+    starts = [0] + [k for _, k in ends[:-1]]
+    for j, ((i, k), k0) in enumerate(zip(ends, starts)):
         wp = np.asarray(spec.waypoints[i].position)
-        nxt = ends[j + 1][1] if j + 1 < len(ends) else len(plan.t)
+        prev = (np.asarray(spec.waypoints[i - 1].position) if i > 0
+                else np.asarray(plan.position[0]))
+        last = j == len(ends) - 1
+        if i > 0 and not k0 < k:
+            k0 = k
+        elif i > 0:   # from where the leg passes the waypoint before (a pass-through one)
+            k0 += int(np.argmin(np.linalg.norm(plan.position[k0:k + 1] - prev, axis=1)))
+        seg = plan.position[k0:(len(plan.t) if last else k + 1)]
         d = wp - prev
         dn = float(np.linalg.norm(d))
-        seg = plan.position[(ends[j - 1][1] if j else 0):nxt]
         over = float(max(0.0, np.max((seg - wp) @ (d / dn)))) if dn > 1e-9 else 0.0
         err = float(np.linalg.norm(plan.position[k] - wp))
         out.append({"waypoint": i, "name": spec.waypoints[i].name, "arrived": err <= 1e-3,
                     "time_s": float(plan.t[k]), "error_m": err, "overshoot_m": over})
-        prev = wp
     return out
 
 
