@@ -236,3 +236,27 @@ def test_no_plan_in_either_orientation_is_exit_2_as_upright(monkeypatch, tmp_pat
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.exit_code == 2 and lines == [f"error: {STRAIGHT}: no plan in either orientation (test)"], r.stderr
     assert not out.exists()
+
+
+def test_a_plan_verify_would_fail_is_not_written(tmp_path):
+    """A fast first lift (a fuzzed path): the reactive controller, which predicts with the linear
+    model, planned 8.7 deg against 9.2, and verify's nonlinear model (vertical acceleration
+    included) gave 10.2 deg; plan wrote it and exited 0. Now every plan is certified before it is
+    written; the default method plans it within the limit."""
+    p = _write(tmp_path, waypoints=[{"xyz": [0.6388, -0.2283, 0.4949]},
+                                    {"xyz": [0.633, -0.2251, 0.4938], "yaw_deg": -90, "pass": True},
+                                    {"xyz": [0.6279, -0.2332, 0.4964]}],
+               limits={"velocity": 1.88, "acceleration": 16.4, "jerk": 67.0,
+                       "yaw_velocity_deg": 45, "yaw_acceleration_deg": 720},
+               liquid={"omega_n": 22.48, "xi": 0.0025}, alpha_lim_deg=9.2)
+    out = tmp_path / "t.csv"
+    r = run(["plan", p, "-o", out, "--method", "reactive"])
+    assert r.exit_code == 2 and not out.exists()
+    err = [ln for ln in r.stderr.strip().splitlines() if not ln.startswith("planning ")]
+    assert len(err) == 1 and err[0].startswith(f"error: {p}: slosh verify would not certify")
+    assert "nonlinear" in err[0] and "over the limit 9.2 deg" in err[0]
+    assert run(["plan", p, "-o", out]).exit_code == 0
+    import json
+
+    v = run(["verify", out, "--json"])
+    assert v.exit_code == 0 and json.loads(v.stdout)["pass"] is True

@@ -111,6 +111,28 @@ def _check_work(spec, method: str) -> None:
         budget.check_segments(spec.waypoints, spec.path, alternative=", or --method reactive")
 
 
+def _check_certified(traj, spec, method: str) -> None:
+    """What ``slosh verify`` will say of the trajectory about to be written: a plan it does not
+    certify is refused (nothing written). The reactive controller predicts with the linear
+    model, which leaves out the vertical acceleration; on a fast lift the nonlinear model went
+    11 % over the limit (a fuzzed path: 10.2 deg against 9.2) while the plan said 8.7."""
+    if not math.isfinite(spec.alpha_lim):
+        return
+    from slosh_cli.core.certify import certify
+
+    cert = certify(traj, spec.liquid, spec.alpha_lim)
+    if cert.passed:
+        return
+    worst = max(cert.models.values(), key=lambda m: m.alpha_max)
+    hint = (" (--method reactive predicts with the linear model, without the vertical "
+            "acceleration; the default --method optimal plans for it)" if method == "reactive"
+            else "")
+    why = (f"its {worst.name} sloshing angle is {math.degrees(worst.alpha_max):.2f} deg at "
+           f"{worst.t_max:.3f} s, over the limit {math.degrees(spec.alpha_lim):g} deg"
+           if worst.alpha_max > spec.alpha_lim else "it does not end at rest")
+    raise InfeasibleError(f"slosh verify would not certify the planned trajectory: {why}{hint}")
+
+
 @click.command()
 @click.argument("path_file", metavar="PATH.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out", required=True, type=OutputFile(),
@@ -187,7 +209,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
 
-    if math.isfinite(spec.alpha_lim) and (method == "optimal" or orientation == "tilt"):
+    if math.isfinite(spec.alpha_lim):
         warm_up.start()  # the certificate's compiled kernels load while the plan is solved
     from slosh_cli.core.reactive.checks import check_plan
 
@@ -214,6 +236,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         res = run.plan
         check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                    [w.name for w in spec.waypoints], mode)
+        _check_certified(res.trajectory, spec, method)
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     if box is not None:
