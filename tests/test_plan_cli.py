@@ -260,3 +260,22 @@ def test_a_plan_verify_would_fail_is_not_written(tmp_path):
 
     v = run(["verify", out, "--json"])
     assert v.exit_code == 0 and json.loads(v.stdout)["pass"] is True
+
+
+def test_a_reactive_dry_run_that_does_not_settle_says_so_and_names_the_file(tmp_path):
+    # it said "the robot cannot follow the path to it", naming no file, for a path the default
+    # method plans (a fuzzed near-collinear path with pass-through points and turns)
+    wps = [{"xyz": [0.4459, 0.3911, 0.3131], "pass": True},
+           {"xyz": [0.4305, 0.2956, 0.3109], "pass": True},
+           {"xyz": [0.4175, 0.1997, 0.3093], "yaw_deg": 90, "pass": True},
+           {"xyz": [0.4047, 0.1065, 0.3057], "pass": True},
+           {"xyz": [0.3908, 0.0109, 0.3026], "yaw_deg": -90, "pass": True},
+           {"xyz": [0.3742, -0.0868, 0.3011]}]
+    p = _write(tmp_path, waypoints=wps, liquid={"omega_n": 29.28, "xi": 0.0058},
+               limits={"velocity": 1.73, "acceleration": 8.7, "jerk": 82.0,
+                       "yaw_velocity_deg": 180, "yaw_acceleration_deg": 720})
+    r = run(["plan", p, "-o", tmp_path / "t.csv", "--method", "reactive"])
+    assert r.exit_code == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: {p}: waypoint 6: the reactive controller's joint dry run")
+    assert "--method optimal" in last

@@ -15,7 +15,7 @@ import numpy as np
 from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
-from slosh_cli.errors import InfeasibleError
+from slosh_cli.errors import InfeasibleError, KinematicsError
 
 if TYPE_CHECKING:
     from slosh_cli.core.plan_run import ReferenceReport
@@ -91,8 +91,8 @@ def _failure_named(path_file: str):
     """A path without a plan within its limits: the one error line names the path file."""
     try:
         yield
-    except InfeasibleError as exc:
-        raise InfeasibleError(f"{path_file}: {exc}") from exc
+    except (InfeasibleError, KinematicsError) as exc:
+        raise type(exc)(f"{path_file}: {exc}") from exc
 
 
 def _check_work(spec, method: str) -> None:

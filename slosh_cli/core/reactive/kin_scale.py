@@ -111,7 +111,10 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
         x = np.array([*fs.position, yaw])
         xdd = ref.acceleration
     else:
-        raise KinematicsError("the robot cannot follow the path to it (no arrival in the dry run)")
+        raise KinematicsError(f"the reactive controller's joint dry run does not arrive there within "
+                              f"{max_steps * dt:g} s of motion (its tracking does not settle at these "
+                              "limits): lower the path's limits, or plan with --method optimal (the "
+                              "default)")
     c = 1.0
     if r_v > fill:
         c = min(c, fill / r_v)
