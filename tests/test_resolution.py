@@ -35,7 +35,9 @@ def test_every_value_is_within_half_a_step_of_what_was_printed(fmt, seed, decade
     true[rng.uniform(size=n) < 0.05] = 0.0
     parsed = _printed(true, fmt)
     step = column_resolution(parsed)
-    assert np.all(np.abs(parsed - true) <= 0.5 * step * (1 + 1e-9) + 1e-300), (fmt, step)
+    # half a step of the decimal, plus the double's own rounding of the printed decimal
+    eps = np.finfo(float).eps
+    assert np.all(np.abs(parsed - true) <= 0.5 * step + eps * np.abs(true) + 1e-300), (fmt, step)
 
 
 @pytest.mark.parametrize("fmt, expected", [
