@@ -25,7 +25,7 @@ def _printed(values: np.ndarray, fmt: str) -> np.ndarray:
     return np.array([float(fmt % v) for v in values])
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
 @given(fmt=st.sampled_from(FORMATS), seed=st.integers(0, 2**32 - 1),
        decades=st.integers(0, 6), n=st.integers(2, 200), scale_exp=st.integers(-4, 2))
 def test_every_value_is_within_half_a_step_of_what_was_printed(fmt, seed, decades, n, scale_exp):
