@@ -279,3 +279,19 @@ def test_a_reactive_dry_run_that_does_not_settle_says_so_and_names_the_file(tmp_
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith(f"error: {p}: waypoint 6: the reactive controller's joint dry run")
     assert "--method optimal" in last
+
+
+def test_an_overshoot_of_more_than_a_millimetre_is_warned(tmp_path):
+    # a fuzzed near-collinear path of stops (at 20.2 deg; at 20 it does not overshoot, so a
+    # controller change may need another case): --method reactive passes the last one by 6.6 mm
+    # before it arrives (docs/plan.md promises arrival without overshoot in consistent mode)
+    wps = [{"xyz": [0.4459, 0.3911, 0.3131]}, {"xyz": [0.4305, 0.2956, 0.3109]},
+           {"xyz": [0.4175, 0.1997, 0.3093], "yaw_deg": 90}, {"xyz": [0.4047, 0.1065, 0.3057]},
+           {"xyz": [0.3908, 0.0109, 0.3026], "yaw_deg": -90}, {"xyz": [0.3742, -0.0868, 0.3011]}]
+    p = _write(tmp_path, waypoints=wps, liquid={"omega_n": 29.28, "xi": 0.0058},
+               limits={"velocity": 1.73, "acceleration": 8.7, "jerk": 82.0,
+                       "yaw_velocity_deg": 180, "yaw_acceleration_deg": 720}, alpha_lim_deg=20.2)
+    r = run(["plan", p, "-o", tmp_path / "t.csv", "--method", "reactive", "--quiet"])
+    assert r.exit_code == 0, r.stderr
+    over = [ln for ln in r.stderr.splitlines() if "overshoots" in ln]
+    assert len(over) == 1 and over[0].startswith("warning: the container overshoots waypoint 6 by")

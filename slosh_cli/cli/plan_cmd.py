@@ -111,6 +111,11 @@ def _check_work(spec, method: str) -> None:
         budget.check_segments(spec.waypoints, spec.path, alternative=", or --method reactive")
 
 
+OVERSHOOT_WARN_M = 1e-3
+"""A stop's overshoot above which plan warns (m): the consistent mode is meant to arrive without
+(docs/plan.md); a fuzzed near-collinear path overshot 6.6 mm with --method reactive."""
+
+
 def _check_certified(traj, spec, method: str) -> None:
     """What ``slosh verify`` will say of the trajectory about to be written: a plan it does not
     certify is refused (nothing written). The reactive controller predicts with the linear
@@ -266,6 +271,11 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method
+    for stop in result["stops"]:
+        if (stop.get("overshoot_m") or 0.0) > OVERSHOOT_WARN_M:
+            hint = "; --method optimal arrives without" if method == "reactive" else ""
+            warn(f"the container overshoots {stop['name']} by {1000 * stop['overshoot_m']:.1f} mm "
+                 f"before it arrives{hint}")
     if run.reference is not None:
         result["reference"] = _reference_dict(run.reference, [w.name for w in spec.waypoints])
         for leg in run.reference.legs:
