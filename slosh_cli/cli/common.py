@@ -45,21 +45,23 @@ def emit_json(obj: Any) -> None:
     click.echo(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
 
 
-def warn(message: str) -> None:
-    """One line ``warning: ...`` on stderr: on one line as the ``error:`` line is (main.py's
-    _one_line), since a file name or a value quoted in it may hold a newline."""
-    from slosh_cli.cli.main import _one_line
+def one_line_message(message: str, limit: int = 2000) -> str:
+    """A message for stderr (``error:``, ``warning:``, status) on one line, cut to ``limit``
+    characters: a file name or a value quoted in it may hold a newline, and a huge value must
+    not flood the terminal."""
+    text = " ".join(str(message).split())
+    return text if len(text) <= limit else text[:limit - 20] + " ... (cut)"
 
-    click.echo(f"warning: {_one_line(message)}", err=True)
+
+def warn(message: str) -> None:
+    """One line ``warning: ...`` on stderr."""
+    click.echo(f"warning: {one_line_message(message)}", err=True)
 
 
 def info(message: str, quiet: bool = False) -> None:
-    """A progress/status line on stderr (never on stdout, which may carry JSON); one line, as
-    :func:`warn`."""
+    """A progress/status line on stderr (never on stdout, which may carry JSON), on one line."""
     if not quiet:
-        from slosh_cli.cli.main import _one_line
-
-        click.echo(_one_line(message), err=True)
+        click.echo(one_line_message(message), err=True)
 
 
 def is_terminal() -> bool:

@@ -14,7 +14,7 @@ import warnings
 import click
 
 from slosh_cli import __version__
-from slosh_cli.cli.common import EXIT_ABORTED, EXIT_INPUT, EXIT_INTERNAL
+from slosh_cli.cli.common import EXIT_ABORTED, EXIT_INPUT, EXIT_INTERNAL, one_line_message
 from slosh_cli.errors import InternalCheckError, SloshError, shown
 
 # name -> module:attribute. Modules are imported only when their command runs (or for --help),
@@ -113,15 +113,8 @@ def _fail(message: str, code: int, debug: bool) -> None:
     ``--debug`` never changes."""
     if debug:
         traceback.print_exc()
-    click.echo(f"error: {_one_line(message)}", err=True)
+    click.echo(f"error: {one_line_message(message)}", err=True)
     sys.exit(code)
-
-
-def _one_line(message: str, limit: int = 2000) -> str:
-    """The message on one line, cut to ``limit`` characters (a huge value quoted in a message
-    must not flood the terminal)."""
-    text = " ".join(str(message).split())
-    return text if len(text) <= limit else text[:limit - 20] + " ... (cut)"
 
 
 def quiet_libraries(debug: bool) -> None:

@@ -37,9 +37,8 @@ def _stops(plan, spec) -> list[dict]:
         prev = (np.asarray(spec.waypoints[i - 1].position) if i > 0
                 else np.asarray(plan.position[0]))
         last = j == len(ends) - 1
-        if i > 0 and not k0 < k:
-            k0 = k
-        elif i > 0:   # from where the leg passes the waypoint before (a pass-through one)
+        k0 = min(k0, k)
+        if i > 0:   # from where the leg passes the waypoint before (a pass-through one)
             k0 += int(np.argmin(np.linalg.norm(plan.position[k0:k + 1] - prev, axis=1)))
         seg = plan.position[k0:(len(plan.t) if last else k + 1)]
         d = wp - prev
