@@ -49,7 +49,6 @@ class PivotMotion:
             above the rest thresholds), s.
         end_speed: the container's speed at the last sample, at most (the estimate plus its
             errors, :func:`end_slope_bound`), m/s.
-        end_speed_tol: the speed above which it does not end at rest (END_SPEED_TOL), m/s.
         end_speed_source: where end_speed comes from (for messages).
         start_speed: the same at the first sample (from the first samples), m/s.
     """
@@ -61,7 +60,6 @@ class PivotMotion:
     motion_start: float
     motion_end: float
     end_speed: float = 0.0
-    end_speed_tol: float = END_SPEED_TOL
     end_speed_source: str = "velocity columns"
     start_speed: float = 0.0
 
@@ -105,10 +103,10 @@ def pivot_motion(traj: Trajectory, positions: np.ndarray) -> PivotMotion:
     else:
         start = float(t[max(idx[0] - 1, 0)])
         end = float(t[min(idx[-1] + 1, t.size - 1)])
-    end_speed, tol, source = _edge_speed(traj, positions, last=True)
-    start_speed, _, _ = _edge_speed(traj, positions, last=False)
+    end_speed, source = _edge_speed(traj, positions, last=True)
+    start_speed, _ = _edge_speed(traj, positions, last=False)
     return PivotMotion(acc=acc, hold=hold, v_start=np.asarray(v0, float), v_end=np.asarray(v1, float),
-                       motion_start=start, motion_end=end, end_speed=end_speed, end_speed_tol=tol,
+                       motion_start=start, motion_end=end, end_speed=end_speed,
                        end_speed_source=source, start_speed=start_speed)
 
 
@@ -142,25 +140,24 @@ def end_slope_bound(t: np.ndarray, x: np.ndarray, resolution=0.0) -> float:
     return float(np.linalg.norm(v)) + err
 
 
-def _edge_speed(traj: Trajectory, positions: np.ndarray, last: bool) -> tuple[float, float, str]:
+def _edge_speed(traj: Trajectory, positions: np.ndarray, last: bool) -> tuple[float, str]:
     """The container's speed at the last (or the first) sample, at most
-    (:func:`end_slope_bound`), the rest threshold to compare it with, and its source: the
+    (:func:`end_slope_bound`), and its source: the
     velocity columns' row plus its rounding if there are velocity columns, else the positions'
     samples at that end (time reversed for the first)."""
     if traj.velocity is not None:
         v = traj.velocity[-1 if last else 0]   # known to half its column's step
         err = 0.5 * column_resolution(traj.velocity) * np.sqrt(v.size)
-        return float(np.linalg.norm(v) + err), END_SPEED_TOL, "velocity columns"
+        return float(np.linalg.norm(v) + err), "velocity columns"
     x = np.asarray(positions, dtype=float)
     res = varying_resolution(x)
     if last:
-        return end_slope_bound(traj.t, x, res), END_SPEED_TOL, "positions' last samples"
+        return end_slope_bound(traj.t, x, res), "positions' last samples"
     # the start: the slope of the first three samples and their rounding, without the third
     # difference's term (a move that starts on its first sample with a jerk, at rest there, has
     # one of h^2 j / 3: 0.8 mm/s at 250 Hz and 144 m/s^3), against a looser threshold: this only
     # tells a log cut while the container moves (core/certify/verify.py START_SPEED_TOL)
-    return (end_slope_bound(-traj.t[:3][::-1], x[:3][::-1], res), END_SPEED_TOL,
-            "positions' first samples")
+    return end_slope_bound(-traj.t[:3][::-1], x[:3][::-1], res), "positions' first samples"
 
 
 def rest_extended(motion: PivotMotion, t_stop: float) -> PPoly:

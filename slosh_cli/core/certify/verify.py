@@ -175,9 +175,9 @@ def _rest_at_start(traj: Trajectory, motion, warnings: list[str]) -> bool:
 
 def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
     msgs = []
-    if motion.end_speed > motion.end_speed_tol:
+    if motion.end_speed > END_SPEED_TOL:
         msgs.append(f"the container may still move at up to {motion.end_speed:.3g} m/s at the last sample "
-                    f"(from the {motion.end_speed_source}; at rest is <= {motion.end_speed_tol:.2g} m/s)")
+                    f"(from the {motion.end_speed_source}; at rest is <= {END_SPEED_TOL:.2g} m/s)")
     if traj.yaw is not None and traj.rotation is None and traj.t.size > 1:
         # a heading column turning at the end: the robot still moves (the orientation's own
         # check covers files with the full rotation)
