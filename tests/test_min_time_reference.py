@@ -174,3 +174,28 @@ def test_plan_says_so_when_joint_limits_bind(tmp_path):
     assert all(s["overshoot_m"] <= 1e-6 for s in json.loads(r.stdout)["stops"])
     v = CliRunner().invoke(main, ["verify", str(out), "--json"])
     assert v.exit_code == 0 and json.loads(v.stdout)["pass"] is True
+
+
+def test_a_reference_at_the_task_limits_is_tracked_without_overshoot():
+    """A vertical zig-zag at the path's full velocity (tests/data/paths/vertical_zigzag.yaml):
+    its reference is planned at GEN_FILL of the limits the QP guards, so the QP can correct its
+    tracking error. Planned at the full limits, the container lagged 7 mm behind the reference,
+    overshot the stop by 19.4 mm and arrived 1.1 s late. Tolerances: 0.1 mm from the reference,
+    0.1 mm of overshoot, arrival within 2 samples of the reference's end."""
+    from pathlib import Path
+
+    from slosh_cli.core.plan_run import RunOptions, run_plan
+    from slosh_cli.core.reactive.planner import GEN_FILL
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(Path(__file__).parent / "data" / "paths" / "vertical_zigzag.yaml")
+    run = run_plan(spec, RunOptions())
+    res, ref = run.plan, run.reference
+    assert ref.deviation <= 1e-4
+    (stop,) = res.stops
+    assert stop.arrived and stop.overshoot <= 1e-4
+    assert res.motion_time <= ref.time + 2 * spec.dt + 1e-9
+    # the reference's vertical speed is at GEN_FILL of the limit, not above it
+    vz = np.abs(res.reference_samples[:, 6])
+    assert np.max(vz) <= GEN_FILL * 0.4 * (1 + 1e-6)
+    assert np.max(vz) >= 0.99 * GEN_FILL * 0.4

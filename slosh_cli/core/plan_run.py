@@ -19,7 +19,7 @@ import numpy as np
 
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.paths import TaskLimits, Waypoint
-from slosh_cli.core.reactive.planner import PlanOptions, PlanResult, plan
+from slosh_cli.core.reactive.planner import PlanOptions, PlanResult, plan, tracked_limits
 from slosh_cli.core.robot.model import RobotModel
 from slosh_cli.errors import ModelError
 
@@ -163,9 +163,10 @@ def run_plan(problem: PlanProblem, opts: RunOptions = RunOptions()) -> PlanRun:
         return PlanRun(res)
     from slosh_cli.core.min_time.certified_reference import CertifyOptions, optimal_reference
 
-    reference = optimal_reference(problem.robot, problem.q0, problem.waypoints, problem.limits,
-                                  problem.liquid, popts, CertifyOptions(box=opts.box),
-                                  progress=opts.progress)
+    # the QP guards the path's limits; its reference leaves it room to correct (GEN_FILL)
+    reference = optimal_reference(problem.robot, problem.q0, problem.waypoints,
+                                  tracked_limits(problem.limits), problem.liquid, popts,
+                                  CertifyOptions(box=opts.box), progress=opts.progress)
     _say(opts, "simulating the controller along the reference")
     # the QP's cone guards the liquids the reference was planned for (a robust plan's grid)
     popts = replace(popts, liquids=reference.plan.liquids)

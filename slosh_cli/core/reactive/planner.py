@@ -56,7 +56,17 @@ KIN_FITS = 0.999
 """A joint dry run whose time scale is above this fits: another pass would change the leg by
 less than 0.1 %."""
 GEN_FILL = 0.98
-"""Share of the task velocity/acceleration limits the generator uses in ``consistent`` mode."""
+"""Share of the task velocity/acceleration limits a reference the QP tracks is planned with: the
+``consistent`` generator and the ``optimal`` method's reference (:func:`tracked_limits`)."""
+
+
+def tracked_limits(limits: TaskLimits) -> TaskLimits:
+    """The task limits a tracked reference is planned with: GEN_FILL of the velocity and
+    acceleration limits the QP guards (its rows are first-order predictions). A reference on a
+    limit leaves the QP no room to correct its tracking error, which then grows: a vertical
+    zig-zag whose reference ran at the full 0.4 m/s and 2 m/s^2 lagged 7 mm behind it and
+    overshot its stop by 19 mm (tests/test_plan_run.py)."""
+    return TaskLimits(limits.velocity * GEN_FILL, limits.acceleration * GEN_FILL, limits.jerk)
 
 
 @dataclass(frozen=True)
@@ -125,9 +135,7 @@ def _consistent_legs(robot: RobotModel, q0: np.ndarray, waypoints: list[Waypoint
                      liquid: LiquidModel, opts: PlanOptions) -> tuple[LegRecord, ...]:
     """Per leg: the generator's limits made consistent with the joints, then with the slosh."""
     pass_through = [w.pass_through for w in waypoints]
-    # the generator plans at GEN_FILL of the task limits the QP guards, so the QP's rows
-    # (first-order predictions) never fight a reference that sits exactly on a limit
-    gen = TaskLimits(limits.velocity * GEN_FILL, limits.acceleration * GEN_FILL, limits.jerk)
+    gen = tracked_limits(limits)
     base, fits, q_leg = [], [], np.asarray(q0, dtype=float)
     for first, last in leg_ranges(pass_through):
         yaw0 = float(start[3] if first == 0 else targets[first - 1, 3])
