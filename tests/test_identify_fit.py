@@ -42,6 +42,38 @@ def test_plane_fit_refined_accuracy():
     assert np.max(errs) < 0.1
 
 
+def _quantised_disc(tilt_deg, seed, step=1e-3, noise=0.4e-3):
+    """A 3 cm disc of liquid seen straight down from 0.5 m plus a random fraction of a step,
+    its plane tilted by ``tilt_deg`` about the camera's y axis, depth noise ``noise`` along the
+    rays, rounded to ``step``. (At a fixed height the rounding itself has a gain: 0.91 with the
+    surface centred on a step and 0.4 steps of noise; over heights it averages out.)"""
+    rng = np.random.default_rng(seed)
+    z0 = 0.5 + rng.uniform(0, step)
+    v, u = np.mgrid[-36:37, -36:37]
+    keep = u**2 + v**2 <= 36**2
+    xr, yr = u[keep] / 600.0, v[keep] / 600.0
+    n = np.array([np.sin(np.radians(tilt_deg)), 0.0, -np.cos(np.radians(tilt_deg))])
+    z = (n[2] * z0) / (n[0] * xr + n[1] * yr + n[2])
+    z = np.round((z + rng.normal(0, noise, z.size)) / step) * step
+    return np.stack([xr * z, yr * z, z], axis=1)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.02, 0.1, 0.3, 1.0])
+def test_plane_fit_sees_tilts_below_the_depth_step(tilt_deg):
+    """1 mm depth units, 0.4 mm of noise at 0.5 m (a still surface rounds to one value, so the
+    residuals' MAD is 0): with the depth step given the fit keeps the neighbouring steps and
+    recovers the tilt, on average over 40 frames within 3 % + 0.005 deg; with a band of 3 MAD
+    alone it kept one step and saw a tilt of 0 (or of a step's worth) instead."""
+    params = PlaneFitParams(quantum=1e-3)
+    got = []
+    for seed in range(40):
+        f = fit_points(_quantised_disc(tilt_deg, seed), 4000, params)
+        assert f.ok and f.n_inliers >= 0.97 * f.n_points
+        got.append(np.degrees(np.arctan2(-f.normal[0], f.normal[2])) if f.normal[2] > 0 else
+                   np.degrees(np.arctan2(f.normal[0], -f.normal[2])))
+    assert np.mean(got) == pytest.approx(tilt_deg, rel=0.03, abs=0.005)
+
+
 def test_plane_fit_rejects():
     rng = np.random.default_rng(1)
     f = fit_points(_plane_points(rng, np.array([0, 0, -1.0]), n=20), 400)

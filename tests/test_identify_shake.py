@@ -164,6 +164,26 @@ def test_screen_surface_rejects_what_is_not_the_liquid():
     assert sum(bool(r) for r in screen_surface(normals, centroids, rms, share, typical)) > 40
 
 
+def test_screen_surface_takes_a_depth_step_as_the_least_typical_residual():
+    """1 mm depth units with little noise: most frames (the liquid nearly still) round to one
+    depth value and fit with a residual near 0; the frames that slosh across the steps fit with
+    about a step's rounding error (0.29 mm). They are the liquid, not a worse fit: with the
+    depth step given none is rejected; without it, every sloshing frame was."""
+    n = 60
+    tilt = np.radians(2) * np.exp(-0.1 * np.arange(n)) * np.sin(np.arange(n))
+    normals = np.stack([np.sin(tilt), np.zeros(n), -np.cos(tilt)], 1)
+    centroids = np.tile([0.0, 0.0, 0.5], (n, 1))
+    rms = np.where(np.abs(tilt) > np.radians(0.2), 1e-3 / np.sqrt(12), 1e-6)
+    share = np.ones(n)
+    assert (rms > 1e-4).sum() >= 10 and (rms < 1e-4).sum() > n / 2
+    assert sum(bool(r) for r in screen_surface(normals, centroids, rms, share, np.ones(n, bool),
+                                               quantum=1e-3)) == 0
+    rms[30] = 0.004                                           # half rim, half liquid
+    reasons = screen_surface(normals, centroids, rms, share, np.ones(n, bool), quantum=1e-3)
+    assert [i for i, r in enumerate(reasons) if r] == [30]
+    assert reasons[30].startswith("residual above typical")
+
+
 def test_motion_detection():
     rng = np.random.default_rng(1)
     n, m = 100, 400

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -259,14 +259,16 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
         raise IdentificationError(f"empty ROI: the {roi.describe()} holds {roi.rays.size} pixels "
                                   f"of the {k.width}x{k.height} image")
     ring = motion_ring(k, roi.rays, loc.reference_m)
-    normal0 = reference_plane(loc.reference_m, roi.rays, opts.plane)
-    planes = frames.fit_planes(FrameTask(roi.rays, ring, opts.plane, normal0), on_progress)
+    quantum = 1.0 / frames.depth_scale   # the depth step, m (plane_fit.PlaneFitParams.quantum)
+    plane = replace(opts.plane, quantum=max(opts.plane.quantum, quantum))
+    normal0 = reference_plane(loc.reference_m, roi.rays, plane)
+    planes = frames.fit_planes(FrameTask(roi.rays, ring, plane, normal0), on_progress)
     stamps = {"roi": loc.stamp, "planes": time.perf_counter()}
     t_rel = frames.t - frames.t[0]
     span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
         t_rel <= (np.inf if opts.end is None else opts.end))
     _check_gaps(t_rel, span)
-    ok, reasons = _accepted(planes, span, opts)
+    ok, reasons = _accepted(planes, span, opts, plane.quantum)
     moving = None if planes.ring is None else moving_frames(
         planes.ring / frames.depth_scale, loc.reference_m[ring.rows, ring.cols],
         opts.screen.jump_m, opts.screen)
@@ -300,13 +302,13 @@ def reference_plane(reference_m: np.ndarray, rays: RoiRays, params: PlaneFitPara
     return fit.normal if fit.ok else None
 
 
-def _accepted(planes: FrameResults, span: np.ndarray, opts: IdentifyOptions
+def _accepted(planes: FrameResults, span: np.ndarray, opts: IdentifyOptions, quantum: float
               ) -> tuple[np.ndarray, list[str]]:
     """The frames whose plane is the liquid surface, and why each other one is not; an
     IdentificationError if fewer than the options require are left."""
     share = planes.n_inliers / np.maximum(planes.n_points, 1)
     screened = screen_surface(planes.normals, planes.centroids, planes.rms, share, span,
-                              opts.screen)
+                              opts.screen, quantum)
     reasons = [a or b for a, b in zip(planes.reasons, screened)]
     ok = planes.ok & np.array([not r for r in screened])
     n, n_ok = ok.size, int(ok.sum())

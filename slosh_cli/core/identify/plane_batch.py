@@ -2,7 +2,8 @@
 
 Each frame's ROI points are fitted as in the paper's "RANSAC + least squares": find the points
 that lie on one plane, then total least squares on them, here with ``refine_rounds`` rounds that
-re-select as inliers the points within 3 robust sigmas (1.4826 MAD) of the current plane.
+re-select as inliers the points within 3 robust sigmas (1.4826 MAD) of the current plane, and
+at least QUANTUM_BAND depth steps (a still surface rounded to one value has a MAD of 0).
 
 The inliers are found without a random search per frame. RANSAC's job is to find the dominant
 plane among points of several surfaces; the ROI lies on the liquid's resting surface (the
@@ -66,9 +67,18 @@ def _tls(p: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v[:, :, 0], c
 
 
-def _refine(p: np.ndarray, valid: np.ndarray, inl: np.ndarray, rounds: int) -> np.ndarray:
-    """Up to ``rounds`` rounds of TLS and re-selection within 3 robust sigmas; a frame stops
-    when its inliers no longer change or fall below 3 points. Returns the final inliers."""
+QUANTUM_BAND = 2.5
+"""The least inlier band of the refinement, in depth steps (``PlaneFitParams.quantum``): the
+points one or two steps from a still surface are noise rounded, not outliers."""
+BAND_FLOOR_M = 1e-4
+"""The least inlier band where the depth step is unknown or finer, m."""
+
+
+def _refine(p: np.ndarray, valid: np.ndarray, inl: np.ndarray, rounds: int,
+            band_floor: float = BAND_FLOOR_M) -> np.ndarray:
+    """Up to ``rounds`` rounds of TLS and re-selection within 3 robust sigmas (at least
+    ``band_floor``, m); a frame stops when its inliers no longer change or fall below 3 points.
+    Returns the final inliers."""
     active = inl.sum(axis=1) >= 3
     for _ in range(rounds):
         idx = np.nonzero(active)[0]
@@ -77,7 +87,7 @@ def _refine(p: np.ndarray, valid: np.ndarray, inl: np.ndarray, rounds: int) -> n
         n, c = _tls(p[idx], inl[idx])
         res = np.abs(np.einsum("nmk,nk->nm", p[idx] - c[:, None, :], n))
         sig = 1.4826 * masked_median(res, inl[idx])
-        new = valid[idx] & (res <= np.maximum(3.0 * sig, 1e-4)[:, None])
+        new = valid[idx] & (res <= np.maximum(3.0 * sig, band_floor)[:, None])
         same = np.all(new == inl[idx], axis=1)
         inl[idx[~same]] = new[~same]
         active[idx[same]] = False
@@ -100,7 +110,8 @@ def fit_point_stack(p: np.ndarray, valid: np.ndarray, roi_size: int, params,
     h = np.einsum("nmk,nk->nm", p, n0)
     d = masked_median(h, valid)
     inl = valid & (np.abs(h - d[:, None]) <= params.ransac_threshold) & ~few[:, None]
-    inl = _refine(p, valid, inl, params.refine_rounds)
+    inl = _refine(p, valid, inl, params.refine_rounds,
+                  max(BAND_FLOOR_M, QUANTUM_BAND * params.quantum))
     ni = inl.sum(axis=1)
     n, c = _tls(p, inl)
     flip = np.einsum("nk,nk->n", n, c) > 0       # orient towards the camera (at the origin)

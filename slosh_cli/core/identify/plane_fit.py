@@ -38,11 +38,18 @@ class PlaneFitParams:
     min_valid_fraction: float = 0.3
     min_inlier_fraction: float = 0.5
     max_rms: float = 0.008
+    quantum: float = 0.0
+    """The depth step, m (1 / the depth scale; 0: unknown). The refinement's inlier band is at
+    least QUANTUM_BAND steps: 1 mm units on a camera whose noise is a fraction of a step round
+    most of a still surface to one value, whose robust sigma (MAD) is then 0 -- a band of 3
+    such sigmas keeps only the points of that one value, a plane with no tilt at all, and drops
+    the neighbouring steps that carry the slosh (plane_batch.py)."""
 
     def __post_init__(self) -> None:
         if not (self.ransac_threshold > 0 and self.ransac_iterations >= 1 and self.refine_rounds >= 0
                 and self.min_points >= 3 and 0 <= self.min_valid_fraction <= 1
-                and 0 <= self.min_inlier_fraction <= 1 and self.max_rms > 0):
+                and 0 <= self.min_inlier_fraction <= 1 and self.max_rms > 0
+                and self.quantum >= 0):
             raise ModelError("invalid plane-fit parameters")
 
 

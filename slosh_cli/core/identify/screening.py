@@ -68,9 +68,13 @@ def _spread(x: np.ndarray) -> tuple[float, float]:
 
 def screen_surface(normals: np.ndarray, centroids: np.ndarray, rms: np.ndarray,
                    share: np.ndarray, typical: np.ndarray,
-                   params: ScreenParams = ScreenParams()) -> list[str]:
+                   params: ScreenParams = ScreenParams(), quantum: float = 0.0) -> list[str]:
     """The reason each frame's plane is not the liquid surface ("" if it is); frames with a
-    NaN normal are left alone. ``typical`` marks the frames the medians come from."""
+    NaN normal are left alone. ``typical`` marks the frames the medians come from.
+
+    ``quantum``: the depth step, m. The typical residual is taken as at least a step's rounding
+    error, quantum / sqrt(12): a still surface rounded to one depth value fits with a residual
+    near 0, a sloshing one across the steps with about that much, which is not a worse fit."""
     n = normals.shape[0]
     reasons = [""] * n
     have = np.all(np.isfinite(normals), axis=1)
@@ -86,7 +90,7 @@ def screen_surface(normals: np.ndarray, centroids: np.ndarray, rms: np.ndarray,
     offset = np.abs(np.einsum("ij,ij->i", normals, c0[None, :] - centroids))
     off_med, off_sd = _spread(offset[base])
     off_lim = off_med + max(params.offset_floor_m, params.spread_sigmas * off_sd)
-    rms_med = float(np.median(rms[base]))
+    rms_med = max(float(np.median(rms[base])), quantum / np.sqrt(12.0))
     share_med, share_sd = _spread(share[base])
     share_lim = share_med - max(params.inlier_drop, params.spread_sigmas * share_sd)
     for i in np.nonzero(have)[0]:
