@@ -66,3 +66,43 @@ def test_mask_rays_shape_checked():
     assert r.size == 6 and np.allclose(r.xr, (r.cols - 8.0) / 365.0)
     with pytest.raises(ModelError):
         mask_rays(k, m.T)
+
+
+ROI_DATA = __import__("pathlib").Path(__file__).parent / "data" / "roi"
+
+
+def _case(name):
+    import json
+
+    import cv2
+
+    spec = json.loads((ROI_DATA / "cases.json").read_text())[name]
+    k = Intrinsics(spec["width"], spec["height"], spec["fx"], spec["fy"], spec["cx"], spec["cy"])
+    depth = cv2.imread(str(ROI_DATA / f"{name}.png"), cv2.IMREAD_UNCHANGED)
+    return depth.astype(np.float32) / spec["depth_scale"], k, spec["liquid_disc_px"]
+
+
+@pytest.mark.parametrize("name", ["down_055m_grazing_wall", "tilt15_small"])
+def test_auto_roi_where_the_wall_gives_no_depth_or_rises_from_the_liquid(name):
+    """Reference images of an independent ray caster (tests/data/roi, synthetic): a camera
+    0.55 m straight above a glass, which sees the inner wall at grazing incidence and gets no
+    depth there (a band of 2-4 px between liquid and rim), and a small glass seen 15 deg from
+    the vertical, whose region runs from the liquid up the inner wall. The ROI lies inside the
+    largest disc of liquid (``liquid_disc_px`` is 0.75 of it), centred within 3 px. Before,
+    both were refused ("could not find the liquid surface")."""
+    depth, k, (cx, cy, r) = _case(name)
+    roi = find_surface(depth, k)
+    rows, cols = np.nonzero(roi.mask)
+    assert np.hypot(roi.cx - cx, roi.cy - cy) <= 3.0
+    assert np.max(np.hypot(cols - cx, rows - cy)) <= r / 0.75
+    assert roi.pixels >= 0.5 * np.pi * r * r
+
+
+def test_auto_roi_does_not_take_the_inner_wall():
+    """A deep glass (liquid 60 mm below the rim) seen 35 deg from the vertical: more of the far
+    inner wall is seen than of the liquid, and RANSAC's dominant plane is a strip of wall. It is
+    not a cavity (share of the surround nearer than it 0.06; the liquids' 0.94-1.0 on every
+    render looked at): the search says it found no surface and asks for --roi."""
+    depth, k, _ = _case("tilt35_deep")
+    with pytest.raises(IdentificationError, match="--roi"):
+        find_surface(depth, k)

@@ -7,10 +7,16 @@ where the liquid is nearly at rest; 0 = no data):
 1. depth edges: pixels whose depth differs from a 4-neighbour by more than ``edge_m`` (the rim
    stands centimetres above the liquid and the table far below it), or without data;
 2. the smooth regions between the edges (OpenCV connected components);
-3. candidates: regions that do not touch the image border, are large enough, and are *cavities*:
-   most of their surrounding ring (the rim, the inner wall) is nearer to the camera than they are;
+3. candidates: regions that do not touch the image border and are large enough;
 4. in each candidate, the dominant plane (open3d RANSAC) keeps the liquid and drops the inner
-   wall that a tilted camera sees; the largest candidate wins;
+   wall that a tilted camera sees; the plane (its points whose own normals agree with it) must
+   be large enough and a *cavity*: most of its surround (the inner wall, the rim) is nearer to
+   the camera than it is
+   (:func:`cavity_share`: each surrounding pixel against the depth of the plane's pixel
+   nearest to it, not the region's median, which a tilted camera spreads over centimetres; the
+   surround taken as far out as the first pixels with data, past a band without depth where
+   a camera looking down a glass sees its inner wall at grazing incidence); the largest such
+   plane wins;
 5. the ROI: the pixels of that plane region farther than a margin from its boundary (OpenCV
    distance transform; margin ``(1 - fraction)`` of the largest inscribed radius + 1 px, at least
    ``min_margin_px``), the largest connected piece. Not a disc in the image: a tilted camera sees
@@ -72,9 +78,7 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
 
     from slosh_cli.core.identify.open3d_import import import_open3d
 
-    o3d = import_open3d()
-
-    o3d.utility.random.seed(0)   # same ROI on every run (RANSAC below)
+    import_open3d().utility.random.seed(0)   # same ROI on every run (RANSAC, _cavity_plane)
     d = depth_m.astype(np.float32)
     valid = d > 0
     pad = np.pad(d, 1, mode="edge")
@@ -84,32 +88,13 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
     smooth = (valid & (jump <= edge_m)).astype(np.uint8)
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(smooth, connectivity=4)
     h, w = d.shape
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
-    v, u = np.mgrid[0:h, 0:w]
     best = None
     for lab in range(1, n_lab):
         x, y, bw, bh, area = stats[lab]
         if area < min_area or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
             continue
-        mask = (labels == lab).astype(np.uint8)
-        ring = (cv2.dilate(mask, kernel) > 0) & (mask == 0) & valid
-        if ring.sum() < 8:
-            continue
-        inner = np.median(d[mask > 0])
-        nearer = np.mean(d[ring] < inner - 0.005)
-        if nearer < 0.6:
-            continue
-        # the dominant plane of the region (drops the inner wall seen by a tilted camera)
-        rows, cols = np.nonzero(mask)
-        z = d[rows, cols].astype(float)
-        pts = np.stack([(cols - k.cx) / k.fx * z, (rows - k.cy) / k.fy * z, z], axis=1)
-        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
-        _, idx = pc.segment_plane(0.004, 3, 200)
-        plane = np.zeros_like(mask)
-        idx = np.asarray(idx, dtype=np.int64)
-        plane[rows[idx], cols[idx]] = 1
-        plane = cv2.morphologyEx(plane, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
-        if plane.sum() < min_area:
+        plane = _cavity_plane(d, k, (labels == lab).astype(np.uint8), min_area)
+        if plane is None:
             continue
         dist = cv2.distanceTransform(plane, cv2.DIST_L2, 5)
         rmax = float(dist.max())
@@ -138,6 +123,102 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
         ex, ey, a, b, ang = float(cols.mean()), float(rows.mean()), 1.0, 1.0, 0.0
     return AutoRoi(mask, float(cols.mean()), float(rows.mean()),
                    (float(ex), float(ey), float(a), float(b), ang), float(margin), area, rmax)
+
+
+NORMAL_AGREE_DEG = 25.0
+"""The plane is tested by its inliers whose own normal (open3d, from their neighbours) is
+within this of the plane's: where RANSAC's plane runs through the line where the inner wall
+meets the liquid, it holds a strip of each."""
+
+
+def _cavity_plane(d: np.ndarray, k: Intrinsics, mask: np.ndarray, min_area: int
+                  ) -> np.ndarray | None:
+    """The dominant plane of the region ``mask`` (open3d RANSAC) if it is a cavity
+    (:func:`cavity_share`), as a uint8 mask; None if it is not. The cavity test is on the
+    plane, not the region: the region of a tilted camera holds the inner wall up to the rim,
+    beyond which lies the table.
+
+    One plane per region: a deep glass seen 35 deg from the vertical shows more of its far
+    inner wall than of the liquid, RANSAC's dominant plane is then a strip of wall, and the
+    search says it found no surface (tests/test_identify_roi.py). Trying the next planes on the
+    points left found the liquid on some runs and not on others (open3d's parallel RANSAC does
+    not repeat its draws within a process), and an automatic ROI must be the same on every run."""
+    import cv2
+
+    from slosh_cli.core.identify.open3d_import import import_open3d
+
+    o3d = import_open3d()
+    rows, cols = np.nonzero(mask)
+    z = d[rows, cols].astype(float)
+    pts = np.stack([(cols - k.cx) / k.fx * z, (rows - k.cy) / k.fy * z, z], axis=1)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    model, idx = pc.segment_plane(0.004, 3, 200)
+    idx = np.asarray(idx, dtype=np.int64)
+    pc.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(20))
+    normals = np.asarray(pc.normals)[idx]
+    agree = np.abs(normals @ np.asarray(model[:3])) >= np.cos(np.radians(NORMAL_AGREE_DEG))
+    core = idx[agree] if agree.sum() >= 3 else idx
+    tested = _opened(mask, rows[core], cols[core])
+    if tested.sum() < min_area:
+        return None
+    share = cavity_share(d, tested, cv2.boundingRect(tested))
+    if share is None or share < CAVITY_SHARE:
+        return None
+    # the ROI from all the plane's points (the normals of its edge pixels see the wall)
+    return _opened(mask, rows[idx], cols[idx])
+
+
+def _opened(like: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """The pixels (rows, cols) as a uint8 mask shaped as ``like``, morphologically opened (3x3):
+    the isolated inliers of another surface dropped."""
+    import cv2
+
+    out = np.zeros_like(like)
+    out[rows, cols] = 1
+    return cv2.morphologyEx(out, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
+
+
+CAVITY_SHARE = 0.85
+"""A candidate is a cavity when at least this share of its surround is nearer than it."""
+CAVITY_STEP_M = 0.005
+"""A surrounding pixel within this of the region's nearest pixel is neither nearer nor farther
+(the region's own edge: a mixed or flying pixel, cut off by the depth-edge test)."""
+SURROUND_PX = (2, 3, 5, 8, 12)
+"""How far out the surround is looked for, px: the first distance that finds enough pixels."""
+SURROUND_LEAST = 8
+SURROUND_PERIMETER = 0.25
+"""The surround needs at least SURROUND_LEAST pixels and this share of the region's outline."""
+
+
+def cavity_share(d: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, int]
+                 ) -> float | None:
+    """The share of the region's surround that is nearer to the camera than the region where
+    it adjoins it (see the module docstring, step 3); None if no surround with data is found
+    within SURROUND_PX. ``d``: depth, m (0 = none); ``mask``: the region (uint8); ``bbox``:
+    its bounding box (x, y, w, h)."""
+    import cv2
+
+    x, y, bw, bh = bbox
+    pad = SURROUND_PX[-1] + 1
+    y0, y1 = max(y - pad, 0), min(y + bh + pad, d.shape[0])
+    x0, x1 = max(x - pad, 0), min(x + bw + pad, d.shape[1])
+    dc, mc = d[y0:y1, x0:x1], mask[y0:y1, x0:x1]
+    # distance to the region and, per pixel, the label of the region pixel nearest to it
+    dist, near = cv2.distanceTransformWithLabels((mc == 0).astype(np.uint8), cv2.DIST_L2, 5,
+                                                 labelType=cv2.DIST_LABEL_PIXEL)
+    depth_of = np.zeros(int(near.max()) + 1, np.float32)
+    depth_of[near[mc > 0]] = dc[mc > 0]
+    local = depth_of[near]
+    outline = int(np.count_nonzero((dist > 0) & (dist <= 1.0)))
+    need = max(SURROUND_LEAST, SURROUND_PERIMETER * outline)
+    for r in SURROUND_PX:
+        ring = (mc == 0) & (dc > 0) & (dist <= r)
+        nearer = ring & (dc < local - CAVITY_STEP_M)
+        farther = ring & (dc > local + CAVITY_STEP_M)
+        decided = int(np.count_nonzero(nearer | farther))
+        if decided >= need:
+            return float(np.count_nonzero(nearer)) / decided
+    return None
 
 
 def _not_found() -> IdentificationError:
