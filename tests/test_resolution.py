@@ -70,11 +70,13 @@ def test_tiny_and_full_precision_values():
     assert column_resolution(dbl_dig) == pytest.approx(1e-14)   # 15 digits of values >= 1
 
 
-def _write(path, header_lines, columns, data, fmt):
+def _write(path, header_lines, columns, data, fmt, formats=None):
+    """``fmt`` for every column, except those named in ``formats``."""
+    fmts = [(formats or {}).get(c, fmt) for c in columns]
     with open(path, "w") as f:
         f.write("\n".join(header_lines) + "\n" + ",".join(columns) + "\n")
         for row in data:
-            f.write(",".join(fmt % v for v in row) + "\n")
+            f.write(",".join(f % v for f, v in zip(fmts, row)) + "\n")
 
 
 @pytest.mark.parametrize("fmt", ["%.6g", "%.7g"])
@@ -90,7 +92,9 @@ def test_a_plan_printed_with_significant_digits_verifies_as_printed_in_full(tmp_
     columns = lines[len(header)].split(",")
     data = np.loadtxt(plan, delimiter=",", comments="#", skiprows=len(header) + 1)
     printed = tmp_path / "g.csv"
-    _write(printed, header, columns, data, fmt)
+    # the heading in degrees to 6 digits (1e-3 deg near 180) cannot show the container stopped
+    # turning at 250 Hz (tests/test_resolution.py::test_a_heading_printed_too_coarsely...)
+    _write(printed, header, columns, data, fmt, {"yaw_deg": "%.7g"})
     full = invoke("verify", plan, "--json")
     short = invoke("verify", printed, "--json")
     assert full.exit_code == 0 and short.exit_code == 0, short.output
@@ -98,3 +102,60 @@ def test_a_plan_printed_with_significant_digits_verifies_as_printed_in_full(tmp_
     for model in ("linear", "nonlinear"):
         assert b["models"][model]["alpha_max_deg"] == pytest.approx(
             a["models"][model]["alpha_max_deg"], abs=0.05)
+
+
+def test_a_heading_printed_too_coarsely_for_its_rate_cannot_show_a_rest(tmp_path):
+    """The heading in degrees with 6 significant digits (``%.6g``: 180 to 1e-3 deg) at 250 Hz:
+    its last three rows allow 0.5 deg/s, above the rest threshold (0.057 deg/s), so nothing is
+    certified after the trajectory (exit 1, said why). Read as the radians it becomes, the
+    column looked exact and passed; its step is found in the file's unit now."""
+    plan = tmp_path / "plan.csv"
+    assert invoke("plan", "data/sample_path.yaml", "--alpha-lim", "15", "-o", plan).exit_code == 0
+    lines = plan.read_text().splitlines()
+    header = [ln for ln in lines if ln.startswith("#")]
+    columns = lines[len(header)].split(",")
+    data = np.loadtxt(plan, delimiter=",", comments="#", skiprows=len(header) + 1)
+    printed = tmp_path / "g.csv"
+    _write(printed, header, columns, data, "%.9g", {"yaw_deg": "%.6g"})
+    r = invoke("verify", printed)
+    assert r.exit_code == 1
+    assert "may still turn about the vertical at up to 0.5 deg/s" in r.output
+
+
+@pytest.mark.parametrize("rate_hz, decimals", [(100, 10), (250, 6)])
+def test_round_values_printed_with_many_decimals_are_read_with_them(tmp_path, rate_hz, decimals):
+    """A bang-bang move whose samples are round numbers (0.03 m/s steps at 100 Hz, 3 m/s^2)
+    printed with fixed decimals: the values alone look like 2 decimals (0.03, 0.0), the text has
+    ``decimals``. Read from the values, the zero velocity rows at the end allowed 8.7 mm/s and
+    the zero rows at the start 87 mm/s (exit 1, "may still move"; "starts_at_rest": false); read
+    from the text they are zero to 5e-11 (exit 0)."""
+    h, a = 1.0 / rate_hz, 3.0
+    n_acc = int(round(0.3 / h))
+    acc = np.concatenate([np.zeros(20), np.full(n_acc, a), np.full(n_acc, -a), np.zeros(150)])
+    vel = np.concatenate([[0.0], np.cumsum(acc[:-1]) * h])
+    pos = 0.5 + np.concatenate([[0.0], np.cumsum(0.5 * (vel[:-1] + vel[1:])) * h])
+    t = np.arange(acc.size) * h
+    path = tmp_path / "zoh.csv"
+    fx = f"%.{decimals}f"
+    with open(path, "w") as f:
+        f.write("# omega_n: 20\n# xi: 0.01\n# acceleration_hold: zoh\n")
+        f.write("t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,ax_mps2,ay_mps2,az_mps2\n")
+        for row in zip(t, pos, vel, acc):
+            f.write(f"{row[0]:.4f},{fx % row[1]},0,0.5,{fx % row[2]},0,0,{row[3]:.6f},0,0\n")
+    r = invoke("verify", path, "--json")
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    assert out["starts_at_rest"] is True
+
+
+def test_the_text_says_how_a_cell_was_printed():
+    from slosh_cli.io.csv_table import printed_exponent
+
+    cases = {"0.0300000000": -10, "-0.0000000000": -10, "1.5e-3": -4, "1.23457E+02": -3,
+             "12": 0, "1200": 0, ".5": -1, "7.": 0, "3e-2": -2}
+    assert {c: printed_exponent(c) for c in cases} == cases
+    # the text bounds the step found from the values, never loosens it
+    round_values = np.array([0.03, 0.06, 0.0, 0.27])
+    assert column_resolution(round_values) == pytest.approx(0.01)
+    assert column_resolution(round_values, printed=1e-10) == pytest.approx(1e-10)
+    assert column_resolution(round_values, printed=1.0) == pytest.approx(0.01)

@@ -174,7 +174,7 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
         if rotations is not None:
             _check_fk_rotation(tf, fk_rot, robot_spec)
         rotations = fk_rot
-        violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits)
+        violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits, t.steps)
     elif positions is None:
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=tf.path, field="robot")
@@ -226,18 +226,32 @@ def _check_fk_rotation(tf, fk_rot, robot_spec) -> None:
                          path=tf.path, line=tf.line_of(k), field="qw")
 
 
+def _column_steps(t, positions):
+    """The printed steps the consistency checks use (one per array: resolution.step_of); the
+    positions' only if they are the file's own (not the forward kinematics of its joints)."""
+    from slosh_cli.core.certify.consistency import ColumnSteps
+    from slosh_cli.core.certify.resolution import step_of
+
+    known = {name: step_of(t, name) for name in ("t", "velocity", "acceleration")
+             if getattr(t, name, None) is not None and t.steps and name in t.steps}
+    if t.position is not None and positions is t.position and t.steps and "position" in t.steps:
+        known["position"] = step_of(t, "position")
+    return ColumnSteps(known)
+
+
 def _check_columns(tf, positions, position_noise) -> None:
     """Velocity or acceleration columns that contradict the positions: refuse (exit 2)."""
     from slosh_cli.core.certify.consistency import acceleration_discrepancy, velocity_discrepancy
 
     t = tf.traj
+    steps = _column_steps(t, positions)
     found = []
     if t.acceleration is not None:
         found.append(("a", acceleration_discrepancy(t.t, positions, t.acceleration, t.acc_hold,
-                                                    position_noise)))
+                                                    position_noise, steps)))
     if t.velocity is not None:
         found.append(("v", velocity_discrepancy(t.t, positions, t.velocity, t.acceleration,
-                                                t.acc_hold, position_noise)))
+                                                t.acc_hold, position_noise, steps)))
     for prefix, d in found:
         if d is None:
             continue

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,6 +28,11 @@ class Trajectory:
         rotation: the container frame's orientation in the base frame, (N, 3, 3) rotation
             matrices, if known (its z axis is the container's axis); what verify certifies
             ``alpha_rel`` against.
+        steps: for samples read from a file, per array name (``t``, ``position``, ``yaw``,
+            ``q``, ``qd``, ``velocity``, ``acceleration``) the step each of its columns is
+            printed with, SI (each value exact to half of it; found from the text by the reader,
+            :func:`slosh_cli.core.certify.resolution.column_resolution`); None, or a name
+            missing: inferred from the values (:func:`slosh_cli.core.certify.resolution.steps_of`).
     """
 
     t: np.ndarray
@@ -40,6 +46,7 @@ class Trajectory:
     tilt: np.ndarray | None = None
     acc_hold: str = "linear"
     rotation: np.ndarray | None = None
+    steps: Mapping[str, np.ndarray] | None = field(default=None, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t, dtype=float)

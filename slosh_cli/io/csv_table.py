@@ -26,9 +26,15 @@ class Table:
     header_line: int
     meta: dict[str, str] = field(default_factory=dict)
     meta_lines: dict[str, int] = field(default_factory=dict)
+    steps: np.ndarray | None = None   # (ncol,) printed step per column, its unit (printed_step)
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)].copy()
+
+    def step(self, name: str) -> float | None:
+        """The coarsest step any cell of the column is printed with (``0.0300000000``: 1e-10,
+        ``3e-2``: 1e-2, ``7``: 1), in the column's unit; None if unknown."""
+        return None if self.steps is None else float(self.steps[self.columns.index(name)])
 
     def require_increasing(self, name: str) -> None:
         col = self.column(name)
@@ -109,12 +115,13 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
             columns = cells
             header_line = lineno
             _check_header(columns, path, lineno)
+            coarsest = [-10**6] * len(columns)
             continue
         if len(cells) != len(columns):
             raise InputError(f"has {len(cells)} values, the header has {len(columns)} columns",
                              path=path, line=lineno)
         row = []
-        for name, cell in zip(columns, cells):
+        for j, (name, cell) in enumerate(zip(columns, cells)):
             val = parse_number(cell)
             if val is None:
                 raise InputError(f"'{shown(cell)}' is not a number (write digits, an optional "
@@ -127,6 +134,7 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
                 raise InputError(f"'{shown(cell)}' is out of range: |value| <= {MAX_MAGNITUDE:g} "
                                  "(in the column's unit)", path=path, line=lineno, field=name)
             row.append(val)
+            coarsest[j] = max(coarsest[j], printed_exponent(cell))
         rows.append(row)
         lines.append(lineno)
     if columns is None:
@@ -134,7 +142,18 @@ def read_table(path: str | Path, min_rows: int = 2) -> Table:
     if len(rows) < min_rows:
         raise InputError(f"has {len(rows)} data row(s), needs at least {min_rows}", path=path)
     return Table(path=path, columns=columns, data=np.array(rows, dtype=float), lines=np.array(lines),
-                 header_line=header_line, meta=meta, meta_lines=meta_lines)
+                 header_line=header_line, meta=meta, meta_lines=meta_lines,
+                 steps=10.0 ** np.array(coarsest, dtype=float))
+
+
+def printed_exponent(cell: str) -> int:
+    """The decimal exponent of the last digit a numeric cell prints: ``0.0300000000`` -10,
+    ``1.5e-3`` -4, ``12`` 0, ``1200`` 0. What the text says of the writer's precision, which its
+    value alone cannot (0.03 may be printed with 2 decimals or with 10)."""
+    mantissa, _, exp = cell.lower().partition("e")
+    point = mantissa.find(".")
+    decimals = 0 if point < 0 else len(mantissa) - point - 1
+    return (int(exp) if exp else 0) - decimals
 
 
 def _check_header(columns: list[str], path: str, lineno: int) -> None:

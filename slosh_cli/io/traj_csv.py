@@ -150,7 +150,8 @@ def _rotations(table: Table, cols: dict, path: str) -> np.ndarray | None:
 
     # exact to its printed digits, as every column: refused only where no unit quaternion lies
     # within half a printed step of every component (the box's nearest and farthest norms)
-    half = 0.5 * np.array([column_resolution(quat[:, i]) for i in range(4)])
+    half = 0.5 * np.array([column_resolution(quat[:, i], table.step(c))
+                           for i, c in enumerate(_QUAT)])
     near = np.linalg.norm(np.maximum(np.abs(quat) - half, 0.0), axis=1)
     far = np.linalg.norm(np.abs(quat) + half, axis=1)
     bad = np.nonzero((far < 1.0 - QUAT_NORM_TOL) | (near > 1.0 + QUAT_NORM_TOL))[0]
@@ -224,6 +225,7 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
                          line=table.meta_lines.get("acceleration_hold"), field="acceleration_hold")
     try:
         traj = Trajectory(t=t, position=position, yaw=get("yaw") if "yaw" in cols else None, q=q, qd=qd,
+                          steps=_printed_steps(table, cols, nq, nqd),
                           velocity=group(["vx", "vy", "vz"], "the container velocity"),
                           acceleration=group(["ax", "ay", "az"], "the container acceleration"),
                           alpha=get("alpha") if "alpha" in cols else None,
@@ -233,6 +235,27 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         raise InputError(str(exc), path=path) from exc
     return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
                           lines=np.asarray(table.lines), columns={k: v[0] for k, v in cols.items()})
+
+
+_ARRAYS = {"t": ["t"], "position": ["x", "y", "z"], "yaw": ["yaw"], "velocity": ["vx", "vy", "vz"],
+           "acceleration": ["ax", "ay", "az"]}
+
+
+def _printed_steps(table: Table, cols: dict, nq: int, nqd: int) -> dict[str, np.ndarray]:
+    """Per array of the trajectory, each column's printed step in SI: found in the column's
+    unit from its text and values (:func:`slosh_cli.core.certify.resolution.column_resolution`),
+    then converted (a degree column's step is not found from its values in radians)."""
+    from slosh_cli.core.certify.resolution import column_resolution
+
+    names = {**_ARRAYS, "q": [f"q{i}" for i in range(1, nq + 1)],
+             "qd": [f"qd{i}" for i in range(1, nqd + 1)]}
+    out = {}
+    for array, members in names.items():
+        if not members or not all(m in cols for m in members):
+            continue
+        out[array] = np.array([column_resolution(table.column(cols[m][0]), table.step(cols[m][0]))
+                               * cols[m][1] for m in members])
+    return out
 
 
 SAMPLE_TIME_FACTOR = 20.0

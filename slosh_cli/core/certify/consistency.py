@@ -35,7 +35,8 @@ acceleration or velocity columns' own changes) inside the window.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -115,7 +116,20 @@ class _WindowMax:
         return self.w
 
 
-def _position_error(t: np.ndarray, pos: np.ndarray) -> _WindowMax:
+@dataclass(frozen=True)
+class ColumnSteps:
+    """The printed step of each array the checks use, as its reader found it (SI; one step per
+    array, the coarsest of its varying columns: :func:`.resolution.step_of`); an array missing:
+    inferred from its values (:func:`.resolution.column_resolution`)."""
+
+    known: Mapping[str, float] = field(default_factory=dict)
+
+    def of(self, name: str, values: np.ndarray) -> float:
+        step = self.known.get(name)
+        return column_resolution(values) if step is None else float(step)
+
+
+def _position_error(t: np.ndarray, pos: np.ndarray, steps: ColumnSteps) -> _WindowMax:
     """Per sample and axis, how far a position may be from the motion at its printed time: half
     its printed step, plus the speed times half the time column's printed step (t printed to
     1 us at 1024 Hz moves a 1 m/s sample by up to 0.5 um, which a second difference on 2 ms
@@ -124,16 +138,16 @@ def _position_error(t: np.ndarray, pos: np.ndarray) -> _WindowMax:
     if t.size > 1:
         v = np.abs(np.diff(pos, axis=0)) / np.diff(t)[:, None]
         speed[:-1], speed[1:] = v, np.maximum(speed[1:], v)
-    return _WindowMax(0.5 * column_resolution(pos) + _time_error(t) * speed)
+    return _WindowMax(0.5 * steps.of("position", pos) + _time_error(t, steps) * speed)
 
 
-def _time_error(t: np.ndarray) -> float:
+def _time_error(t: np.ndarray, steps: ColumnSteps) -> float:
     """How far a printed time may be from the sample's time, s: half the time column's printed
     step. A grid that looks exact (0.004, 0.008, ...) may be a jittered log printed to 1 ms, so
     it is not taken as exact (the longer strides still see a contradiction)."""
     if t.size < 2:
         return 0.0
-    return 0.5 * column_resolution(t)
+    return 0.5 * steps.of("t", t)
 
 
 def _double_integral(t: np.ndarray, acc: np.ndarray, hold: str) -> np.ndarray:
@@ -155,14 +169,16 @@ def _second_difference(t: np.ndarray, x: np.ndarray, m: int):
 
 
 def acceleration_discrepancy(t: np.ndarray, pos: np.ndarray, acc: np.ndarray, hold: str,
-                             position_noise: float = 0.0) -> Discrepancy | None:
+                             position_noise: float = 0.0,
+                             steps: ColumnSteps | None = None) -> Discrepancy | None:
     """The worst sample and scale where the acceleration columns contradict the positions, or
-    None."""
+    None. ``steps``: the printed steps its reader found (else inferred from the values)."""
     if t.size < 3:
         return None
+    steps = steps or ColumnSteps()
     a2 = None
-    res_acc = column_resolution(acc)
-    err = _position_error(t, pos)
+    res_acc = steps.of("acceleration", acc)
+    err = _position_error(t, pos, steps)
     for m in _scales(t.size):
         implied, hm, hp = _second_difference(t, pos, m)
         span = hm + hp
@@ -195,9 +211,11 @@ def acceleration_discrepancy(t: np.ndarray, pos: np.ndarray, acc: np.ndarray, ho
 
 def velocity_discrepancy(t: np.ndarray, pos: np.ndarray, vel: np.ndarray,
                          acc: np.ndarray | None = None, hold: str = "linear",
-                         position_noise: float = 0.0) -> Discrepancy | None:
+                         position_noise: float = 0.0,
+                         steps: ColumnSteps | None = None) -> Discrepancy | None:
     """The worst interval and scale where the velocity columns contradict the positions, or
-    None."""
+    None. ``steps``: as for :func:`acceleration_discrepancy`."""
+    steps = steps or ColumnSteps()
     h = np.diff(t)[:, None]
     if acc is not None:
         if hold == "zoh":
@@ -207,8 +225,8 @@ def velocity_discrepancy(t: np.ndarray, pos: np.ndarray, vel: np.ndarray,
     else:
         mean = 0.5 * (vel[:-1] + vel[1:])
     v1 = np.vstack([np.zeros((1, vel.shape[1])), np.cumsum(h * mean, axis=0)])
-    res_vel = column_resolution(vel)
-    err = _position_error(t, pos)
+    res_vel = steps.of("velocity", vel)
+    err = _position_error(t, pos, steps)
     for m in _scales(t.size + 1):
         dt = (t[m:] - t[:-m])[:, None]
         if m == 1:

@@ -11,6 +11,7 @@ for the mean speed) and 1e-9 relative.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,16 +52,27 @@ def _worst(kind, values, limit_lo, limit_hi, slack) -> list[JointLimitViolation]
     return out
 
 
+def _steps(values: np.ndarray, known: np.ndarray | None) -> np.ndarray:
+    """Per column, the step its reader found, else :func:`.resolution.column_resolution`."""
+    if known is not None:
+        return np.asarray(known, dtype=float)
+    return np.array([column_resolution(values[:, j]) for j in range(values.shape[1])])
+
+
 def joint_limit_violations(t: np.ndarray, q: np.ndarray, qd: np.ndarray | None,
-                           limits: JointLimits) -> tuple[JointLimitViolation, ...]:
-    """Every joint that leaves its position range or exceeds its speed limit (worst instance)."""
+                           limits: JointLimits, steps: Mapping[str, np.ndarray] | None = None
+                           ) -> tuple[JointLimitViolation, ...]:
+    """Every joint that leaves its position range or exceeds its speed limit (worst instance).
+    ``steps``: the printed steps of ``q`` and ``qd`` per column as their reader found them
+    (``Trajectory.steps``; else inferred from the values)."""
     q = np.asarray(q, dtype=float)
     nq = q.shape[1]
-    q_res = np.array([column_resolution(q[:, j]) for j in range(nq)])
+    steps = steps or {}
+    q_res = _steps(q, steps.get("q"))
     rel = 1e-9 * np.maximum(np.abs(limits.q_min), np.abs(limits.q_max))
     found = _worst("position", q, limits.q_min, limits.q_max, 0.5 * q_res + rel)
     if qd is not None:
-        qd_res = np.array([column_resolution(qd[:, j]) for j in range(nq)])
+        qd_res = _steps(qd, steps.get("qd"))
         found += _worst("speed", np.abs(qd), -np.inf * np.ones(nq), limits.v_max,
                         0.5 * qd_res + 1e-9 * limits.v_max)
     h = np.diff(t)

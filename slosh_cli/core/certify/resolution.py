@@ -40,14 +40,30 @@ of a multiple passes for any double, so a value printed in full is read as 15 di
 step ~20 times its float64 rounding: coarser, never finer."""
 
 
-def column_resolution(values: np.ndarray) -> float:
+def column_resolution(values: np.ndarray, printed: float | None = None) -> float:
     """The step a column was printed with, in its units: each value is exact to half of it.
 
     Fixed decimals: 10^-d for the fewest decimals d that print every value (1e-3 for a column of
     integers, :data:`MIN_STEP_FOR_INTEGERS`). Significant digits (see the module docstring):
     10^(e - S + 1) for the largest value's decimal exponent e and S the most significant digits
     any value has. Full precision (repr, ``%.17g``): the float64 rounding of the largest value.
+
+    ``printed``: the coarsest step the column's text shows (its reader's, e.g. 1e-10 for cells
+    written ``0.0300000000``), in the same units; the result is at most that. The values alone
+    cannot tell 0.03 printed with 10 decimals from 0.03 printed with 2: a velocity column of a
+    bang-bang motion whose values are all round (multiples of 0.03 m/s) would be read as exact
+    to 5 mm/s, and its zero rows as a container that may still move.
     """
+    step = _inferred(values)
+    if printed is not None and printed > 0:
+        v = np.abs(np.asarray(values, dtype=float))
+        big = float(np.max(v[np.isfinite(v)], initial=0.0))
+        step = max(min(step, float(printed)), 4.0 * np.finfo(float).eps * max(big, 1e-300))
+    return step
+
+
+def _inferred(values: np.ndarray) -> float:
+    """:func:`column_resolution` from the values alone."""
     v = np.unique(np.abs(np.asarray(values, dtype=float).ravel()))
     v = v[np.isfinite(v) & (v > 0)]
     big = float(v[-1]) if v.size else 0.0
@@ -98,9 +114,39 @@ def _digits(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return exponent, digits
 
 
-def varying_resolution(values: np.ndarray) -> np.ndarray:
-    """Per column, its printed step (:func:`column_resolution`), 0 for a column of one value:
-    a file that prints the same number on every row says that coordinate does not change (its
-    rounding is the same on every row and cancels in every difference)."""
+def varying_resolution(values: np.ndarray, steps: np.ndarray | None = None) -> np.ndarray:
+    """Per column, its printed step (``steps`` if its reader found them, else
+    :func:`column_resolution`), 0 for a column of one value: a file that prints the same number
+    on every row says that coordinate does not change (its rounding is the same on every row and
+    cancels in every difference)."""
     v = np.asarray(values, dtype=float)
-    return np.array([column_resolution(c) if np.ptp(c) > 0 else 0.0 for c in v.T])
+    varying = np.ptp(v, axis=0) > 0
+    if steps is not None:
+        return np.where(varying, np.asarray(steps, dtype=float).ravel(), 0.0)
+    return np.array([column_resolution(c) if var else 0.0 for c, var in zip(v.T, varying)])
+
+
+def steps_of(traj, name: str, values: np.ndarray | None = None) -> np.ndarray:
+    """Per column of the trajectory's array ``name`` (or of ``values`` computed from it, such as
+    positions from the forward kinematics, which then have no printed step), its step: the one
+    its reader found (``Trajectory.steps``) else :func:`column_resolution` of the values."""
+    own = getattr(traj, name, None)
+    stored = None if traj.steps is None or values is not None else traj.steps.get(name)
+    v = np.asarray(own if values is None else values, dtype=float)
+    v = v[:, None] if v.ndim == 1 else v
+    if stored is not None:
+        return np.asarray(stored, dtype=float).reshape(v.shape[1])
+    return np.array([column_resolution(v[:, j]) for j in range(v.shape[1])])
+
+
+def step_of(traj, name: str, values: np.ndarray | None = None) -> float:
+    """One step for the whole array: the coarsest its reader found over the columns that vary
+    (a constant column's rounding cancels in every difference), else :func:`column_resolution`
+    of all its values together."""
+    v = np.asarray(getattr(traj, name) if values is None else values, dtype=float)
+    stored = None if traj.steps is None or values is not None else traj.steps.get(name)
+    if stored is None:
+        return column_resolution(v)
+    stored = np.asarray(stored, dtype=float).ravel()
+    varying = np.ptp(v[:, None] if v.ndim == 1 else v, axis=0) > 0
+    return float(np.max(stored[varying] if varying.any() else stored))

@@ -182,7 +182,8 @@ def _rest_at_end(traj: Trajectory, motion) -> tuple[bool, list[str]]:
         # a heading column turning at the end: the robot still moves (the orientation's own
         # check covers files with the full rotation)
         yaw = np.asarray(traj.yaw, dtype=float)[:, None]
-        rate = end_slope_bound(traj.t, yaw, varying_resolution(yaw))
+        rate = end_slope_bound(traj.t, yaw, varying_resolution(
+            yaw, traj.steps.get("yaw") if traj.steps else None))
         if rate > END_RATE_TOL:
             msgs.append(f"the container may still turn about the vertical at up to "
                         f"{np.degrees(rate):.3g} deg/s at the last sample (at rest is <= "
