@@ -199,3 +199,36 @@ def test_a_reference_at_the_task_limits_is_tracked_without_overshoot():
     vz = np.abs(res.reference_samples[:, 6])
     assert np.max(vz) <= GEN_FILL * 0.4 * (1 + 1e-6)
     assert np.max(vz) >= 0.99 * GEN_FILL * 0.4
+
+
+def test_a_joint_limited_turn_on_the_spot_is_not_slowed_by_its_micrometres():
+    """tests/data/paths/heading_turn.yaml: joint 6 binds the turn (x0.95), and the joint fit
+    lowers the limits of what the leg barely uses (its 6 um of translation) to 1e-3 of them.
+    The vertical profile of those 2 um was then solved below the solver's tolerances, reported
+    infeasible at every length, and the leg lasted 5.15 s; the same turn without the angle limit
+    (no joint fit) takes 0.51 s. Now it is planned as that, within 5 %."""
+    from pathlib import Path
+
+    from slosh_cli.core.plan_run import RunOptions, run_plan
+    from slosh_cli.io.path_file import read_path
+
+    spec = read_path(Path(__file__).parent / "data" / "paths" / "heading_turn.yaml")
+    res = run_plan(spec, RunOptions()).plan
+    assert res.arrived and res.motion_time <= 1.05 * 0.508
+
+
+def test_vertical_profile_of_a_few_micrometres():
+    """The gentlest vertical profile of a 1.7 um rise with limits of 1e-3 m/s, 4.9e-3 m/s^2,
+    0.1 m/s^3 exists from the jerk-limited minimum length on (4 (d / 2j)^(1/3) = 0.081 s: 21
+    samples of 4 ms) and reaches the height: before, the solver's absolute tolerance was larger
+    than the rise and no length had a solution."""
+    from slosh_cli.core.min_time.socp import _z_profile
+
+    dz, dt = 1.7e-6, 0.004
+    n_min = int(np.ceil(4 * (dz / (2 * 0.1)) ** (1 / 3) / dt))
+    prof = _z_profile(0.39532169, 0.39532169 + dz, n_min + 2, dt, 1e-3, 4.9e-3, 0.1)
+    assert prof is not None
+    v = np.concatenate([[0.0], np.cumsum(prof) * dt])
+    rise = np.sum(dt * v[:-1] + 0.5 * dt * dt * prof)
+    assert rise == pytest.approx(dz, rel=1e-6)
+    assert np.max(np.abs(prof)) <= 4.9e-3 * (1 + 1e-6) and abs(v[-1]) <= 1e-12

@@ -99,6 +99,13 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
 
     if z1 == z0 and all(z == z0 for _, z in via):
         return np.zeros(n)
+    # solved in units of the largest height change: a leg that moves 2 um vertically with
+    # limits of 1e-3 m/s left the solver's absolute tolerances larger than the displacement,
+    # it reported no solution at every length, and the leg grew to seconds
+    unit = max([abs(z1 - z0)] + [abs(z - z0) for _, z in via])
+    via = tuple((k, (z - z0) / unit) for k, z in via)
+    z0, z1, v_max, a_max = 0.0, (z1 - z0) / unit, v_max / unit, a_max / unit
+    j_max = None if j_max is None else j_max / unit
     # variables x = [a_0..a_(n-1), v_0..v_n] (sparse): v_(k+1) = v_k + dt a_k, v_0 = v_n = 0,
     # z_n - z0 = sum_k (dt v_k + dt^2/2 a_k)
     nv = 2 * n + 1
@@ -131,7 +138,7 @@ def _z_profile(z0: float, z1: float, n: int, dt: float, v_max: float, a_max: flo
     sol = clarabel.DefaultSolver(pmat, np.zeros(nv), amat, bvec, cones, quiet_settings()).solve()
     if not solved(sol.status):
         return None
-    return np.asarray(sol.x)[:n]
+    return unit * np.asarray(sol.x)[:n]
 
 
 @dataclass(frozen=True)
