@@ -295,3 +295,21 @@ def test_an_overshoot_of_more_than_a_millimetre_is_warned(tmp_path):
     assert r.exit_code == 0, r.stderr
     over = [ln for ln in r.stderr.splitlines() if "overshoots" in ln]
     assert len(over) == 1 and over[0].startswith("warning: the container overshoots waypoint 6 by")
+
+
+def test_a_vertical_acceleration_limit_above_g_is_planned_below_it(tmp_path):
+    """tests/data/paths/lift_fast.yaml (12 m/s^2): the lift brakes downward, and at more than g
+    the container would leave its liquid behind; the plan was refused ("a vertical acceleration
+    of -9.89345814305636 m/s^2 cancels gravity", naming no file). It is planned at 0.8 g
+    vertically (said on stderr), arrives and verifies; the container's vertical acceleration
+    stays within 0.8 g (1 % for the finite differences of the written samples)."""
+    out = tmp_path / "lift.csv"
+    r = run(["plan", Path(__file__).parent / "data" / "paths" / "lift_fast.yaml", "-o", out])
+    assert r.exit_code == 0, r.output
+    assert "is planned as 7.85 m/s^2 vertically" in r.stderr
+    tf = read_trajectory(out)
+    t, z = tf.traj.t, tf.traj.position[:, 2]
+    az = np.diff(z, 2) / np.diff(t)[1:] ** 2
+    assert np.min(az) >= -0.8 * 9.80665 * 1.01
+    assert z[-1] == pytest.approx(0.48529, abs=1e-4)
+    assert run(["verify", out]).exit_code == 0

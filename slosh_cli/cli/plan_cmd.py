@@ -15,6 +15,7 @@ import numpy as np
 from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
+from slosh_cli.core.paths import VERTICAL_ACC_SHARE
 from slosh_cli.errors import InfeasibleError, KinematicsError
 
 if TYPE_CHECKING:
@@ -210,7 +211,12 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
     _check_work(spec, method)
-    spec = spec.with_reachable_limits()
+    held = spec.with_vertical_held()
+    if held is not spec:
+        info(f"{spec.path}: limits.acceleration {spec.limits.acceleration[2]:g} m/s^2 is planned "
+             f"as {held.limits.acceleration[2]:.3g} m/s^2 vertically ({VERTICAL_ACC_SHARE:g} g: "
+             "accelerated downward at g or more, a container does not hold its liquid)", quiet)
+    spec = held.with_reachable_limits()
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan
 

@@ -132,6 +132,26 @@ def reachable_limits(limits: TaskLimits, waypoints: list[Waypoint], start: np.nd
     return dataclasses.replace(limits, velocity=vel, acceleration=acc)
 
 
+VERTICAL_ACC_SHARE = 0.8
+"""The largest vertical acceleration a plan uses, as a share of g (:func:`vertical_held`)."""
+
+
+def vertical_held(limits: TaskLimits) -> TaskLimits:
+    """The limits with the vertical acceleration at most VERTICAL_ACC_SHARE g. A container
+    accelerated downward at g or more no longer holds its liquid (the effective gravity g + a_z
+    of the pendulum, docs/physics-notes.md, reaches 0: the models have no frequency left), and a
+    lift that brakes at 12 m/s^2 is such a motion; the share below 1 keeps the pendulum's
+    frequency at least sqrt(0.2) of its own. Both directions, as the task limits are symmetric."""
+    from slosh_cli.core.liquid.model import G
+
+    cap = VERTICAL_ACC_SHARE * G
+    if limits.acceleration[2] <= cap:
+        return limits
+    acc = np.asarray(limits.acceleration, dtype=float).copy()
+    acc[2] = cap
+    return dataclasses.replace(limits, acceleration=acc)
+
+
 def stop_distances(waypoints: list[Waypoint], start: np.ndarray) -> list[float]:
     """Straight-line distances (m) from stop to stop (the start pose first), pass-through
     waypoints skipped."""

@@ -44,7 +44,7 @@ import yaml
 
 from slosh_cli.budget import check_plan_cycles
 from slosh_cli.core.liquid.model import LiquidModel
-from slosh_cli.core.paths import TaskLimits, Waypoint, reachable_limits
+from slosh_cli.core.paths import TaskLimits, Waypoint, reachable_limits, vertical_held
 from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
 from slosh_cli.core.robot.reach import solve_upright_ik
@@ -97,6 +97,12 @@ class PathSpec:
         """This path with the limits no motion of it can come near lowered, for the solvers
         (core/paths.reachable_limits); itself if none is."""
         limits = reachable_limits(self.limits, self.waypoints, self.start_task(), jerk_limited)
+        return self if limits is self.limits else dataclasses.replace(self, limits=limits)
+
+    def with_vertical_held(self) -> PathSpec:
+        """This path with its vertical acceleration limit at most what the liquid can follow
+        (core/paths.vertical_held); itself if it is."""
+        limits = vertical_held(self.limits)
         return self if limits is self.limits else dataclasses.replace(self, limits=limits)
 
     def meta(self) -> dict[str, str]:

@@ -38,7 +38,8 @@ def discretise_vertical(model: LiquidModel, dt: float, a_z: np.ndarray) -> list[
     a_z = np.atleast_1d(np.asarray(a_z, dtype=float))
     g_eff = model.g + a_z
     if np.any(g_eff <= 0):
-        raise ModelError(f"a vertical acceleration of {a_z[g_eff <= 0][0]} m/s^2 cancels gravity")
+        raise ModelError(f"a vertical acceleration of {a_z[g_eff <= 0][0]:.4g} m/s^2 cancels "
+                         "gravity (the liquid leaves the container)")
     length = model.g / model.omega_n**2
     k = g_eff / length
     c = 2.0 * model.xi * model.omega_n

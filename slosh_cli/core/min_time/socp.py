@@ -39,7 +39,8 @@ def vertical_model(model: LiquidModel, a_z: float) -> LiquidModel:
         return model
     g_eff = model.g + a_z
     if not g_eff > 0:
-        raise ModelError(f"a vertical acceleration of {a_z} m/s^2 cancels gravity")
+        raise ModelError(f"a vertical acceleration of {a_z:.4g} m/s^2 cancels gravity "
+                         "(the liquid leaves the container)")
     w_eff = np.sqrt(g_eff / model.length)
     return LiquidModel(float(w_eff), model.xi * model.omega_n / float(w_eff), float(g_eff))
 
