@@ -313,3 +313,12 @@ def test_a_vertical_acceleration_limit_above_g_is_planned_below_it(tmp_path):
     assert np.min(az) >= -0.8 * 9.80665 * 1.01
     assert z[-1] == pytest.approx(0.48529, abs=1e-4)
     assert run(["verify", out]).exit_code == 0
+
+
+def test_json_numbers_without_the_last_bits_noise(tmp_path):
+    """--json prints 15 significant digits: "alpha_lim_deg": 6.000000000000001 (degrees of the
+    radians of 6) and "motion_time_s": 2.2800000000000002 (570 samples of 4 ms) were printed."""
+    from slosh_cli.cli.common import _jsonable
+
+    assert _jsonable({"a": np.degrees(np.radians(6.0)), "t": 570 * 0.004}) == {"a": 6.0, "t": 2.28}
+    assert _jsonable([1.0 / 3.0])[0] == pytest.approx(1.0 / 3.0, rel=1e-15)

@@ -32,7 +32,9 @@ def _jsonable(obj: Any) -> Any:
         return _jsonable(obj.tolist())
     if isinstance(obj, (np.floating, float)):
         f = float(obj)
-        return f if math.isfinite(f) else None
+        # 15 significant digits (C's DBL_DIG): what a computation carries, without the last
+        # bits' noise (6.000000000000001 for degrees(radians(6)), 2.2800000000000002 for 570 dt)
+        return float(f"{f:.15g}") if math.isfinite(f) else None
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, np.bool_):

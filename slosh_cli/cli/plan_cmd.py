@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, warn
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, is_terminal, warn
 from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
 from slosh_cli.core.paths import VERTICAL_ACC_SHARE
@@ -237,7 +237,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
             run = choice.upright
         else:
             info(f"planning {path_file}: {len(spec.waypoints)} waypoints, method {method}, mode "
-                 f"{mode}, cone {cone}", quiet)
+                 f"{mode}, cone {cone}", quiet or not is_terminal())   # progress: a terminal's
             status = StatusLine("planning: ", quiet)
             try:
                 run = run_plan(spec, RunOptions(mode=mode, cone=cone, method=method,

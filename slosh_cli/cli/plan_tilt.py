@@ -11,7 +11,7 @@ import math
 import click
 import numpy as np
 
-from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info
+from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, is_terminal
 
 
 def _trajectory(plan):
@@ -75,7 +75,7 @@ def choose_orientation(spec, path_file: str, quiet: bool, run_opts):
 
     info(f"planning {path_file}: {len(spec.waypoints)} waypoints, orientation tilt "
          f"(at most {math.degrees(spec.tilt_max):g} deg; the upright plan first, kept unless a "
-         "tilted one is faster)", quiet)
+         "tilted one is faster)", quiet or not is_terminal())   # progress: a terminal's
     status = StatusLine("planning: ", quiet)
     try:   # no plan in either orientation: an InfeasibleError, exit 2 as for an upright plan
         return fastest_orientation(spec, tilt_options(spec), run_opts, progress=status)
