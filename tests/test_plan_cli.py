@@ -322,3 +322,21 @@ def test_json_numbers_without_the_last_bits_noise(tmp_path):
 
     assert _jsonable({"a": np.degrees(np.radians(6.0)), "t": 570 * 0.004}) == {"a": 6.0, "t": 2.28}
     assert _jsonable([1.0 / 3.0])[0] == pytest.approx(1.0 / 3.0, rel=1e-15)
+
+
+def test_a_start_at_the_wrist_singularity_is_named(tmp_path):
+    """q5 = 0 with the tool pointing down (axes 4 and 6 in line): the controller inverts the
+    Jacobian every cycle, which is singular there. It was refused as "the optimal reference
+    crosses a singular pose", not naming the start, while a start at q5 = 5 deg that crosses 0 is
+    planned. Now the path file's start_deg is named, with what to change (exit 2)."""
+    path = tmp_path / "sing.yaml"
+    doc = {"robot": "irb140", "tool": {"xyz": [0, 0, 0.1], "rpy_deg": [180, 0, 0]},
+           "start_deg": [0, 55, 35, 0, 0, 0], "waypoints": [{"xyz": [0.60, 0.0, 0.45]}],
+           "limits": {"velocity": 1.0, "acceleration": 5.0, "jerk": 100.0,
+                      "yaw_velocity_deg": 90, "yaw_acceleration_deg": 360},
+           "liquid": {"omega_n": 22.7, "xi": 0.008}, "alpha_lim_deg": 15}
+    path.write_text(yaml.safe_dump(doc))
+    r = run(["plan", path, "-o", tmp_path / "x.csv"])
+    assert r.exit_code == 2
+    assert "field 'start_deg'" in r.stderr and "singular pose" in r.stderr and "q5" in r.stderr
+    assert not (tmp_path / "x.csv").exists()

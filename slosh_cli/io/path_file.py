@@ -47,6 +47,7 @@ from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.paths import TaskLimits, Waypoint, reachable_limits, vertical_held
 from slosh_cli.core.reactive.planner import PlanOptions
 from slosh_cli.core.robot.model import RobotModel, Tool
+from slosh_cli.core.robot.model import SINGULAR_CONDITION
 from slosh_cli.core.robot.reach import solve_upright_ik
 from slosh_cli.core.tilt_plan.planner import DEFAULT_TILT_DEG
 from slosh_cli.errors import InputError, KinematicsError, shown
@@ -282,6 +283,12 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         raise err_for("start_deg")(
             f"the container is not upright at the start: its z axis is {np.degrees(fs.tilt):.2f} deg "
             f"from vertical (tolerance {START_TILT_TOL_DEG} deg); fix start_deg or the tool's rpy_deg")
+    if fs.task_condition > SINGULAR_CONDITION:
+        raise err_for("start_deg")(
+            "the start is a singular pose of the robot (its Jacobian's condition number "
+            f"{fs.task_condition:.3g}; for the IRB 140 the wrist with q5 = 0, axes 4 and 6 in "
+            "line): the controller inverts that Jacobian every cycle and cannot here; start "
+            "a few degrees away from it (q5 of 2 deg or more)")
 
     # limits
     ldoc = doc["limits"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from slosh_cli.core.paths import TaskLimits, unwrap_near
 from slosh_cli.core.reactive.controller import DW, UP
-from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.core.robot.model import SINGULAR_CONDITION, RobotModel
 from slosh_cli.errors import InfeasibleError, KinematicsError
 
 if TYPE_CHECKING:
@@ -207,7 +207,7 @@ def _joint_ratios(robot: RobotModel, q0: np.ndarray, leg: Leg, dt: float,
         w_des = np.array([zc[1], -zc[0]]) / tilt_time_constant
         rhs = np.concatenate([y, (w_des - jac[DW] @ qd) / dt - jdq[DW]])
         mat = np.vstack([jac[UP], jac[DW]])
-        if np.linalg.cond(mat) > 1e6:
+        if np.linalg.cond(mat) > SINGULAR_CONDITION:
             raise KinematicsError("the optimal reference crosses a singular pose of the robot")
         u = np.linalg.solve(mat, rhs)
         r_a = max(r_a, float(np.max(np.abs(u) / lim.a_max)))

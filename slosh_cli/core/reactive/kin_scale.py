@@ -22,7 +22,7 @@ import numpy as np
 from slosh_cli.core.paths import TaskLimits, unwrap_near
 from slosh_cli.core.reactive.controller import DW, UP
 from slosh_cli.core.reactive.reference import ArrivalTolerance, OtgReference
-from slosh_cli.core.robot.model import RobotModel
+from slosh_cli.core.robot.model import SINGULAR_CONDITION, RobotModel
 from slosh_cli.errors import KinematicsError
 
 
@@ -94,7 +94,7 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
         except np.linalg.LinAlgError as exc:
             raise KinematicsError("the path crosses a singular pose of the robot") from exc
         step += 1
-        if step % 10 == 0 and np.linalg.cond(mat) > 1e6:  # the SVD is the costliest part: sample it
+        if step % 10 == 0 and np.linalg.cond(mat) > SINGULAR_CONDITION:  # the SVD is the costliest part: sample it
             raise KinematicsError("the path crosses a singular pose of the robot")
         r_a = max(r_a, float(np.max(np.abs(u) / lim.a_max)))
         q = q + dt * qd + 0.5 * dt * dt * u

@@ -103,6 +103,17 @@ class FrameState:
         """Heading of the container frame's x axis about world z, rad (meaningful when upright)."""
         return float(np.arctan2(self.rotation[1, 0], self.rotation[0, 0]))
 
+    @property
+    def task_condition(self) -> float:
+        """Condition number of the Jacobian the controller inverts (every row: the task x, y, z,
+        yaw and the upright rows); above SINGULAR_CONDITION the pose is singular."""
+        return float(np.linalg.cond(self.jacobian))
+
+
+SINGULAR_CONDITION = 1e6
+"""A pose whose task Jacobian (:attr:`FrameState.task_condition`) is worse conditioned than
+this is singular: the controller's step would need unbounded joint rates."""
+
 
 class RobotModel:
     """A serial robot from URDF text, with a container frame on its flange.
