@@ -252,8 +252,13 @@ def test_a_plan_verify_would_fail_is_not_written(tmp_path):
     out = tmp_path / "t.csv"
     r = run(["plan", p, "-o", out, "--method", "reactive"])
     assert r.exit_code == 2 and not out.exists()
-    err = [ln for ln in r.stderr.strip().splitlines() if not ln.startswith("planning ")]
+    lines = r.stderr.strip().splitlines()
+    err = [ln for ln in lines if ln.startswith("error:")]
     assert len(err) == 1 and err[0].startswith(f"error: {p}: slosh verify would not certify")
+    # besides it only the vertical limit's note (16.4 m/s^2 is planned as 0.8 g)
+    assert [ln for ln in lines if not ln.startswith("error:")] == [
+        f"{p}: limits.acceleration 16.4 m/s^2 is planned as 7.85 m/s^2 vertically (0.8 g: "
+        "accelerated downward at g or more, a container does not hold its liquid)"]
     assert "nonlinear" in err[0] and "over the limit 9.2 deg" in err[0]
     assert run(["plan", p, "-o", out]).exit_code == 0
     import json
