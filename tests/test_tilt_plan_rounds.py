@@ -76,3 +76,24 @@ def test_an_angle_excess_right_after_a_stop_also_lowers_the_segment_before():
         out = P._carried_alpha(scales, per_seg, lead=25)
         assert out[1] == scales[1]
         assert (out[0].alpha < 1.0) is lowered
+
+
+def test_a_pass_through_point_is_passed_within_the_radius_not_a_box():
+    """A corner passed on the way from (0, 0, 0) to (0.2, 0.2, 0): the segment QP held the pivot
+    in a box of half-width pass_radius around the corner, and a tilted plan passed one 7.07 mm
+    off (5 mm in x and in y) with pass_radius 5 mm; the pivot is now within the ball."""
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.core.tilt_plan.segment_qp import SegmentLimits, solve_segment
+
+    lim = SegmentLimits(velocity=np.full(3, 1.0), acceleration=np.full(3, 5.0),
+                        jerk=np.full(3, 100.0), tan_tilt=np.tan(np.radians(30)),
+                        tan_alpha=np.tan(np.radians(10)), rate=3.0, rate_acc=15.0,
+                        rate_jerk=300.0, pass_radius=0.005)
+    corner = np.array([0.2, 0.0, 0.0])
+    n, h = 150, 0.008
+    sol = solve_segment(LiquidModel(22.7, 0.008), np.zeros(3), np.array([0.2, 0.2, 0.0]),
+                        np.zeros(4), lim, n, h, vias=[(n // 2, corner)])
+    assert sol is not None
+    d = np.linalg.norm(sol.p[n // 2] - corner)
+    assert d <= 0.005 * (1 + 1e-6)
+    assert d >= 0.004   # the corner is cut as far as the ball allows: the constraint binds

@@ -80,7 +80,7 @@ class TiltOptions:
         wrist_share: the QP's first angular rate and acceleration limits, as shares of the
             smallest wrist joint (4-6) limits.
         settle_time: s of hold written after the last stop.
-        pass_radius: m, how close a pass-through point is passed (per axis).
+        pass_radius: m, how close a pass-through point is passed (distance).
         max_time: the longest segment searched, s.
         iterations: rounds of the correction loops.
         blend: s at each stop over which the container's axis correction for the nonlinear

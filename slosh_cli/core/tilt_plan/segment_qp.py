@@ -15,7 +15,9 @@ discrete dynamics are exact (matrix exponential). At the samples:
   polygons of the discs; ``|s - c|`` bounds ``alpha_rel`` from above, the arctangent being
   1-Lipschitz), the container's angular rate ``|c'| <= w_v`` and acceleration ``|c''| <= w_a``
   per axis (stand-ins for the wrist's joint limits, adjusted by the planner);
-* pass-through points: the pivot within ``pass_radius`` (per axis) at a fixed share of the time
+* pass-through points: the pivot within ``pass_radius`` (a box of half-width pass_radius / sqrt 3,
+  inside that ball: one of half-width pass_radius passed a corner 7.07 mm off) at a fixed share
+  of the time
   (:func:`slosh_cli.core.min_time.passage.passage_fractions`);
 * at the end: the pivot at rest on the stop, the container upright at rest, and the liquid's
   free oscillation at most ``alpha`` (``|s_i|, |s_i'| / w <= tan(alpha) / 2`` per axis).
@@ -226,9 +228,10 @@ def solve_segment(liquid: LiquidModel, p0: np.ndarray, p1: np.ndarray, liquid0: 
         bound(n, _ix(i, "s"), -r_end, r_end)
         w = liquid.omega_n
         bound(n, _ix(i, "sd"), -r_end * w, r_end * w)
+    half = lim.pass_radius / np.sqrt(3.0)   # the box inscribed in the ball of pass_radius
     for k, point in vias:
         for i in range(3):
-            bound(k, _ix(i, "p"), point[i] - lim.pass_radius, point[i] + lim.pass_radius)
+            bound(k, _ix(i, "p"), point[i] - half, point[i] + half)
     # dynamics: x_{k+1} - Ad x_k - Bd u_k = 0
     blk = sp.hstack([sp.csr_matrix(-ad), sp.csr_matrix(-bd)])
     eye = sp.hstack([sp.identity(NX), sp.csr_matrix((NX, NU))])
