@@ -210,3 +210,41 @@ def test_dash_reads_the_trajectory_from_standard_input(tmp_path):
     assert a["models"] == b["models"] and b["file"] == "-"
     empty = subprocess.run(cmd, input=b"", capture_output=True, timeout=120)
     assert empty.returncode == 2 and empty.stderr.decode().startswith("error: -: empty file")
+
+
+def test_position_and_joint_columns_are_both_certified(tmp_path):
+    """Joints that shake the container 0.3 mm at the liquid's frequency beside position columns
+    without the shake (accepted: within 1 mm of the joints' forward kinematics). The models were
+    driven by the position columns only (an independent integrator of a fuzzer's file found the
+    joints' motion 1.8 % above what verify reported). Both readings are certified now: the
+    file's figures are at least those of its joints alone and of its positions alone."""
+    rob = load_robot("irb140", parse_tool("0,0,0.1,180,0,0"))
+    t = np.arange(0, 3.0, 0.004)
+    s = np.clip(t / 0.6, 0, 1)
+    blend = s**3 * (10 - 15 * s + 6 * s * s)
+    q0, q1 = np.radians([0, 20, 10, 0, 60, 0]), np.radians([2, 20.5, 9.5, 0, 60, 2])
+    smooth = q0 + blend[:, None] * (q1 - q0)
+    shake = np.zeros_like(smooth)
+    on = (t > 0.7) & (t < 1.5)
+    shake[:, 0] = np.where(on, 6e-4 * np.sin(22.7 * (t - 0.7)) * np.sin(np.pi * (t - 0.7) / 0.8), 0)
+    shake[:, 5] = shake[:, 0]   # the heading kept
+    q = smooth + shake
+    pos, _ = rob.positions(smooth)
+    fk, _ = rob.positions(q)
+    assert 1e-4 < np.max(np.linalg.norm(fk - pos, axis=1)) < 1e-3
+    meta = {"robot": "irb140", "tool": "0,0,0.1,180,0,0", "omega_n": "22.7", "xi": "0.008"}
+    files = {"both": Trajectory(t=t, position=pos, q=q), "joints": Trajectory(t=t, q=q),
+             "positions": Trajectory(t=t, position=pos)}
+    got = {}
+    for name, traj in files.items():
+        write_trajectory(tmp_path / f"{name}.csv", traj, meta)
+        r = invoke("verify", tmp_path / f"{name}.csv", "--json")
+        assert r.exit_code == 0, r.output
+        got[name] = json.loads(r.stdout)["models"]
+    for model in ("linear", "nonlinear"):
+        both = got["both"][model]["alpha_max_deg"]
+        assert both >= got["joints"][model]["alpha_max_deg"] * (1 - 1e-9)
+        assert both >= got["positions"][model]["alpha_max_deg"] * (1 - 1e-9)
+    # the shake is what the position columns do not show
+    assert got["joints"]["nonlinear"]["alpha_max_deg"] > 1.2 * got["positions"]["nonlinear"][
+        "alpha_max_deg"]

@@ -23,6 +23,11 @@ from slosh_cli.errors import InputError
 
 FK_MISMATCH_TOL = 1e-3
 """Position columns farther than this (m) from the joints' forward kinematics contradict them."""
+SAME_MOTION_M = 1e-7
+"""Position columns within this (m) of the joints' forward kinematics are the same motion (a
+plan's columns: 5e-10); farther (up to FK_MISMATCH_TOL) and without acceleration columns, which
+would drive the models instead, both are certified and the worse is reported: 0.5 mm of noise on
+the columns changed the nonlinear maximum by 1.8 % against the joints' reading."""
 FK_ROTATION_TOL = 1e-3
 """Quaternion columns farther than this (rad) from the joints' forward kinematics contradict
 them (0.057 deg; the columns are printed to 1e-12)."""
@@ -151,6 +156,7 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     positions = t.position
     rotations = t.rotation
     violations = None
+    fk_other = None   # the joints' positions where they are another reading of the motion
     robot_spec = robot or tf.meta.get("robot")
     if t.q is not None and robot_spec:
         from slosh_cli.core.certify.joint_limits import joint_limit_violations
@@ -171,6 +177,8 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
             positions = fk_pos
         else:
             _check_fk(tf, fk_pos, robot_spec)
+            if t.acceleration is None and np.max(np.abs(fk_pos - positions)) > SAME_MOTION_M:
+                fk_other = fk_pos
         if rotations is not None:
             _check_fk_rotation(tf, fk_rot, robot_spec)
         rotations = fk_rot
@@ -186,6 +194,14 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     cert = certify(shifted, model, lim_rad, positions=positions,
                    rotations=rotations, points_per_period=points_per_period,
                    after_periods=AFTER_PERIODS)
+    if fk_other is not None:
+        # position columns and joints (within FK_MISMATCH_TOL) are two readings of the motion,
+        # which differ in the accelerations a spline through them has: bound both
+        from slosh_cli.core.certify.verify import worse_of
+
+        cert = worse_of(cert, certify(shifted, model, lim_rad, positions=fk_other,
+                                      rotations=rotations, points_per_period=points_per_period,
+                                      after_periods=AFTER_PERIODS))
     return FileCertificate(cert, violations, t0, shifted, positions, rotations)
 
 

@@ -152,6 +152,23 @@ class Certificate:
         return None if None in results else True
 
 
+def worse_of(a: Certificate, b: Certificate) -> Certificate:
+    """A certificate that holds for both of two readings of one file (its position columns and
+    the forward kinematics of its joints): per model the one with the larger maximum (each
+    bounds its input for all time), at rest only where both are, the warnings of both."""
+    def pick(x: ModelCertificate, y: ModelCertificate) -> ModelCertificate:
+        return x if x.alpha_max >= y.alpha_max else y
+
+    tilts = [v for v in (a.max_tilt, b.max_tilt) if v is not None]
+    return dataclasses.replace(
+        a, linear=pick(a.linear, b.linear), nonlinear=pick(a.nonlinear, b.nonlinear),
+        motion_start=min(a.motion_start, b.motion_start),
+        motion_end=max(a.motion_end, b.motion_end), ends_at_rest=a.ends_at_rest and b.ends_at_rest,
+        starts_at_rest=a.starts_at_rest and b.starts_at_rest,
+        max_tilt=max(tilts) if tilts else None,
+        warnings=tuple(dict.fromkeys(a.warnings + b.warnings)))
+
+
 def _rest_at_start(traj: Trajectory, motion, warnings: list[str]) -> bool:
     """Whether the container is still at the first sample: the models start with the liquid at
     rest there (an assumption no file can prove: a log cut at a standstill inside a motion looks
