@@ -248,3 +248,11 @@ def test_position_and_joint_columns_are_both_certified(tmp_path):
     # the shake is what the position columns do not show
     assert got["joints"]["nonlinear"]["alpha_max_deg"] > 1.2 * got["positions"]["nonlinear"][
         "alpha_max_deg"]
+    # and the certificate over a box of liquids too
+    box = {}
+    for name in ("both", "joints"):
+        r = invoke("verify", tmp_path / f"{name}.csv", "--omega-n", "22:23.4", "--xi",
+                   "0.006:0.01", "--json")
+        assert r.exit_code == 0, r.output
+        box[name] = json.loads(r.stdout)["robust"]["linear_bound_deg"]
+    assert box["both"] >= box["joints"] * (1 - 1e-9)

@@ -327,6 +327,8 @@ def test_json_numbers_without_the_last_bits_noise(tmp_path):
 
     assert _jsonable({"a": np.degrees(np.radians(6.0)), "t": 570 * 0.004}) == {"a": 6.0, "t": 2.28}
     assert _jsonable([1.0 / 3.0])[0] == pytest.approx(1.0 / 3.0, rel=1e-15)
+    assert _jsonable(1.0 / 3.0) != 1.0 / 3.0   # 15 digits, not the full 17
+    assert _jsonable(1712345678.123456) == 1712345678.123456   # a Unix time keeps its us
 
 
 def test_a_start_at_the_wrist_singularity_is_named(tmp_path):

@@ -159,3 +159,49 @@ def test_the_text_says_how_a_cell_was_printed():
     assert column_resolution(round_values) == pytest.approx(0.01)
     assert column_resolution(round_values, printed=1e-10) == pytest.approx(1e-10)
     assert column_resolution(round_values, printed=1.0) == pytest.approx(0.01)
+
+
+def test_integer_cells_in_millimetres_are_exact_to_half_a_millimetre(tmp_path):
+    """x_mm printed as integers (800): read from the text, the step was taken as the integers'
+    guess (1e-3 of the unit: 1 um), and a container creeping at 20 mm/s over its last rows,
+    which the integers cannot show, was certified at rest. The same motion in metres with 3
+    decimals was not; now neither is (exit 1, "may still move")."""
+    h = 0.01
+    t = np.arange(0, 3.0, h)
+    s = np.clip((t - 0.2) / 1.0, 0, 1)
+    x = 0.5 + 0.3 * s**3 * (10 - 15 * s + 6 * s * s) + np.maximum(t - (t[-1] - 0.025), 0) * 0.02
+    for unit, scale, fmt in (("mm", 1000, "%.0f"), ("m", 1, "%.3f")):
+        path = tmp_path / f"{unit}.csv"
+        z = fmt % (0.5 * scale)
+        path.write_text("# omega_n: 20\n# xi: 0.01\n" + f"t_s,x_{unit},y_{unit},z_{unit}\n" + "".join(
+            f"{ti:.2f},{fmt % (xi * scale)},0,{z}\n" for ti, xi in zip(t, x)))
+        r = invoke("verify", path)
+        assert r.exit_code == 1 and "may still move" in r.output, (unit, r.output)
+
+
+def test_a_joint_file_printed_coarsely_cannot_show_a_rest(tmp_path):
+    """Joints printed to 0.01 deg at 250 Hz, joint 1 creeping 0.8 deg/s (7 mm/s at the
+    container) over the last rows, which all print the same: the forward kinematics' positions
+    were taken as exact, and the file was certified at rest. The joints' rounding now goes
+    through the kinematics (|J| times the steps), and the digits cannot show a rest."""
+    h = 0.004
+    t = np.arange(0, 2.0, h)
+    s = np.clip((t - 0.2) / 0.6, 0, 1)
+    b = s**3 * (10 - 15 * s + 6 * s * s)
+    q0, q1 = np.array([0, 20, 10, 0, 60, 0.0]), np.array([9.9952, 20.5, 9.5, 0, 60, 0])
+    q = q0 + b[:, None] * (q1 - q0)
+    q[-4:, 0] = 9.9952 + 0.8 * h * np.arange(4)
+    path = tmp_path / "q.csv"
+    path.write_text("# robot: irb140\n# tool: 0,0,0.1,180,0,0\n# omega_n: 22.7\n# xi: 0.008\n"
+                    "t_s," + ",".join(f"q{i}_deg" for i in range(1, 7)) + "\n" + "".join(
+                        f"{ti:.3f}," + ",".join(f"{v:.2f}" for v in qi) + "\n"
+                        for ti, qi in zip(t, q)))
+    r = invoke("verify", path)
+    assert r.exit_code == 1 and "may still move" in r.output
+    # printed with 9 decimals, the same motion (no creep) is certified at rest
+    q[-4:, 0] = 9.9952
+    path.write_text("# robot: irb140\n# tool: 0,0,0.1,180,0,0\n# omega_n: 22.7\n# xi: 0.008\n"
+                    "t_s," + ",".join(f"q{i}_deg" for i in range(1, 7)) + "\n" + "".join(
+                        f"{ti:.3f}," + ",".join(f"{v:.9f}" for v in qi) + "\n"
+                        for ti, qi in zip(t, q)))
+    assert invoke("verify", path).exit_code == 0

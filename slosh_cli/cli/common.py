@@ -34,7 +34,10 @@ def _jsonable(obj: Any) -> Any:
         f = float(obj)
         # 15 significant digits (C's DBL_DIG): what a computation carries, without the last
         # bits' noise (6.000000000000001 for degrees(radians(6)), 2.2800000000000002 for 570 dt)
-        return float(f"{f:.15g}") if math.isfinite(f) else None
+        # (not for magnitudes of 1e6 and more: a Unix time, 1.7e9 s, would lose its microseconds)
+        if not math.isfinite(f):
+            return None
+        return f if abs(f) >= 1e6 else float(f"{f:.15g}")
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, np.bool_):

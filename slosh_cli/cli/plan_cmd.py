@@ -210,12 +210,12 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     if box is not None and orientation == "tilt":
         raise click.UsageError("a plan for a box of liquids (--robust, --omega-n/--xi ranges) "
                                "is planned upright only: drop --orientation tilt")
-    _check_work(spec, method)
     held = spec.with_vertical_held()
     if held is not spec:
         info(f"{spec.path}: limits.acceleration {spec.limits.acceleration[2]:g} m/s^2 is planned "
              f"as {held.limits.acceleration[2]:.3g} m/s^2 vertically ({VERTICAL_ACC_SHARE:g} g: "
              "accelerated downward at g or more, a container does not hold its liquid)", quiet)
+    _check_work(held, method)
     spec = held.with_reachable_limits()
     from slosh_cli.core.certify import warm_up
     from slosh_cli.core.plan_run import RunOptions, run_plan

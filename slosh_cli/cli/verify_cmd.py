@@ -126,6 +126,13 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
         from slosh_cli.core.certify.robust import robust_certify
         rc = robust_certify(fc.traj, box, lim_rad, positions=fc.positions,
                             rotations=fc.rotations, points_per_period=points_per_period)
+        if fc.other_positions is not None:   # the joints' reading too (certify_file)
+            rc_fk = robust_certify(fc.traj, box, lim_rad, positions=fc.other_positions,
+                                   rotations=fc.rotations, points_per_period=points_per_period)
+            failed = (rc.passed is False, rc_fk.passed is False)
+            if failed[1] > failed[0] or (failed[0] == failed[1]
+                                         and rc_fk.linear_bound > rc.linear_bound):
+                rc = rc_fk   # the worse of the two: a failure, else the larger bound
         result["robust"] = robust_dict(rc)
         if rc.passed is False:
             result["pass"] = False
@@ -175,6 +182,9 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
         fk_pos, fk_rot = rob.positions(t.q)
         if positions is None:
             positions = fk_pos
+            if t.steps and "q" in t.steps:   # what the joints' rounding moves the container
+                t = dataclasses.replace(t, steps={**t.steps,
+                                                  "position": _fk_steps(rob, t.q, t.steps["q"])})
         else:
             _check_fk(tf, fk_pos, robot_spec)
             if t.acceleration is None and np.max(np.abs(fk_pos - positions)) > SAME_MOTION_M:
@@ -202,7 +212,7 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
         cert = worse_of(cert, certify(shifted, model, lim_rad, positions=fk_other,
                                       rotations=rotations, points_per_period=points_per_period,
                                       after_periods=AFTER_PERIODS))
-    return FileCertificate(cert, violations, t0, shifted, positions, rotations)
+    return FileCertificate(cert, violations, t0, shifted, positions, rotations, fk_other)
 
 
 class FileCertificate(NamedTuple):
@@ -215,6 +225,7 @@ class FileCertificate(NamedTuple):
     traj: object            # the file's trajectory, times from its first sample
     positions: np.ndarray   # container positions certified (from the columns or the kinematics)
     rotations: np.ndarray | None
+    other_positions: np.ndarray | None = None   # the joints' reading, certified too
 
 
 def _check_fk(tf, fk_pos, robot_spec) -> None:
@@ -242,6 +253,15 @@ def _check_fk_rotation(tf, fk_rot, robot_spec) -> None:
                          path=tf.path, line=tf.line_of(k), field="qw")
 
 
+def _fk_steps(rob, q, q_steps):
+    """Per axis, how far the container may move for the joints' printed rounding (each joint
+    exact to half its step), at the first and last samples, where the rest checks look:
+    |J_p| times the steps, the largest of those rows."""
+    rows = sorted({0, 1, 2, len(q) - 4, len(q) - 3, len(q) - 2, len(q) - 1} & set(range(len(q))))
+    jp = [np.abs(rob.frame_state(q[k]).jacobian[:3]) @ np.asarray(q_steps) for k in rows]
+    return np.max(jp, axis=0)
+
+
 def _column_steps(t, positions):
     """The printed steps the consistency checks use (one per array: resolution.step_of); the
     positions' only if they are the file's own (not the forward kinematics of its joints)."""
@@ -251,7 +271,7 @@ def _column_steps(t, positions):
     known = {name: step_of(t, name) for name in ("t", "velocity", "acceleration")
              if getattr(t, name, None) is not None and t.steps and name in t.steps}
     if t.position is not None and positions is t.position and t.steps and "position" in t.steps:
-        known["position"] = step_of(t, "position")
+        known["position"] = step_of(t, "position", differences=True)
     return ColumnSteps(known)
 
 

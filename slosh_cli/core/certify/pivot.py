@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
-from slosh_cli.core.certify.resolution import step_of, varying_resolution
+from slosh_cli.core.certify.resolution import steps_of, varying_resolution
 from slosh_cli.core.trajectory import Trajectory
 
 REST_SPEED = 1e-4
@@ -147,11 +147,12 @@ def _edge_speed(traj: Trajectory, positions: np.ndarray, last: bool) -> tuple[fl
     samples at that end (time reversed for the first)."""
     if traj.velocity is not None:
         v = traj.velocity[-1 if last else 0]   # known to half its column's step
-        err = 0.5 * step_of(traj, "velocity") * np.sqrt(v.size)
+        err = 0.5 * float(np.linalg.norm(steps_of(traj, "velocity")))   # each column's own
         return float(np.linalg.norm(v) + err), "velocity columns"
     x = np.asarray(positions, dtype=float)
-    # the file's own positions (else the forward kinematics', without a printed step)
-    own = traj.position is not None and (x is traj.position or np.array_equal(x, traj.position))
+    # the file's own positions, or a joint file's (its reader's steps: the joints' rounding
+    # through the kinematics), else positions computed without a printed step
+    own = (traj.position is None or x is traj.position or np.array_equal(x, traj.position))
     res = varying_resolution(x, traj.steps.get("position") if own and traj.steps else None)
     if last:
         return end_slope_bound(traj.t, x, res), "positions' last samples"

@@ -55,11 +55,20 @@ def column_resolution(values: np.ndarray, printed: float | None = None) -> float
     to 5 mm/s, and its zero rows as a container that may still move.
     """
     step = _inferred(values)
-    if printed is not None and printed > 0:
-        v = np.abs(np.asarray(values, dtype=float))
-        big = float(np.max(v[np.isfinite(v)], initial=0.0))
-        step = max(min(step, float(printed)), 4.0 * np.finfo(float).eps * max(big, 1e-300))
-    return step
+    if printed is None or not printed > 0:
+        return step
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v)]
+    big = float(np.max(v, initial=0.0))
+    floor = 4.0 * np.finfo(float).eps * max(big, 1e-300)
+    if np.all(v == np.round(v)):
+        # integers: the values say nothing of the step (MIN_STEP_FOR_INTEGERS is a guess), the
+        # text does: 800 in mm is exact to 0.5 mm, 0.00 to 0.005; only a column of zeros printed
+        # as integers ("0", what writers print for an exact zero) keeps the guess
+        if big == 0.0 and printed >= 1.0:
+            return step
+        return max(float(printed), floor)
+    return max(min(step, float(printed)), floor)
 
 
 def _inferred(values: np.ndarray) -> float:
@@ -139,14 +148,17 @@ def steps_of(traj, name: str, values: np.ndarray | None = None) -> np.ndarray:
     return np.array([column_resolution(v[:, j]) for j in range(v.shape[1])])
 
 
-def step_of(traj, name: str, values: np.ndarray | None = None) -> float:
-    """One step for the whole array: the coarsest its reader found over the columns that vary
-    (a constant column's rounding cancels in every difference), else :func:`column_resolution`
-    of all its values together."""
+def step_of(traj, name: str, values: np.ndarray | None = None, differences: bool = False
+            ) -> float:
+    """One step for the whole array: the coarsest its reader found over its columns (with
+    ``differences``, over the columns that vary: a constant column's rounding cancels in every
+    difference of it), else :func:`column_resolution` of all its values together."""
     v = np.asarray(getattr(traj, name) if values is None else values, dtype=float)
     stored = None if traj.steps is None or values is not None else traj.steps.get(name)
     if stored is None:
         return column_resolution(v)
     stored = np.asarray(stored, dtype=float).ravel()
     varying = np.ptp(v[:, None] if v.ndim == 1 else v, axis=0) > 0
-    return float(np.max(stored[varying] if varying.any() else stored))
+    if differences and varying.any():
+        return float(np.max(stored[varying]))
+    return float(np.max(stored))

@@ -177,9 +177,11 @@ def _rest_at_start(traj: Trajectory, motion, warnings: list[str]) -> bool:
     motion that starts on its first sample with a jerk is at rest there."""
     moving = motion.start_speed > START_SPEED_TOL
     if moving:
-        warnings.append(f"the container moves at about {motion.start_speed:.3g} m/s at the first "
-                        f"sample (still is <= {START_SPEED_TOL:.2g} m/s): the liquid's state there is "
-                        "unknown, so nothing is certified (a log must start before the motion)")
+        warnings.append(f"the container may move at up to {motion.start_speed:.3g} m/s at the "
+                        f"first sample (its speed there and what its digits allow; still is <= "
+                        f"{START_SPEED_TOL:.2g} m/s): the liquid's state there is unknown, so "
+                        "nothing is certified (a log must start before the motion, with digits "
+                        "fine enough for its rate)")
     if traj.qd is not None:
         k = int(np.argmax(np.abs(traj.qd[0])))
         if abs(traj.qd[0, k]) > START_JOINT_SPEED_TOL:

@@ -110,8 +110,9 @@ def fit_point_stack(p: np.ndarray, valid: np.ndarray, roi_size: int, params,
     h = np.einsum("nmk,nk->nm", p, n0)
     d = masked_median(h, valid)
     inl = valid & (np.abs(h - d[:, None]) <= params.ransac_threshold) & ~few[:, None]
+    # (never wider than the first plane's own band: 1 m depth units make every point an inlier)
     inl = _refine(p, valid, inl, params.refine_rounds,
-                  max(BAND_FLOOR_M, QUANTUM_BAND * params.quantum))
+                  min(params.ransac_threshold, max(BAND_FLOOR_M, QUANTUM_BAND * params.quantum)))
     ni = inl.sum(axis=1)
     n, c = _tls(p, inl)
     flip = np.einsum("nk,nk->n", n, c) > 0       # orient towards the camera (at the origin)
