@@ -173,8 +173,8 @@ def test_integer_cells_in_millimetres_are_exact_to_half_a_millimetre(tmp_path):
     for unit, scale, fmt in (("mm", 1000, "%.0f"), ("m", 1, "%.3f")):
         path = tmp_path / f"{unit}.csv"
         z = fmt % (0.5 * scale)
-        path.write_text("# omega_n: 20\n# xi: 0.01\n" + f"t_s,x_{unit},y_{unit},z_{unit}\n" + "".join(
-            f"{ti:.2f},{fmt % (xi * scale)},0,{z}\n" for ti, xi in zip(t, x)))
+        rows = "".join(f"{ti:.2f},{fmt % (xi * scale)},0,{z}\n" for ti, xi in zip(t, x))
+        path.write_text(f"# omega_n: 20\n# xi: 0.01\nt_s,x_{unit},y_{unit},z_{unit}\n{rows}")
         r = invoke("verify", path)
         assert r.exit_code == 1 and "may still move" in r.output, (unit, r.output)
 

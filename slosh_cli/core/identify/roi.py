@@ -175,7 +175,8 @@ def _opened(like: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
 
     out = np.zeros_like(like)
     out[rows, cols] = 1
-    return cv2.morphologyEx(out, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3)))
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+    return cv2.morphologyEx(out, cv2.MORPH_OPEN, kernel)
 
 
 CAVITY_SHARE = 0.85

@@ -94,7 +94,8 @@ def kinematic_leg(robot: RobotModel, q_start: np.ndarray, targets: np.ndarray, p
         except np.linalg.LinAlgError as exc:
             raise KinematicsError("the path crosses a singular pose of the robot") from exc
         step += 1
-        if step % 10 == 0 and np.linalg.cond(mat) > SINGULAR_CONDITION:  # the SVD is the costliest part: sample it
+        # the SVD is the costliest part: sample it
+        if step % 10 == 0 and np.linalg.cond(mat) > SINGULAR_CONDITION:
             raise KinematicsError("the path crosses a singular pose of the robot")
         r_a = max(r_a, float(np.max(np.abs(u) / lim.a_max)))
         q = q + dt * qd + 0.5 * dt * dt * u
