@@ -127,12 +127,12 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
         rc = robust_certify(fc.traj, box, lim_rad, positions=fc.positions,
                             rotations=fc.rotations, points_per_period=points_per_period)
         if fc.other_positions is not None:   # the joints' reading too (certify_file)
-            rc_fk = robust_certify(fc.traj, box, lim_rad, positions=fc.other_positions,
-                                   rotations=fc.rotations, points_per_period=points_per_period)
-            failed = (rc.passed is False, rc_fk.passed is False)
-            if failed[1] > failed[0] or (failed[0] == failed[1]
-                                         and rc_fk.linear_bound > rc.linear_bound):
-                rc = rc_fk   # the worse of the two: a failure, else the larger bound
+            from slosh_cli.core.certify.robust import worse_robust
+
+            rc = worse_robust(rc, robust_certify(fc.traj, box, lim_rad,
+                                                 positions=fc.other_positions,
+                                                 rotations=fc.rotations,
+                                                 points_per_period=points_per_period))
         result["robust"] = robust_dict(rc)
         if rc.passed is False:
             result["pass"] = False
@@ -157,42 +157,12 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     ``slosh rapid`` certify through here too, so every command certifies a file the same way.
     """
     from slosh_cli.core.certify.verify import certify
-    from slosh_cli.io.robot_file import load_robot, parse_tool
 
-    t = tf.traj
-    positions = t.position
-    rotations = t.rotation
-    violations = None
-    fk_other = None   # the joints' positions where they are another reading of the motion
+    t, positions, rotations = tf.traj, tf.traj.position, tf.traj.rotation
+    violations = fk_other = None
     robot_spec = robot or tf.meta.get("robot")
     if t.q is not None and robot_spec:
-        from slosh_cli.core.certify.joint_limits import joint_limit_violations
-
-        try:
-            tool_obj = parse_tool(tool or tf.meta.get("tool", "0,0,0"))
-        except InputError as exc:   # blame the flag, or the file's line
-            if tool:
-                raise InputError(exc.message, field="--tool") from exc
-            raise InputError(exc.message, path=tf.path, line=tf.meta_lines.get("tool"),
-                             field="tool") from exc
-        rob = load_robot(robot_spec, tool_obj, flange or tf.meta.get("flange"))
-        if rob.nq != t.q.shape[1]:
-            raise InputError(f"the file has {t.q.shape[1]} joint columns, robot '{robot_spec}' has "
-                             f"{rob.nq} joints", path=tf.path, field="q")
-        fk_pos, fk_rot = rob.positions(t.q)
-        if positions is None:
-            positions = fk_pos
-            if t.steps and "q" in t.steps:   # what the joints' rounding moves the container
-                t = dataclasses.replace(t, steps={**t.steps,
-                                                  "position": _fk_steps(rob, t.q, t.steps["q"])})
-        else:
-            _check_fk(tf, fk_pos, robot_spec)
-            if t.acceleration is None and np.max(np.abs(fk_pos - positions)) > SAME_MOTION_M:
-                fk_other = fk_pos
-        if rotations is not None:
-            _check_fk_rotation(tf, fk_rot, robot_spec)
-        rotations = fk_rot
-        violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits, t.steps)
+        t, positions, rotations, fk_other, violations = _joint_reading(tf, robot_spec, flange, tool)
     elif positions is None:
         raise InputError("joint-only trajectory: give --robot (irb140 or FILE.urdf) and --tool, or "
                          "'# robot:' and '# tool:' metadata lines", path=tf.path, field="robot")
@@ -201,18 +171,57 @@ def certify_file(tf, model, lim_rad, robot=None, flange=None, tool=None, points_
     # time from the first sample: Unix-epoch stamps (1.7e9 s) leave the integrator no digits
     t0 = float(t.t[0])
     shifted = dataclasses.replace(t, t=t.t - t0)
-    cert = certify(shifted, model, lim_rad, positions=positions,
-                   rotations=rotations, points_per_period=points_per_period,
-                   after_periods=AFTER_PERIODS)
+
+    def certified(pos):
+        return certify(shifted, model, lim_rad, positions=pos, rotations=rotations,
+                       points_per_period=points_per_period, after_periods=AFTER_PERIODS)
+
+    cert = certified(positions)
     if fk_other is not None:
         # position columns and joints (within FK_MISMATCH_TOL) are two readings of the motion,
         # which differ in the accelerations a spline through them has: bound both
         from slosh_cli.core.certify.verify import worse_of
 
-        cert = worse_of(cert, certify(shifted, model, lim_rad, positions=fk_other,
-                                      rotations=rotations, points_per_period=points_per_period,
-                                      after_periods=AFTER_PERIODS))
+        cert = worse_of(cert, certified(fk_other))
     return FileCertificate(cert, violations, t0, shifted, positions, rotations, fk_other)
+
+
+def _joint_reading(tf, robot_spec, flange, tool):
+    """A joint file's motion through the robot's forward kinematics: (the trajectory, with the
+    joints' rounding as its positions' steps for a joint-only file; the positions certified;
+    the rotations; the kinematics' positions where they are a second reading of the position
+    columns, else None; the joint-limit violations)."""
+    from slosh_cli.core.certify.joint_limits import joint_limit_violations
+    from slosh_cli.core.certify.resolution import kinematic_steps
+    from slosh_cli.io.robot_file import load_robot, parse_tool
+
+    t = tf.traj
+    try:
+        tool_obj = parse_tool(tool or tf.meta.get("tool", "0,0,0"))
+    except InputError as exc:   # blame the flag, or the file's line
+        if tool:
+            raise InputError(exc.message, field="--tool") from exc
+        raise InputError(exc.message, path=tf.path, line=tf.meta_lines.get("tool"),
+                         field="tool") from exc
+    rob = load_robot(robot_spec, tool_obj, flange or tf.meta.get("flange"))
+    if rob.nq != t.q.shape[1]:
+        raise InputError(f"the file has {t.q.shape[1]} joint columns, robot '{robot_spec}' has "
+                         f"{rob.nq} joints", path=tf.path, field="q")
+    fk_pos, fk_rot = rob.positions(t.q)
+    positions, fk_other = t.position, None
+    if positions is None:
+        positions = fk_pos
+        if t.steps and "q" in t.steps:   # what the joints' rounding moves the container
+            t = dataclasses.replace(t, steps={**t.steps, "position": kinematic_steps(
+                rob, t.q, t.steps["q"])})
+    else:
+        _check_fk(tf, fk_pos, robot_spec)
+        if t.acceleration is None and np.max(np.abs(fk_pos - positions)) > SAME_MOTION_M:
+            fk_other = fk_pos
+    if t.rotation is not None:
+        _check_fk_rotation(tf, fk_rot, robot_spec)
+    violations = joint_limit_violations(t.t, t.q, t.qd, rob.limits, t.steps)
+    return t, positions, fk_rot, fk_other, violations
 
 
 class FileCertificate(NamedTuple):
@@ -253,34 +262,16 @@ def _check_fk_rotation(tf, fk_rot, robot_spec) -> None:
                          path=tf.path, line=tf.line_of(k), field="qw")
 
 
-def _fk_steps(rob, q, q_steps):
-    """Per axis, how far the container may move for the joints' printed rounding (each joint
-    exact to half its step), at the first and last samples, where the rest checks look:
-    |J_p| times the steps, the largest of those rows."""
-    rows = sorted({0, 1, 2, len(q) - 4, len(q) - 3, len(q) - 2, len(q) - 1} & set(range(len(q))))
-    jp = [np.abs(rob.frame_state(q[k]).jacobian[:3]) @ np.asarray(q_steps) for k in rows]
-    return np.max(jp, axis=0)
-
-
-def _column_steps(t, positions):
-    """The printed steps the consistency checks use (one per array: resolution.step_of); the
-    positions' only if they are the file's own (not the forward kinematics of its joints)."""
-    from slosh_cli.core.certify.consistency import ColumnSteps
-    from slosh_cli.core.certify.resolution import step_of
-
-    known = {name: step_of(t, name) for name in ("t", "velocity", "acceleration")
-             if getattr(t, name, None) is not None and t.steps and name in t.steps}
-    if t.position is not None and positions is t.position and t.steps and "position" in t.steps:
-        known["position"] = step_of(t, "position", differences=True)
-    return ColumnSteps(known)
-
-
 def _check_columns(tf, positions, position_noise) -> None:
     """Velocity or acceleration columns that contradict the positions: refuse (exit 2)."""
-    from slosh_cli.core.certify.consistency import acceleration_discrepancy, velocity_discrepancy
+    from slosh_cli.core.certify.consistency import (
+        ColumnSteps,
+        acceleration_discrepancy,
+        velocity_discrepancy,
+    )
 
     t = tf.traj
-    steps = _column_steps(t, positions)
+    steps = ColumnSteps.of_trajectory(t, own_positions=positions is t.position)
     found = []
     if t.acceleration is not None:
         found.append(("a", acceleration_discrepancy(t.t, positions, t.acceleration, t.acc_hold,

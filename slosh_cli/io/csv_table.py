@@ -26,7 +26,7 @@ class Table:
     header_line: int
     meta: dict[str, str] = field(default_factory=dict)
     meta_lines: dict[str, int] = field(default_factory=dict)
-    steps: np.ndarray | None = None   # (ncol,) printed step per column, its unit (printed_step)
+    steps: np.ndarray | None = None   # (ncol,) printed step per column, its unit (printed_exponent)
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)].copy()

@@ -183,6 +183,11 @@ def matrix_quaternions(rot: np.ndarray) -> np.ndarray:
     return quat * np.where(quat[:, :1] < 0, -1.0, 1.0)
 
 
+_ARRAYS = {"t": ["t"], "position": ["x", "y", "z"], "yaw": ["yaw"], "velocity": ["vx", "vy", "vz"],
+           "acceleration": ["ax", "ay", "az"]}
+"""The trajectory's arrays and the columns each is read from (in this order)."""
+
+
 def read_trajectory(path: str | Path) -> TrajectoryFile:
     """Read and validate a trajectory CSV into SI units."""
     path = str(path)
@@ -208,7 +213,7 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
     table.require_increasing(cols["t"][0])
     t = get("t")
     _check_sample_time(t, table, path, cols["t"][0])
-    position = group(["x", "y", "z"], "the container position")
+    position = group(_ARRAYS["position"], "the container position")
     nq = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "q"], default=0)
     q = group([f"q{i}" for i in range(1, nq + 1)], "the joint positions") if nq else None
     nqd = max([int(m.group(2)) for m in (_JOINT.match(n) for n in cols) if m and m.group(1) == "qd"], default=0)
@@ -226,8 +231,8 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
     try:
         traj = Trajectory(t=t, position=position, yaw=get("yaw") if "yaw" in cols else None, q=q, qd=qd,
                           steps=_printed_steps(table, cols, nq, nqd),
-                          velocity=group(["vx", "vy", "vz"], "the container velocity"),
-                          acceleration=group(["ax", "ay", "az"], "the container acceleration"),
+                          velocity=group(_ARRAYS["velocity"], "the container velocity"),
+                          acceleration=group(_ARRAYS["acceleration"], "the container acceleration"),
                           alpha=get("alpha") if "alpha" in cols else None,
                           tilt=get("tilt") if "tilt" in cols else None, acc_hold=hold,
                           rotation=_rotations(table, cols, path))
@@ -235,10 +240,6 @@ def read_trajectory(path: str | Path) -> TrajectoryFile:
         raise InputError(str(exc), path=path) from exc
     return TrajectoryFile(traj=traj, meta=dict(table.meta), meta_lines=dict(table.meta_lines), path=path,
                           lines=np.asarray(table.lines), columns={k: v[0] for k, v in cols.items()})
-
-
-_ARRAYS = {"t": ["t"], "position": ["x", "y", "z"], "yaw": ["yaw"], "velocity": ["vx", "vy", "vz"],
-           "acceleration": ["ax", "ay", "az"]}
 
 
 def _printed_steps(table: Table, cols: dict, nq: int, nqd: int) -> dict[str, np.ndarray]:

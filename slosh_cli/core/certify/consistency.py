@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slosh_cli.core.certify.pivot import REST_ACC, REST_SPEED
-from slosh_cli.core.certify.resolution import column_resolution
+from slosh_cli.core.certify.resolution import column_resolution, step_of
 
 
 @dataclass(frozen=True)
@@ -119,10 +119,24 @@ class _WindowMax:
 @dataclass(frozen=True)
 class ColumnSteps:
     """The printed step of each array the checks use, as its reader found it (SI; one step per
-    array, the coarsest of its varying columns: :func:`.resolution.step_of`); an array missing:
-    inferred from its values (:func:`.resolution.column_resolution`)."""
+    array, :func:`.resolution.step_of`); an array missing: inferred from its values
+    (:func:`.resolution.column_resolution`)."""
 
     known: Mapping[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def of_trajectory(cls, traj, own_positions: bool) -> ColumnSteps:
+        """What its reader found of ``traj``'s time, velocity and acceleration columns (their
+        values, not differences, are integrated: every column counts), and of its positions
+        (the columns that vary) if those checked are its own (``own_positions``: not the
+        forward kinematics of its joints)."""
+        if not traj.steps:
+            return cls()
+        known = {name: step_of(traj, name) for name in ("t", "velocity", "acceleration")
+                 if getattr(traj, name) is not None and name in traj.steps}
+        if own_positions and traj.position is not None and "position" in traj.steps:
+            known["position"] = step_of(traj, "position", differences=True)
+        return cls(known)
 
     def of(self, name: str, values: np.ndarray) -> float:
         step = self.known.get(name)

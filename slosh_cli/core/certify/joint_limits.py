@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slosh_cli.core.certify.resolution import column_resolution
+from slosh_cli.core.certify.resolution import column_steps
 from slosh_cli.core.robot.model import JointLimits
 
 
@@ -52,13 +52,6 @@ def _worst(kind, values, limit_lo, limit_hi, slack) -> list[JointLimitViolation]
     return out
 
 
-def _steps(values: np.ndarray, known: np.ndarray | None) -> np.ndarray:
-    """Per column, the step its reader found, else :func:`.resolution.column_resolution`."""
-    if known is not None:
-        return np.asarray(known, dtype=float)
-    return np.array([column_resolution(values[:, j]) for j in range(values.shape[1])])
-
-
 def joint_limit_violations(t: np.ndarray, q: np.ndarray, qd: np.ndarray | None,
                            limits: JointLimits, steps: Mapping[str, np.ndarray] | None = None
                            ) -> tuple[JointLimitViolation, ...]:
@@ -68,11 +61,11 @@ def joint_limit_violations(t: np.ndarray, q: np.ndarray, qd: np.ndarray | None,
     q = np.asarray(q, dtype=float)
     nq = q.shape[1]
     steps = steps or {}
-    q_res = _steps(q, steps.get("q"))
+    q_res = column_steps(q, steps.get("q"))
     rel = 1e-9 * np.maximum(np.abs(limits.q_min), np.abs(limits.q_max))
     found = _worst("position", q, limits.q_min, limits.q_max, 0.5 * q_res + rel)
     if qd is not None:
-        qd_res = _steps(qd, steps.get("qd"))
+        qd_res = column_steps(qd, steps.get("qd"))
         found += _worst("speed", np.abs(qd), -np.inf * np.ones(nq), limits.v_max,
                         0.5 * qd_res + 1e-9 * limits.v_max)
     h = np.diff(t)

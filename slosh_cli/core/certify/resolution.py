@@ -135,26 +135,28 @@ def varying_resolution(values: np.ndarray, steps: np.ndarray | None = None) -> n
     return np.array([column_resolution(c) if var else 0.0 for c, var in zip(v.T, varying)])
 
 
-def steps_of(traj, name: str, values: np.ndarray | None = None) -> np.ndarray:
-    """Per column of the trajectory's array ``name`` (or of ``values`` computed from it, such as
-    positions from the forward kinematics, which then have no printed step), its step: the one
-    its reader found (``Trajectory.steps``) else :func:`column_resolution` of the values."""
-    own = getattr(traj, name, None)
-    stored = None if traj.steps is None or values is not None else traj.steps.get(name)
-    v = np.asarray(own if values is None else values, dtype=float)
+def column_steps(values: np.ndarray, known: np.ndarray | None = None) -> np.ndarray:
+    """Per column of ``values`` (N, k) or (N,), its step: ``known`` (its reader's) if given,
+    else :func:`column_resolution` of the column's values."""
+    v = np.asarray(values, dtype=float)
     v = v[:, None] if v.ndim == 1 else v
-    if stored is not None:
-        return np.asarray(stored, dtype=float).reshape(v.shape[1])
+    if known is not None:
+        return np.asarray(known, dtype=float).reshape(v.shape[1])
     return np.array([column_resolution(v[:, j]) for j in range(v.shape[1])])
 
 
-def step_of(traj, name: str, values: np.ndarray | None = None, differences: bool = False
-            ) -> float:
+def steps_of(traj, name: str) -> np.ndarray:
+    """Per column of the trajectory's array ``name``, its step: the one its reader found
+    (``Trajectory.steps``), else :func:`column_resolution` of the values."""
+    return column_steps(getattr(traj, name), traj.steps.get(name) if traj.steps else None)
+
+
+def step_of(traj, name: str, differences: bool = False) -> float:
     """One step for the whole array: the coarsest its reader found over its columns (with
     ``differences``, over the columns that vary: a constant column's rounding cancels in every
     difference of it), else :func:`column_resolution` of all its values together."""
-    v = np.asarray(getattr(traj, name) if values is None else values, dtype=float)
-    stored = None if traj.steps is None or values is not None else traj.steps.get(name)
+    v = np.asarray(getattr(traj, name), dtype=float)
+    stored = traj.steps.get(name) if traj.steps else None
     if stored is None:
         return column_resolution(v)
     stored = np.asarray(stored, dtype=float).ravel()
@@ -162,3 +164,14 @@ def step_of(traj, name: str, values: np.ndarray | None = None, differences: bool
     if differences and varying.any():
         return float(np.max(stored[varying]))
     return float(np.max(stored))
+
+
+def kinematic_steps(robot, q: np.ndarray, q_steps: np.ndarray) -> np.ndarray:
+    """Per axis, how far the container may be from the positions a joint file's forward
+    kinematics gives, for the joints' printed rounding (each joint exact to half its step):
+    |J_p| times the steps, the largest over the first three and the last four samples, where
+    the rest checks look (:func:`slosh_cli.core.certify.pivot.end_slope_bound`)."""
+    n = len(q)
+    rows = sorted({0, 1, 2, n - 4, n - 3, n - 2, n - 1} & set(range(n)))
+    jp = [np.abs(robot.frame_state(q[k]).jacobian[:3]) @ np.asarray(q_steps) for k in rows]
+    return np.max(jp, axis=0)

@@ -190,3 +190,13 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
                              point_bound=bb.own,
                              converged=bool(bb.bound <= bb.target(rel_tol)), at_worst=at_worst,
                              alpha_lim=alpha_lim)
+
+
+def worse_robust(a: RobustCertificate, b: RobustCertificate) -> RobustCertificate:
+    """Of two readings' robust certificates of one file (its position columns and the forward
+    kinematics of its joints: :func:`slosh_cli.core.certify.verify.worse_of`), the one to report:
+    a failing one, else the one with the larger linear bound."""
+    failed_a, failed_b = a.passed is False, b.passed is False
+    if failed_a != failed_b:
+        return a if failed_a else b
+    return b if b.linear_bound > a.linear_bound else a

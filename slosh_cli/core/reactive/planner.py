@@ -65,7 +65,7 @@ def tracked_limits(limits: TaskLimits) -> TaskLimits:
     acceleration limits the QP guards (its rows are first-order predictions). A reference on a
     limit leaves the QP no room to correct its tracking error, which then grows: a vertical
     zig-zag whose reference ran at the full 0.4 m/s and 2 m/s^2 lagged 7 mm behind it and
-    overshot its stop by 19 mm (tests/test_plan_run.py)."""
+    overshot its stop by 19 mm (tests/test_min_time_reference.py)."""
     return TaskLimits(limits.velocity * GEN_FILL, limits.acceleration * GEN_FILL, limits.jerk)
 
 
