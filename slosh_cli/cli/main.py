@@ -64,48 +64,62 @@ class SloshGroup(click.Group):
                     if signal.getsignal(sig) is not signal.SIG_IGN:   # nohup, background jobs
                         signal.signal(sig, _interrupted)
         try:
-            with warnings.catch_warnings(), outputs.run():
-                quiet_libraries(debug)
-                # every output is staged, and committed only if the command succeeds
-                rv = super().main(args=argv, prog_name=prog_name or "slosh",
-                                  complete_var=complete_var, standalone_mode=False, **extra)
-        except click.exceptions.Exit as exc:
-            sys.exit(exc.exit_code)
-        except click.UsageError as exc:
-            hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
-            _fail(f"{exc.format_message()}{hint}", EXIT_INPUT, debug)
-        except (click.Abort, KeyboardInterrupt):
-            if args is not None:       # in-process (tests): an ordinary exit
-                _fail("aborted", EXIT_ABORTED, False)
-            # CPython ends a process whose Ctrl-C interrupted an import by killing itself with
-            # SIGINT at exit, whatever sys.exit said; the outputs are discarded and the pool
-            # stopped by now, so the process ends here, with its own code
-            click.echo("error: aborted", err=True)
-            with contextlib.suppress(Exception):
-                sys.stdout.flush()
-                sys.stderr.flush()
-            os._exit(EXIT_ABORTED)
-        except InternalCheckError as exc:  # a bug found by a check of our own results
-            _fail(f"internal error: {exc} (a bug: please report it with the output of "
-                  "--debug)", EXIT_INTERNAL, debug)
-        except SloshError as exc:
-            _fail(str(exc), EXIT_INPUT, debug)
-        except click.ClickException as exc:
-            _fail(exc.format_message(), exc.exit_code, debug)
-        except OSError as exc:
-            if exc.filename is None:   # not about a path the user gave: a bug
-                _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for "
-                      "the traceback)", EXIT_INTERNAL, debug)
-            # a path the system refuses before any reader opens it (a name too long, a
-            # component that is not a folder, no permission): the user's input, exit 2
-            _fail(f"{shown(str(exc.filename), 80)}: {exc.strerror or exc}", EXIT_INPUT, debug)
-        except RecursionError as exc:   # a nesting no reader expected: still a bug, but say so
-            _fail(f"internal error: RecursionError: {exc} (run again with --debug for the "
-                  "traceback)", EXIT_INTERNAL, debug)
-        except Exception as exc:  # a bug: say so, keep the traceback for --debug
-            _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for the "
-                  "traceback)", EXIT_INTERNAL, debug)
-        sys.exit(rv if isinstance(rv, int) else 0)
+            try:
+                with warnings.catch_warnings(), outputs.run():
+                    quiet_libraries(debug)
+                    # every output is staged, and committed only if the command succeeds
+                    rv = super().main(args=argv, prog_name=prog_name or "slosh",
+                                      complete_var=complete_var, standalone_mode=False, **extra)
+            except click.exceptions.Exit as exc:
+                sys.exit(exc.exit_code)
+            except click.UsageError as exc:
+                hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
+                _fail(f"{exc.format_message()}{hint}", EXIT_INPUT, debug)
+            except (click.Abort, KeyboardInterrupt):
+                if args is not None:       # in-process (tests): an ordinary exit
+                    _fail("aborted", EXIT_ABORTED, False)
+                # CPython ends a process whose Ctrl-C interrupted an import by killing itself with
+                # SIGINT at exit, whatever sys.exit said; the outputs are discarded and the pool
+                # stopped by now, so the process ends here, with its own code
+                click.echo("error: aborted", err=True)
+                with contextlib.suppress(Exception):
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                os._exit(EXIT_ABORTED)
+            except InternalCheckError as exc:  # a bug found by a check of our own results
+                _fail(f"internal error: {exc} (a bug: please report it with the output of "
+                      "--debug)", EXIT_INTERNAL, debug)
+            except SloshError as exc:
+                _fail(str(exc), EXIT_INPUT, debug)
+            except click.ClickException as exc:
+                _fail(exc.format_message(), exc.exit_code, debug)
+            except OSError as exc:
+                if exc.filename is None:   # not about a path the user gave: a bug
+                    _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for "
+                          "the traceback)", EXIT_INTERNAL, debug)
+                # a path the system refuses before any reader opens it (a name too long, a
+                # component that is not a folder, no permission): the user's input, exit 2
+                _fail(f"{shown(str(exc.filename), 80)}: {exc.strerror or exc}", EXIT_INPUT, debug)
+            except RecursionError as exc:   # a nesting no reader expected: still a bug, but say so
+                _fail(f"internal error: RecursionError: {exc} (run again with --debug for the "
+                      "traceback)", EXIT_INTERNAL, debug)
+            except Exception as exc:  # a bug: say so, keep the traceback for --debug
+                _fail(f"internal error: {type(exc).__name__}: {exc} (run again with --debug for the "
+                      "traceback)", EXIT_INTERNAL, debug)
+            sys.exit(rv if isinstance(rv, int) else 0)
+        finally:
+            if args is None:
+                _run_over()
+
+
+def _run_over() -> None:
+    """The run is over (its outputs committed or discarded, its lines written): a Ctrl-C from
+    here to the exit changes nothing, so it is ignored. CPython's finalization puts the default
+    handler back for the signals that have a Python one, and a Ctrl-C in its last milliseconds
+    killed the finished process by the signal (exit -2, not 0); an ignored signal it leaves
+    alone. SIGTERM keeps its handler: what would hang the exit can still be ended."""
+    with contextlib.suppress(ValueError, OSError):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _fail(message: str, code: int, debug: bool) -> None:
