@@ -379,7 +379,7 @@ def segment_ratios(plan_doc: dict, bound_doc: dict) -> list[dict]:
 
 
 def target_summary(rows: list[dict]) -> str:
-    """The issue's target for the optimal mode: <= 1.02 x the bound where joint limits do not
+    """The target for the optimal mode: <= 1.02 x the bound where joint limits do not
     bind, per stop-to-stop segment, in three groups: no pass-through waypoint and joint limits
     not binding (the target's case); joint limits binding; with pass-through waypoints (the bound
     goes straight from stop to stop, so the ratio to the timing through the waypoints is given

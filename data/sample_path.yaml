@@ -1,4 +1,4 @@
-# slosh plan example (issue 4): move a glass of milk 0.5 m sideways at 0.4 m height.
+# slosh plan example: move a glass of milk 0.5 m sideways at 0.4 m height.
 # Run:  slosh plan data/sample_path.yaml -o out/traj.csv --rapid out/traj.mod --plot out/plan.png
 robot: irb140                 # or {urdf: FILE, flange: FRAME}
 tool: {xyz: [0, 0, 0.10], rpy_deg: [180, 0, 0]}   # container frame w.r.t. tool0; its z must point up

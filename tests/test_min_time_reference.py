@@ -54,7 +54,7 @@ Q_LEVEL = np.radians([29.0546, 14.44563, 6.46375, 0.0, 69.09062, 29.0546])  # at
 def test_planner_tracks_the_optimal_reference(q0, wps, ratio):
     """The QP follows the certified reference; the motion is never below the bound (the path's
     velocity, acceleration and jerk limits at alpha_lim itself; a second segment may start from
-    any slosh state the first may leave) and within ``ratio`` of it: the issue's 2 % for a
+    any slosh state the first may leave) and within ``ratio`` of it: the 2 % target for a
     level move. Measured: level 1.009; with a 6.5 cm lift during the move 1.024 (the vertical
     acceleration changes the effective gravity, which the paper's linear model of the bound
     leaves out and the reference must respect for the nonlinear certificate); two stops 1.058

@@ -95,7 +95,7 @@ def test_a_lower_limit_gives_a_longer_motion(planned):
 
 
 def test_the_paper_scheme_circles_where_the_consistent_generator_arrives(planned):
-    """Issue item 4: with the published scheme (user task limits, one-sample cone) the container
+    """With the published scheme (user task limits, one-sample cone) the container
     does not settle at the stop; the consistent generator arrives without overshoot (above)."""
     from slosh_cli.core.reactive.planner import PlanOptions, plan
 
