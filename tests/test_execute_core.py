@@ -179,3 +179,58 @@ def test_deviation_finds_a_pure_delay():
     assert d.delay == pytest.approx(0.012, abs=1e-9) and d.shifted < 1e-9
     assert d.max_abs == pytest.approx(np.max(np.abs(q - p.positions(t))))
     assert d.joint == 5
+
+
+def _clocked(p, opts, stamps, received):
+    """Feed the plan's own positions (a perfect robot) at robot ``stamps`` reaching the PC at
+    ``received``; return the states and references."""
+    s, out = SessionState(), []
+    for t, r in zip(stamps, received):
+        q = p.at(t - s.t_zero).q if s.t_zero is not None else p.q[0]
+        s, ref = on_feedback(s, p, opts, t, q, r)
+        out.append((s, ref))
+    return out
+
+
+@pytest.mark.parametrize("jump", [-0.5, -0.006, 0.06, 0.5])
+def test_a_robot_clock_that_jumps_stops_the_stream_with_a_hold_not_a_step(jump):
+    """The reference is the plan at the robot's stamp: a stamp stepped back (a clock
+    correction) or ahead of the PC's clock by more than clock_slack would step the joints along
+    the plan in one cycle. The session stops instead, holding the last reference at zero speed,
+    and says why; the hold then ends on the robot's new clock."""
+    p = _plan(duration=1.0)
+    opts = StreamOptions(start_hold=0.0, stop_hold=0.05)
+    k_jump = 100
+    stamps = [1000.0 + k * DT + (jump if k >= k_jump else 0.0) for k in range(200)]
+    received = [5.0 + k * DT for k in range(200)]
+    out = _clocked(p, opts, stamps, received)
+    before, _ = out[k_jump - 1]
+    assert before.phase == STREAMING
+    s, ref = out[k_jump]
+    assert s.phase == STOPPED and "the robot's clock" in s.reason
+    np.testing.assert_array_equal(ref.q, before.last.q)   # no step
+    assert not ref.qd.any()
+    last, _ = out[-1]
+    assert last.finished and not last.ok
+
+
+def test_network_delays_and_lost_messages_are_not_clock_jumps():
+    """Late arrivals (up to 150 ms of queueing) and gaps in the stamps with the PC's clock
+    running alike (lost messages) are followed: the stream runs to its end."""
+    p = _plan(duration=0.5)
+    opts = StreamOptions(start_hold=0.0, end_hold=0.02)
+    rng = np.random.default_rng(3)
+    stamps, received = [], []
+    for k in range(250):
+        if k % 7 == 3:
+            continue        # lost: a gap in the stamps, and in the PC's arrivals alike
+        stamps.append(k * DT)
+        received.append(k * DT + 0.001 + (0.15 * rng.random() if k % 31 == 0 else 0.0))
+    out = _clocked(p, opts, stamps, received)
+    assert all("clock" not in s.reason for s, _ in out)
+    assert out[-1][0].finished and out[-1][0].ok
+
+
+def test_clock_slack_is_validated():
+    with pytest.raises(Exception, match="clock_slack"):
+        StreamOptions(clock_slack=0.0)

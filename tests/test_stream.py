@@ -201,3 +201,24 @@ def test_the_simulated_controller_talks_to_loopback_only():
         sim.stop()
     with pytest.raises(Exception, match="finite"):
         SimOptions(q0_deg=START, max_time=math.inf)
+
+
+def test_the_headers_millisecond_clock_is_unwrapped_across_its_uint32_wrap():
+    """``header.tm`` (uint32 ms, egm.proto) wraps every 49.7 days; read as it is, a stream across
+    the wrap would step the plan back 4.3e6 s. The endpoint's clock counts the wraps; the
+    feedback time (sec, usec) is taken as it is when present."""
+    from abb_robot_client.egm import egm_pb2
+
+    from slosh_cli.io.net.egm_endpoint import TM_WRAP, _RobotClock
+
+    clock = _RobotClock()
+    stamps = []
+    for tm in (TM_WRAP - 8, TM_WRAP - 4, 0, 4, 8):
+        msg = egm_pb2.EgmRobot()
+        msg.header.tm = tm
+        stamps.append(clock(msg))
+    np.testing.assert_allclose(np.diff(stamps), 0.004, atol=1e-9)
+    msg = egm_pb2.EgmRobot()
+    msg.header.tm = 12
+    msg.feedBack.time.sec, msg.feedBack.time.usec = 7, 250000
+    assert clock(msg) == 7.25

@@ -15,8 +15,15 @@ Phases:
 * ``streaming``: plan time ``tau`` runs with the robot's clock from ``-start_hold`` (the first
   sample held while the controller ramps EGM in) to the end of the plan.
 * ``holding``: the last sample at zero speed, until the robot goes quiet or ``end_hold`` passes.
-* ``stopped``: stopped early (interrupt, deviation, silence, no start): the last reference at
-  zero speed, for ``stop_hold``.
+* ``stopped``: stopped early (interrupt, deviation, silence, no start, a jump of the robot's
+  clock): the last reference at zero speed, for ``stop_hold``.
+
+The reference is the plan at the robot's own time stamp, so that a lost or late message shifts
+nothing; a stamp that jumps would then make the reference jump with it (a clock stepped back by
+0.5 s commands the joints half a second back along the plan, in one cycle). A stamp is therefore
+checked against the PC's monotonic clock: the robot's time may not go back, nor run ahead of
+the PC's by more than ``clock_slack`` beyond the clocks' offset (the network's delays only make a
+message later on the PC's clock, never earlier: ahead is the robot's clock, not the network).
 """
 
 from __future__ import annotations
@@ -32,6 +39,12 @@ from slosh_cli.errors import ModelError
 
 WAITING, STREAMING, HOLDING, STOPPED = "waiting", "streaming", "holding", "stopped"
 
+CLOCK_SLACK = 0.05
+"""s: how far the robot's time stamps may run ahead of the PC's clock (beyond the largest lead
+seen, the clocks' offset less the least delay) before the session stops. 12 cycles of 4 ms: a plan advanced by that in one answer
+is what a burst of lost messages of the same length does too (the silence limit is 200 ms); the
+tests' simulated controller on a loaded 2-core machine stays within it."""
+
 
 @dataclass(frozen=True)
 class StreamOptions:
@@ -43,9 +56,10 @@ class StreamOptions:
     stop_hold: float = 0.5
     wait_start: float = 10.0
     max_deviation: float = math.radians(3.0)
+    clock_slack: float = CLOCK_SLACK
 
     def __post_init__(self) -> None:
-        for name in ("start_tol", "max_deviation"):
+        for name in ("start_tol", "max_deviation", "clock_slack"):
             if not getattr(self, name) > 0:
                 raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("start_hold", "end_hold", "stop_hold", "wait_start"):
@@ -68,6 +82,8 @@ class SessionState:
     ok: bool = False
     reason: str = ""
     max_deviation: float = 0.0
+    t_last: float | None = None
+    lead_max: float | None = None
 
     @property
     def started(self) -> bool:
@@ -85,14 +101,44 @@ def start_error(plan: JointPlan, q_fb: np.ndarray) -> tuple[int, float]:
     return j, float(err[j])
 
 
+def _clock_jump(s: SessionState, opts: StreamOptions, t_robot: float,
+                received: float | None) -> tuple[SessionState, str | None]:
+    """The state with this stamp noted, and why the robot's clock cannot be followed (None: it
+    can): a stamp before the previous one, or one whose lead over the PC's clock (``t_robot -
+    received``, ``received`` on any origin; None: not checked) exceeds the largest lead seen by
+    more than ``opts.clock_slack``. The lead is the clocks' offset less the message's delay: a
+    late message lowers it, only a clock that jumps ahead raises it above the offset.
+    After a jump the clock is followed from its new value (the stop's hold is timed on it).
+    While waiting for the start nothing follows the clock: the lead is measured from the start."""
+    if s.phase == WAITING:
+        return dataclasses.replace(s, t_last=t_robot, lead_max=None), None
+    why = None
+    if s.t_last is not None and t_robot < s.t_last:
+        why = (f"the robot's clock went back {s.t_last - t_robot:.3f} s (from {s.t_last:.3f} to "
+               f"{t_robot:.3f} s): the plan cannot follow it")
+    lead_max = s.lead_max
+    if received is not None:
+        lead = t_robot - received
+        if why is None and lead_max is not None and lead > lead_max + opts.clock_slack:
+            why = (f"the robot's clock jumped {lead - lead_max:.3f} s ahead of this PC's "
+                   f"(limit {opts.clock_slack:g} s): the plan cannot follow it")
+        lead_max = lead if lead_max is None or why is not None else max(lead_max, lead)
+    return dataclasses.replace(s, t_last=t_robot, lead_max=lead_max), why
+
+
 def on_feedback(s: SessionState, plan: JointPlan, opts: StreamOptions, t_robot: float,
-                q_fb: np.ndarray) -> tuple[SessionState, JointReference]:
-    """The next state and the reference to answer a feedback message stamped ``t_robot`` (s)."""
+                q_fb: np.ndarray, received: float | None = None) -> tuple[SessionState, JointReference]:
+    """The next state and the reference to answer a feedback message stamped ``t_robot`` (s),
+    which reached the PC at ``received`` (s, the PC's monotonic clock; None: the stamp is only
+    checked for going back)."""
     q_fb = np.asarray(q_fb, dtype=float)
     if q_fb.shape != (plan.nq,):
         raise ModelError(f"the robot reports {q_fb.size} joints, the plan has {plan.nq}")
     if s.finished:
         return s, s.last
+    s, jump = _clock_jump(s, opts, t_robot, received)
+    if jump is not None:
+        return stop(s, t_robot, jump, q_fb)
     if s.phase == WAITING:
         if s.t_phase is None:
             s = dataclasses.replace(s, t_phase=t_robot, hold=q_fb.copy())

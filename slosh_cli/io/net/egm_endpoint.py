@@ -46,13 +46,29 @@ class RobotMessage:
     received: float
 
 
-def _robot_time(msg) -> float | None:
-    """The controller's time stamp: feedback time (sec, usec), else the header's ms."""
-    if msg.HasField("feedBack") and msg.feedBack.HasField("time"):
-        return msg.feedBack.time.sec + 1e-6 * msg.feedBack.time.usec
-    if msg.HasField("header") and msg.header.HasField("tm"):
-        return 1e-3 * msg.header.tm
-    return None
+TM_WRAP = 2 ** 32
+"""The header's ``tm`` is a uint32 of milliseconds (egm.proto): it wraps every 49.7 days."""
+
+
+class _RobotClock:
+    """The controller's time stamp of each message, s: the feedback time (sec, usec), else the
+    header's ms, unwrapped (a wrap read as such would step the plan back 49.7 days, which the
+    session refuses; unwrapped, a stream across it goes on)."""
+
+    def __init__(self) -> None:
+        self._wraps = 0
+        self._tm: int | None = None
+
+    def __call__(self, msg) -> float | None:
+        if msg.HasField("feedBack") and msg.feedBack.HasField("time"):
+            return msg.feedBack.time.sec + 1e-6 * msg.feedBack.time.usec
+        if msg.HasField("header") and msg.header.HasField("tm"):
+            tm = int(msg.header.tm)
+            if self._tm is not None and self._tm - tm > TM_WRAP // 2:
+                self._wraps += 1
+            self._tm = tm
+            return 1e-3 * (tm + self._wraps * TM_WRAP)
+        return None
 
 
 class EgmEndpoint(EGM):
@@ -78,6 +94,7 @@ class EgmEndpoint(EGM):
         self.bad_messages = 0
         self.send_failures = 0
         self._t0 = time.monotonic()
+        self._clock = _RobotClock()
 
     @property
     def address(self) -> tuple[str, int]:
@@ -99,7 +116,7 @@ class EgmEndpoint(EGM):
                 self.bad_messages += 1
             if ok and state.joint_angles is not None and len(state.joint_angles) > 0:
                 msg = state.robot_message
-                t = _robot_time(msg)
+                t = self._clock(msg)
                 now = time.monotonic()
                 mci = None
                 if msg.HasField("mciState"):

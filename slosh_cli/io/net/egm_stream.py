@@ -117,7 +117,7 @@ def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: Link
         if stop_requested() and not s.finished:
             s, ref = stop(s, msg.t, "interrupted (Ctrl-C): holding the last reference", msg.q)
         try:
-            s, ref = on_feedback(s, plan, opts, msg.t, msg.q)
+            s, ref = on_feedback(s, plan, opts, msg.t, msg.q, msg.received)
         except ModelError as exc:
             s = dataclasses.replace(s, finished=True, ok=False, reason=str(exc))
             break
