@@ -84,7 +84,7 @@ def _check_timing_and_zones(text: str, tf, stops_s: list[float], min_segment: fl
     assert np.all(speed[~d["stop"]] > 0.1) and np.all(speed[d["stop"]] < 0.1)
     body = _proc_body(text)
     assert "MoveAbsJ jt{i}, v1000 \\T:=dur{i}, fine, " in "\n".join(body)
-    i_if = body.index("IF stop{i} THEN")
+    i_if = body.index("IF at_stop{i} THEN")
     assert "fine" in body[i_if + 1] and body[i_if + 3] == "ELSE" and "z1" in body[i_if + 4]
     return d
 
@@ -187,6 +187,32 @@ def test_egm_module(sample, tmp_path):
     assert "689-1 Externally Guided Motion" in text and "ERR_UDPUC_COMM" in text
     jt = re.search(r"jt_start := \[\[([-0-9.,]+)\]", text).group(1)
     np.testing.assert_allclose([float(v) for v in jt.split(",")], np.degrees(tf.traj.q[0]), atol=1e-4)
+
+
+def _no_data_hides_an_instruction(text: str) -> None:
+    """RAPID is case-insensitive and a module's data hides an instruction or routine of the same
+    name in the module (ABB, Technical reference manual - RAPID overview, "Scope of data"): a
+    datum ``stop`` beside the guard's ``Stop;`` makes that a reference to data, and the module
+    does not load. The names each declaration introduces against every instruction called."""
+    declared = {m.upper() for m in re.findall(
+        r"^\s*(?:LOCAL\s+)?(?:CONST|VAR|PERS)\s+\w+\s+(\w+)", text, re.MULTILINE)}
+    declared |= {m.upper() for m in re.findall(r"\bFOR\s+(\w+)\s+FROM", text)}
+    called = {m.upper() for m in re.findall(
+        r"^\s*(?:IF .* THEN\s+|IF .*\) )?([A-Za-z]\w*)(?!\s*:=)[\s;]", text, re.MULTILINE)}
+    called |= {m.upper() for m in re.findall(r"\b([A-Za-z]\w*)\(", text)}
+    called -= {"IF", "ELSE", "ENDIF", "FOR", "ENDFOR", "WHILE", "ENDWHILE", "PROC", "ENDPROC",
+               "MODULE", "ENDMODULE", "LOCAL", "CONST", "VAR", "PERS", "ERROR", "RETURN",
+               "RAISE", "RETRY", "TRYNEXT", "NOT", "AND", "OR"}
+    assert {"MOVEABSJ", "STOP"} & called, called           # the parse found the instructions
+    assert not declared & called, declared & called
+
+
+def test_no_module_datum_hides_an_instruction_it_calls(sample, tmp_path):
+    out, mod, _, _ = sample
+    _no_data_hides_an_instruction(mod.read_text())
+    egm = tmp_path / "egm.mod"
+    assert invoke("rapid", out, "--egm", "-o", egm, "--quiet").exit_code == 0
+    _no_data_hides_an_instruction(egm.read_text())
 
 
 def test_bad_name_and_missing_joints(sample, tmp_path):

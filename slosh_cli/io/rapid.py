@@ -8,14 +8,14 @@ The replay module (points chosen by :mod:`slosh_cli.core.execute.replay_points`)
       LOCAL CONST num n_points := N;
       LOCAL CONST jointtarget jt{N} := [[[j1,...,j6],[9E9,9E9,9E9,9E9,9E9,9E9]], ...];   ! deg
       LOCAL CONST num dur{N} := [0, 0.048, ...];    ! s, time of the move *to* point i
-      LOCAL CONST bool stop{N} := [TRUE, FALSE, ...];   ! a planned stop: fine
+      LOCAL CONST bool at_stop{N} := [TRUE, FALSE, ...];   ! a planned stop: fine
       LOCAL CONST num dwell{N} := [0, ...];         ! s waited after arriving at point i
       LOCAL CONST num start_tol := 0.1;             ! deg
       LOCAL PERS tooldata <name>_tool := [TRUE,[[x,y,z],[q1,q2,q3,q4]],[mass,[cx,cy,cz],[1,0,0,0],0,0,0]];
       PROC <name>()
         ! start guard: CJointT() against jt{1}; a message and Stop instead of a joint move
         FOR i FROM 2 TO n_points DO
-          IF stop{i} THEN
+          IF at_stop{i} THEN
             MoveAbsJ jt{i}, v1000 \\T:=dur{i}, fine, <name>_tool;
             IF dwell{i} > 0 WaitTime dwell{i};
           ELSE
@@ -80,7 +80,7 @@ MODULE_NAMES = frozenset(n.upper() for n in """
     MoveAbsJ WaitTime TPWrite Stop CJointT Abs
     EGMReset EGMGetId EGMSetupUC EGMActJoint EGMRunJoint
     v1000 fine z1 ROB_1 EGM_STOP_HOLD ERRNO ERR_UDPUC_COMM
-    n_points jt dur stop dwell start_tol now off i jt_start run_time conv egm_id
+    n_points jt dur at_stop dwell start_tol now off i jt_start run_time conv egm_id
     main
 """.split())
 """Names the modules of this file and io/rapid_egm.py use, which the procedure's name must not
@@ -121,7 +121,7 @@ def _q(v: float) -> str:
 
 _VALID_NAME = (f"a RAPID identifier of at most {NAME_MAX} characters (a letter, then letters, "
                "digits or _), in any case neither a RAPID reserved word (PROC, IF, TRUE, ...) nor "
-               "a name the module uses (num, MoveAbsJ, stop, ...)")
+               "a name the module uses (num, MoveAbsJ, at_stop, ...)")
 
 
 def check_name(name: str, field: str = "--name") -> str:
@@ -223,7 +223,9 @@ def replay_module(q_deg: np.ndarray, pts: ReplayPoints, name: str, tool: ToolDat
     lines += _array([jointtarget(q_deg[k]) for k in pts.index], 1)
     lines += ["  ];", f"  LOCAL CONST num dur{{{n}}} := ["]
     lines += _array([f"{d:.4f}" for d in pts.dur], 10)
-    lines += ["  ];", f"  LOCAL CONST bool stop{{{n}}} := ["]
+    # not "stop": RAPID is case-insensitive and module data hides an instruction of the same
+    # name (Technical reference manual - RAPID overview, "Scope of data"): the guard's Stop
+    lines += ["  ];", f"  LOCAL CONST bool at_stop{{{n}}} := ["]
     lines += _array(["TRUE" if f else "FALSE" for f in pts.fine], 10)
     lines += ["  ];", f"  LOCAL CONST num dwell{{{n}}} := ["]
     lines += _array([f"{d:.4f}" for d in pts.dwell], 10)
@@ -233,7 +235,7 @@ def replay_module(q_deg: np.ndarray, pts: ReplayPoints, name: str, tool: ToolDat
     lines += start_guard(name, "jt{1}")
     lines += ["    IF dwell{1} > 0 WaitTime dwell{1};",
               "    FOR i FROM 2 TO n_points DO",
-              "      IF stop{i} THEN",
+              "      IF at_stop{i} THEN",
               f"        MoveAbsJ jt{{i}}, v1000 \\T:=dur{{i}}, fine, {name}_tool;",
               "        IF dwell{i} > 0 WaitTime dwell{i};",
               "      ELSE",
@@ -249,8 +251,9 @@ def parse_replay(text: str) -> dict[str, np.ndarray]:
     """The data arrays of a module written by :func:`replay_module`: jt (N, 6) deg, dur, stop, dwell."""
     jt = re.findall(r"\[\[([-0-9.,eE]+)\],\[9E9", text)
     out = {"jt": np.array([[float(v) for v in row.split(",")] for row in jt])}
-    for key, conv in (("dur", float), ("dwell", float), ("stop", lambda v: v == "TRUE")):
-        m = re.search(rf"CONST (?:num|bool) {key}\{{\d+\}} := \[(.*?)\];", text, re.DOTALL)
+    for key, name, conv in (("dur", "dur", float), ("dwell", "dwell", float),
+                            ("stop", "at_stop", lambda v: v == "TRUE")):
+        m = re.search(rf"CONST (?:num|bool) {name}\{{\d+\}} := \[(.*?)\];", text, re.DOTALL)
         out[key] = np.array([conv(v.strip()) for v in m.group(1).replace("\n", "").split(",")]) if m else np.array([])
     return out
 
