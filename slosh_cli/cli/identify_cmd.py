@@ -113,7 +113,11 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
         if missing:
             warn(f"{source.path}: {len(missing)} listed frame file(s) missing (first: "
                  f"{missing[0]}): skipped, counted as unreadable")
-        opts = _options(source, roi_given, start, end, min_cycles)
+        container = {**(source.container or {}),
+                     **({"radius": radius} if radius is not None else {}),
+                     **({"fill": fill} if fill is not None else {})}
+        tank = _tank(container)
+        opts = _options(source, roi_given, start, end, min_cycles, tank)
         if helper is not None and opts.roi_circle is not None:   # the recording names its ROI
             helper.kill()   # no waiting for its open3d import
             helper = None
@@ -130,13 +134,6 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
                                       on_progress=getattr(bar, "update", None))
         except IdentificationError as exc:
             raise IdentificationError(f"{source.path}: {exc}") from exc
-    container = {**(source.container or {}), **({"radius": radius} if radius is not None else {}),
-                 **({"fill": fill} if fill is not None else {})}
-    tank = None
-    if "radius" in container and "fill" in container:
-        from slosh_cli.core.liquid.tank import cylinder_frequency
-
-        tank = cylinder_frequency(container["radius"], container["fill"])
     summary = _summary(source, res, container, tank, started)
     # outputs, all after the fit succeeded (nothing is written on an error)
     if output:
@@ -175,7 +172,16 @@ def _plots(plot_path: str | None, preview: str | None, name: str, res) -> None:
                      ellipse=None if auto is None else auto.ellipse)
 
 
-def _options(source, roi_given, start, end, min_cycles):
+def _tank(container: dict) -> float | None:
+    """Tank theory's omega_n (rad/s) of the container, None unless radius and fill are known."""
+    if "radius" not in container or "fill" not in container:
+        return None
+    from slosh_cli.core.liquid.tank import cylinder_frequency
+
+    return cylinder_frequency(container["radius"], container["fill"])
+
+
+def _options(source, roi_given, start, end, min_cycles, tank=None):
     """The pipeline's options from the flags and the recording; InputError for a disc without
     pixels in this image or a start past the end of the record."""
     from slosh_cli.core.identify.pipeline import IdentifyOptions, disc_roi
@@ -197,7 +203,7 @@ def _options(source, roi_given, start, end, min_cycles):
             raise InputError(f"empty ROI: the {roi.describe()} holds {roi.rays.size} pixels of "
                              f"the {k.width}x{k.height} image", field="roi")
     return IdentifyOptions(roi_circle=circle, roi_source=roi_source, start=start, end=end,
-                           min_cycles=min_cycles)
+                           min_cycles=min_cycles, expected_omega=tank)
 
 
 def _summary(source, res, container: dict, tank: float | None, started: float) -> dict:

@@ -43,6 +43,7 @@ from slosh_cli.core.identify.plane_fit import (
     tilt_components,
 )
 from slosh_cli.core.identify.roi import AutoRoi, find_surface, reference_image
+from slosh_cli.core.identify.sampling import check_sampling
 from slosh_cli.core.identify.screening import (
     ScreenParams,
     motion_ring,
@@ -68,6 +69,7 @@ class IdentifyOptions:
     screen: ScreenParams = field(default_factory=ScreenParams)
     min_usable_fraction: float = 0.5                      # of the frames must give a plane
     reference_frames: int = 11                            # for the automatic ROI
+    expected_omega: float | None = None                   # rad/s, tank theory (aliasing check)
 
     def __post_init__(self) -> None:
         if self.roi_circle is not None and not self.roi_circle[2] > 0:
@@ -281,6 +283,7 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
                         end=opts.end, min_cycles=opts.min_cycles, window=window)
     except IdentificationError as exc:
         raise IdentificationError(f"{exc} [ROI ({roi.source}) {roi.short()}]") from exc
+    warns += check_sampling(t_rel[ok], fit.omega_n, opts.expected_omega)
     rest = rotate_rest(n0, fit.offset)
     tilt = tilt_components(planes.normals[ok], rest)
     stamps["fit"] = time.perf_counter()

@@ -1,0 +1,59 @@
+"""core/identify/sampling: a frame rate too low for the slosh is refused or warned, never
+identified silently at an alias (frames at fs cannot tell f from |k fs - f| or k fs + f)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from slosh_cli.core.identify.sampling import SLOSH_MAX_HZ, aliases, check_sampling, frame_rate
+from slosh_cli.errors import IdentificationError
+from tests.conftest import invoke
+
+TWO_PI = 2 * math.pi
+
+
+def _times(fs, seconds=10.0, jitter=0.002, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds, 1.0 / fs)
+    return t + jitter * rng.uniform(-0.5, 0.5, t.size)
+
+
+def test_the_aliases_are_the_frequencies_that_give_the_same_samples():
+    """Brute force: a cosine at f and one at each alias, sampled at fs, are the same samples."""
+    fs, f = 8.0, 1.6351
+    got = aliases(f, fs)
+    assert got == pytest.approx([8 - f]) and SLOSH_MAX_HZ < 8 + f
+    k = np.arange(64)
+    for g in got:
+        np.testing.assert_allclose(np.cos(TWO_PI * g * k / fs), np.cos(TWO_PI * f * k / fs),
+                                   atol=1e-9)
+    assert aliases(3.37, 30.0) == ()    # 26.6 and 33.4 Hz: no container sloshes there
+
+
+def test_tank_theory_refuses_an_alias_and_confirms_a_true_slosh():
+    t = _times(6.0)
+    with pytest.raises(IdentificationError, match="is an alias: tank theory gives 3.379 Hz"):
+        check_sampling(t, TWO_PI * 2.62, expected_omega=21.23)
+    assert check_sampling(_times(10.0), 21.20, expected_omega=21.23) == ()
+
+
+def test_without_theory_near_nyquist_is_refused_and_a_plausible_alias_warned():
+    with pytest.raises(IdentificationError, match="2.29 times per period at 6 frames/s"):
+        check_sampling(_times(6.0, jitter=0.0), TWO_PI * 2.62)
+    (warning,) = check_sampling(_times(8.0), TWO_PI * 1.6351)
+    assert "40.02 rad/s would look the same" in warning and "30 frames/s" in warning
+    assert check_sampling(_times(30.0), 21.2) == ()
+    assert frame_rate(_times(30.0)) == pytest.approx(30.0, rel=1e-3)
+
+
+def test_identify_refuses_a_recording_too_slow_for_its_glass(tmp_path):
+    """End to end: slosh synth's glass (tank theory 21.23 rad/s, 3.38 Hz) at 6 frames/s shows it at
+    2.63 Hz; the fit alone gave 16.49 +- 0.006 rad/s, exit 0, no warning."""
+    rec = tmp_path / "r6"
+    assert invoke("synth", rec, "--omega-n", "21.2", "--xi", "0.008", "--fps", "6",
+                  "--duration", "20", "--quiet").exit_code == 0
+    r = invoke("identify", rec, "--json")
+    assert r.exit_code == 2 and r.stdout == ""
+    (line,) = r.stderr.splitlines()
+    assert line.startswith("error: ") and "is an alias: tank theory gives 3.379 Hz" in line
