@@ -168,3 +168,36 @@ def test_spellings_name_the_kinds_and_the_cli_offers_exactly_them():
     choices |= {p.name: p.type.choices for p in bound.params if p.name == "terminal"}
     assert sorted(choices["cone"]) == sorted(CONE_KINDS)
     assert sorted(choices["terminal"]) == sorted(MIN_TIME_KINDS)
+
+
+# -- the lower bound's arrival: the damped free response at instants --------------------------
+@pytest.mark.parametrize("model", MODELS + [LiquidModel(22.7, 0.6)], ids=str)
+def test_damped_rows_are_the_free_response_at_their_instants_and_bracket_its_peak(model):
+    """The rows' slack is (alpha, tau(t_j)) of the free response (simulated here, 0.05 ms grid);
+    their largest |tau(t_j)| is at most the response's peak (a necessary condition: what a lower
+    bound may ask), and the peak at most damped_excess times it."""
+    from slosh_cli.core.liquid.cone import (
+        DAMPED_POINTS,
+        damped_excess,
+        damped_peak,
+        damped_rows,
+    )
+
+    rng = np.random.default_rng(11)
+    period = 2 * np.pi / model.omega_d
+    t = np.arange(0.0, 2.5 * period, 5e-5)
+    for _ in range(5):
+        s = rng.normal(size=(2, 2)) * [[0.1], [0.1 * model.omega_n]]   # [[tau], [tau']] x axes
+        x = np.array([s[0, 0], s[1, 0], s[0, 1], s[1, 1]])
+        blk = damped_rows(model, ALPHA, np.arange(4)[None, :], 4)
+        slack = (blk.b - blk.a @ x).reshape(DAMPED_POINTS, 3)
+        tj = np.arange(DAMPED_POINTS) * period / DAMPED_POINTS
+        free = simulate_linear(model, t, np.zeros((t.size, 2)), state0=s, hold="zoh")[:, 0, :]
+        at = np.stack([np.interp(tj, t, free[:, i]) for i in range(2)], axis=1)
+        np.testing.assert_allclose(slack[:, 0], ALPHA)
+        np.testing.assert_allclose(slack[:, 1:], at, atol=1e-6 * np.abs(free).max())
+        peak = np.linalg.norm(free, axis=1).max()
+        sampled = damped_peak(model, s)
+        assert sampled <= peak * (1 + 1e-9)
+        assert peak <= sampled * damped_excess(model) * (1 + 1e-9)
+        assert damped_peak(model, s, 4096) == pytest.approx(peak, rel=1e-6)

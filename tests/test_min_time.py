@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from slosh_cli.core.liquid.cone import damped_excess, damped_peak
 from slosh_cli.core.liquid.model import LiquidModel, simulate_linear
 from slosh_cli.core.min_time.segment import min_time_segment, trapezoid_time
 from slosh_cli.errors import InfeasibleError, ModelError
@@ -51,7 +52,12 @@ def test_resimulated_trajectory_respects_the_limits(alpha_deg, terminal):
     acc = np.vstack([r.acceleration[:, :2], np.zeros((n_rest, 2))])
     states = simulate_linear(GLASS, t, acc, hold="zoh")
     alpha = np.linalg.norm(states[:, 0, :], axis=1)
-    assert np.max(alpha) <= lim + tol
+    # after arrival the default asks only what any motion within the limit meets: the damped
+    # response at instants (a lower bound), so it may swing up to damped_excess above
+    cap = lim * (damped_excess(GLASS) if terminal == "tight" else 1.0)
+    assert np.max(alpha[: r.n + 1]) <= lim + tol and np.max(alpha) <= cap + tol
+    if terminal == "tight":
+        assert damped_peak(GLASS, states[r.n]) <= lim + tol
     np.testing.assert_allclose(states[: r.n + 1, 0, :], r.tilt, atol=1e-9)
     # arrival at rest at the goal, and task limits
     np.testing.assert_allclose(r.position[-1], P1, atol=1e-6)
@@ -59,23 +65,45 @@ def test_resimulated_trajectory_respects_the_limits(alpha_deg, terminal):
     np.testing.assert_allclose(r.position[0], P0)
     assert np.all(np.abs(r.velocity) <= 1.0 * (1 + 1e-6))
     assert np.all(np.abs(r.acceleration) <= 5.0 * (1 + 1e-6))
-    assert r.alpha_free_max <= lim + tol
+    assert r.alpha_free_max <= cap + tol
     # the slosh constraint costs time over the plain trapezoid
     assert r.time > r.lower_bound_time + DT
 
 
-def test_undamped_free_oscillation_peak_equals_the_singular_value_bound():
-    model = LiquidModel(15.0, 0.0)
+@pytest.mark.parametrize("xi", [0.0, 0.05, 0.6])
+def test_the_free_oscillation_after_arrival_peaks_at_alpha_free_max(xi):
+    """alpha_free_max is the damped free response's peak (the largest singular value of its
+    coefficients when xi = 0): a 0.1 ms grid after arrival reaches it and never exceeds it."""
+    model = LiquidModel(15.0, xi)
     lim = np.radians(8.0)
     r = min_time_segment([0, 0, 0], [0.3, 0.25, 0.0], model, 1.0, 4.0, lim, DT)
-    # after arrival the angle reaches (and never exceeds) the largest singular value
-    t = np.concatenate([r.t, r.t[-1] + np.arange(1, 2001) * 1e-3])
-    acc = np.vstack([r.acceleration[:, :2], np.zeros((2000, 2))])
+    t = np.concatenate([r.t, r.t[-1] + np.arange(1, 10001) * 1e-4])
+    acc = np.vstack([r.acceleration[:, :2], np.zeros((10000, 2))])
     states = simulate_linear(model, t, acc, hold="zoh")
     after = np.linalg.norm(states[r.n:, 0, :], axis=1)
-    assert np.max(after) <= r.alpha_free_max * (1 + 1e-9)
-    assert np.max(after) >= r.alpha_free_max * (1 - 1e-3)  # 1 ms grid on a 0.42 s period
-    assert r.alpha_free_max <= lim * (1 + 1e-6)
+    assert np.max(after) <= r.alpha_free_max * (1 + 2e-6)
+    assert np.max(after) >= r.alpha_free_max * (1 - 1e-4)
+    assert r.alpha_free_max <= lim * damped_excess(model) * (1 + 1e-6)
+    if xi == 0.0:
+        c = np.stack([states[r.n, 0, :], states[r.n, 1, :] / model.omega_d], axis=-1)
+        assert r.alpha_free_max == pytest.approx(np.linalg.svd(c, compute_uv=False)[0], rel=2e-6)
+
+
+def test_a_damped_liquid_arrives_as_a_certified_motion_may_the_bound_stays_below_it():
+    """A bound must not ask more than the limit: with xi = 0.6 the undamped arrival bound (the
+    largest singular value) refused states whose damped swing stays within 10 deg and gave
+    110 samples, where an independent solver's motion of 109 certifies (slosh verify, both
+    models). The damped arrival gives 108 (that solver's own minimum)."""
+    model = LiquidModel(22.7, 0.6)
+    lim = np.radians(10.0)
+    r = min_time_segment([0.45, 0.25, 0.4], [0.45, -0.25, 0.4], model, 1.0, 5.0, lim, DT,
+                         jerk=100.0)
+    assert r.n <= 109
+    s = np.array([r.tilt[-1], r.tilt_rate[-1]])
+    from slosh_cli.core.liquid.cone import sigma_bound, state_coefficients
+
+    assert sigma_bound(state_coefficients(model, s)) > lim * 1.001   # the old rule refuses it
+    assert damped_peak(model, s) <= lim * (1 + 1e-6)
 
 
 def test_smaller_limit_never_gives_a_shorter_time():
@@ -104,7 +132,7 @@ def test_substeps_bound_the_tilt_between_samples():
     lim = np.radians(10.0)
     r = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, substeps=4)
     # 20 points per sample: only the points between the 4 constrained ones may exceed, slightly
-    assert r.alpha_max_continuous <= lim * (1 + 2e-4)
+    assert r.alpha_max_continuous <= lim * max(1 + 2e-4, damped_excess(GLASS))
     r1 = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT)
     assert r.time >= r1.time
 
@@ -143,7 +171,8 @@ def test_via_point_is_passed_and_costs_time():
     goal = [0.30, -0.10, 0.40]
     r = min_time_segment(P0, goal, GLASS, 1.0, 5.0, lim, DT, via=[corner])
     assert np.min(np.linalg.norm(r.position - corner, axis=1)) <= 1e-6
-    assert np.max(r.alpha) <= lim * (1 + 1e-6) and r.alpha_free_max <= lim * (1 + 1e-6)
+    assert np.max(r.alpha) <= lim * (1 + 1e-6)
+    assert r.alpha_free_max <= lim * damped_excess(GLASS) * (1 + 1e-6)
     direct = min_time_segment(P0, goal, GLASS, 1.0, 5.0, lim, DT)
     assert r.time >= direct.time  # the straight move is a relaxation: a lower bound
 
@@ -176,7 +205,7 @@ def test_initial_oscillation_is_accounted_for():
     t2 = np.arange(back.n + 1 + 300) * DT
     acc = np.vstack([back.acceleration[:, :2], np.zeros((300, 2))])
     st = simulate_linear(GLASS, t2, acc, state0=s_end, hold="zoh")
-    assert np.max(np.linalg.norm(st[1:, 0, :], axis=1)) <= lim * (1 + 1e-6)
+    assert np.max(np.linalg.norm(st[1:, 0, :], axis=1)) <= lim * damped_excess(GLASS) * (1 + 1e-6)
     np.testing.assert_allclose(back.tilt[0], s_end[0])
     longer = min_time_segment(P0, P1, GLASS, 1.0, 5.0, lim, DT, min_samples=first.n + 7)
     assert longer.n == first.n + 7

@@ -89,9 +89,9 @@ def test_a_free_initial_state_is_a_lower_bound_for_a_following_segment():
     free = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0_free=True)
     assert free.time < rest.time  # a swing in the right phase helps
     s0 = np.array([free.tilt[0], free.tilt_rate[0]])
-    from slosh_cli.core.min_time.rollout import free_max as _free_max
+    from slosh_cli.core.liquid.cone import damped_peak
 
-    assert _free_max(LIQUID, s0) <= a * (1 + 1e-6)
+    assert damped_peak(LIQUID, s0) <= a * (1 + 1e-6)   # the free start's condition
     given = min_time_segment(p0, p1, LIQUID, 1.0, 3.0, a, 0.004, jerk=100.0, s0=s0 * (1 - 1e-7))
     assert given.time == pytest.approx(free.time, abs=0.004 + 1e-9)
     assert given.alpha_max_continuous <= a * 1.01

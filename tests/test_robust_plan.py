@@ -12,6 +12,7 @@ from conftest import invoke
 from slosh_cli.core.certify.robust import ParamBox
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.liquid_grid import GRID_PHASE, liquid_grid, omega_values
+from slosh_cli.core.liquid.cone import damped_peak
 from slosh_cli.core.min_time.rollout import free_max, rollout
 from slosh_cli.core.min_time.segment import min_time_segment
 from cli_checks import one_line_error
@@ -76,7 +77,7 @@ def test_min_time_with_further_liquids_keeps_each_of_them_within_the_limit():
     for m in (a, b):
         _, _, tilt, _, s, _ = rollout(m, p0, acc, dt, substeps=1)
         assert np.max(np.linalg.norm(tilt, axis=1)) <= lim * (1 + 1e-6)
-        assert free_max(m, s) <= lim * (1 + 1e-6)
+        assert damped_peak(m, s) <= lim * (1 + 1e-6)   # the arrival the bound asks for
     # the nominal plan alone exceeds the limit at the other liquid (what the copy prevents)
     _, _, tilt_b, _, s_b, _ = rollout(b, p0, alone_a.acceleration[:-1], dt, substeps=1)
     assert max(np.max(np.linalg.norm(tilt_b, axis=1)), free_max(b, s_b)) > lim * 1.01

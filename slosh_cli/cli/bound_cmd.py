@@ -28,8 +28,8 @@ segment took 41 s to solve on the 2-core machine of BENCHMARKS.md)."""
                    "at this step).")
 @click.option("--terminal", type=click.Choice(["tight", "frobenius"]), default="tight",
               show_default=True,
-              help="Arrival condition: largest singular value of the free oscillation (exact) or "
-                   "the paper's sum of squares (conservative).")
+              help="Arrival condition: the damped free oscillation within the limit (what every "
+                   "motion within it meets) or the paper's sum of squares (conservative).")
 @click.option("--jerk/--no-jerk", "use_jerk", default=True, show_default=True,
               help="Respect the path's jerk limit (the acceleration steps between samples; every "
                    "planner here obeys it). --no-jerk: velocity and acceleration only, a looser "
@@ -48,7 +48,8 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
     samples (clarabel), bisected. Joint limits and pass-through waypoints are left out, and a
     segment after the first may start with any slosh state whose free oscillation stays
     <= alpha_lim (what a previous segment may leave), so each time is a lower bound on any
-    planner's time for that segment within the path's limits; "from rest" is the time with the
+    planner's time for that segment within the path's limits, the container upright (a tilted
+    container, plan --orientation tilt, can be faster); "from rest" is the time with the
     liquid at rest at the segment's start. A segment's yaw change needs at least the yaw
     trapezoid time. See docs/bound.md.
     """

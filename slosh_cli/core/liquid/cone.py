@@ -27,6 +27,14 @@ equality when the oscillation is planar (straight-line motion). The same rows se
   accelerations u, ``s1 = Phi s0 + Gamma0 (a0 + Ja u)`` (``a0 = (J-dot q-dot)_xy``, ``Ja = J_xy``);
 * the minimum-time SOCP (:func:`socp_rows`): C is linear in the SOCP's state variables.
 
+A *lower bound* of the time (``slosh bound``) needs the opposite: a condition every certified
+motion meets, not one that implies the limit. For xi > 0 the kinds are stricter than the
+condition itself (the decay helps), so the bound's arrival uses :func:`damped_rows` instead: the
+damped free response at :data:`DAMPED_POINTS` instants of its first damped period, where its
+largest tilt lies (``tau(t + T_d) = exp(-xi w T_d) tau(t)``), each a 3-D cone; necessary for
+``max_t |tau(t)| <= alpha``; a state the rows admit swings to at most :func:`damped_excess`
+times alpha (1.002 at xi = 0.008, 1.08 at xi = 0.6).
+
 Adding a kind: a member of :class:`ConeKind`, its rows and bound in ``_FORMS``, its spellings in
 ``_SPELLINGS``/``CONE_KINDS``/``MIN_TIME_KINDS``, and the CLI choice lists.
 """
@@ -267,3 +275,55 @@ def socp_rows(kind: ConeKind, model: LiquidModel, alpha: float, state_cols: np.n
     rows = r[None, :] + m * np.arange(k)[:, None]
     a = sp.csc_matrix((np.tile(tmpl[r, c], k), (rows.ravel(), cols.ravel())), shape=(k * m, n_cols))
     return Block(a, np.tile(alpha * f.e, k), f.cones * k)
+
+
+# -- the damped free response at instants: the lower bound's arrival ---------------------------
+DAMPED_POINTS = 64
+"""Instants of the first damped period at which :func:`damped_rows` bounds the free response."""
+
+
+def damped_gains(model: LiquidModel, points: int = DAMPED_POINTS) -> np.ndarray:
+    """G (points, 2): the free response's tilt of one axis at ``t_j = j T_d / points`` from its
+    state (tau, tau'), ``tau(t_j) = G[j] @ (tau, tau')`` (the module docstring's C, evaluated)."""
+    t = np.arange(points) * (2 * np.pi / model.omega_d) / points
+    wave = np.stack([np.cos(model.omega_d * t), np.sin(model.omega_d * t)], axis=1)
+    return (np.exp(-model.xi * model.omega_n * t)[:, None] * wave) @ coefficient_map(model)
+
+
+def damped_excess(model: LiquidModel, points: int = DAMPED_POINTS) -> float:
+    """How far above alpha the free response of a state :func:`damped_rows` admits can swing:
+    between two instants ``Delta = T_d / points`` apart the direction u(w_d t) is a combination
+    a u_j + b u_(j+1), a, b >= 0, a + b <= 1 / cos(pi / points) (the chord), and the decay
+    factor changes by at most exp(xi w Delta)."""
+    step = 2 * np.pi * model.xi * model.omega_n / (model.omega_d * points)
+    return float(np.exp(step) / np.cos(np.pi / points))
+
+
+def damped_peak(model: LiquidModel, s: np.ndarray, points: int = DAMPED_POINTS) -> float:
+    """The largest tilt of the free response from state ``s`` (2, 2) = [[tau_x, tau_y],
+    [tau_x', tau_y']] at the instants of :func:`damped_gains` (rad): what :func:`damped_rows`
+    bound; with more points, the maximum itself."""
+    return float(np.max(np.linalg.norm(damped_gains(model, points) @ np.asarray(s, float), axis=1)))
+
+
+def damped_rows(model: LiquidModel, alpha: float, state_cols: np.ndarray, n_cols: int,
+                points: int = DAMPED_POINTS) -> Block:
+    """``|tau(t_j)| <= alpha`` for the free response of K slosh states that are SOCP variables
+    (``state_cols`` (K, 4): tau_x, tau_x', tau_y, tau_y'), one 3-D cone (alpha, tau_x, tau_y)
+    per state and instant; no auxiliaries."""
+    g = damped_gains(model, points)
+    state_cols = np.asarray(state_cols, dtype=int).reshape(-1, 4)
+    rows, cols, vals = [], [], []
+    for k, sc in enumerate(state_cols):
+        base = 3 * points * k + 3 * np.arange(points)
+        for axis, (c_tau, c_rate) in enumerate(((sc[0], sc[1]), (sc[2], sc[3]))):
+            for col, gain in ((c_tau, g[:, 0]), (c_rate, g[:, 1])):
+                rows.append(base + 1 + axis)
+                cols.append(np.full(points, col))
+                vals.append(-gain)          # A x + s = b: the slack is tau(t_j) itself
+    n_rows = 3 * points * state_cols.shape[0]
+    a = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n_rows, n_cols))
+    b = np.zeros(n_rows)
+    b[0::3] = alpha
+    return Block(a, b, (("soc", 3),) * (points * state_cols.shape[0]))

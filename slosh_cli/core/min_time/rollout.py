@@ -9,7 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.core.liquid.cone import ConeKind, free_response_coefficients, state_coefficients
+from slosh_cli.core.liquid.cone import (
+    ConeKind,
+    damped_peak,
+    free_response_coefficients,
+    state_coefficients,
+)
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.min_time.socp import Segment, _Discs
 
@@ -44,8 +49,21 @@ def rollout(model, p0, acc, dt, substeps=20, s0=None, vertical=False):
     return pos, vel, tilt, rate, s, amax_c
 
 
+FREE_PEAK_POINTS = 2048
+"""Instants per damped period at which :func:`free_max` looks for the free response's peak
+(within 1 - cos(pi / 2048) = 1.2e-6 of it)."""
+
+
 def free_max(model: LiquidModel, s: np.ndarray) -> float:
-    """The largest tilt of the free oscillation from slosh state s (2, 2) (the tight bound)."""
+    """The largest tilt of the free (damped) oscillation from slosh state s (2, 2), rad."""
+    return damped_peak(model, s, FREE_PEAK_POINTS)
+
+
+def _arrival_max(seg: Segment, model: LiquidModel, s: np.ndarray) -> float:
+    """The arrival condition's value, as the SOCP bounds it: at the damped response's instants
+    (``Segment.damped_arrival``), else the tight bound (implied by the stricter cones)."""
+    if seg.damped_arrival:
+        return damped_peak(model, s)
     return float(ConeKind.TIGHT.bound(state_coefficients(model, s)))
 
 
@@ -55,7 +73,7 @@ def feasible(seg: Segment, acc: np.ndarray, s0: np.ndarray, n: int,
     the slosh constraints for the model and for each further liquid of a robust plan (its
     initial state in ``liquids_s0``)."""
     model, dt, tol = seg.model, seg.dt, FEAS_TOL
-    if seg.free_start and free_max(model, s0) > seg.alpha_lim * (1 + tol):
+    if seg.free_start and damped_peak(model, s0) > seg.alpha_lim * (1 + tol):
         return False
     pos, vel, tilt, rate, s, _ = rollout(model, seg.p0, acc, dt, substeps=1, s0=s0)
     scale = max(1.0, float(np.max(np.abs(seg.p1 - seg.p0))))
@@ -89,13 +107,13 @@ def _slosh_ok(seg: Segment, acc: np.ndarray, model: LiquidModel, vertical: bool,
     oscillation at arrival and (``sample_bound``) after every sample."""
     lim = seg.alpha_lim
     atol = FEAS_TOL * max(lim, 1e-3)
-    if seg.free_start and free_max(model, s0) > lim + atol:
+    if seg.free_start and damped_peak(model, s0) > lim + atol:
         return False
     _, _, tilt, rate, s, _ = rollout(model, seg.p0, acc, seg.dt, substeps=1, s0=s0,
                                      vertical=vertical)
     if np.max(np.linalg.norm(tilt[1:], axis=1)) > lim + atol:
         return False
-    if free_max(model, s) > lim + atol:
+    if _arrival_max(seg, model, s) > lim + atol:
         return False
     if seg.sample_bound is not None:
         c = free_response_coefficients(model, tilt[1:], rate[1:])

@@ -13,11 +13,16 @@ discretisation, :func:`slosh_cli.core.liquid.discretise`). The constraints are
 * ``|tau_k| <= alpha_lim`` at every sample (a 3-D second-order cone on the tilt vector), and,
   with ``substeps = m > 1``, also at ``m - 1`` evenly spaced instants inside each sample;
 * at arrival, the maximum of the free oscillation that follows, ``max_t |tau(t)|``, is at most
-  ``alpha_lim``. With ``terminal="tight"`` (default) this is the largest singular value of the
-  2x2 coefficient matrix ``C = [[a, b], [c, d]]`` (axes x cos/sin),
-  ``||(a+d, c-b)||/2 + ||(a-d, b+c)||/2`` -- two cones; exact for xi = 0, and an upper bound
-  for xi > 0 (the decay only helps). ``terminal="frobenius"`` is the paper's sum of squares
-  ``||C||_F <= alpha_lim`` (more conservative).
+  ``alpha_lim``. With ``terminal="tight"`` (default) the damped free response is bounded at 64
+  instants of its first damped period, where its maximum lies (``cone.damped_rows``): a
+  condition every motion that keeps the limit meets (a lower bound must not ask more); the
+  motion found may swing up to ``cone.damped_excess`` above the limit after arrival (0.2 % at
+  xi = 0.008). The undamped bound (the largest singular value of the
+  coefficient matrix) asks more as soon as xi > 0: with xi = 0.6 it gave 1.10 s where a motion
+  of 1.09 s certifies. ``terminal="frobenius"`` is the paper's sum of squares
+  ``||C||_F <= alpha_lim`` (more conservative: a bound for planners with the paper's cone only).
+  A later segment's free initial swing is any state whose damped free response keeps the limit
+  (the same instants).
 
 That is a convex SOCP (clarabel). Feasibility is monotone in ``N`` (appending a zero-acceleration
 sample after arrival keeps every constraint), so the smallest feasible ``N`` is found by
@@ -84,8 +89,8 @@ class MinTimeResult:
         alpha: predicted sloshing angle ``|tau|`` at the samples, (n+1,), rad.
         tilt_rate: ``tau'`` at the samples, (n+1, 2), rad/s (``[tilt[-1], tilt_rate[-1]]`` is
             the slosh state at arrival, the ``s0`` of a following segment).
-        alpha_free_max: largest singular value of the free-oscillation coefficients at arrival
-            (bound on the angle for all later times), rad.
+        alpha_free_max: the largest angle of the free (damped) oscillation after arrival, rad
+            (:func:`slosh_cli.core.min_time.rollout.free_max`).
         alpha_max_continuous: max of ``|tau(t)|`` over the motion evaluated on a fine grid
             (20 points per sample) and after arrival (``alpha_free_max``), rad.
         lower_bound_time: the analytic minimum time without slosh constraint, s.

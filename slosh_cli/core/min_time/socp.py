@@ -24,7 +24,7 @@ from slosh_cli.core.conic import (
     solved,
     stack,
 )
-from slosh_cli.core.liquid.cone import ConeKind, socp_rows
+from slosh_cli.core.liquid.cone import ConeKind, damped_rows, socp_rows
 from slosh_cli.core.liquid.discretise_many import discretise_vertical
 from slosh_cli.core.liquid.model import LiquidModel, discretise
 from slosh_cli.core.min_time import socp_blocks as fam
@@ -178,6 +178,14 @@ class Segment:
         """The initial slosh state is a variable (only meaningful with a slosh limit)."""
         return self.s0_free and self.slosh
 
+    @property
+    def damped_arrival(self) -> bool:
+        """The arrival (and a free start) bounded as a lower bound must: the damped free
+        response at instants (``cone.damped_rows``), not a kind's stricter bound. So for the
+        bound's default ``tight`` arrival; ``frobenius`` keeps the paper's cone, and a
+        reference's free-oscillation bound after every sample (``sample_bound``) implies it."""
+        return self.sample_bound is None and self.terminal is ConeKind.TIGHT
+
     def blocks(self) -> tuple[tuple[LiquidModel, bool, np.ndarray], ...]:
         """Per slosh state block of the SOCP: its liquid, whether it sees the vertical
         acceleration, and its initial state: the model (and with ``vertical`` the model with
@@ -220,12 +228,13 @@ class Layout:
         slosh = tuple(is_ + 4 * (n + 1) * b for b in range(n_blocks))
         it = is_ + 4 * (n + 1) * n_blocks
         n_aux = 0
-        if seg.slosh:
-            n_aux = seg.terminal.n_aux if seg.sample_bound is None else n * seg.sample_bound.n_aux
+        if seg.slosh and seg.sample_bound is not None:
+            n_aux = n * seg.sample_bound.n_aux
+        elif seg.slosh and not seg.damped_arrival:
+            n_aux = seg.terminal.n_aux
         aux = tuple(it + n_aux * b for b in range(n_blocks))
-        i_free = it + n_aux * n_blocks
-        nvar = i_free + (ConeKind.TIGHT.n_aux * n_blocks if seg.free_start else 0)
-        return cls(n, ia, iv, ip, slosh, aux, i_free, nvar)
+        i_free = it + n_aux * n_blocks   # the free start's cones have no auxiliaries
+        return cls(n, ia, iv, ip, slosh, aux, i_free, i_free)
 
     def a(self, k, i):
         return self.ia + 3 * np.asarray(k) + i
@@ -322,10 +331,16 @@ class SegmentSocp:
             aux = aux0 + np.arange(len(ks) * kind.n_aux).reshape(len(ks), kind.n_aux)
             return socp_rows(kind, model, seg.alpha_lim, states, aux, lay.nvar)
 
-        if seg.free_start:  # any state a previous segment may leave: free oscillation <= lim
+        def damped(k: int) -> Block:
+            states = lay.s(b, np.array([[k]]), np.arange(4)[None, :])
+            return damped_rows(model, seg.alpha_lim, states, lay.nvar)
+
+        if seg.free_start:  # any state a previous segment may leave: its free response <= lim
             # (per liquid independently: a relaxation of the states one motion leaves in all)
-            out.append(cones(ConeKind.TIGHT, np.array([0]), lay.i_free + b * ConeKind.TIGHT.n_aux))
-        if seg.sample_bound is None:
+            out.append(damped(0))
+        if seg.damped_arrival:
+            out.append(damped(n))
+        elif seg.sample_bound is None:
             out.append(cones(seg.terminal, np.array([n]), lay.aux[b]))
         else:  # the free-oscillation bound after every sample (implies the terminal one)
             out.append(cones(seg.sample_bound, np.arange(1, n + 1), lay.aux[b]))
