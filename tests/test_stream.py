@@ -100,12 +100,37 @@ def test_sample_plan_end_to_end_executed_motion_is_certified(sample_plan, tmp_pa
     # the simulated lag and filter change the certified angle by about 1 % (measured 14.09 -> 14.24)
     assert executed["pass"] and abs(a_exec - a_plan) < 0.03 * a_plan
     assert rep["deviation_from_plan"]["max_deg"] < 0.1
+    # stream certified the motion executed itself, as verify does on the log
+    assert rep["executed"]["pass"] is True
+    assert rep["executed"]["nonlinear_deg"] == pytest.approx(a_exec, abs=1e-9)
+    assert rep["executed"]["linear_deg"] == pytest.approx(
+        executed["models"]["linear"]["alpha_max_deg"], abs=1e-9)
     # the log is the joint-mode model fed the plan one cycle late, to the last digit written
     tf = read_trajectory(log)
     plan = JointPlan.from_trajectory(read_trajectory(sample_plan).traj)
     k0 = int(round(-tf.traj.t[0] / 0.004))
     expected = _offline(plan, tf.traj.n, k0)
     np.testing.assert_allclose(np.degrees(tf.traj.q), np.degrees(expected), atol=2e-9)
+
+
+def test_a_motion_executed_over_the_limit_fails_the_stream(sample_plan, tmp_path):
+    """The plan passes its limit, the motion the simulated controller executes does not (its lag
+    adds ~1 %: 14.255 -> 14.401 deg linear on an ideal link): streamed to the end, yet exit 1, one
+    line naming both figures, and the log (complete, under its own name) says the same."""
+    text = sample_plan.read_text()
+    assert "# alpha_lim_deg: 15" in text
+    tight = tmp_path / "tight.csv"
+    tight.write_text(text.replace("# alpha_lim_deg: 15", "# alpha_lim_deg: 14.33", 1))
+    assert invoke("verify", tight).exit_code == 0
+    port, log = free_port(), tmp_path / "executed.csv"
+    with _sim(port, tight, reply_wait=0.5):
+        r = _stream(tight, port, "--log", log, "--json")
+    assert r.exit_code == 1, r.output
+    rep = json.loads(r.stdout)
+    assert rep["ok"] and rep["executed"]["pass"] is False
+    (line,) = r.stderr.splitlines()
+    assert line.startswith("error: the motion executed exceeds the limit") and "14.33" in line
+    assert invoke("verify", log).exit_code == 1
 
 
 def test_lost_messages_are_counted_and_the_stream_completes(short_traj, tmp_path):
@@ -130,6 +155,13 @@ def test_a_robot_that_stops_answering_stops_the_stream_with_a_partial_log(short_
     assert log.read_text() == "an existing log\n"
     partial = read_trajectory(tmp_path / "executed.partial.csv")
     assert 0.2 < partial.traj.t[-1] < 0.5
+    # a second failed run keeps the first one's partial log: its own goes beside it
+    first = (tmp_path / "executed.partial.csv").read_bytes()
+    port = free_port()
+    with _sim(port, short_traj, silent_after=0.5, reply_wait=0.5):
+        assert _stream(short_traj, port, "--log", log, "--silence-ms", "100").exit_code == 1
+    assert (tmp_path / "executed.partial.csv").read_bytes() == first
+    assert read_trajectory(tmp_path / "executed.partial-2.csv").traj.n > 10
     # after going quiet the simulated robot got only zero-speed holds of the last reference
     refs = np.array([h[2] for h in sim.history if h[0] > 0.5 + 0.1 + 0.03])
     assert len(refs) > 20 and np.ptp(refs, axis=0).max() == 0.0

@@ -77,35 +77,47 @@ def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, s
         raise click.UsageError(str(exc)) from exc
     if not (silence_ms > 0 and wait_robot > 0):
         raise click.UsageError("--silence-ms and --wait-robot must be > 0")
-    cert = _certificate(tf, traj, uncertified, quiet)
+    cert, model, lim = _certificate(tf, traj, uncertified, quiet)
     plan = JointPlan.from_trajectory(tf.traj)
     result = _run(plan, opts, host, port, silence_ms / 1000.0, wait_robot, quiet)
     report = _report(result, plan, traj, cert)
-    report["log"] = _write_log(result, tf, traj, log_path) if log_path else None
+    log_text = _log_text(result, tf, traj)
+    report["log"] = _write_log(result, log_text, log_path) if log_path else None
+    executed = _executed(result, log_text, model, lim, quiet)
+    report["executed"] = executed
     if as_json:
         emit_json(report)
     else:
         _print(report)
-    if result.state.ok:
+    if result.state.ok and (executed is None or executed["pass"] is not False):
         return EXIT_OK
+    if result.state.ok:
+        click.echo(f"error: the motion executed exceeds the limit: the fed-back joints certify at "
+                   f"{executed['alpha_max_deg']:.3f} deg ({executed['model']} model), limit "
+                   f"{executed['alpha_lim_deg']:g} deg; the plan certified at "
+                   f"{report['certified_alpha_max_deg']:.3f} deg (tracking added the rest: plan "
+                   "with a lower --alpha-lim, or give the PC a quiet, wired link)", err=True)
+        return EXIT_FAILED
     click.echo(f"error: {result.state.reason}", err=True)
     return EXIT_INTERRUPTED if result.state.reason.startswith("interrupted") else EXIT_FAILED
 
 
 def _certificate(tf, traj, uncertified: bool, quiet: bool):
-    """The file's certificate (as 'slosh verify' gives it); refuses an uncertified file."""
+    """The file's certificate (as 'slosh verify' gives it), its liquid model and limit (rad);
+    refuses an uncertified file. (None, None, None) when streamed uncertified without a model."""
     from slosh_cli.cli.options import resolve_liquid
     from slosh_cli.cli.verify_cmd import certify_file
 
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=traj)
         lim = tf.meta_float("alpha_lim_deg")
-        fc = certify_file(tf, mf.model, None if lim is None else math.radians(lim))
+        lim = None if lim is None else math.radians(lim)
+        fc = certify_file(tf, mf.model, lim)
         cert, violations = fc.cert, fc.violations
     except InputError:
         if uncertified:
             warn(f"{traj}: streaming without a certificate (no model or robot in the metadata)")
-            return None
+            return None, None, None
         raise
     if violations and not uncertified:
         raise _Refused(f"{traj}: the joints leave the robot's limits ({len(violations)} samples; "
@@ -115,7 +127,7 @@ def _certificate(tf, traj, uncertified: bool, quiet: bool):
         raise _Refused(f"{traj} {why}: nothing certified to execute (--uncertified streams it anyway)")
     info(f"{traj}: certified alpha_max {math.degrees(cert.models['nonlinear'].alpha_max):.3f} deg "
          f"(nonlinear), limit {tf.meta.get('alpha_lim_deg', 'none')} deg", quiet)
-    return cert
+    return cert, mf.model, lim
 
 
 class _Refused(click.ClickException):
@@ -157,24 +169,63 @@ def _report(res, plan, traj, cert) -> dict:
     return out
 
 
-def _write_log(res, tf, traj, log_path) -> str | None:
-    """The fed-back joints as a trajectory CSV; a failed run writes NAME.partial.csv beside it."""
+def _log_text(res, tf, traj) -> str | None:
+    """The fed-back joints as trajectory CSV text (None: the motion did not start)."""
     from slosh_cli.core.trajectory import Trajectory
-    from slosh_cli.io.traj_csv import write_trajectory
+    from slosh_cli.io.traj_csv import trajectory_to_csv
 
     if res.t.size < 2:
-        warn("nothing to log: the motion did not start")
         return None
     meta = {k: tf.meta[k] for k in _KEEP_META if k in tf.meta}
     peer = "unknown" if res.peer is None else f"{res.peer[0]}:{res.peer[1]}"
     meta["source"] = f"slosh stream {traj}: joints fed back over EGM by {peer}, at the controller's time stamps"
     meta["planned"] = str(traj)
+    return trajectory_to_csv(Trajectory(t=res.t, q=res.q), meta)
+
+
+def _write_log(res, text: str | None, log_path) -> str | None:
+    """The log at ``log_path``; a failed run's at NAME.partial.csv beside it (the first of
+    NAME.partial.csv, NAME.partial-2.csv, ... not there: an earlier run's log is kept)."""
+    from slosh_cli.io.atomic import atomic_write_text
+
+    if text is None:
+        warn("nothing to log: the motion did not start")
+        return None
     path = Path(log_path)
     if not res.state.ok:
-        path = path.with_name(f"{path.stem}.partial{path.suffix}")
+        path = next(p for k in range(1, 10 ** 6) if not (p := path.with_name(
+            f"{path.stem}.partial{'' if k == 1 else f'-{k}'}{path.suffix}")).exists())
         warn(f"the motion was not completed: its log is in {path} ({path.name}, not {Path(log_path).name})")
-    write_trajectory(path, Trajectory(t=res.t, q=res.q), meta)
+    atomic_write_text(path, text)
     return str(path)
+
+
+def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
+    """The certificate of the motion executed, read from its log as 'slosh verify LOG' reads it
+    (None: no model or limit, or the motion not completed). A controller's tracking moves the
+    liquid's angle (README, "Margin for execution"): this is what was done, not what was planned."""
+    import tempfile
+
+    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.io.traj_csv import read_trajectory
+
+    if text is None or model is None or lim is None or not res.state.ok:
+        return None
+    info("certifying the motion executed (its log)", quiet)
+    with tempfile.TemporaryDirectory(prefix="slosh-stream-") as tmp:
+        log = Path(tmp) / "executed.csv"
+        log.write_text(text)
+        try:
+            cert = certify_file(read_trajectory(log), model, lim).cert
+        except InputError as exc:
+            warn(f"the motion executed could not be certified from its log: {exc.message}")
+            return None
+    worst = max(cert.models, key=lambda k: cert.models[k].alpha_max)
+    return {"pass": bool(cert.passed), "model": worst,
+            "alpha_max_deg": math.degrees(cert.models[worst].alpha_max),
+            "alpha_lim_deg": math.degrees(lim),
+            "linear_deg": math.degrees(cert.models["linear"].alpha_max),
+            "nonlinear_deg": math.degrees(cert.models["nonlinear"].alpha_max)}
 
 
 def _print(r: dict) -> None:
@@ -190,6 +241,11 @@ def _print(r: dict) -> None:
     if d is not None:
         click.echo(f"  vs plan     largest joint deviation {d['max_deg']:.3f} deg (joint {d['joint']} at "
                    f"{d['t_s']:.3f} s); {d['after_delay_deg']:.3f} deg after a {d['best_delay_ms']:.1f} ms delay")
+    e = r.get("executed")
+    if e is not None:
+        click.echo(f"  executed    certified {e['linear_deg']:.3f} / {e['nonlinear_deg']:.3f} deg "
+                   f"(linear / nonlinear) from the fed-back joints, limit {e['alpha_lim_deg']:g} "
+                   f"deg: {'PASS' if e['pass'] else 'FAIL'}")
     if r["log"]:
         click.echo(f"  log         {r['log']} (check it: slosh verify {r['log']})")
 
