@@ -115,7 +115,7 @@ def test_plan_rapid_module_fits_a_cell(sample):
     _check_guard_and_local(text, "slosh_glass_move")
     # tooldata: TCP 100 mm along tool0 z, container z up (rpy 180,0,0), mass and cog from the path file
     assert "LOCAL PERS tooldata slosh_glass_move_tool := [TRUE,[[0,0,100],[0,1,0,0]],[0.6,[0,0,80],[1,0,0,0],0,0,0]];" in text
-    assert "no tool mass" not in stderr and "ASSUMED" not in text
+    assert "carries no tool mass" not in stderr and "ASSUMED" not in text
     assert "alpha_max 14.255 deg (linear)" in text and "limit 15 deg: PASS" in text
     assert "NOT the certified motion" in text
 
@@ -137,7 +137,7 @@ def test_a_rest_is_a_fine_point_with_a_wait_and_the_default_mass_warns(dwell_tra
     mod = tmp_path / "dwell.mod"
     r = invoke("rapid", dwell_traj, "-o", mod, "--json")
     assert r.exit_code == 0, r.output
-    assert "no tool mass" in r.stderr and "assumes 1 kg" in r.stderr
+    assert "carries no tool mass" in r.stderr and "assumes 1 kg at the container frame" in r.stderr
     text = mod.read_text()
     assert_rapid_ok(text)
     assert "mass 1 kg (ASSUMED" in text
@@ -235,3 +235,17 @@ def test_path_file_payload_keys_are_validated(tmp_path):
     p.write_text(yaml.safe_dump(doc))
     r = invoke("plan", p, "-o", tmp_path / "t.csv")
     assert r.exit_code == 2 and "tool.cog_m" in r.stderr and not (tmp_path / "t.csv").exists()
+
+
+def test_tooldata_keeps_a_tiny_mass_and_large_offsets_to_nine_digits():
+    """A mass that rounds to 0 at 4 decimals is written as it is (0 would be no payload), and
+    lengths keep 9 significant digits (``:g`` wrote 1234567.8 mm as 1.23457e+06)."""
+    from slosh_cli.io.rapid import ToolData
+    from slosh_cli.io.robot_file import parse_tool
+
+    tool = parse_tool("0,0,0.1,180,0,0")
+    text = ToolData(tool=tool, mass=1e-9, cog=(1234.5678, 0.0, -0.0000123), assumed=False).rapid()
+    mass, cog = re.search(r"\],\[([^,]+),\[([^\]]+)\]", text).groups()
+    assert float(mass) == 1e-9
+    assert [float(v) for v in cog.split(",")] == [1234567.8, 0.0, -0.0123]
+    assert_rapid_ok(f"MODULE m\n  LOCAL PERS tooldata t := {text};\nENDMODULE\n")

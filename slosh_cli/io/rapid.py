@@ -112,7 +112,11 @@ class ToolData:
 
 
 def _n(v: float) -> str:
-    return f"{round(v, 4) + 0.0:g}"
+    """A length (mm) or a mass (kg) as RAPID reads it: 9 significant digits (``:g``'s 6 rounded
+    1234567.8 mm to 1.23457e+06), and a mass that rounds to 0 keeps its value (0 would be no
+    payload)."""
+    text = f"{round(v, 4) + 0.0:.9g}"
+    return text if float(text) != 0.0 or v == 0.0 else f"{v:.9g}"
 
 
 def _q(v: float) -> str:
