@@ -256,3 +256,14 @@ def test_position_and_joint_columns_are_both_certified(tmp_path):
         assert r.exit_code == 0, r.output
         box[name] = json.loads(r.stdout)["robust"]["linear_bound_deg"]
     assert box["both"] >= box["joints"] * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("spelling", ["none", "inf", "None"])
+def test_alpha_lim_none_drops_the_files_limit(spelling):
+    """--alpha-lim none (as --help says; 'inf' as plan and bound take it): the angles without a
+    pass/fail, even where the file's metadata has a limit; a number still fails at exit 1."""
+    r = invoke("verify", SAMPLE, "--alpha-lim", spelling, "--json")
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["pass"] is None and doc["alpha_lim_deg"] is None
+    assert invoke("verify", SAMPLE, "--alpha-lim", "1").exit_code == 1

@@ -12,7 +12,7 @@ from slosh_cli.errors import InputError, shown
 class Number(click.ParamType):
     """A number flag: digits, optional sign, point and exponent, finite (``nan``, ``inf`` and
     Python-only spellings such as ``1_000`` are refused, as in the files); ``inf`` only where
-    it means "no limit" (``allow_inf``); ``minimum`` refuses a value below it, or equal to it
+    it means "no limit" (``allow_inf``, which also takes ``none``); ``minimum`` refuses a value below it, or equal to it
     where ``open_min`` (a time step of 0 s)."""
 
     name = "number"
@@ -36,6 +36,8 @@ class Number(click.ParamType):
             val = parse_number(text)
             if val is not None and math.isnan(val) and text.lower().lstrip("+") in ("inf", "infinity"):
                 val = math.inf
+            if val is None and self.allow_inf and text.lower() == "none":
+                val = math.inf   # "no limit", as 'inf'
             if val is None:
                 self.fail(f"'{shown(text, 30)}' is not a number", param, ctx)
         if math.isnan(val) or (math.isinf(val) and not (self.allow_inf and val > 0)):

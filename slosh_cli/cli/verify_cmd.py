@@ -11,7 +11,13 @@ import numpy as np
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
-from slosh_cli.cli.options import NON_NEGATIVE, NUMBER, OutputFile, resolve_liquid, robot_options
+from slosh_cli.cli.options import (
+    NON_NEGATIVE,
+    NUMBER_OR_INF,
+    OutputFile,
+    resolve_liquid,
+    robot_options,
+)
 from slosh_cli.cli.robust_opts import (
     liquid_range_options,
     print_robust,
@@ -43,8 +49,9 @@ AFTER_PERIODS = 3.0
 @click.command()
 @click.argument("traj", type=click.Path(dir_okay=False))
 @liquid_range_options
-@click.option("--alpha-lim", "alpha_lim", type=NUMBER, default=None,
-              help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; none: no pass/fail).")
+@click.option("--alpha-lim", "alpha_lim", type=NUMBER_OR_INF, default=None,
+              help="Sloshing angle limit, deg (default: the file's alpha_lim_deg; 'none' or "
+                   "'inf': no pass/fail, whatever the file says).")
 @robot_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--plot", "plot_path", type=OutputFile(), default=None,
@@ -80,6 +87,8 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
     if alpha_lim is None:
         alpha_lim = tf.meta_float("alpha_lim_deg")
         lim_source = "metadata" if alpha_lim is not None else None
+    elif math.isinf(alpha_lim):   # --alpha-lim none: no pass/fail
+        alpha_lim, lim_source = None, None
     else:
         lim_source = "flag"
     if alpha_lim is not None and not (math.isfinite(alpha_lim) and 0 < alpha_lim < 90):
