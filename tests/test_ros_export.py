@@ -70,3 +70,16 @@ def test_usage_and_bad_input(cosine, tmp_path):
     assert r.exit_code == 2 and "--yaml" in r.stderr
     r = invoke("ros", ROOT / "data" / "sample_traj.csv", "--yaml", tmp_path / "x.yaml")
     assert r.exit_code == 2 and "joint positions" in r.stderr and not (tmp_path / "x.yaml").exists()
+
+
+def test_times_less_than_a_nanosecond_apart_are_refused(tmp_path):
+    """time_from_start is (sec, nanosec): two samples 0.4 ns apart got the same duration, which a
+    trajectory controller refuses; the export says which samples instead of writing it."""
+    rows = [f"{t},0,20,10,0,60,0" for t in ("0", "1", "2", "2.0000000004", "3")]
+    csv = tmp_path / "close.csv"
+    csv.write_text("t_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n" + "\n".join(rows) + "\n")
+    r = invoke("ros", csv, "--yaml", tmp_path / "x.yaml")
+    assert r.exit_code == 2, r.output
+    (line,) = r.stderr.splitlines()
+    assert "samples 3 and 4" in line and "less than 1 ns apart" in line
+    assert not (tmp_path / "x.yaml").exists()

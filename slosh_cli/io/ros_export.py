@@ -43,8 +43,16 @@ def joint_trajectory(traj: Trajectory, frame_id: str = "") -> dict:
     qd = traj.qd if traj.qd is not None else np.gradient(traj.q, t, axis=0)
     qdd = np.gradient(qd, t, axis=0)
     names = [f"joint_{i + 1}" for i in range(traj.q.shape[1])]
+    stamps = [_duration(float(tk)) for tk in t]
+    ns = np.array([d["sec"] * 1_000_000_000 + d["nanosec"] for d in stamps])
+    same = np.nonzero(np.diff(ns) <= 0)[0]
+    if same.size:   # a controller refuses a trajectory whose times do not increase
+        k = int(same[0])
+        raise InputError(f"samples {k + 1} and {k + 2} (t = {traj.t[k]:.10g} and "
+                         f"{traj.t[k + 1]:.10g} s) are less than 1 ns apart: ROS durations "
+                         "(sec, nanosec) cannot tell them apart; drop one of them", field="t_s")
     points = [{"positions": traj.q[k].tolist(), "velocities": qd[k].tolist(), "accelerations": qdd[k].tolist(),
-               "effort": [], "time_from_start": _duration(float(t[k]))} for k in range(traj.n)]
+               "effort": [], "time_from_start": stamps[k]} for k in range(traj.n)]
     return {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": frame_id}, "joint_names": names,
             "points": points}
 
