@@ -1,5 +1,7 @@
 """Physics of the liquid models: closed forms, linearisation, energy, steady state, bounds."""
 
+import math
+
 import numpy as np
 import pytest
 from scipy.interpolate import PPoly
@@ -235,3 +237,21 @@ def test_nonlinear_integration_survives_subnormal_inputs(glass):
     assert np.any(tiny < np.finfo(float).tiny)  # the case: subnormal coefficients
     y = simulate_nonlinear(glass, acc, t)
     assert np.all(np.isfinite(y)) and np.max(sloshing_angle(y[:, :3])) > 0.01
+
+
+def test_model_warns_of_a_container_given_in_mm_and_stays_finite_for_a_deep_fill():
+    """--radius 35 --fill 80 (mm typed as m) wrote a 35 m tank without a word; --fill 1e308
+    was refused as 'xi nan' (inf * 0 in the damping's deep-fill term, whose limit is 0)."""
+    from tests.conftest import invoke
+
+    r = invoke("model", "--radius", "35", "--fill", "80", "--json")
+    assert r.exit_code == 0
+    assert "give 0.035 (--radius is in m)" in r.stderr and "give 0.08 (--fill is in m)" in r.stderr
+    deep = invoke("model", "--radius", "0.04", "--fill", "1e308", "--json")
+    assert deep.exit_code == 0, deep.output
+    import json
+
+    doc = json.loads(deep.stdout)
+    shallow_limit = math.sqrt(9.80665 * 1.8412 / 0.04)
+    assert doc["omega_n"] == pytest.approx(shallow_limit, rel=1e-4) and 0 < doc["xi"] < 0.01
+    assert invoke("model", "--radius", "0.035", "--fill", "0.08").stderr == ""

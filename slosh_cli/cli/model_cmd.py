@@ -6,8 +6,12 @@ import math
 
 import click
 
-from slosh_cli.cli.common import EXIT_OK, emit_json, info
+from slosh_cli.cli.common import EXIT_OK, emit_json, info, warn
 from slosh_cli.cli.options import NUMBER, OutputFile
+
+LARGE_CONTAINER_M = 2.0
+"""m: a radius or fill above this is taken for a unit slip (mm typed as m) and warned: an IRB 140
+carries 6 kg, a glass or a ladle is centimetres to decimetres across. Tank theory still applies."""
 
 
 @click.command()
@@ -56,6 +60,10 @@ def model(radius, fill, liquid, nu, output, as_json):
         raise InputError(f"tank theory gives omega_n {omega:.4g} rad/s, xi {xi:.4g} for --radius "
                          f"{radius:g} m and --fill {fill:g} m (nu {nu_val:g} m^2/s): "
                          f"{problem[1]}; radius and fill are in m, nu in m^2/s", field=flags)
+    for flag, val in (("--radius", radius), ("--fill", fill)):
+        if val > LARGE_CONTAINER_M:
+            warn(f"{flag} {val:g} m: a container a robot carries is centimetres across; if that "
+                 f"is {val:g} mm, give {val / 1000:g} ({flag} is in m)")
     lm = LiquidModel(omega_n=omega, xi=xi)
     mf = ModelFile(model=lm, xi_is_estimate=True,
                    source=f"tank theory, upright cylinder R = {radius:g} m, h = {fill:g} m; "

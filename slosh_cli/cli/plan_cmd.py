@@ -80,7 +80,7 @@ def summary(res: PlanResult, spec, mode: str, cone: str) -> dict:
         "cycle_cpu_ms": {"p50": float(np.percentile(cpu, 50)), "p99": float(np.percentile(cpu, 99)),
                          "max": float(cpu.max())},
         "fallbacks": res.fallbacks, "generator_restarts": res.restarts,
-        "tilt_max_deg": deg(res.tilt_max),
+        "alpha_relative_to": "vertical", "tilt_max_deg": deg(res.tilt_max),
         "stops": [_stop_dict(s, names) for s in res.stops],
         "legs": [_leg_dict(leg) for leg in res.legs], "samples": res.trajectory.n,
         "sample_time_s": spec.dt,
@@ -117,18 +117,18 @@ OVERSHOOT_WARN_M = 1e-3
 (docs/plan.md); a fuzzed near-collinear path overshot 6.6 mm with --method reactive."""
 
 
-def _check_certified(traj, spec, method: str) -> None:
-    """What ``slosh verify`` will say of the trajectory about to be written: a plan it does not
-    certify is refused (nothing written). The reactive controller predicts with the linear
+def _check_certified(traj, spec, method: str):
+    """What ``slosh verify`` will say of the trajectory about to be written (its certificate;
+    None without a limit): a plan it does not certify is refused (nothing written). The reactive controller predicts with the linear
     model, which leaves out the vertical acceleration; on a fast lift the nonlinear model went
     11 % over the limit (a fuzzed path: 10.2 deg against 9.2) while the plan said 8.7."""
     if not math.isfinite(spec.alpha_lim):
-        return
+        return None
     from slosh_cli.core.certify import certify
 
     cert = certify(traj, spec.liquid, spec.alpha_lim)
     if cert.passed:
-        return
+        return cert
     worst = max(cert.models.values(), key=lambda m: m.alpha_max)
     hint = (" (--method reactive predicts with the linear model, without the vertical "
             "acceleration; the default --method optimal plans for it)" if method == "reactive"
@@ -247,7 +247,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         res = run.plan
         check_plan(res, spec.robot.limits, spec.dt, spec.alpha_lim,
                    [w.name for w in spec.waypoints], mode)
-        _check_certified(res.trajectory, spec, method)
+        cert = _check_certified(res.trajectory, spec, method)
     meta = spec.meta()
     meta["source"] = f"slosh plan {path_file} (method {method}, mode {mode}, cone {cone})"
     if box is not None:
@@ -256,7 +256,7 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     traj = res.trajectory
     if choice is not None:   # --orientation tilt kept the upright plan: say so, and the columns
         meta["orientation"] = f"tilt (the upright plan is kept: {choice.tilt_note})"
-        meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
+        meta["tilt_limit_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
         traj = dataclasses.replace(traj, rotation=spec.robot.positions(traj.q)[1])
     meta["motion_end_s"] = f"{res.motion_time:.6f}"
     csv_text = trajectory_to_csv(traj, meta)
@@ -277,6 +277,8 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
     outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method
+    result["certified_deg"] = None if cert is None else {
+        name: math.degrees(m.alpha_max) for name, m in cert.models.items()}
     for stop in result["stops"]:
         if (stop.get("overshoot_m") or 0.0) > OVERSHOOT_WARN_M:
             hint = "; --method optimal arrives without" if method == "reactive" else ""
@@ -312,6 +314,10 @@ def _print(r: dict) -> None:
     click.echo(f"alpha max          {fmt(r['alpha_max_deg'], '.2f')} deg (predicted, linear model; "
                f"limit {fmt(lim, 'g', 'none')})")
     click.echo(f"after the motion   <= {fmt(r['after_motion_bound_deg'], '.2f')} deg (free-oscillation bound)")
+    if r.get("certified_deg"):
+        c = r["certified_deg"]
+        click.echo(f"certified          {c['linear']:.3f} / {c['nonlinear']:.3f} deg (linear / "
+                   "nonlinear: what slosh verify says of the CSV)")
     click.echo(f"cone active        {100 * r['cone_active_share']:.1f} % of the cycles")
     click.echo(f"controller cycle   p50 {fmt(r['cycle_ms']['p50'])} ms, p99 {fmt(r['cycle_ms']['p99'])} ms, "
                f"worst {fmt(r['cycle_ms']['max'])} ms (wall clock; CPU time p99 {fmt(r['cycle_cpu_ms']['p99'])} ms)")

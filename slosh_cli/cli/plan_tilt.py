@@ -97,7 +97,7 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
     meta["source"] = f"slosh plan {path_file} (orientation tilt)"
     meta["orientation"] = "tilt"
     meta["tilt_planner"] = _planner_text(plan)
-    meta["tilt_max_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
+    meta["tilt_limit_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
     meta["motion_end_s"] = f"{plan.motion_time:.6f}"
     csv_text = trajectory_to_csv(traj, meta)
     rapid_text = png = None
@@ -118,6 +118,7 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
         "alpha_lim_deg": deg(spec.alpha_lim) if math.isfinite(spec.alpha_lim) else None,
         "tilt_limit_deg": deg(spec.tilt_max), "motion_time_s": plan.motion_time,
         "segment_times_s": list(plan.segment_times),
+        "alpha_max_deg": deg(float(plan.alpha_rel.max())), "alpha_relative_to": "container_axis",
         "alpha_rel_max_deg": deg(float(plan.alpha_rel.max())),
         "tilt_max_deg": deg(float(plan.tilt.max())),
         "joint_velocity_ratio": plan.joint_velocity_ratio,
@@ -134,8 +135,9 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
         return EXIT_OK
     click.echo(f"motion time        {fmt(plan.motion_time)} s (segments "
                f"{', '.join(f'{s:.3f}' for s in plan.segment_times)} s)")
-    click.echo(f"alpha_rel max      {result['alpha_rel_max_deg']:.2f} deg (nonlinear, liquid to "
-               f"container axis; limit {fmt(result['alpha_lim_deg'], 'g', 'none')})")
+    click.echo(f"alpha_rel max      {result['alpha_rel_max_deg']:.2f} deg (the larger of the "
+               f"linear and nonlinear models, liquid to container axis; limit "
+               f"{fmt(result['alpha_lim_deg'], 'g', 'none')})")
     click.echo(f"tilt max           {result['tilt_max_deg']:.2f} deg (limit {deg(spec.tilt_max):g})")
     click.echo(f"joints             velocity <= {plan.joint_velocity_ratio.max():.2f}, "
                f"acceleration <= {plan.joint_acceleration_ratio.max():.2f} of the limits")

@@ -47,7 +47,9 @@ def cylinder_damping(radius_m: float, fill_m: float, nu_m2ps: float, g: float = 
     # 1/sinh and 1/cosh from exp(-x), which cannot overflow for a deep fill (h/R of 1e9)
     e1, e2 = math.exp(-1.84 * hr), -math.expm1(-3.68 * hr)
     csch, sech = 2.0 * e1 / e2, 2.0 * e1 / (2.0 - e2)
-    corr = 1.0 + 0.318 * csch * (1.0 + (1.0 - hr) * sech)
+    # (1 - h/R) sech(1.84 h/R) -> 0 for a deep fill; written so, not inf * 0 (h/R overflowing)
+    tail = 0.0 if sech == 0.0 else (1.0 - hr) * sech
+    corr = 1.0 + 0.318 * csch * (1.0 + tail)
     return 4.98 / (2.0 * math.pi) * math.sqrt(nu_m2ps) * radius_m ** -0.75 * g ** -0.25 * corr
 
 
