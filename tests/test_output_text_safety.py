@@ -216,10 +216,12 @@ RESERVED = ["PROC", "proc", "Proc", "IF", "if", "ENDMODULE", "EndModule", "TRUE"
 MODULE_USES = ["num", "NUM", "bool", "jointtarget", "tooldata", "MoveAbsJ", "moveabsj", "WaitTime",
                "TPWrite", "Stop", "stop", "CJointT", "Abs", "EGMRunJoint", "egmident", "v1000", "fine",
                "z1", "dur", "dwell", "jt", "i", "now", "off", "conv", "egm_id", "main"]
+PREDEFINED = ["MoveL", "movej", "SetDO", "tool0", "WOBJ0", "load0", "z10", "v200", "pi", "Offs",
+              "ERR_WAIT_MAXTIME", "EGMGetState", "speeddata"]
 
 
 @pytest.mark.parametrize("egm", [False, True], ids=["replay", "egm"])
-@pytest.mark.parametrize("name", RESERVED + MODULE_USES)
+@pytest.mark.parametrize("name", RESERVED + MODULE_USES + PREDEFINED)
 def test_name_refuses_reserved_words_and_module_names(joint_csv, tmp_path, name, egm):
     out = joint_csv
     mod = tmp_path / "k.mod"

@@ -89,6 +89,35 @@ reference manual - RAPID Instructions, Functions and Data types), the modules' o
 variables, and ``main`` (the cell's own entry procedure, beside which the module loads)."""
 
 
+PREDEFINED_NAMES = frozenset(n.upper() for n in """
+    MoveL MoveJ MoveC MoveAbsJ MoveExtJ MoveLDO MoveJDO MoveCDO MoveLSync MoveJSync MoveCSync
+    SearchL SearchC SearchExtJ TriggL TriggJ TriggC StartMove StopMove StorePath RestoPath
+    ClearPath ConfJ ConfL SingArea VelSet AccSet PathAccLim WorldAccLim GripLoad MechUnitLoad
+    ActUnit DeactUnit EOffsOn EOffsOff EOffsSet PDispOn PDispOff PDispSet
+    Set Reset SetDO SetAO SetGO PulseDO InvertDO WaitDI WaitDO WaitAI WaitAO WaitGI WaitGO
+    WaitUntil WaitTime WaitRob WaitSyncTask Stop Break ExitCycle Exit Return Load UnLoad
+    TPWrite TPErase TPReadFK TPReadNum TPShow UIMsgBox UINumEntry ErrWrite ErrLog ErrRaise
+    Incr Decr Add Clear ClkReset ClkStart ClkStop ClkRead IDelete IDisable IEnable ISignalDI
+    ISignalDO ITimer Open Close Write WriteBin WriteStrBin ReadNum ReadStr CallByVar
+    Abs Sqrt Sin Cos Tan ASin ACos ATan ATan2 Exp Pow Round Trunc Dim Present Offs RelTool
+    CRobT CJointT CPos CTool CWobj CalcJointT CalcRobT DefFrame DefDFrame Distance OrientZYX
+    EulerZYX PoseInv PoseMult PoseVect NumToStr StrToVal ValToStr StrLen StrPart StrFind
+    GetTime CDate CTime DInput DOutput AInput AOutput GInput GOutput TestDI OpMode RunMode
+    tool0 wobj0 load0 fine vmax pi reg1 reg2 reg3 reg4 reg5 clock1 high low edge
+    bool num dnum string byte pos orient pose confdata robtarget jointtarget robjoint extjoint
+    speeddata zonedata tooldata wobjdata loaddata intnum errnum signaldi signaldo signalai
+    signalao signalgi signalgo clock iodev triggdata stoppointdata
+""".split())
+"""Predefined names of the IRC5 (ABB, Technical reference manual - RAPID Instructions,
+Functions and Data types): the procedure is global, so one of these names would hide the
+system's routine or datum in every module of the task (a cell's main module calling MoveL
+would call the replay). Not the whole manual: its common motion, I/O, flow, arithmetic and
+pendant routines, the predefined data and the data types; with :data:`PREDEFINED_PATTERNS`."""
+PREDEFINED_PATTERNS = re.compile(r"(V\d+|Z\d+|ERR_\w+|EGM\w*)", re.IGNORECASE)
+"""Families of predefined names: speeddata v5 ... v7000, zonedata z0 ... z200, the error
+numbers ERR_..., the EGM option's routines and data (EGMRunJoint, EGM_STOP_HOLD, ...)."""
+
+
 @dataclass(frozen=True)
 class ToolData:
     """The RAPID ``tooldata``: TCP offset on tool0 (m, rotation as URDF rpy deg), payload mass
@@ -125,7 +154,8 @@ def _q(v: float) -> str:
 
 _VALID_NAME = (f"a RAPID identifier of at most {NAME_MAX} characters (a letter, then letters, "
                "digits or _), in any case neither a RAPID reserved word (PROC, IF, TRUE, ...) nor "
-               "a name the module uses (num, MoveAbsJ, at_stop, ...)")
+               "a name the module uses (num, MoveAbsJ, at_stop, ...), nor a predefined RAPID "
+               "name (MoveL, SetDO, tool0, v1000, z10, ...)")
 
 
 def check_name(name: str, field: str = "--name") -> str:
@@ -136,8 +166,11 @@ def check_name(name: str, field: str = "--name") -> str:
         raise InputError(f"the procedure name must be {_VALID_NAME}, got '{shown_name}'", field=field)
     for ident in (name, *(name + s for s in SUFFIXES)):
         word = ident.upper()   # RAPID is case-insensitive: PROC, Proc and proc are one word
-        if word in RESERVED_WORDS or word in MODULE_NAMES:
-            what = "a RAPID reserved word" if word in RESERVED_WORDS else "a name the module uses"
+        predefined = word in PREDEFINED_NAMES or PREDEFINED_PATTERNS.fullmatch(word)
+        if word in RESERVED_WORDS or word in MODULE_NAMES or predefined:
+            what = ("a RAPID reserved word" if word in RESERVED_WORDS else
+                    "a name the module uses" if word in MODULE_NAMES else
+                    "a predefined RAPID name (a global procedure would hide it in every module)")
             made = "" if ident == name else f" (the name makes '{ident}')"
             raise InputError(f"'{ident}' is {what}{made}; the procedure name must be {_VALID_NAME}",
                              field=field)
@@ -268,6 +301,8 @@ __all__ = [
     "ZONE",
     "ToolData",
     "MODULE_NAMES",
+    "PREDEFINED_NAMES",
+    "PREDEFINED_PATTERNS",
     "NAME_MAX",
     "RESERVED_WORDS",
     "check_name",
