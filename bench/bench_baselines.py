@@ -189,15 +189,15 @@ def toppra_path(spec, alpha: float):
         t0 += r.time
         seg = [tgt]
     cat = [np.concatenate([p[k] for p in pieces]) for k in range(5)]
-    # uniform resampling at dt (segments end on their own grids)
-    t = np.arange(0.0, cat[0][-1] + 1e-9, spec.dt)
-    if t[-1] < cat[0][-1] - 1e-9:
-        t = np.append(t, cat[0][-1])
-    interp = lambda y: np.column_stack([np.interp(t, cat[0], y[:, j]) for j in range(y.shape[1])])  # noqa: E731
-    traj = Trajectory(t=t, position=interp(cat[1]), yaw=np.interp(t, cat[0], cat[2]),
-                      velocity=interp(cat[3]), acceleration=interp(cat[4]))
-    tg = np.interp(t, cat[0], np.concatenate(tgs)).round().astype(int)
-    return traj, tg
+    # toppra's own samples (each segment on its grid of steps <= dt): positions, velocities and
+    # accelerations of one motion. Resampled at dt by linear interpolation the positions were a
+    # polyline whose second differences contradict the acceleration columns (verify refuses that)
+    # Without its accelerations: TOPP-RA's are constant between its gridpoints and jump there,
+    # inside the sample steps, so at a sharp corner (l_shape) the value at a sample is not what
+    # the positions' second difference shows and verify refuses the columns; the positions'
+    # spline is the motion verify certifies, as for any position-only file
+    traj = Trajectory(t=cat[0], position=cat[1], yaw=cat[2], velocity=cat[3])
+    return traj, np.concatenate(tgs)
 
 
 def gsft_on_robot(spec, slow: float = 1.0):
