@@ -106,3 +106,14 @@ def test_auto_roi_does_not_take_the_inner_wall():
     depth, k, _ = _case("tilt35_deep")
     with pytest.raises(IdentificationError, match="--roi"):
         find_surface(depth, k)
+
+
+def test_a_failed_search_names_the_depth_its_depth_units_give():
+    """Depth units read wrongly (2000 per m for a 1 mm recording) halve every depth step the
+    search measures in metres; the refusal says what depth the units put the scene at."""
+    from slosh_cli.core.identify.roi import _not_found
+
+    depth = np.zeros((4, 4))
+    depth[1:3, 1:3] = 0.4
+    assert "median depth, with these depth units: 0.4 m" in str(_not_found(depth))
+    assert "median depth" not in str(_not_found(np.zeros((4, 4))))

@@ -154,7 +154,9 @@ def _check_certified(traj, spec, method: str):
                    "(default: tight for --method optimal, envelope for --method reactive).")
 @click.option("--mode", type=click.Choice(["consistent", "paper"]), default="consistent", show_default=True,
               help="consistent: generator limits made consistent with the slosh and joint limits "
-                   "(arrives without overshoot); paper: exactly as published.")
+                   "(arrives without overshoot); paper: exactly as published (with --method "
+                   "optimal only its envelope cone, which bounds a diagonal move's oscillation "
+                   "more loosely).")
 @click.option("--method", type=click.Choice(["optimal", "reactive"]), default="optimal", show_default=True,
               help="optimal: the fastest plan 'slosh verify' certifies (the minimum-time container "
                    "trajectory, certified, then tracked; planned once before the robot moves). "

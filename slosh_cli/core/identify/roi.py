@@ -101,17 +101,17 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
         if best is None or plane.sum() > best[0]:
             best = (int(plane.sum()), dist, rmax)
     if best is None or best[2] * fraction < 2.0:
-        raise _not_found()
+        raise _not_found(d)
     area, dist, rmax = best
     margin = max((1.0 - fraction) * rmax + 1.0, min_margin_px)
     inner = (dist >= margin).astype(np.uint8)
     n_in, lab_in, st_in, _ = cv2.connectedComponentsWithStats(inner, connectivity=4)
     if n_in < 2:
-        raise _not_found()
+        raise _not_found(d)
     keep = 1 + int(np.argmax(st_in[1:, cv2.CC_STAT_AREA]))
     mask = lab_in == keep
     if mask.sum() < 12:
-        raise _not_found()
+        raise _not_found(d)
     rows, cols = np.nonzero(mask)
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cnt = max(contours, key=len)
@@ -222,7 +222,12 @@ def cavity_share(d: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, int
     return None
 
 
-def _not_found() -> IdentificationError:
+def _not_found(depth_m: np.ndarray) -> IdentificationError:
+    """The refusal, with the scene's median depth: the search's steps and tolerances are in
+    metres, so depth units read wrongly (2000 per m for 1 mm units) also end here."""
+    valid = depth_m[depth_m > 0]
+    seen = (f" (the scene's median depth, with these depth units: {float(np.median(valid)):.3g} "
+            "m; if that is wrong, give --depth-scale UNITS_PER_M)" if valid.size else "")
     return IdentificationError(
-        "could not find the liquid surface automatically (no flat region enclosed by a rim); "
-        "give --roi CX,CY,R in pixels (check it with --preview OUT.png)")
+        "could not find the liquid surface automatically (no flat region enclosed by a rim)"
+        f"{seen}; give --roi CX,CY,R in pixels (check it with --preview OUT.png)")
