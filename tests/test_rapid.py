@@ -115,7 +115,7 @@ def test_plan_rapid_module_fits_a_cell(sample):
     _check_guard_and_local(text, "slosh_glass_move")
     # tooldata: TCP 100 mm along tool0 z, container z up (rpy 180,0,0), mass and cog from the path file
     assert "LOCAL PERS tooldata slosh_glass_move_tool := [TRUE,[[0,0,100],[0,1,0,0]],[0.6,[0,0,80],[1,0,0,0],0,0,0]];" in text
-    assert "carries no tool mass" not in stderr and "ASSUMED" not in text
+    assert "no tool mass for" not in stderr and "ASSUMED" not in text
     assert "alpha_max 14.255 deg (linear)" in text and "limit 15 deg: PASS" in text
     assert "NOT the certified motion" in text
 
@@ -131,13 +131,23 @@ def test_every_spacing_keeps_the_stops_and_no_short_move(sample, tmp_path, spaci
     d = _check_timing_and_zones(text, read_trajectory(out), [s["time_s"] for s in summary["stops"]], 0.024)
     assert np.max(d["dur"]) <= spacing + 0.024 + 1e-9
     _check_guard_and_local(text, "carry_glass")
+    assert "error 50078" not in r.stderr
+
+
+def test_a_spacing_below_the_shortest_move_is_warned(sample, tmp_path):
+    """--spacing 0.004 keeps a point per sample (the shortest move follows the spacing): written,
+    with a warning that the controller may not keep up with moves that short."""
+    out, _, _, _ = sample
+    r = invoke("rapid", out, "-o", tmp_path / "d.mod", "--spacing", "0.004")
+    assert r.exit_code == 0, r.output
+    assert "error 50078" in r.stderr and (tmp_path / "d.mod").exists()
 
 
 def test_a_rest_is_a_fine_point_with_a_wait_and_the_default_mass_warns(dwell_traj, tmp_path):
     mod = tmp_path / "dwell.mod"
     r = invoke("rapid", dwell_traj, "-o", mod, "--json")
     assert r.exit_code == 0, r.output
-    assert "carries no tool mass" in r.stderr and "assumes 1 kg at the container frame" in r.stderr
+    assert "no tool mass for" in r.stderr and "assumes 1 kg at the container frame" in r.stderr
     text = mod.read_text()
     assert_rapid_ok(text)
     assert "mass 1 kg (ASSUMED" in text
