@@ -267,3 +267,20 @@ def test_alpha_lim_none_drops_the_files_limit(spelling):
     doc = json.loads(r.stdout)
     assert doc["pass"] is None and doc["alpha_lim_deg"] is None
     assert invoke("verify", SAMPLE, "--alpha-lim", "1").exit_code == 1
+
+
+def test_an_upside_down_container_is_warned_with_the_tools_rotation(tmp_path):
+    """--tool X,Y,Z (rotation 0) on the IRB 140, whose flange points down, turns the container
+    upside down: 180 deg FAIL, which now comes with a warning naming the tool's rotation."""
+    from slosh_cli.io.traj_csv import read_trajectory
+
+    tf = read_trajectory(SAMPLE)
+    assert tf.traj.q is None   # positions only: no rotation, no warning
+    r = invoke("verify", SAMPLE)
+    assert "from upright" not in r.stderr
+    joint = tmp_path / "joints.csv"
+    plan = invoke("plan", DATA / "sample_path.yaml", "-o", joint, "--method", "reactive", "--quiet")
+    assert plan.exit_code == 0, plan.output
+    r = invoke("verify", joint, "--tool", "0,0,0.1")
+    assert r.exit_code == 1 and "starts 180 deg from upright" in r.stderr
+    assert "from upright" not in invoke("verify", joint).stderr

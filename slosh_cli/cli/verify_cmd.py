@@ -117,6 +117,11 @@ def verify(traj, model_path, omega_n, xi, robust_k, alpha_lim, robot, flange, to
                          field="--robust" if robust_k is not None else "--omega-n")
     for w in cert.warnings:
         warn(f"{traj}: {w}")
+    if fc.rotations is not None and fc.rotations[0][2, 2] < 0.0:
+        start_tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(fc.rotations[0][2, 2])))))
+        warn(f"{traj}: the container starts {start_tilt:.0f} deg from upright (its z axis points "
+             "down): check the tool's rotation (--tool X,Y,Z,ROLL,PITCH,YAW or the '# tool:' "
+             "line; for a flange pointing down, as the IRB 140's at rest, 180,0,0 turns z up)")
     for v in violations or ():
         warn(f"{traj}: {_violation_text(tf, v)}")
     if plot_path is not None:
