@@ -94,8 +94,10 @@ def check_segment_samples(max_time: float, dt: float) -> None:
     if n > MAX_SEGMENT_SAMPLES:
         raise _refuse(f"--max-time {max_time:g} s at --dt {dt:g} s allows {n:.3g} samples per "
                       f"segment; the minimum-time problems are limited to {MAX_SEGMENT_SAMPLES} "
-                      f"samples (each problem is solved several times in the search): raise --dt (>= "
-                      f"{max_time / MAX_SEGMENT_SAMPLES:.2g} s) or lower --max-time",
+                      f"samples (each problem is solved several times in the search): "
+                      + (f"raise --dt (>= {max_time / MAX_SEGMENT_SAMPLES:.2g} s) or lower "
+                         "--max-time" if max_time / MAX_SEGMENT_SAMPLES <= 1.0 else
+                         f"lower --max-time (<= {MAX_SEGMENT_SAMPLES * dt:.3g} s at this --dt)"),
                       "--max-time/--dt")
 
 

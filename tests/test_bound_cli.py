@@ -155,3 +155,13 @@ def test_infeasible_and_bad_input_exit_2(path_file, tmp_path):
     bad.write_text(PATH.replace("acceleration: 5.0", "acceleration: -5.0"))
     r = run(str(bad))
     assert r.exit_code == 2 and r.stderr.startswith("error:")
+
+
+def test_a_coarse_dt_is_warned_and_a_max_time_suggestion_stays_possible(path_file):
+    """--dt above a quarter of the slosh period samples the angle too sparsely to mean much,
+    and --max-time 1e308 suggested a --dt of 3e303 s where --dt must be <= 1 s."""
+    r = run(path_file, "--dt", "0.1")
+    assert r.exit_code == 0 and "less than 4 times per slosh period" in r.stderr
+    r = run(path_file, "--max-time", "1e308")
+    assert r.exit_code == 2 and "lower --max-time (<= 300 s at this --dt)" in r.stderr
+    assert "warning" not in run(path_file).stderr

@@ -110,3 +110,20 @@ def test_cli_bad_input(tmp_path):
     assert r.exit_code == 2 and "xi" in r.stderr and not (tmp_path / "a").exists()
     r = run("synth", tmp_path / "b", "--omega-n", 21.2, "--xi", 0.01, "--crop", "500,400,100,100")
     assert r.exit_code == 2 and "--crop" in r.stderr and not (tmp_path / "b").exists()
+
+
+def test_synth_warns_of_a_recording_that_cannot_show_its_truth(tmp_path):
+    """An aliased slosh (999 rad/s at 30 fps), a record ending before the shake does, and a crop
+    without the glass were written without a word."""
+    from tests.conftest import invoke
+
+    cases = [(["--omega-n", "999", "--duration", "1"], "shows an alias"),
+             (["--omega-n", "21", "--duration", "0.3"], "no free decay in it"),
+             (["--omega-n", "21", "--duration", "1", "--crop", "0,0,20,20"], "outside the 20x20")]
+    for k, (args, said) in enumerate(cases):
+        r = invoke("synth", tmp_path / f"r{k}", "--xi", "0.01", "--quiet", *args)
+        assert r.exit_code == 0, r.output
+        assert said in r.stderr, (args, r.stderr)
+    r = invoke("synth", tmp_path / "ok", "--omega-n", "21", "--xi", "0.01", "--duration", "2",
+               "--quiet")
+    assert r.exit_code == 0 and "warning" not in r.stderr

@@ -8,7 +8,7 @@ import click
 import numpy as np
 
 from slosh_cli import budget
-from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info
+from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, warn
 from slosh_cli.cli.options import NUMBER, NUMBER_OR_INF
 from slosh_cli.cli.robust_opts import bound_liquids, box_dict, box_options, spec_with_box
 from slosh_cli.errors import InputError
@@ -74,7 +74,11 @@ def bound(path_file, alpha_lim, dt, terminal, use_jerk, max_time, box_omega_n, b
                                 what="a segment", flag="--alpha-lim",
                                 time_flag="--max-time")
     t_min = min_path_time(spec.waypoints, spec.start_task(), spec.limits)
-    if t_min / dt > SLOW_SAMPLES:   # each SOCP grows with the samples: say so before minutes pass
+    if math.isfinite(spec.alpha_lim) and dt > spec.liquid.period / 4:
+        warn(f"--dt {dt:g} s samples the angle less than 4 times per slosh period "
+             f"({spec.liquid.period:.3g} s): the bound holds for motions sampled so coarsely "
+             "only, between samples the angle is free")
+    if t_min / dt > SLOW_SAMPLES and t_min <= max_time:   # each SOCP grows with the samples
         info(f"bound: the segments need at least {t_min:.4g} s of motion ({t_min / dt:.0f} samples "
              f"at --dt {dt:g} s): this takes minutes (a larger --dt is faster)", quiet=as_json)
     lim = spec.alpha_lim

@@ -7,7 +7,7 @@ import math
 import click
 
 from slosh_cli import budget
-from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress
+from slosh_cli.cli.common import EXIT_OK, emit_json, info, progress, warn
 from slosh_cli.cli.options import NUMBER, SEED, OutputFile
 from slosh_cli.errors import InputError, ModelError
 from slosh_cli.io.csv_table import parse_numbers
@@ -46,6 +46,24 @@ def _pair(text: str | None) -> tuple[float, float]:
     if vals is None or len(vals) != 2:
         raise InputError(f"--shake-end must be DX,DY in metres, got '{text}'", field="--shake-end")
     return (vals[0], vals[1])
+
+
+def _render_warnings(cfg, scene, roi, k) -> list[str]:
+    """What makes the recording unable to show its truth: an aliased slosh, a record that ends
+    before the free decay, a glass outside the (cropped) image."""
+    out = []
+    f = cfg.omega_n / (2 * math.pi)
+    if f >= cfg.fps / 2:
+        out.append(f"the slosh ({f:.3g} Hz) is at or above half the frame rate ({cfg.fps:g} fps): "
+                   "the recording shows an alias of it")
+    if scene.excite_end >= cfg.duration:
+        out.append(f"the recording ({cfg.duration:g} s) ends before the shake does "
+                   f"({scene.excite_end:.3g} s): there is no free decay in it")
+    cx, cy, r = roi
+    if not (0 <= cx < k.width and 0 <= cy < k.height):
+        out.append(f"the glass's surface (centre {cx:.0f},{cy:.0f} px) is outside the "
+                   f"{k.width}x{k.height} image")
+    return out
 
 
 @click.command("synth")
@@ -149,6 +167,8 @@ def synth(out_dir, omega_n, xi, duration, fps, distance, camera_tilt_deg, radius
     }
     if with_roi:
         meta["roi"] = {"circle": [round(v, 3) for v in roi]}
+    for w in _render_warnings(cfg, scene, roi, k):
+        warn(w)
 
     def frames():
         with progress(range(len(scene.t)), length=len(scene.t), label="rendering", quiet=quiet) as bar:
