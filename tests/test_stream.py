@@ -254,3 +254,27 @@ def test_the_headers_millisecond_clock_is_unwrapped_across_its_uint32_wrap():
     msg.header.tm = 12
     msg.feedBack.time.sec, msg.feedBack.time.usec = 7, 250000
     assert clock(msg) == 7.25
+
+
+def test_the_simulated_controller_ends_its_session_when_the_pc_stops_answering():
+    """As EGMSetupUC's \\CommTimeout (1 s) ends a controller's session: a PC that answered for
+    0.2 s and went away leaves the simulation running ~1 s more, not its whole --duration."""
+    import time
+
+    from abb_robot_client._egm_protobuf import egm_pb2
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as pc:
+        pc.bind((LOOPBACK, 0))
+        pc.settimeout(2.0)
+        sim = SimulatedIrc5(pc.getsockname()[1], SimOptions(q0_deg=START, max_time=20.0))
+        sim.start()
+        answer = egm_pb2.EgmSensor()
+        answer.planned.joints.joints.extend(START)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 0.2:
+            _, addr = pc.recvfrom(65536)
+            pc.sendto(answer.SerializeToString(), addr)
+        sim.join(5.0)
+        ended = time.monotonic() - t0
+    assert not sim._thread.is_alive() and sim.error is None
+    assert 1.0 <= ended < 3.0, ended

@@ -35,7 +35,9 @@ def _check_start(q0_deg: tuple[float, ...]) -> None:
 @click.option("--at-start-of", "traj", type=click.Path(dir_okay=False), default=None,
               help="Put the simulated robot at the first sample of this trajectory CSV.")
 @click.option("--start-deg", default=None, metavar="Q1,..,Q6", help="Start joints, deg (instead of --at-start-of).")
-@click.option("--duration", default=30.0, show_default=True, type=SECONDS, help="s after which it stops by itself.")
+@click.option("--duration", default=30.0, show_default=True, type=SECONDS,
+              help="s after which it stops by itself; earlier, 1 s after the PC's answers stop "
+                   "(as EGMSetupUC's \\CommTimeout ends a controller's session).")
 @click.option("--drop", default=0.0, show_default=True, type=click.FloatRange(0.0, 0.99),
               help="Share of messages lost each way (seeded).")
 @click.option("--seed", default=0, show_default=True, type=SEED)
@@ -44,7 +46,8 @@ def _check_start(q0_deg: tuple[float, ...]) -> None:
 @click.option("--lp-hz", default=100.0, show_default=True, type=POSITIVE, help="Speed command filter bandwidth, Hz.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout at the end.")
 def egm_sim(port, traj, start_deg, duration, drop, seed, silent_after, kp, lp_hz, as_json):
-    """Run a SIMULATED IRC5 EGM controller (joint mode) on 127.0.0.1 for --duration seconds.
+    """Run a SIMULATED IRC5 EGM controller (joint mode) on 127.0.0.1 for --duration seconds
+    (or until the PC has not answered for 1 s).
 
     Sends EgmRobot every 4 ms to 127.0.0.1:PORT and follows the EgmSensor answers with a
     first-order lag, speed feed-forward, a low-pass filter and the IRB 140's speed limits. It is a

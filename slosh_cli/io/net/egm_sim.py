@@ -48,6 +48,9 @@ class SimOptions:
     ``reply_wait`` > 0: after each message, wait up to that long for the answer before the next
     cycle (an ideal link: no answer misses its cycle unless dropped; the simulated clock then runs
     behind the wall clock). 0: real time, as the controller, which never waits.
+    ``comm_timeout``: once answers have come, the session ends when none came for this long (s,
+    of its clock), as EGMSetupUC's \\CommTimeout (1 s by default) ends the controller's; None:
+    it runs on to ``max_time``.
     """
 
     q0_deg: tuple[float, ...]
@@ -61,6 +64,7 @@ class SimOptions:
     max_time: float = 60.0
     max_messages: int | None = None
     reply_wait: float = 0.0
+    comm_timeout: float | None = 1.0
 
     def __post_init__(self) -> None:
         if len(self.q0_deg) != len(self.v_max_deg):
@@ -169,6 +173,7 @@ class SimulatedIrc5:
         if o.max_messages is not None:
             n_max = min(n_max, o.max_messages)
         next_wall = time.monotonic()
+        answered_at = None   # its clock's time of the last answer
         for k in range(n_max):
             if self._stop.is_set():
                 return
@@ -180,8 +185,13 @@ class SimulatedIrc5:
             t = k * o.cycle
             before = self.received - self.dropped_in
             q_ref, qd_ref = self._latest_reference(q_ref, qd_ref)
-            if before > 0 and self.received - self.dropped_in == before and not self._silent.is_set():
+            if self.received - self.dropped_in > before:
+                answered_at = t
+            elif before > 0 and not self._silent.is_set():
                 self.missed += 1
+            if (o.comm_timeout is not None and answered_at is not None
+                    and t - answered_at >= o.comm_timeout):
+                return   # the PC went away: the controller ends the session
             s = joint_mode_step(self.params, s, q_ref, qd_ref)
             self.history.append((t, s.q.copy(), q_ref.copy()))
             silent = self._silent.is_set() or (o.silent_after is not None and t >= o.silent_after)
