@@ -57,3 +57,9 @@ def test_identify_refuses_a_recording_too_slow_for_its_glass(tmp_path):
     assert r.exit_code == 2 and r.stdout == ""
     (line,) = r.stderr.splitlines()
     assert line.startswith("error: ") and "is an alias: tank theory gives 3.379 Hz" in line
+
+
+def test_a_fast_slosh_just_below_nyquist_is_kept_when_its_alias_is_no_slosh():
+    """40 rad/s (6.37 Hz) at 15 fps: 2.36 frames per period, but the alias (8.63 Hz) is faster
+    than any container sloshes (SLOSH_MAX_HZ): identified as it is, without a word."""
+    assert check_sampling(_times(15.0), 40.0) == ()

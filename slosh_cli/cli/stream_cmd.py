@@ -80,7 +80,7 @@ def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, s
     cert, model, lim = _certificate(tf, traj, uncertified, quiet)
     plan = JointPlan.from_trajectory(tf.traj)
     result = _run(plan, opts, host, port, silence_ms / 1000.0, wait_robot, quiet)
-    report = _report(result, plan, traj, cert)
+    report = _report(result, plan, traj, cert, tf.meta_float("motion_end_s"))
     log_text = _log_text(result, tf, traj)
     report["log"] = _write_log(result, log_text, log_path) if log_path else None
     executed = _executed(result, log_text, model, lim, quiet)
@@ -149,12 +149,15 @@ def _run(plan, opts, host, port, silence, wait_robot, quiet):
             signal.signal(signal.SIGINT, previous)
 
 
-def _report(res, plan, traj, cert) -> dict:
+def _report(res, plan, traj, cert, motion_end: float | None = None) -> dict:
     from slosh_cli.core.execute.compare import deviation
 
     s, st = res.state, res.stats
     out = {"file": str(traj), "ok": s.ok, "reason": s.reason or None, "started": s.started,
-           "motion_time_s": plan.duration,
+           # the motion as planned (the CSV's motion_end_s), and all that was streamed (the
+           # planned settling hold after it included)
+           "motion_time_s": plan.duration if motion_end is None else motion_end,
+           "streamed_s": plan.duration,
            "executed_until_s": float(res.t[-1]) if res.t.size else None,
            "robot": None if res.peer is None else f"{res.peer[0]}:{res.peer[1]}",
            "messages": {"received": st.received, "answered": st.answered, "lost": st.lost,
@@ -232,7 +235,7 @@ def _print(r: dict) -> None:
     m = r["messages"]
     click.echo(f"{r['file']} -> robot {r['robot'] or '-'}")
     state = "streamed to the end" if r["ok"] else f"NOT completed: {r['reason']}"
-    click.echo(f"  motion      {r['motion_time_s']:.3f} s, {state}")
+    click.echo(f"  motion      {r['motion_time_s']:.3f} s ({r['streamed_s']:.3f} s streamed), {state}")
     click.echo(f"  messages    {m['received']} received, {m['answered']} answered, {m['lost']} lost, "
                f"{m['late']} late, {m['skipped']} skipped; longest gap {m['max_gap_ms']:.1f} ms, "
                f"slowest answer {m['max_answer_ms']:.2f} ms")

@@ -11,7 +11,8 @@ does not rescue it. So:
 * an alias that tank theory matches, the slosh found not: refused, the recording is too slow
   for this container;
 * without tank theory, a slosh found with fewer than :data:`MIN_FRAMES_PER_PERIOD` frames per
-  period, so near the Nyquist limit that it and its first alias are alike: refused;
+  period, so near the Nyquist limit that it and its first alias are alike, when that alias is
+  a plausible slosh too: refused;
 * an alias that is still a plausible slosh of a container (below :data:`SLOSH_MAX_HZ`): a
   warning naming it; a frame rate above twice the slosh frequency (30 fps for a glass) rules it
   out.
@@ -70,6 +71,8 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
                 f"the slosh found ({f:.3f} Hz, omega_n {omega:.3f} rad/s) is an alias: tank "
                 f"theory gives {fe:.3f} Hz, which {fs:.3g} frames/s show at {f:.3f} Hz; record "
                 f"at {_fps_needed(fe)} frames/s or more")
+    if not near:
+        return ()          # every alias is faster than a container sloshes
     per_period = fs / f
     if per_period < MIN_FRAMES_PER_PERIOD:
         raise IdentificationError(
@@ -77,8 +80,6 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
             f"{fs:.3g} frames/s: so near the Nyquist limit ({fs / 2:.3g} Hz) it cannot be told "
             f"from its alias at {fs - f:.3f} Hz; give the container (--radius, --fill) to tell "
             f"them apart, or record at {_fps_needed(max(f, fs - f))} frames/s or more")
-    if not near:
-        return ()
     listed = ", ".join(f"{2 * math.pi * g:.2f}" for g in near)
     return (f"at {fs:.3g} frames/s a slosh at omega_n {listed} rad/s would look the same as the "
             f"{omega:.2f} rad/s found (aliasing): check it against tank theory (--radius, "
