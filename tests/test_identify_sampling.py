@@ -63,3 +63,12 @@ def test_a_fast_slosh_just_below_nyquist_is_kept_when_its_alias_is_no_slosh():
     """40 rad/s (6.37 Hz) at 15 fps: 2.36 frames per period, but the alias (8.63 Hz) is faster
     than any container sloshes (SLOSH_MAX_HZ): identified as it is, without a word."""
     assert check_sampling(_times(15.0), 40.0) == ()
+
+
+def test_tank_theory_matching_nothing_is_warned():
+    """50 rad/s at 12 fps with a glass whose tank theory is 21.2 rad/s: found at 25.4, matching
+    neither tank theory nor an alias below 7 Hz: exit 0 used to be silent."""
+    warnings = check_sampling(_times(12.0), 25.41, expected_omega=21.23)
+    assert len(warnings) == 1 and "1.20 x tank theory's (21.23 rad/s)" in warnings[0]
+    both = check_sampling(_times(8.0), 10.27, expected_omega=21.23)
+    assert len(both) == 2 and "check it against tank theory" not in both[1]

@@ -15,7 +15,9 @@ does not rescue it. So:
   a plausible slosh too: refused;
 * an alias that is still a plausible slosh of a container (below :data:`SLOSH_MAX_HZ`): a
   warning naming it; a frame rate above twice the slosh frequency (30 fps for a glass) rules it
-  out.
+  out;
+* tank theory matching neither the slosh found nor an alias: a warning (a wrong radius or
+  fill, a container that is no cylinder, or a slosh faster than any alias considered).
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
     fs = frame_rate(t)
     f = omega / (2 * math.pi)
     near = aliases(f, fs)
+    theory: tuple[str, ...] = ()
     if expected_omega is not None:
         fe = expected_omega / (2 * math.pi)
         off = abs(f - fe) / fe
@@ -71,8 +74,11 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
                 f"the slosh found ({f:.3f} Hz, omega_n {omega:.3f} rad/s) is an alias: tank "
                 f"theory gives {fe:.3f} Hz, which {fs:.3g} frames/s show at {f:.3f} Hz; record "
                 f"at {_fps_needed(fe)} frames/s or more")
+        theory = (f"the omega_n found is {omega / expected_omega:.2f} x tank theory's "
+                  f"({expected_omega:.2f} rad/s): check the container's radius and fill, and "
+                  f"that the frame rate ({fs:.3g} frames/s) is over four times the slosh's",)
     if not near:
-        return ()          # every alias is faster than a container sloshes
+        return theory      # every alias is faster than a container sloshes
     per_period = fs / f
     if per_period < MIN_FRAMES_PER_PERIOD:
         raise IdentificationError(
@@ -81,9 +87,10 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
             f"from its alias at {fs - f:.3f} Hz; give the container (--radius, --fill) to tell "
             f"them apart, or record at {_fps_needed(max(f, fs - f))} frames/s or more")
     listed = ", ".join(f"{2 * math.pi * g:.2f}" for g in near)
-    return (f"at {fs:.3g} frames/s a slosh at omega_n {listed} rad/s would look the same as the "
-            f"{omega:.2f} rad/s found (aliasing): check it against tank theory (--radius, "
-            f"--fill), or record at {_fps_needed(max(near))} frames/s or more",)
+    check = "" if theory else "check it against tank theory (--radius, --fill), or "
+    return theory + (f"at {fs:.3g} frames/s a slosh at omega_n {listed} rad/s would look the "
+                     f"same as the {omega:.2f} rad/s found (aliasing): {check}record at "
+                     f"{_fps_needed(max(near))} frames/s or more",)
 
 
 def _fps_needed(f: float) -> int:
