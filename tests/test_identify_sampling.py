@@ -33,7 +33,7 @@ def test_the_aliases_are_the_frequencies_that_give_the_same_samples():
 
 def test_tank_theory_refuses_an_alias_and_confirms_a_true_slosh():
     t = _times(6.0)
-    with pytest.raises(IdentificationError, match="is an alias: tank theory gives 3.379 Hz"):
+    with pytest.raises(IdentificationError, match="alias at 3.382 Hz, which tank theory's 3.379"):
         check_sampling(t, TWO_PI * 2.62, expected_omega=21.23)
     assert check_sampling(_times(10.0), 21.20, expected_omega=21.23) == ()
 
@@ -56,7 +56,7 @@ def test_identify_refuses_a_recording_too_slow_for_its_glass(tmp_path):
     r = invoke("identify", rec, "--json")
     assert r.exit_code == 2 and r.stdout == ""
     (line,) = r.stderr.splitlines()
-    assert line.startswith("error: ") and "is an alias: tank theory gives 3.379 Hz" in line
+    assert line.startswith("error: ") and "which tank theory's 3.379 Hz matches better" in line
 
 
 def test_a_fast_slosh_just_below_nyquist_is_kept_when_its_alias_is_no_slosh():
@@ -72,3 +72,16 @@ def test_tank_theory_matching_nothing_is_warned():
     assert len(warnings) == 1 and "1.20 x tank theory's (21.23 rad/s)" in warnings[0]
     both = check_sampling(_times(8.0), 10.27, expected_omega=21.23)
     assert len(both) == 2 and "check it against tank theory" not in both[1]
+
+
+def test_an_alias_nearer_tank_theory_than_the_slosh_found_is_refused_even_inside_the_band():
+    """6.6 fps, a glass sloshing at 3.61 Hz (tank theory 3.38 Hz, 7 % off) shows 2.99 Hz, 11.5 %
+    from theory: inside the 15 % band, it was accepted silently (18.79 +- 0.014 rad/s for 22.7).
+    The alias nearer theory decides; two candidates both near theory are refused as alike."""
+    with pytest.raises(IdentificationError, match="its alias at 3.613 Hz, which tank theory"):
+        check_sampling(_times(6.6), TWO_PI * 2.99, expected_omega=TWO_PI * 3.379)
+    with pytest.raises(IdentificationError, match="are both near tank theory"):
+        check_sampling(_times(7.0), TWO_PI * 3.30, expected_omega=TWO_PI * 3.50)
+    with pytest.raises(IdentificationError) as err:   # the container was given: no such hint
+        check_sampling(_times(6.0, jitter=0.0), TWO_PI * 2.5, expected_omega=TWO_PI * 3.6)
+    assert "give the container" not in str(err.value)

@@ -7,9 +7,10 @@ then finds the alias below the Nyquist limit ``fs / 2`` with a tiny standard err
 wrong omega_n (and a xi scaled by the same factor, xi omega being what decays). Timestamp jitter
 does not rescue it. So:
 
-* tank theory (the container given) matching the slosh found: accepted;
-* an alias that tank theory matches, the slosh found not: refused, the recording is too slow
-  for this container;
+* tank theory (the container given) matching the slosh found, and no alias nearly as well:
+  accepted;
+* an alias that tank theory matches better than the slosh found, or as well (within twice the
+  slosh found's distance): refused, the recording is too slow for this container;
 * without tank theory, a slosh found with fewer than :data:`MIN_FRAMES_PER_PERIOD` frames per
   period, so near the Nyquist limit that it and its first alias are alike, when that alias is
   a plausible slosh too: refused;
@@ -66,14 +67,22 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
     theory: tuple[str, ...] = ()
     if expected_omega is not None:
         fe = expected_omega / (2 * math.pi)
-        off = abs(f - fe) / fe
-        if off <= THEORY_MATCH:
-            return ()      # tank theory confirms the slosh found, not an alias
-        if any(abs(g - fe) / fe < THEORY_MATCH for g in near):
+        off = {g: abs(g - fe) / fe for g in (f, *near)}
+        best = min(off, key=off.get)
+        if off[best] < THEORY_MATCH and best != f:
             raise IdentificationError(
-                f"the slosh found ({f:.3f} Hz, omega_n {omega:.3f} rad/s) is an alias: tank "
-                f"theory gives {fe:.3f} Hz, which {fs:.3g} frames/s show at {f:.3f} Hz; record "
-                f"at {_fps_needed(fe)} frames/s or more")
+                f"the slosh found ({f:.3f} Hz, omega_n {omega:.3f} rad/s) cannot be told from "
+                f"its alias at {best:.3f} Hz, which tank theory's {fe:.3f} Hz matches better: "
+                f"{fs:.3g} frames/s show both alike; record at {_fps_needed(max(fe, best))} "
+                "frames/s or more")
+        if off[f] < THEORY_MATCH:
+            rival = [g for g in near if off[g] < min(THEORY_MATCH, 2 * off[f])]
+            if not rival:
+                return ()      # tank theory confirms the slosh found, and no alias as well
+            raise IdentificationError(
+                f"the slosh found ({f:.3f} Hz) and its alias at {rival[0]:.3f} Hz are both near "
+                f"tank theory's {fe:.3f} Hz, and {fs:.3g} frames/s show them alike; record at "
+                f"{_fps_needed(max(f, rival[0]))} frames/s or more")
         theory = (f"the omega_n found is {omega / expected_omega:.2f} x tank theory's "
                   f"({expected_omega:.2f} rad/s): check the container's radius and fill, and "
                   f"that the frame rate ({fs:.3g} frames/s) is over four times the slosh's",)
@@ -81,11 +90,13 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
         return theory      # every alias is faster than a container sloshes
     per_period = fs / f
     if per_period < MIN_FRAMES_PER_PERIOD:
+        hint = ("" if expected_omega is not None else
+                "give the container (--radius, --fill) to tell them apart, or ")
         raise IdentificationError(
             f"the slosh found ({f:.3f} Hz) is sampled only {per_period:.2f} times per period at "
             f"{fs:.3g} frames/s: so near the Nyquist limit ({fs / 2:.3g} Hz) it cannot be told "
-            f"from its alias at {fs - f:.3f} Hz; give the container (--radius, --fill) to tell "
-            f"them apart, or record at {_fps_needed(max(f, fs - f))} frames/s or more")
+            f"from its alias at {fs - f:.3f} Hz; {hint}record at "
+            f"{_fps_needed(max(f, fs - f))} frames/s or more")
     listed = ", ".join(f"{2 * math.pi * g:.2f}" for g in near)
     check = "" if theory else "check it against tank theory (--radius, --fill), or "
     return theory + (f"at {fs:.3g} frames/s a slosh at omega_n {listed} rad/s would look the "
