@@ -234,3 +234,20 @@ def test_network_delays_and_lost_messages_are_not_clock_jumps():
 def test_clock_slack_is_validated():
     with pytest.raises(Exception, match="clock_slack"):
         StreamOptions(clock_slack=0.0)
+
+
+def test_a_late_first_streaming_message_is_no_baseline_for_the_clock():
+    """The lead over the PC's clock is measured from the waiting messages on: the first message
+    after the start arriving 60 ms late made the next normal one look 60 ms ahead (a stop)."""
+    p = _plan(duration=0.5)
+    opts = StreamOptions(start_hold=0.0, end_hold=0.02)
+    far = p.q[0] + np.radians(0.5)
+    s = SessionState()
+    for k in range(20):                       # waiting: the robot is not at the start yet
+        s, _ = on_feedback(s, p, opts, k * DT, far, 5.0 + k * DT)
+    assert s.phase == WAITING
+    k0 = 20
+    s, _ = on_feedback(s, p, opts, k0 * DT, p.q[0], 5.0 + k0 * DT + 0.06)   # starts, 60 ms late
+    for k in range(k0 + 1, k0 + 200):
+        s, _ = on_feedback(s, p, opts, k * DT, p.at(k * DT - s.t_zero).q, 5.0 + k * DT)
+    assert "clock" not in s.reason and s.finished and s.ok

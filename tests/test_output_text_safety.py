@@ -217,7 +217,13 @@ MODULE_USES = ["num", "NUM", "bool", "jointtarget", "tooldata", "MoveAbsJ", "mov
                "TPWrite", "Stop", "stop", "CJointT", "Abs", "EGMRunJoint", "egmident", "v1000", "fine",
                "z1", "dur", "dwell", "jt", "i", "now", "off", "conv", "egm_id", "main"]
 PREDEFINED = ["MoveL", "movej", "SetDO", "tool0", "WOBJ0", "load0", "z10", "v200", "pi", "Offs",
-              "ERR_WAIT_MAXTIME", "EGMGetState", "speeddata"]
+              "ERR_WAIT_MAXTIME", "EGMGetState", "egm_stop_hold", "speeddata"]
+
+
+@pytest.mark.parametrize("name", ["egm_pour", "Egmont", "v2pour", "pour_v1", "zone_a"])
+def test_names_that_only_look_like_predefined_ones_are_free(joint_csv, tmp_path, name):
+    r = invoke("rapid", joint_csv, "-o", tmp_path / "k.mod", "--name", name, "--quiet")
+    assert r.exit_code == 0, r.output
 
 
 @pytest.mark.parametrize("egm", [False, True], ids=["replay", "egm"])

@@ -127,7 +127,8 @@ def test_a_motion_executed_over_the_limit_fails_the_stream(sample_plan, tmp_path
         r = _stream(tight, port, "--log", log, "--json")
     assert r.exit_code == 1, r.output
     rep = json.loads(r.stdout)
-    assert rep["ok"] and rep["executed"]["pass"] is False
+    assert rep["ok"] and rep["executed"]["pass"] is False and rep["executed"]["exceeds"]
+    assert rep["pass"] is False and rep["executed"]["alpha_lim_deg"] == 14.33
     (line,) = r.stderr.splitlines()
     assert line.startswith("error: the motion executed exceeds the limit") and "14.33" in line
     assert invoke("verify", log).exit_code == 1
@@ -278,3 +279,50 @@ def test_the_simulated_controller_ends_its_session_when_the_pc_stops_answering()
         ended = time.monotonic() - t0
     assert not sim._thread.is_alive() and sim.error is None
     assert 1.0 <= ended < 3.0, ended
+
+
+def test_a_log_within_the_limit_that_is_not_at_rest_is_no_excess(sample_plan, capsys):
+    """Feedback noise of 1e-4 deg at the end hold makes verify read the log as not at rest: that
+    is said as such, not as 'exceeds the limit' (the angle there is within it)."""
+    from types import SimpleNamespace
+
+    from slosh_cli.cli.stream_cmd import _executed
+    from slosh_cli.core.liquid.model import LiquidModel
+
+    tf = read_trajectory(sample_plan)
+    rng = np.random.default_rng(1)
+    noisy = tf.traj.q + np.radians(1e-4) * rng.standard_normal(tf.traj.q.shape)
+    text = trajectory_to_csv(Trajectory(t=tf.traj.t, q=noisy), dict(tf.meta))
+    res = SimpleNamespace(state=SimpleNamespace(ok=True))
+    got = _executed(res, text, LiquidModel(22.7, 0.008), math.radians(15.0), quiet=True)
+    assert got is not None and got["pass"] is False and got["exceeds"] is False
+    assert got["alpha_max_deg"] < 15.0 and got["ends_at_rest"] is False
+    assert "does not end at rest" in capsys.readouterr().err
+
+
+def test_a_message_delivered_out_of_order_is_stale_not_a_clock_step():
+    """UDP may swap two datagrams: the older one (older sequence number, older stamp) is stale,
+    answered with the reference in force; it stopped the motion as 'the clock went back'. Its
+    header.tm from before a wrap keeps its own count of wraps."""
+    from types import SimpleNamespace
+
+    from abb_robot_client.egm import egm_pb2
+
+    from slosh_cli.io.net.egm_endpoint import TM_WRAP, _RobotClock
+    from slosh_cli.io.net.egm_stream import _stale
+
+    def msg(seq):
+        return SimpleNamespace(seqno=seq)
+
+    assert _stale(msg(50), msg(51)) and _stale(msg(51), msg(51))
+    assert not _stale(msg(52), msg(51)) and not _stale(msg(0), msg(0xFFFFFFFF))
+    assert _stale(msg(0xFFFFFFFF), msg(0)) and not _stale(msg(None), msg(3))
+    clock = _RobotClock()
+
+    def stamp(tm):
+        m = egm_pb2.EgmRobot()
+        m.header.tm = tm
+        return clock(m)
+
+    t = [stamp(TM_WRAP - 8), stamp(0), stamp(TM_WRAP - 4), stamp(4)]
+    np.testing.assert_allclose(np.array(t) - t[0], [0.0, 0.008, 0.004, 0.012], atol=1e-9)

@@ -85,11 +85,14 @@ def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, s
     report["log"] = _write_log(result, log_text, log_path) if log_path else None
     executed = _executed(result, log_text, model, lim, quiet)
     report["executed"] = executed
+    exceeded = executed is not None and executed["exceeds"]
+    # ok: streamed to the end; pass: and the motion executed within the limit
+    report["pass"] = result.state.ok and not exceeded
     if as_json:
         emit_json(report)
     else:
         _print(report)
-    if result.state.ok and (executed is None or executed["pass"] is not False):
+    if result.state.ok and not exceeded:
         return EXIT_OK
     if result.state.ok:
         click.echo(f"error: the motion executed exceeds the limit: the fed-back joints certify at "
@@ -162,6 +165,7 @@ def _report(res, plan, traj, cert, motion_end: float | None = None) -> dict:
            "robot": None if res.peer is None else f"{res.peer[0]}:{res.peer[1]}",
            "messages": {"received": st.received, "answered": st.answered, "lost": st.lost,
                         "skipped": st.skipped, "late": st.late, "malformed": st.malformed,
+                        "stale": st.stale,
                         "max_gap_ms": 1000 * st.max_gap, "max_answer_ms": 1000 * st.max_answer},
            "max_tracking_deviation_deg": math.degrees(s.max_deviation),
            "certified_alpha_max_deg": None if cert is None else math.degrees(cert.models["nonlinear"].alpha_max)}
@@ -224,9 +228,15 @@ def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
             warn(f"the motion executed could not be certified from its log: {exc.message}")
             return None
     worst = max(cert.models, key=lambda k: cert.models[k].alpha_max)
-    return {"pass": bool(cert.passed), "model": worst,
+    exceeds = cert.models[worst].alpha_max > lim
+    if not cert.passed and not exceeds:   # within the limit, yet not at rest by its digits
+        warn("the motion executed stays within the limit, but its log does not end at rest as "
+             "slosh verify reads it (the fed-back joints at the end hold still move by their "
+             "digits: feedback noise?): the angle after the log's end is not certified")
+    return {"pass": bool(cert.passed), "exceeds": bool(exceeds), "model": worst,
             "alpha_max_deg": math.degrees(cert.models[worst].alpha_max),
-            "alpha_lim_deg": math.degrees(lim),
+            "alpha_lim_deg": float(f"{math.degrees(lim):.12g}"),
+            "ends_at_rest": bool(cert.ends_at_rest),
             "linear_deg": math.degrees(cert.models["linear"].alpha_max),
             "nonlinear_deg": math.degrees(cert.models["nonlinear"].alpha_max)}
 
@@ -248,7 +258,7 @@ def _print(r: dict) -> None:
     if e is not None:
         click.echo(f"  executed    certified {e['linear_deg']:.3f} / {e['nonlinear_deg']:.3f} deg "
                    f"(linear / nonlinear) from the fed-back joints, limit {e['alpha_lim_deg']:g} "
-                   f"deg: {'PASS' if e['pass'] else 'FAIL'}")
+                   f"deg: {'PASS' if e['pass'] else 'FAIL' if e['exceeds'] else 'within it, not at rest at the end'}")
     if r["log"]:
         click.echo(f"  log         {r['log']} (check it: slosh verify {r['log']})")
 

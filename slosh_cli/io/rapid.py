@@ -107,15 +107,20 @@ PREDEFINED_NAMES = frozenset(n.upper() for n in """
     bool num dnum string byte pos orient pose confdata robtarget jointtarget robjoint extjoint
     speeddata zonedata tooldata wobjdata loaddata intnum errnum signaldi signaldo signalai
     signalao signalgi signalgo clock iodev triggdata stoppointdata
+    EGMActJoint EGMActPose EGMActMove EGMRunJoint EGMRunPose EGMMoveL EGMMoveC EGMSetupUC
+    EGMSetupAI EGMSetupAO EGMSetupGI EGMSetupLTAPP EGMReset EGMGetId EGMGetState EGMStop
+    EGMStreamStart EGMStreamStop EGMWaitCond egmident egmstate egmframetype egm_minmax
+    EGM_STOP_HOLD EGM_STOP_RAMP_DOWN EGM_FRAME_BASE EGM_FRAME_TOOL EGM_FRAME_WOBJ EGM_FRAME_WORLD
+    EGM_FRAME_JOINT
 """.split())
 """Predefined names of the IRC5 (ABB, Technical reference manual - RAPID Instructions,
 Functions and Data types): the procedure is global, so one of these names would hide the
 system's routine or datum in every module of the task (a cell's main module calling MoveL
 would call the replay). Not the whole manual: its common motion, I/O, flow, arithmetic and
 pendant routines, the predefined data and the data types; with :data:`PREDEFINED_PATTERNS`."""
-PREDEFINED_PATTERNS = re.compile(r"(V\d+|Z\d+|ERR_\w+|EGM\w*)", re.IGNORECASE)
+PREDEFINED_PATTERNS = re.compile(r"(V\d+|Z\d+|ERR_\w+)", re.IGNORECASE)
 """Families of predefined names: speeddata v5 ... v7000, zonedata z0 ... z200, the error
-numbers ERR_..., the EGM option's routines and data (EGMRunJoint, EGM_STOP_HOLD, ...)."""
+numbers ERR_... (the EGM option's names are listed above: a name such as egm_pour is free)."""
 
 
 @dataclass(frozen=True)

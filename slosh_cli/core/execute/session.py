@@ -109,9 +109,17 @@ def _clock_jump(s: SessionState, opts: StreamOptions, t_robot: float,
     more than ``opts.clock_slack``. The lead is the clocks' offset less the message's delay: a
     late message lowers it, only a clock that jumps ahead raises it above the offset.
     After a jump the clock is followed from its new value (the stop's hold is timed on it).
-    While waiting for the start nothing follows the clock: the lead is measured from the start."""
+    While waiting for the start nothing follows the clock: its messages (hundreds, at 4 ms) only
+    set the lead, so that one late message at the start is no baseline, and a jump there
+    re-bases it."""
     if s.phase == WAITING:
-        return dataclasses.replace(s, t_last=t_robot, lead_max=None), None
+        lead_max = s.lead_max
+        if received is not None:
+            lead = t_robot - received
+            jumped = (s.t_last is not None and t_robot < s.t_last) or (
+                lead_max is not None and lead > lead_max + opts.clock_slack)
+            lead_max = lead if lead_max is None or jumped else max(lead_max, lead)
+        return dataclasses.replace(s, t_last=t_robot, lead_max=lead_max), None
     why = None
     if s.t_last is not None and t_robot < s.t_last:
         why = (f"the robot's clock went back {s.t_last - t_robot:.3f} s (from {s.t_last:.3f} to "

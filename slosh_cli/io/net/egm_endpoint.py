@@ -64,6 +64,9 @@ class _RobotClock:
             return msg.feedBack.time.sec + 1e-6 * msg.feedBack.time.usec
         if msg.HasField("header") and msg.header.HasField("tm"):
             tm = int(msg.header.tm)
+            if self._tm is not None and tm - self._tm > TM_WRAP // 2:
+                # a message from before the last wrap, delivered late: its own count of wraps
+                return 1e-3 * (tm + (self._wraps - 1) * TM_WRAP)
             if self._tm is not None and self._tm - tm > TM_WRAP // 2:
                 self._wraps += 1
             self._tm = tm

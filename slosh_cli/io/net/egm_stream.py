@@ -50,8 +50,9 @@ class LinkOptions:
 @dataclass(frozen=True)
 class LinkStats:
     """Messages received and answered; lost (sequence gaps), skipped (queued behind a newer one),
-    late (gap above late_factor cycles without loss), malformed; the longest gap between two
-    messages (s) and between reception and answer (s)."""
+    late (gap above late_factor cycles without loss), malformed, stale (older than one already
+    answered: UDP may deliver out of order); the longest gap between two messages (s) and
+    between reception and answer (s)."""
 
     received: int = 0
     answered: int = 0
@@ -59,6 +60,7 @@ class LinkStats:
     skipped: int = 0
     late: int = 0
     malformed: int = 0
+    stale: int = 0
     max_gap: float = 0.0
     max_answer: float = 0.0
 
@@ -89,6 +91,15 @@ def _count(stats: LinkStats, msg, prev, skipped: int, link: LinkOptions) -> Link
                                lost=lost, late=late, max_gap=gap)
 
 
+def _stale(msg, prev) -> bool:
+    """A message older than (or the same as) the previous one by sequence number (modulo 2^32):
+    delivered out of order, its stamp is older too, which is no clock going back."""
+    if prev is None or msg.seqno is None or prev.seqno is None:
+        return False
+    return ((msg.seqno - prev.seqno) & 0xFFFFFFFF) == 0 or \
+        ((msg.seqno - prev.seqno) & 0xFFFFFFFF) >= 0x80000000
+
+
 def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: LinkOptions,
                stop_requested: Callable[[], bool] = lambda: False) -> StreamResult:
     """Stream ``plan`` to the robot talking to ``ep`` until the session ends."""
@@ -112,6 +123,12 @@ def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: Link
                 for _ in range(HOLD_REPEATS):
                     ep.send(s.last, prev.addr)
             break
+        if _stale(msg, prev):   # answered with the reference in force; the session goes on
+            stats = dataclasses.replace(stats, received=stats.received + 1 + skipped,
+                                        stale=stats.stale + 1)
+            if s.last is not None:
+                ep.send(s.last)
+            continue
         stats = _count(stats, msg, prev, skipped, link)
         prev = msg
         if stop_requested() and not s.finished:
