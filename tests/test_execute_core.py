@@ -192,7 +192,7 @@ def _clocked(p, opts, stamps, received):
     return out
 
 
-@pytest.mark.parametrize("jump", [-0.5, -0.006, 0.06, 0.5])
+@pytest.mark.parametrize("jump", [-0.5, -0.06, 0.06, 0.5])
 def test_a_robot_clock_that_jumps_stops_the_stream_with_a_hold_not_a_step(jump):
     """The reference is the plan at the robot's stamp: a stamp stepped back (a clock
     correction) or ahead of the PC's clock by more than clock_slack would step the joints along
@@ -251,3 +251,27 @@ def test_a_late_first_streaming_message_is_no_baseline_for_the_clock():
     for k in range(k0 + 1, k0 + 200):
         s, _ = on_feedback(s, p, opts, k * DT, p.at(k * DT - s.t_zero).q, 5.0 + k * DT)
     assert "clock" not in s.reason and s.finished and s.ok
+    # the project's RAPID module starts at the first sample: one waiting message, itself late
+    s = SessionState()
+    s, _ = on_feedback(s, p, opts, 0.0, p.q[0], 5.0 + 0.06)
+    for k in range(1, 200):
+        s, _ = on_feedback(s, p, opts, k * DT, p.at(k * DT - s.t_zero).q, 5.0 + k * DT)
+    assert "clock" not in s.reason and s.finished and s.ok
+
+
+def test_a_stamp_a_little_older_than_the_last_is_answered_as_it_stood():
+    """A message delivered out of order by a robot that sends no sequence number looks like a
+    clock stepped back by a cycle or two: within clock_slack it is answered with the reference
+    in force, and the stream goes on without a step (it stopped the motion)."""
+    p = _plan(duration=0.5)
+    opts = StreamOptions(start_hold=0.0, end_hold=0.02)
+    order = list(range(200))
+    order[50], order[51] = 51, 50
+    stamps = [1000.0 + k * DT for k in order]
+    received = [5.0 + i * DT for i in range(200)]
+    out = _clocked(p, opts, stamps, received)
+    assert all("clock" not in s.reason for s, _ in out)
+    np.testing.assert_array_equal(out[51][1].q, out[50][1].q)      # answered as it stood
+    steps = [np.max(np.abs(b[1].q - a[1].q)) for a, b in zip(out, out[1:])]
+    assert max(steps) < 2 * np.max(np.abs(np.diff(p.q, axis=0)))   # no step beyond the plan's
+    assert out[-1][0].finished and out[-1][0].ok

@@ -85,3 +85,36 @@ def test_an_alias_nearer_tank_theory_than_the_slosh_found_is_refused_even_inside
     with pytest.raises(IdentificationError) as err:   # the container was given: no such hint
         check_sampling(_times(6.0, jitter=0.0), TWO_PI * 2.5, expected_omega=TWO_PI * 3.6)
     assert "give the container" not in str(err.value)
+
+
+def test_below_two_and_a_half_frames_per_period_any_alias_near_theory_is_a_rival():
+    """7 fps, a glass sloshing at 3.66 Hz (8 % above tank theory's 3.38) shows 3.34 Hz, 1 % from
+    theory; its alias 3.66 Hz is 8 % from it, more than twice as far but inside the band: so near
+    the Nyquist limit the two cannot be told apart (20.80 rad/s for 23.0 was accepted silently)."""
+    with pytest.raises(IdentificationError, match="are both near tank theory"):
+        check_sampling(_times(7.0), TWO_PI * 3.34, expected_omega=TWO_PI * 3.379)
+    assert check_sampling(_times(30.0), TWO_PI * 3.34, expected_omega=TWO_PI * 3.379) == ()
+
+
+def test_no_false_acceptance_over_a_sweep_of_rates_sloshes_and_theory_errors():
+    """A sweep: frame rates 6-30 fps, true sloshes 1.5-6 Hz, tank theory such that the truth is
+    -14..+14 % off it (the check assumes tank theory within 15 %, THEORY_MATCH): whatever the
+    frames show (the frequency folded below Nyquist) is refused, warned, or within 5 % of the
+    truth; from 15 fps up no true slosh is refused."""
+    bad = []
+    for fs in np.arange(6.0, 30.1, 0.5):
+        t = _times(float(fs), seconds=4.0, jitter=0.0)
+        for f_true in np.arange(1.5, 6.01, 0.1):
+            folded = abs(f_true - fs * round(f_true / fs))
+            if folded < 0.3:
+                continue
+            for err in np.arange(-0.14, 0.141, 0.02):
+                try:
+                    warns = check_sampling(t, TWO_PI * folded, TWO_PI * f_true / (1 + err))
+                except IdentificationError:
+                    if fs >= 15 and abs(folded - f_true) < 1e-9:   # a true slosh at 15+ fps
+                        bad.append(("refused", float(fs), round(float(f_true), 2)))
+                    continue
+                if not warns and abs(folded - f_true) / f_true > 0.05:
+                    bad.append((float(fs), round(float(f_true), 2), round(float(err), 2)))
+    assert not bad, bad[:10]

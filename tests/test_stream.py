@@ -311,12 +311,15 @@ def test_a_message_delivered_out_of_order_is_stale_not_a_clock_step():
     from slosh_cli.io.net.egm_endpoint import TM_WRAP, _RobotClock
     from slosh_cli.io.net.egm_stream import _stale
 
-    def msg(seq):
-        return SimpleNamespace(seqno=seq)
+    def msg(seq, t=1.0):
+        return SimpleNamespace(seqno=seq, t=t)
 
-    assert _stale(msg(50), msg(51)) and _stale(msg(51), msg(51))
+    assert _stale(msg(50, 0.200), msg(51, 0.204)) and _stale(msg(51), msg(51))
     assert not _stale(msg(52), msg(51)) and not _stale(msg(0), msg(0xFFFFFFFF))
     assert _stale(msg(0xFFFFFFFF), msg(0)) and not _stale(msg(None), msg(3))
+    # a numbering that restarts, or never advances, while the clock runs on: followed, not stale
+    assert not _stale(msg(0, 20.004), msg(5079, 20.0)) and not _stale(msg(7, 1.004), msg(7, 1.0))
+    assert not _stale(msg(5000 - 65, 0.9), msg(5000, 1.0))   # too far back: a restart
     clock = _RobotClock()
 
     def stamp(tm):

@@ -228,15 +228,18 @@ def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
             warn(f"the motion executed could not be certified from its log: {exc.message}")
             return None
     worst = max(cert.models, key=lambda k: cert.models[k].alpha_max)
-    exceeds = cert.models[worst].alpha_max > lim
-    if not cert.passed and not exceeds:   # within the limit, yet not at rest by its digits
-        warn("the motion executed stays within the limit, but its log does not end at rest as "
-             "slosh verify reads it (the fed-back joints at the end hold still move by their "
-             "digits: feedback noise?): the angle after the log's end is not certified")
-    return {"pass": bool(cert.passed), "exceeds": bool(exceeds), "model": worst,
+    exceeds = not cert.models[worst].alpha_max <= lim     # a nan is no pass either
+    reason = ("exceeds" if exceeds else None if cert.passed else
+              "not_at_rest_end" if not cert.ends_at_rest else "not_at_rest_start")
+    if reason in ("not_at_rest_end", "not_at_rest_start"):
+        where = "end" if reason == "not_at_rest_end" else "start"
+        warn(f"the motion executed stays within the limit, but its log does not {where} at rest "
+             f"as slosh verify reads it (the fed-back joints still move by their digits there: "
+             "feedback noise?): it is not certified for all time")
+    return {"pass": bool(cert.passed), "exceeds": bool(exceeds), "reason": reason, "model": worst,
             "alpha_max_deg": math.degrees(cert.models[worst].alpha_max),
             "alpha_lim_deg": float(f"{math.degrees(lim):.12g}"),
-            "ends_at_rest": bool(cert.ends_at_rest),
+            "ends_at_rest": bool(cert.ends_at_rest), "starts_at_rest": bool(cert.starts_at_rest),
             "linear_deg": math.degrees(cert.models["linear"].alpha_max),
             "nonlinear_deg": math.degrees(cert.models["nonlinear"].alpha_max)}
 

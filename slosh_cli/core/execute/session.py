@@ -127,7 +127,10 @@ def _clock_jump(s: SessionState, opts: StreamOptions, t_robot: float,
     lead_max = s.lead_max
     if received is not None:
         lead = t_robot - received
-        if why is None and lead_max is not None and lead > lead_max + opts.clock_slack:
+        # ahead: the stamp itself stepped (a message late at the PC raises no later lead, and a
+        # burst of lost messages steps the stamp and the arrival alike)
+        stepped = s.t_last is not None and t_robot - s.t_last > opts.clock_slack
+        if why is None and stepped and lead_max is not None and lead > lead_max + opts.clock_slack:
             why = (f"the robot's clock jumped {lead - lead_max:.3f} s ahead of this PC's "
                    f"(limit {opts.clock_slack:g} s): the plan cannot follow it")
         lead_max = lead if lead_max is None or why is not None else max(lead_max, lead)
@@ -143,6 +146,10 @@ def on_feedback(s: SessionState, plan: JointPlan, opts: StreamOptions, t_robot: 
     if q_fb.shape != (plan.nq,):
         raise ModelError(f"the robot reports {q_fb.size} joints, the plan has {plan.nq}")
     if s.finished:
+        return s, s.last
+    if s.last is not None and s.t_last is not None and 0 < s.t_last - t_robot <= opts.clock_slack:
+        # an older stamp, by less than the slack: a message delivered out of order (a robot
+        # that sends no sequence number), answered with the reference in force
         return s, s.last
     s, jump = _clock_jump(s, opts, t_robot, received)
     if jump is not None:

@@ -76,7 +76,12 @@ def check_sampling(t: np.ndarray, omega: float, expected_omega: float | None = N
                 f"{fs:.3g} frames/s show both alike; record at {_fps_needed(max(fe, best))} "
                 "frames/s or more")
         if off[f] < THEORY_MATCH:
-            rival = [g for g in near if off[g] < min(THEORY_MATCH, 2 * off[f])]
+            # near the Nyquist limit the slosh found and its first alias flank fs/2 closely:
+            # there an alias inside the band or less than twice as far as the slosh found is a
+            # rival; elsewhere one inside the band and less than twice as far
+            strict = fs / f < MIN_FRAMES_PER_PERIOD
+            reach = (max if strict else min)(THEORY_MATCH, 2 * off[f])
+            rival = [g for g in near if off[g] < reach]
             if not rival:
                 return ()      # tank theory confirms the slosh found, and no alias as well
             raise IdentificationError(

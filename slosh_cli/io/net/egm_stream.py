@@ -83,7 +83,7 @@ def _count(stats: LinkStats, msg, prev, skipped: int, link: LinkOptions) -> Link
         dseq = None if msg.seqno is None or prev.seqno is None else (msg.seqno - prev.seqno) & 0xFFFFFFFF
         g = msg.received - prev.received
         gap = max(gap, g)
-        if dseq is not None and dseq > 1:
+        if dseq is not None and 1 < dseq < 0x80000000:   # farther: the numbering restarted
             lost += dseq - 1 - skipped
         elif g > link.late_factor * link.cycle:
             late += 1
@@ -91,13 +91,19 @@ def _count(stats: LinkStats, msg, prev, skipped: int, link: LinkOptions) -> Link
                                lost=lost, late=late, max_gap=gap)
 
 
+STALE_WINDOW = 64
+"""Sequence numbers back within which a message is taken as delivered out of order (UDP's
+reordering spans a few datagrams); farther back is a restart of the numbering, followed."""
+
+
 def _stale(msg, prev) -> bool:
-    """A message older than (or the same as) the previous one by sequence number (modulo 2^32):
-    delivered out of order, its stamp is older too, which is no clock going back."""
-    if prev is None or msg.seqno is None or prev.seqno is None:
+    """A message delivered out of order: up to STALE_WINDOW sequence numbers before (or the same
+    as) the previous one, modulo 2^32, and stamped no later. A numbering that restarts while the
+    clock runs on, or one that never advances, is no such message."""
+    if prev is None or msg.seqno is None or prev.seqno is None or msg.t > prev.t:
         return False
-    return ((msg.seqno - prev.seqno) & 0xFFFFFFFF) == 0 or \
-        ((msg.seqno - prev.seqno) & 0xFFFFFFFF) >= 0x80000000
+    back = (prev.seqno - msg.seqno) & 0xFFFFFFFF
+    return back <= STALE_WINDOW
 
 
 def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: LinkOptions,
@@ -123,6 +129,11 @@ def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: Link
                 for _ in range(HOLD_REPEATS):
                     ep.send(s.last, prev.addr)
             break
+        if time.monotonic() > t_end:
+            s, ref = stop(s, msg.t, f"the session exceeded its time bound ({bound:.1f} s)", msg.q)
+            ep.send(ref)
+            s = dataclasses.replace(s, finished=True, ok=False)
+            break
         if _stale(msg, prev):   # answered with the reference in force; the session goes on
             stats = dataclasses.replace(stats, received=stats.received + 1 + skipped,
                                         stale=stats.stale + 1)
@@ -146,10 +157,6 @@ def run_stream(ep: EgmEndpoint, plan: JointPlan, opts: StreamOptions, link: Link
             if not log_t or tau > log_t[-1]:
                 log_t.append(tau)
                 log_q.append(msg.q)
-        if time.monotonic() > t_end:
-            s, ref = stop(s, msg.t, f"the session exceeded its time bound ({bound:.1f} s)", msg.q)
-            ep.send(ref)
-            s = dataclasses.replace(s, finished=True, ok=False)
     stats = dataclasses.replace(stats, malformed=ep.bad_messages)
     q = np.array(log_q) if log_q else np.zeros((0, plan.nq))
     return StreamResult(state=s, stats=stats, t=np.array(log_t), q=q, peer=None if prev is None else prev.addr)
