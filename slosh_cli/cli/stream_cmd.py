@@ -219,14 +219,18 @@ def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
     if text is None or model is None or lim is None or not res.state.ok:
         return None
     info("certifying the motion executed (its log)", quiet)
-    with tempfile.TemporaryDirectory(prefix="slosh-stream-") as tmp:
-        log = Path(tmp) / "executed.csv"
-        log.write_text(text)
-        try:
+    try:
+        with tempfile.TemporaryDirectory(prefix="slosh-stream-") as tmp:
+            log = Path(tmp) / "executed.csv"
+            log.write_text(text)
             cert = certify_file(read_trajectory(log), model, lim).cert
-        except InputError as exc:
-            warn(f"the motion executed could not be certified from its log: {exc.message}")
-            return None
+    except InputError as exc:
+        warn(f"the motion executed could not be certified from its log: {exc.message}")
+        return None
+    except OSError as exc:   # no temporary folder to read it back from: the log says it all
+        warn(f"the motion executed was not certified ({exc.strerror or exc}): certify its log "
+             "with slosh verify")
+        return None
     worst = max(cert.models, key=lambda k: cert.models[k].alpha_max)
     exceeds = not cert.models[worst].alpha_max <= lim     # a nan is no pass either
     reason = ("exceeds" if exceeds else None if cert.passed else
