@@ -12,8 +12,8 @@ from slosh_cli.errors import InputError, shown
 class Number(click.ParamType):
     """A number flag: digits, optional sign, point and exponent, finite (``nan``, ``inf`` and
     Python-only spellings such as ``1_000`` are refused, as in the files); ``inf`` only where
-    it means "no limit" (``allow_inf``, which also takes ``none``); ``minimum`` refuses a value below it, or equal to it
-    where ``open_min`` (a time step of 0 s)."""
+    it means "no limit" (``allow_inf``, which also takes ``none``); ``minimum`` refuses a value
+    below it, or equal to it where ``open_min`` (a time step of 0 s)."""
 
     name = "number"
 

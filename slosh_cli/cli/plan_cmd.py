@@ -119,8 +119,9 @@ OVERSHOOT_WARN_M = 1e-3
 
 def _check_certified(traj, spec, method: str):
     """What ``slosh verify`` will say of the trajectory about to be written (its certificate;
-    None without a limit): a plan it does not certify is refused (nothing written). The reactive controller predicts with the linear
-    model, which leaves out the vertical acceleration; on a fast lift the nonlinear model went
+    None without a limit): a plan it does not certify is refused (nothing written). The
+    reactive controller predicts with the linear model, which leaves out the vertical
+    acceleration; on a fast lift the nonlinear model went
     11 % over the limit (a fuzzed path: 10.2 deg against 9.2) while the plan said 8.7."""
     if not math.isfinite(spec.alpha_lim):
         return None

@@ -252,7 +252,8 @@ def _print(r: dict) -> None:
     m = r["messages"]
     click.echo(f"{r['file']} -> robot {r['robot'] or '-'}")
     state = "streamed to the end" if r["ok"] else f"NOT completed: {r['reason']}"
-    click.echo(f"  motion      {r['motion_time_s']:.3f} s ({r['streamed_s']:.3f} s streamed), {state}")
+    click.echo(f"  motion      {r['motion_time_s']:.3f} s ({r['streamed_s']:.3f} s streamed), "
+               f"{state}")
     click.echo(f"  messages    {m['received']} received, {m['answered']} answered, {m['lost']} lost, "
                f"{m['late']} late, {m['skipped']} skipped; longest gap {m['max_gap_ms']:.1f} ms, "
                f"slowest answer {m['max_answer_ms']:.2f} ms")
@@ -263,9 +264,11 @@ def _print(r: dict) -> None:
                    f"{d['t_s']:.3f} s); {d['after_delay_deg']:.3f} deg after a {d['best_delay_ms']:.1f} ms delay")
     e = r.get("executed")
     if e is not None:
+        verdict = ("PASS" if e["pass"] else "FAIL" if e["exceeds"] else
+                   f"within it, {e['reason'].replace('_', ' ')}")
         click.echo(f"  executed    certified {e['linear_deg']:.3f} / {e['nonlinear_deg']:.3f} deg "
                    f"(linear / nonlinear) from the fed-back joints, limit {e['alpha_lim_deg']:g} "
-                   f"deg: {'PASS' if e['pass'] else 'FAIL' if e['exceeds'] else 'within it, not at rest at the end'}")
+                   f"deg: {verdict}")
     if r["log"]:
         click.echo(f"  log         {r['log']} (check it: slosh verify {r['log']})")
 

@@ -40,10 +40,11 @@ from slosh_cli.errors import ModelError
 WAITING, STREAMING, HOLDING, STOPPED = "waiting", "streaming", "holding", "stopped"
 
 CLOCK_SLACK = 0.05
-"""s: how far the robot's time stamps may run ahead of the PC's clock (beyond the largest lead
-seen, the clocks' offset less the least delay) before the session stops. 12 cycles of 4 ms: a plan advanced by that in one answer
-is what a burst of lost messages of the same length does too (the silence limit is 200 ms); the
-tests' simulated controller on a loaded 2-core machine stays within it."""
+"""s: how far a stamp may step ahead of the PC's clock (beyond the largest lead seen, the
+clocks' offset less the least delay), or back, before the session stops; a stamp less than this
+older than the last is a message delivered out of order. 12 cycles of 4 ms: a plan advanced by
+that in one answer is what a burst of lost messages of the same length does too (the silence
+limit is 200 ms)."""
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,8 @@ def _clock_jump(s: SessionState, opts: StreamOptions, t_robot: float,
 
 
 def on_feedback(s: SessionState, plan: JointPlan, opts: StreamOptions, t_robot: float,
-                q_fb: np.ndarray, received: float | None = None) -> tuple[SessionState, JointReference]:
+                q_fb: np.ndarray, received: float | None = None
+                ) -> tuple[SessionState, JointReference]:
     """The next state and the reference to answer a feedback message stamped ``t_robot`` (s),
     which reached the PC at ``received`` (s, the PC's monotonic clock; None: the stamp is only
     checked for going back)."""
