@@ -41,7 +41,7 @@ def model(radius, fill, liquid, nu, output, as_json):
     from slosh_cli.io.model_file import ModelFile, liquid_problem, model_to_yaml, write_model
 
     if liquid is not None and nu is not None:
-        raise click.UsageError("give either --liquid or --nu, not both")
+        raise InputError("give either --liquid or --nu, not both", field="--liquid/--nu")
     liquid_name = liquid or ("custom" if nu is not None else "water")
     nu_val = nu if nu is not None else VISCOSITY_M2PS[liquid_name]
     for flag, val in (("--radius", radius), ("--fill", fill), ("--nu", nu_val)):

@@ -94,11 +94,12 @@ def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where
     from slosh_cli.io.model_file import ModelFile, liquid_problem, read_model
 
     if model_path is not None and (omega_n is not None or xi is not None):
-        raise click.UsageError("give either --model or --omega-n/--xi, not both")
+        raise InputError("give either --model or --omega-n/--xi, not both", field="--model")
     if model_path is not None:
         return read_model(model_path), f"from {model_path}"
     if (omega_n is None) != (xi is None):
-        raise click.UsageError("--omega-n and --xi go together")
+        raise InputError("--omega-n and --xi go together: give both (rad/s, and the damping "
+                         "ratio), or a model file", field="--omega-n/--xi")
     source, from_flags = "from flags", True
     if omega_n is None:
         omega_n, xi, source, from_flags = meta_omega, meta_xi, f"from the metadata of {where}", False

@@ -60,7 +60,8 @@ def split_ranges(omega_n, xi):
     if not isinstance(omega_n, tuple) and not isinstance(xi, tuple):
         return omega_n, xi, None
     if omega_n is None or xi is None:
-        raise click.UsageError("--omega-n and --xi go together")
+        raise InputError("--omega-n and --xi go together: give both (rad/s, and the damping "
+                         "ratio), or a model file", field="--omega-n/--xi")
     w = omega_n if isinstance(omega_n, tuple) else (omega_n, omega_n)
     z = xi if isinstance(xi, tuple) else (xi, xi)
     return 0.5 * (w[0] + w[1]), 0.5 * (z[0] + z[1]), (w, z)
@@ -161,7 +162,8 @@ def spec_with_box(spec, model_file, omega_n, xi, robust_k):
     from slosh_cli.io.model_file import ModelFile, liquid_problem
 
     if (omega_n is None) != (xi is None):
-        raise click.UsageError("--omega-n and --xi go together")
+        raise InputError("--omega-n and --xi go together: give both (rad/s, and the damping "
+                         "ratio), or a model file", field="--omega-n/--xi")
     w, z, ranges = split_ranges(omega_n, xi)
     if omega_n is not None:
         if model_file is not None:
