@@ -347,3 +347,22 @@ def test_a_start_at_the_wrist_singularity_is_named(tmp_path):
     assert r.exit_code == 2
     assert "field 'start_deg'" in r.stderr and "singular pose" in r.stderr and "q5" in r.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_a_path_file_from_stdin_says_where_its_relative_model_file_was_looked_for(tmp_path,
+                                                                                  monkeypatch):
+    """A path file read from '-' has no folder: its relative 'model:' is taken from the current
+    one, and the refusal says so (it only said 'not found')."""
+    from click.testing import CliRunner
+
+    from slosh_cli.cli.main import main
+
+    text = (ROOT / "data" / "sample_path.yaml").read_text().replace(
+        "liquid: {omega_n: 22.7, xi: 0.008}", "model: my_model.yaml")
+    assert "model: my_model.yaml" in text
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(main, ["plan", "-", "-o", str(tmp_path / "t.csv")], input=text)
+    assert r.exit_code == 2
+    (line,) = r.stderr.splitlines()
+    assert "field 'model'" in line and "taken from the current one" in line
+    assert str(tmp_path) in line and not (tmp_path / "t.csv").exists()

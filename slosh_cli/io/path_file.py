@@ -337,6 +337,12 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
             raise err_for("model")("model must be the path of a model file (model.yaml)")
         mp = Path(mpath)
         mp = mp if mp.is_absolute() else base / mp
+        if path == "-" and not mp.is_absolute() and not mp.exists():
+            raise InputError(f"model file '{mpath}' not found: a path file read from the standard "
+                             "input has no folder, so its relative paths are taken from the "
+                             f"current one ({Path.cwd()}); give an absolute path or run from "
+                             "the path file's folder", path=path, line=lines.top.get("model"),
+                             field="model")
         require_regular(str(mp), "model file", listing=path, line=lines.top.get("model"))
         liquid_file = read_model(mp)
     liquid = liquid_file.model
