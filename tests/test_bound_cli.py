@@ -165,3 +165,19 @@ def test_a_coarse_dt_is_warned_and_a_max_time_suggestion_stays_possible(path_fil
     r = run(path_file, "--max-time", "1e308")
     assert r.exit_code == 2 and "lower --max-time (<= 300 s at this --dt)" in r.stderr
     assert "warning" not in run(path_file).stderr
+
+
+def test_a_stop_at_the_place_it_starts_from_is_bound_zero_whether_first_or_repeated(tmp_path):
+    """The start pose is the forward kinematics of start_deg, 6e-9 m from a waypoint given at the
+    same place: that first segment got one 10 ms sample, a repeated stop later 0."""
+    p = tmp_path / "zero.yaml"
+    p.write_text(PATH.split("waypoints:")[0] + """waypoints:
+  - {xyz: [0.52221690, 0.0, 0.33528934]}
+  - {xyz: [0.45, 0.25, 0.40]}
+  - {xyz: [0.45, 0.25, 0.40]}
+""" + "limits:" + PATH.split("limits:")[1])
+    r = run(str(p), "--json")
+    assert r.exit_code == 0, r.output
+    segs = json.loads(r.stdout)["segments"]
+    assert segs[0]["distance_m"] < 1e-7 and segs[0]["translation_time_s"] == 0.0
+    assert segs[2]["translation_time_s"] == 0.0 and segs[1]["translation_time_s"] > 0.5

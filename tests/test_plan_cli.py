@@ -366,3 +366,18 @@ def test_a_path_file_from_stdin_says_where_its_relative_model_file_was_looked_fo
     (line,) = r.stderr.splitlines()
     assert "field 'model'" in line and "taken from the current one" in line
     assert str(tmp_path) in line and not (tmp_path / "t.csv").exists()
+
+
+def test_a_path_file_from_stdin_says_where_its_relative_urdf_was_looked_for(tmp_path,
+                                                                          monkeypatch):
+    from click.testing import CliRunner
+
+    from slosh_cli.cli.main import main
+
+    text = (ROOT / "data" / "sample_path.yaml").read_text().replace(
+        "robot: irb140", "robot: {urdf: my_robot.urdf, flange: tool0}", 1)
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(main, ["plan", "-", "-o", str(tmp_path / "t.csv")], input=text)
+    assert r.exit_code == 2
+    (line,) = r.stderr.splitlines()
+    assert "field 'robot'" in line and "taken from the current one" in line

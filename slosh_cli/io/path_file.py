@@ -234,6 +234,12 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
             raise err_for("robot")("a URDF robot needs 'flange': the name of the flange frame")
         urdf = Path(rspec["urdf"])
         rlabel = str(urdf if urdf.is_absolute() else base / urdf)
+        if path == "-" and not urdf.is_absolute() and not Path(rlabel).exists():
+            raise InputError(f"URDF file '{urdf}' not found: a path file read from the standard "
+                             "input has no folder, so its relative paths are taken from the "
+                             f"current one ({Path.cwd()}); give an absolute path or run from "
+                             "the path file's folder", path=path, line=lines.top.get("robot"),
+                             field="robot")
         # a file named inside a file must be a regular file: a FIFO would block the read
         # (io/input_file.py; only files named on the command line may be pipes)
         require_regular(rlabel, "URDF file", listing=path, line=lines.top.get("robot"))

@@ -23,6 +23,12 @@ from slosh_cli.core.min_time.segment import SegmentOptions, min_time_segment, tr
 from slosh_cli.core.paths import TaskLimits, Waypoint, task_targets
 
 
+SAME_STOP_M = 1e-6
+"""m: stops closer than this are one place (no translation, bound 0, a lower bound still): the
+start pose is the forward kinematics of ``start_deg``, which misses a waypoint given at the same
+place by ~1e-8 m, and gave one 10 ms sample where a later repeated stop gave 0."""
+
+
 @dataclass(frozen=True)
 class SegmentBound:
     """One segment's figures (SI: s, m, rad).
@@ -95,7 +101,7 @@ def path_bounds(start: np.ndarray, waypoints: list[Waypoint], liquid: LiquidMode
         t_yaw = trapezoid_time(tg[3] - prev[3], vel[3], acc[3])
         t_tr = t_rest = 0.0
         n, a_max, a_after, a_cont, solve_s = 0, 0.0, 0.0, 0.0, 0.0
-        if np.any(d != 0):
+        if np.linalg.norm(d) > SAME_STOP_M:
             res = solve(prev[:3], tg[:3], s0_free=later)
             t_tr = t_rest = res.time
             n, solve_s = res.n, res.solve_time
