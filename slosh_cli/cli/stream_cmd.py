@@ -211,25 +211,16 @@ def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
     """The certificate of the motion executed, read from its log as 'slosh verify LOG' reads it
     (None: no model or limit, or the motion not completed). A controller's tracking moves the
     liquid's angle (README, "Margin for execution"): this is what was done, not what was planned."""
-    import tempfile
-
     from slosh_cli.cli.verify_cmd import certify_file
-    from slosh_cli.io.traj_csv import read_trajectory
+    from slosh_cli.io.traj_csv import parse_trajectory
 
     if text is None or model is None or lim is None or not res.state.ok:
         return None
     info("certifying the motion executed (its log)", quiet)
     try:
-        with tempfile.TemporaryDirectory(prefix="slosh-stream-") as tmp:
-            log = Path(tmp) / "executed.csv"
-            log.write_text(text)
-            cert = certify_file(read_trajectory(log), model, lim).cert
+        cert = certify_file(parse_trajectory(text, "the executed log"), model, lim).cert
     except InputError as exc:
         warn(f"the motion executed could not be certified from its log: {exc.message}")
-        return None
-    except OSError as exc:   # no temporary folder to read it back from: the log says it all
-        warn(f"the motion executed was not certified ({exc.strerror or exc}): certify its log "
-             "with slosh verify")
         return None
     worst = max(cert.models, key=lambda k: cert.models[k].alpha_max)
     exceeds = not cert.models[worst].alpha_max <= lim     # a nan is no pass either

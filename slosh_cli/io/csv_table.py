@@ -80,8 +80,11 @@ def parse_numbers(text: str, sep: str = ",") -> list[float] | None:
 
 def read_table(path: str | Path, min_rows: int = 2) -> Table:
     """Read a numeric CSV: metadata lines, then one header row, then numbers only."""
-    path = str(path)
-    text = read_text(path, "CSV file")
+    return parse_table(read_text(str(path), "CSV file"), str(path), min_rows)
+
+
+def parse_table(text: str, path: str, min_rows: int = 2) -> Table:
+    """:func:`read_table` of text already read (``path`` names it in errors)."""
     meta: dict[str, str] = {}
     meta_lines: dict[str, int] = {}
     columns: list[str] | None = None

@@ -50,7 +50,7 @@ import numpy as np
 from slosh_cli.core.trajectory import Trajectory
 from slosh_cli.errors import InputError, ModelError, shown
 from slosh_cli.io.atomic import atomic_write_text
-from slosh_cli.io.csv_table import Table, parse_number, read_table
+from slosh_cli.io.csv_table import Table, parse_number, parse_table, read_table
 from slosh_cli.io.text_line import meta_line
 
 _UNITS = {
@@ -190,8 +190,16 @@ _ARRAYS = {"t": ["t"], "position": ["x", "y", "z"], "yaw": ["yaw"], "velocity": 
 
 def read_trajectory(path: str | Path) -> TrajectoryFile:
     """Read and validate a trajectory CSV into SI units."""
-    path = str(path)
-    table = read_table(path)
+    return trajectory_from_table(read_table(str(path)), str(path))
+
+
+def parse_trajectory(text: str, path: str) -> TrajectoryFile:
+    """:func:`read_trajectory` of CSV text already in memory (``path`` names it in errors)."""
+    return trajectory_from_table(parse_table(text, path), path)
+
+
+def trajectory_from_table(table: Table, path: str) -> TrajectoryFile:
+    """The validated trajectory of a parsed CSV table (SI units)."""
     cols = _parse_columns(table)
 
     def get(name: str) -> np.ndarray:

@@ -21,8 +21,9 @@ Phases:
 The reference is the plan at the robot's own time stamp, so that a lost or late message shifts
 nothing; a stamp that jumps would then make the reference jump with it (a clock stepped back by
 0.5 s commands the joints half a second back along the plan, in one cycle). A stamp is therefore
-checked against the PC's monotonic clock: the robot's time may not go back, nor run ahead of
-the PC's by more than ``clock_slack`` beyond the clocks' offset (the network's delays only make a
+checked against the PC's monotonic clock: the robot's time may not go back by more than
+``clock_slack`` (less is a message delivered out of order, answered as it stood), nor step ahead
+of the PC's by more than that beyond the clocks' offset (the network's delays only make a
 message later on the PC's clock, never earlier: ahead is the robot's clock, not the network).
 """
 
@@ -105,36 +106,28 @@ def start_error(plan: JointPlan, q_fb: np.ndarray) -> tuple[int, float]:
 def _clock_jump(s: SessionState, opts: StreamOptions, t_robot: float,
                 received: float | None) -> tuple[SessionState, str | None]:
     """The state with this stamp noted, and why the robot's clock cannot be followed (None: it
-    can): a stamp before the previous one, or one whose lead over the PC's clock (``t_robot -
-    received``, ``received`` on any origin; None: not checked) exceeds the largest lead seen by
-    more than ``opts.clock_slack``. The lead is the clocks' offset less the message's delay: a
-    late message lowers it, only a clock that jumps ahead raises it above the offset.
-    After a jump the clock is followed from its new value (the stop's hold is timed on it).
-    While waiting for the start nothing follows the clock: its messages (hundreds, at 4 ms) only
-    set the lead, so that one late message at the start is no baseline, and a jump there
-    re-bases it."""
-    if s.phase == WAITING:
-        lead_max = s.lead_max
-        if received is not None:
-            lead = t_robot - received
-            jumped = (s.t_last is not None and t_robot < s.t_last) or (
-                lead_max is not None and lead > lead_max + opts.clock_slack)
-            lead_max = lead if lead_max is None or jumped else max(lead_max, lead)
-        return dataclasses.replace(s, t_last=t_robot, lead_max=lead_max), None
+    can): a stamp before the previous one, or one that stepped by more than ``opts.clock_slack``
+    with its lead over the PC's clock (``t_robot - received``, ``received`` on any origin; None:
+    not checked) above the largest lead seen by more than that. The lead is the clocks' offset
+    less the message's delay: a late message lowers it, only a clock that jumps ahead raises it;
+    a burst of lost messages steps the stamp and the arrival alike. After a jump the lead is
+    measured afresh. While waiting for the start nothing follows the clock: its messages only
+    set the lead (a jump there re-bases it), so that one late message at the start is no
+    baseline."""
+    lead = None if received is None else t_robot - received
+    back = s.t_last is not None and t_robot < s.t_last
+    ahead = lead is not None and s.lead_max is not None and lead > s.lead_max + opts.clock_slack
+    stepped = s.t_last is not None and t_robot - s.t_last > opts.clock_slack
     why = None
-    if s.t_last is not None and t_robot < s.t_last:
+    if s.phase != WAITING and back:
         why = (f"the robot's clock went back {s.t_last - t_robot:.3f} s (from {s.t_last:.3f} to "
                f"{t_robot:.3f} s): the plan cannot follow it")
-    lead_max = s.lead_max
-    if received is not None:
-        lead = t_robot - received
-        # ahead: the stamp itself stepped (a message late at the PC raises no later lead, and a
-        # burst of lost messages steps the stamp and the arrival alike)
-        stepped = s.t_last is not None and t_robot - s.t_last > opts.clock_slack
-        if why is None and stepped and lead_max is not None and lead > lead_max + opts.clock_slack:
-            why = (f"the robot's clock jumped {lead - lead_max:.3f} s ahead of this PC's "
-                   f"(limit {opts.clock_slack:g} s): the plan cannot follow it")
-        lead_max = lead if lead_max is None or why is not None else max(lead_max, lead)
+    elif s.phase != WAITING and ahead and stepped:
+        why = (f"the robot's clock jumped {lead - s.lead_max:.3f} s ahead of this PC's "
+               f"(limit {opts.clock_slack:g} s): the plan cannot follow it")
+    rebase = why is not None or (s.phase == WAITING and (back or ahead))
+    lead_max = s.lead_max if lead is None else (
+        lead if s.lead_max is None or rebase else max(s.lead_max, lead))
     return dataclasses.replace(s, t_last=t_robot, lead_max=lead_max), why
 
 
