@@ -209,7 +209,7 @@ class Segment:
 class Layout:
     """Columns of the SOCP's variables for n samples: a_k (k < n), v_k, p_k (k <= n), three
     axes each; per slosh model a block of states s_k = (tau_x, tau_x', tau_y, tau_y') (k <= n)
-    and the auxiliaries of its free-oscillation cones; the initial state's cone auxiliaries."""
+    and the auxiliaries of its free-oscillation cones (a free initial state's rows have none)."""
 
     n: int
     ia: int
@@ -217,7 +217,6 @@ class Layout:
     ip: int
     slosh: tuple[int, ...]
     aux: tuple[int, ...]
-    i_free: int
     nvar: int
 
     @classmethod
@@ -233,8 +232,7 @@ class Layout:
         elif seg.slosh and not seg.damped_arrival:
             n_aux = seg.terminal.n_aux
         aux = tuple(it + n_aux * b for b in range(n_blocks))
-        i_free = it + n_aux * n_blocks   # the free start's cones have no auxiliaries
-        return cls(n, ia, iv, ip, slosh, aux, i_free, i_free)
+        return cls(n, ia, iv, ip, slosh, aux, it + n_aux * n_blocks)
 
     def a(self, k, i):
         return self.ia + 3 * np.asarray(k) + i
