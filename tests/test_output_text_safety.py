@@ -1,7 +1,7 @@
 """Free text in outputs: a file name or metadata value holding a newline (or another control
 character) stays on its line in every output (RAPID comments and strings, CSV metadata lines,
 the ROS YAML's comment, warnings on stderr), and the RAPID procedure name is never a reserved
-word or a name the module uses (io/text_line.py, io/rapid.py)."""
+word or a name the module uses (io/text_line.py, io/rapid.py, io/rapid_names.py)."""
 
 import json
 import shutil
@@ -285,7 +285,7 @@ def test_default_module_name_from_a_hostile_output_name(joint_csv, tmp_path):
 
 
 def test_reserved_words_cover_the_grammar_of_the_checker():
-    """The list in io/rapid.py holds every keyword rapidchecker's grammar reserves."""
+    """The list in io/rapid_names.py holds every keyword rapidchecker's grammar reserves."""
     from rapidchecker.parser import tokens
 
     from slosh_cli.io.rapid import RESERVED_WORDS
