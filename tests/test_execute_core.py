@@ -232,7 +232,9 @@ def test_network_delays_and_lost_messages_are_not_clock_jumps():
 
 
 def test_clock_slack_is_validated():
-    with pytest.raises(Exception, match="clock_slack"):
+    from slosh_cli.errors import ModelError
+
+    with pytest.raises(ModelError, match="clock_slack"):
         StreamOptions(clock_slack=0.0)
 
 
