@@ -108,7 +108,7 @@ def one(path: Path, alpha: float, kin: list[float], work: Path) -> dict:
 
 def plot(row: dict, out: Path) -> None:
     """alpha_rel against time of both orientations, as verify certifies them."""
-    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.cli.file_certificate import certify_file
     from slosh_cli.core.liquid.model import LiquidModel
     from slosh_cli.io.traj_csv import read_trajectory
     from slosh_cli.plots.orientation_compare import plot_orientations

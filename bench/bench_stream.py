@@ -23,7 +23,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from slosh_cli.cli.verify_cmd import certify_file
+from slosh_cli.cli.file_certificate import certify_file
 from slosh_cli.core.execute import JointPlan, StreamOptions, deviation
 from slosh_cli.core.liquid.model import LiquidModel
 from slosh_cli.core.trajectory import Trajectory

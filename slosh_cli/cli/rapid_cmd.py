@@ -58,7 +58,7 @@ def certificate_lines(tf, says: str = "the module says so") -> list[str]:
     """The certificate of ``tf`` as comment lines, with a warning on stderr when it does not pass
     (a limit exceeded, joints beyond the robot's limits, or nothing to certify with)."""
     from slosh_cli.cli.options import resolve_liquid
-    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.cli.file_certificate import certify_file
 
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=tf.path)

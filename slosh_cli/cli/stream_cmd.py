@@ -109,7 +109,7 @@ def _certificate(tf, traj, uncertified: bool, quiet: bool):
     """The file's certificate (as 'slosh verify' gives it), its liquid model and limit (rad);
     refuses an uncertified file. (None, None, None) when streamed uncertified without a model."""
     from slosh_cli.cli.options import resolve_liquid
-    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.cli.file_certificate import certify_file
 
     try:
         mf, _ = resolve_liquid(None, None, None, tf.meta_float("omega_n"), tf.meta_float("xi"), where=traj)
@@ -211,7 +211,7 @@ def _executed(res, text: str | None, model, lim, quiet: bool) -> dict | None:
     """The certificate of the motion executed, read from its log as 'slosh verify LOG' reads it
     (None: no model or limit, or the motion not completed). A controller's tracking moves the
     liquid's angle (README, "Margin for execution"): this is what was done, not what was planned."""
-    from slosh_cli.cli.verify_cmd import certify_file
+    from slosh_cli.cli.file_certificate import certify_file
     from slosh_cli.io.traj_csv import parse_trajectory
 
     if text is None or model is None or lim is None or not res.state.ok:
