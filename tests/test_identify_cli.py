@@ -113,11 +113,27 @@ def test_empty_roi(rec):
 
 
 def test_timestamps_not_increasing(copy):
-    lines = (copy / "frames.csv").read_text().splitlines()
+    """One frame out of time order is dropped, counted and named (its line); many are a broken
+    clock and refused, naming the first (io/frame_source.py ordered_frames)."""
+    import json
+
+    path = copy / "frames.csv"
+    original = path.read_text().splitlines()
+    lines = list(original)
     lines[5], lines[6] = lines[6], lines[5]
-    (copy / "frames.csv").write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n")
+    r = run("identify", copy, "--json", "--quiet")
+    assert r.exit_code == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["frames_out_of_order"] == 1 and s["frames_total"] == len(original) - 1
+    assert s["reject_reasons"]["timestamp not after an earlier frame's"] == 1
+    assert "1 frame(s) dropped" in r.stderr and "line 7" in r.stderr
+    lines = list(original)
+    lines[20:40] = lines[20:40][::-1]          # 19 frames before an earlier one
+    path.write_text("\n".join(lines) + "\n")
     r = run("identify", copy)
-    assert r.exit_code == 2 and "strictly increasing" in r.stderr and "frames.csv:7" in r.stderr
+    assert r.exit_code == 2 and "strictly increasing" in r.stderr and "frames.csv:22" in r.stderr
+    assert "19 of" in r.stderr
 
 
 def test_record_too_short(rec, tmp_path):

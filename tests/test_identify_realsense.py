@@ -377,9 +377,10 @@ def test_db3_stored_frames_hostile(db3, tmp_path):
     bad_t = tmp_path / "t.db3"
     _edit_db3(db3[0], bad_t, "image/metadata", repeat)
     r = run("identify", bad_t, "--json", "--jobs", 1)
-    assert r.exit_code == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "strictly increasing" in lines[0] and str(bad_t) in lines[0]
+    assert r.exit_code == 0, r.stderr   # the repeated frame dropped, counted and named
+    s_t = json.loads(r.stdout)
+    assert s_t["frames_out_of_order"] == 1 and s_t["frames_total"] == s["frames_total"]
+    assert "(the first: frame 11)" in r.stderr and str(bad_t) in r.stderr
 
 
 def _stamp(text: str) -> str:
@@ -449,13 +450,43 @@ def test_db3_stored_frames_review_cases(db3, tmp_path):
 
 
 def test_nan_timestamps_in_a_folder_are_an_input_error(tmp_path):
-    from slosh_cli.io.frame_source import check_increasing
+    from slosh_cli.io.frame_source import ordered_frames
     from slosh_cli.errors import InputError
 
     with pytest.raises(InputError, match="not a number"):
-        check_increasing(np.array([0.0, 0.1, np.nan, 0.3]), "x.csv", [2, 3, 4, 5], "t")
+        ordered_frames(np.array([0.0, 0.1, np.nan, 0.3]), "x.csv", [2, 3, 4, 5], "t")
     with pytest.raises(InputError, match="not a number"):
-        check_increasing(np.array([0.0, np.inf]), "x.db3", None, "timestamp")
+        ordered_frames(np.array([0.0, np.inf]), "x.db3", None, "timestamp")
+
+
+def test_frames_out_of_time_order_are_dropped_up_to_a_share():
+    """A frame not after every earlier one is dropped (a repeat, a stamp 1 ms back, one far
+    ahead drops the frames it hides), up to max(2, 1 %) of them; more is refused."""
+    from slosh_cli.errors import InputError
+    from slosh_cli.io.frame_source import ordered_frames
+
+    t = np.arange(100) / 30.0
+    rep = t.copy()
+    rep[40] = rep[39]                     # delivered twice
+    back = t.copy()
+    back[60] = back[59] - 1e-3            # a clock corrected by 1 ms
+    for bad, k in ((rep, 40), (back, 60)):
+        keep, (n, first) = ordered_frames(bad, "x.db3", None, "timestamp")
+        assert n == 1 and first == f"frame {k + 1}" and k not in keep and keep.size == 99
+    two = t.copy()
+    two[[10, 70]] = two[[9, 69]]
+    keep, (n, first) = ordered_frames(two, "x.csv", range(2, 102), "t")
+    assert n == 2 and first == "line 12"
+    ahead = t.copy()
+    ahead[50] = t[53] + 1e-4              # hides frames 51-53: 3 of 100 dropped
+    with pytest.raises(InputError, match="3 of 100 frames") as exc:
+        ordered_frames(ahead, "x.csv", range(2, 102), "t")
+    assert exc.value.line == 53
+    long = np.arange(1000) / 30.0
+    long[100:110] = long[99]              # 10 of 1000: 1 %
+    assert ordered_frames(long, "x.db3", None, "timestamp")[1][0] == 10
+    keep, _ = ordered_frames(t, "x.db3", None, "timestamp")
+    assert keep.size == 100
 
 
 def test_depth_units_outside_any_camera_are_refused(tmp_path):

@@ -109,6 +109,11 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
             stack.enter_context(helper)
         source = open_recording(recording, intrinsics_path, depth_scale, stream_index)
         _check_span(source, start, end)
+        dropped, first = source.out_of_order
+        if dropped:
+            warn(f"{source.path}: {dropped} frame(s) dropped, their timestamps not after an "
+                 f"earlier frame's (the first: {first}): a frame delivered twice or a clock "
+                 "corrected; the others are identified")
         missing = source.missing() if hasattr(source, "missing") else []
         if missing:
             warn(f"{source.path}: {len(missing)} listed frame file(s) missing (first: "
@@ -209,7 +214,9 @@ def _options(source, roi_given, start, end, min_cycles, tank=None):
 def _summary(source, res, container: dict, tank: float | None, started: float) -> dict:
     """The JSON summary (also what the human output prints from)."""
     fit, st = res.fit, res.stamps
-    n = res.n_frames
+    dropped = source.out_of_order[0]   # not in the source: counted as rejected frames here
+    n = res.n_frames + dropped
+    reasons = res.counts() | ({"timestamp not after an earlier frame's": dropped} if dropped else {})
     return {
         "recording": str(source.path), "format": source.kind,
         "omega_n": fit.omega_n, "xi": fit.xi, "omega_n_std": fit.omega_n_std, "xi_std": fit.xi_std,
@@ -217,7 +224,7 @@ def _summary(source, res, container: dict, tank: float | None, started: float) -
         "frequency_hz": fit.omega_n / (2 * math.pi),
         "frames_total": n, "frames_used": res.frames_used, "frames_rejected": n - res.n_ok,
         "frames_unreadable": res.n_unreadable, "frames_with_plane": res.n_ok,
-        "reject_reasons": res.counts(),
+        "frames_out_of_order": dropped, "reject_reasons": reasons,
         "frames_moving": res.n_moving, "still_window_s": None if res.window is None else
         list(res.window),
         "fit_outliers": int(fit.in_region[:].sum() - res.frames_used),
@@ -242,7 +249,7 @@ def _write_model(output: str, source, res, container: dict, tank: float | None) 
     extra = {"identify": {"recording": str(source.path),
                           "fit_region_s": [round(fit.t_start, 4), round(fit.t_end, 4)],
                           "frames_used": res.frames_used,
-                          "frames_rejected": res.n_frames - res.n_ok,
+                          "frames_rejected": res.n_frames + source.out_of_order[0] - res.n_ok,
                           "rms_deg": round(math.degrees(fit.rms), 5),
                           **_roi_model_entry(res.roi.info(), res.roi.rays.size),
                           "roi_source": res.roi.source}}
@@ -283,7 +290,7 @@ def _human(summary: dict, res, container: dict, tank: float | None) -> str:
     lines += [
         f"free decay {fit.t_start:.2f}-{fit.t_end:.2f} s ({fit.cycles:.1f} cycles, amplitude "
         f"ratio {fit.decay_ratio:.2f}), fit RMS {math.degrees(fit.rms):.3f} deg",
-        f"frames    {res.n_frames} total, {res.n_ok} with a plane, {res.frames_used} used in the "
+        f"frames    {summary['frames_total']} total, {res.n_ok} with a plane, {res.frames_used} used in the "
         f"fit, {summary['frames_rejected']} rejected"
         + (f" ({', '.join(f'{v} {k_}' for k_, v in counts.items())})" if counts else ""),
         f"ROI       {res.roi.describe()}, {res.roi.rays.size} pixels, {res.roi.source}",

@@ -38,6 +38,7 @@ class FrameSource(Protocol):
     roi: tuple[float, float, float] | None     # a disc of liquid surface the recording names, px
     container: dict[str, float] | None         # {radius, fill} in m, if the recording says
     unreadable_reason: str                     # how a frame that ``read`` returns None is counted
+    out_of_order: tuple[int, str]              # frames dropped for their timestamps, the first
 
     def __len__(self) -> int: ...
 
@@ -70,29 +71,52 @@ MAX_FRAME_INTERVAL = 0.5
 period, and a recording whose timestamps are in ms read as s is 30 s between frames."""
 
 
-def check_increasing(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str) -> None:
-    """InputError at the first timestamp that is not finite or does not increase (its line, or
-    its frame number if ``lines`` is None)."""
-    where_line = (lambda k: None) if lines is None else (lambda k: list(lines)[k])
+MAX_OUT_OF_ORDER = (2, 0.01)
+"""At most this many frames (count, or share of the frames if larger) may have a timestamp not
+after an earlier frame's: such a frame (a frame delivered twice, a clock corrected by a
+millisecond) is dropped, counted and warned, the rest is identified. More means a broken clock
+(a reader that stamps the playback position instead of the capture time made 34 of 236), and the
+recording is refused."""
+
+
+def ordered_frames(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str,
+                   allowed: int | None = None) -> tuple[np.ndarray, tuple[int, str]]:
+    """The indices of the frames kept in time order, and (how many were dropped, where the first
+    was: its line, or its frame counted from 1 if ``lines`` is None).
+
+    A frame is kept if its timestamp is after every earlier frame's. InputError if a timestamp
+    is not finite, if more than ``allowed`` frames are dropped (default: MAX_OUT_OF_ORDER), or
+    if the frames kept are too far apart (MAX_FRAME_INTERVAL)."""
+    lines = None if lines is None else list(lines)
     nonfinite = np.nonzero(~np.isfinite(t))[0]
     if nonfinite.size:
         k = int(nonfinite[0])
         raise InputError(f"timestamp {t[k]} is not a number" + ("" if lines is not None else
                                                                  f" (frame {k + 1})"),
-                         path=path, line=where_line(k), field=name)
-    bad = np.nonzero(np.diff(t) <= 0)[0]
+                         path=path, line=None if lines is None else lines[k], field=name)
+    keep = np.ones(t.size, dtype=bool)
+    keep[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
+    bad = np.nonzero(~keep)[0]
+    if allowed is None:
+        allowed = max(MAX_OUT_OF_ORDER[0], int(MAX_OUT_OF_ORDER[1] * t.size))
+    first = ""
     if bad.size:
-        k = int(bad[0]) + 1
-        where = "" if lines is not None else f" (frame {k + 1})"
-        raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after {t[k - 1]:.6f}"
-                         + where, path=path, line=None if lines is None else list(lines)[k],
-                         field=name)
-    if t.size > 2 and float(np.median(np.diff(t))) > MAX_FRAME_INTERVAL:
-        step = float(np.median(np.diff(t)))
+        k = int(bad[0])
+        first = f"line {lines[k]}" if lines is not None else f"frame {k + 1}"
+        if bad.size > allowed:
+            where = "" if lines is not None else f" (frame {k + 1}, counted from 1)"
+            raise InputError(f"timestamps must be strictly increasing: {t[k]:.6f} after "
+                             f"{np.max(t[:k]):.6f}{where}; {bad.size} of {t.size} frames are not "
+                             f"after an earlier one (at most {allowed} are dropped)",
+                             path=path, line=None if lines is None else lines[k], field=name)
+    kept = t[keep]
+    if kept.size > 2 and float(np.median(np.diff(kept))) > MAX_FRAME_INTERVAL:
+        step = float(np.median(np.diff(kept)))
         raise InputError(f"the frames are {step:.4g} s apart (median; {1 / step:.3g} frames/s): "
                          f"a depth camera records 5 to 100 frames/s, and a sloshing liquid needs "
                          f"more than {1 / MAX_FRAME_INTERVAL:g}; timestamps are read as seconds "
                          "(in ms or us?)", path=path, field=name)
+    return np.nonzero(keep)[0], (int(bad.size), first)
 
 
 def read_depth_png(path: str, k: Intrinsics | None = None) -> np.ndarray | None:
@@ -131,6 +155,7 @@ class PngFrames:
     container: dict[str, float] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     unreadable_reason: str = "unreadable or corrupt PNG"
+    out_of_order: tuple[int, str] = (0, "")       # (ordered_frames)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -215,6 +240,7 @@ class PngBlobFrames:
     container: dict[str, float] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     unreadable_reason: str = "corrupt compressed frame"
+    out_of_order: tuple[int, str] = (0, "")       # (ordered_frames)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -241,6 +267,7 @@ class ArrayFrames:
     container: dict[str, float] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     unreadable_reason: str = "unreadable frame"
+    out_of_order: tuple[int, str] = (0, "")       # (ordered_frames)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -254,4 +281,4 @@ class ArrayFrames:
 
 
 __all__ = ["FrameSource", "Window", "PngFrames", "ArrayFrames", "read_depth_png", "check_shape",
-           "check_increasing"]
+           "ordered_frames"]

@@ -38,7 +38,7 @@ from slosh_cli.io.frame_source import (
     DEPTH_SCALE_RANGE,
     ArrayFrames,
     PngBlobFrames,
-    check_increasing,
+    ordered_frames,
 )
 from slosh_cli.io.realsense_db3 import check_complete, depth_payloads
 from slosh_cli.io.intrinsics_file import read_intrinsics
@@ -198,13 +198,14 @@ def read_realsense(path: Path, intrinsics: str | None, depth_scale: float | None
     if len(stamps) == 0:
         raise InputError("the recording holds no depth frames", path=str(path))
     t = np.asarray(stamps) * 1e-3
-    check_increasing(t, str(path), None, "timestamp")
+    keep, dropped = ordered_frames(t, str(path), None, "timestamp")
+    t, images = t[keep], [images[i] for i in keep]
     kind = path.suffix.lower().lstrip(".")
     meta = {"source": f"RealSense {path.suffix.lower()}",
             "stream_index": int(profile.stream_index())}
     if stored is not None and encoding == "png":
-        return PngBlobFrames(kind, str(path), k, scale, t, images, meta=meta)
-    return ArrayFrames(kind, str(path), k, scale, t, images, meta=meta)
+        return PngBlobFrames(kind, str(path), k, scale, t, images, meta=meta, out_of_order=dropped)
+    return ArrayFrames(kind, str(path), k, scale, t, images, meta=meta, out_of_order=dropped)
 
 
 def _intrinsics(rs, k: Intrinsics):

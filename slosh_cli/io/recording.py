@@ -36,7 +36,7 @@ from slosh_cli.io.frame_source import (
     DEPTH_SCALE_RANGE,
     FrameSource,
     PngFrames,
-    check_increasing,
+    ordered_frames,
     read_depth_png,
 )
 from slosh_cli.io.input_file import read_text, require_regular
@@ -99,14 +99,15 @@ def _open_folder(root: Path, intrinsics: str | None, depth_scale: float | None) 
                          "--intrinsics FILE given", path=str(root))
     k = read_intrinsics(kpath)
     table_path = root / "frames.csv"
-    t_arr, files = _listed_frames(_frames_csv_rows(table_path), table_path, root, "t")
+    t_arr, files, dropped = _listed_frames(_frames_csv_rows(table_path), table_path, root, "t")
     scale = depth_scale if depth_scale is not None else meta.get("depth_scale", 1000.0)
     lo, hi = DEPTH_SCALE_RANGE
     if not lo <= (finite_number(scale) or 0) <= hi:
         raise InputError(f"depth_scale must be a number of depth units per metre in {lo:g} to "
                          f"{hi:g} (1000: mm), got {shown(scale)}", path=ypath, field="depth_scale")
     return PngFrames("folder", str(root), k, float(scale), t_arr, files,
-                     _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta)
+                     _roi_from_yaml(meta, ypath), _container_from_yaml(meta, ypath), meta,
+                     out_of_order=dropped)
 
 
 def _frames_csv_rows(table_path: Path):
@@ -145,9 +146,11 @@ def _depth_txt_rows(listing: Path):
         yield lineno, parts[0], parts[1]
 
 
-def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndarray, list[str]]:
-    """Timestamps (s) and frame paths from (line, time cell, file cell) rows; InputError naming
-    the line if a timestamp is bad, none is listed or they do not strictly increase."""
+def _listed_frames(rows, listing: Path, root: Path, field: str
+                   ) -> tuple[np.ndarray, list[str], tuple[int, str]]:
+    """Timestamps (s) and frame paths from (line, time cell, file cell) rows, in time order, and
+    the frames dropped for their timestamps (``frame_source.ordered_frames``); InputError naming
+    the line if a timestamp is bad, none is listed or too many are out of order."""
     t, files, lines, found = [], [], [], 0
     for lineno, t_cell, f_cell in rows:
         t.append(_timestamp(t_cell, listing, lineno, field))
@@ -163,8 +166,8 @@ def _listed_frames(rows, listing: Path, root: Path, field: str) -> tuple[np.ndar
                          f"'{shown(files[0], 200)}'; paths are relative to the recording folder)",
                          path=str(listing), line=lines[0])
     t_arr = np.array(t)
-    check_increasing(t_arr, str(listing), lines, field)
-    return t_arr, files
+    keep, dropped = ordered_frames(t_arr, str(listing), lines, field)
+    return t_arr[keep], [files[i] for i in keep], dropped
 
 
 def _timestamp(cell: str, path: Path, lineno: int, field: str) -> float:
@@ -187,9 +190,10 @@ def _open_tum(root: Path, intrinsics: str | None, depth_scale: float | None) -> 
         intrinsics = str(root / "intrinsics.json")
     k = read_intrinsics(intrinsics)
     listing = root / "depth.txt"
-    t_arr, files = _listed_frames(_depth_txt_rows(listing), listing, root, "timestamp")
+    t_arr, files, dropped = _listed_frames(_depth_txt_rows(listing), listing, root, "timestamp")
     scale = 5000.0 if depth_scale is None else float(depth_scale)
-    return PngFrames("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"})
+    return PngFrames("tum", str(root), k, scale, t_arr, files, meta={"source": "TUM RGB-D"},
+                     out_of_order=dropped)
 
 
 def open_recording(path: str | Path, intrinsics: str | None = None,
