@@ -182,3 +182,36 @@ def test_deterministic_across_workers(rec):
     a = json.loads(run("identify", rec, "--json", "--quiet", "--jobs", 1).stdout)
     b = json.loads(run("identify", rec, "--json", "--quiet", "--jobs", 2).stdout)
     assert a["omega_n"] == b["omega_n"] and a["xi"] == b["xi"] and a["roi"] == b["roi"]
+
+
+def test_roi_search_skips_garbage_at_the_end_and_honours_end(copy, rec):
+    """The automatic ROI is searched on the frames between --start and --end, the last window
+    first, then earlier ones (core/identify/pipeline.py reference_windows): the last 12 % of the
+    frames replaced by sensor garbage (or the glass lifted away) was refused, with --end too."""
+    listing = (copy / "frames.csv").read_text().splitlines()[1:]
+    n = len(listing)
+    rng = np.random.default_rng(5)
+    shape = cv2.imread(str(copy / listing[0].split(",")[1]), cv2.IMREAD_UNCHANGED).shape
+    t_cut = float(listing[int(0.88 * n)].split(",")[0]) - float(listing[0].split(",")[0])
+    for row in listing[int(0.88 * n):]:
+        garbage = rng.integers(300, 3000, size=shape).astype(np.uint16)
+        cv2.imwrite(str(copy / row.split(",")[1]), garbage)
+    clean = json.loads(run("identify", rec, "--json", "--quiet", "--jobs", 1).stdout)
+    for extra in ((), ("--end", round(t_cut - 0.1, 3))):
+        r = run("identify", copy, "--json", "--quiet", "--jobs", 1, *extra)
+        assert r.exit_code == 0, r.stderr
+        s = json.loads(r.stdout)
+        assert abs(s["omega_n"] / W - 1) < 0.005 and abs(s["xi"] / XI - 1) < 0.1
+        assert abs(s["omega_n"] - clean["omega_n"]) < 3 * clean["omega_n_std"] + 3 * s["omega_n_std"]
+
+
+def test_reference_windows_cover_the_span_from_its_end():
+    from slosh_cli.core.identify.pipeline import reference_windows
+
+    t = np.arange(100) / 10.0
+    w = reference_windows(t, 11, None, None)
+    assert len(w) == 5 and w[0][0] == 80 and w[0][-1] == 99 and w[-1][0] == 0
+    assert all(len(x) == 11 for x in w)
+    w = reference_windows(t, 11, 2.0, 6.0)       # frames 20-60
+    assert w[0][-1] == 60 and w[0][0] >= 52 and w[-1][0] == 20
+    assert all(20 <= i <= 60 for x in w for i in x)

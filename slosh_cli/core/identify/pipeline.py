@@ -6,8 +6,8 @@ fit the plane of every frame, find the liquid surface), so it never reads a file
 which format a recording is in.
 
 Steps: (1) the ROI: a disc given, else found on the reference image (the per-pixel median of a
-few frames from the last 20 % of the record, where the liquid is nearest to rest;
-:mod:`~slosh_cli.core.identify.roi`); (2) the plane of every frame and the depths of a ring
+few frames from the last 20 % of the span analysed, where the liquid is nearest to rest, or
+of an earlier window where the surface is not found there; :mod:`~slosh_cli.core.identify.roi`); (2) the plane of every frame and the depths of a ring
 around the ROI (:mod:`~slosh_cli.core.identify.plane_fit`), frames without a plane rejected with
 a reason; (3) the checks that the plane is the liquid surface, and the container's motion
 (:mod:`~slosh_cli.core.identify.screening`): frames that fail are rejected and counted, the
@@ -15,7 +15,8 @@ free decay is searched for after the container stands still; (4) the tilt compon
 first rest normal (the median normal of the accepted frames in the search span); (5) the decay
 fit (:mod:`~slosh_cli.core.identify.decay_fit`) on that span only, whose offsets refine the rest
 normal; (6) the components about the refined rest normal, as reported. ``start``/``end``, when
-given, bound the search span, the typical frame of the checks and the rest normal too.
+given, bound the reference image, the search span, the typical frame of the checks and the rest
+normal too.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ from slosh_cli.core.identify.screening import (
     screen_surface,
     still_window,
 )
-from slosh_cli.errors import IdentificationError, ModelError
+from slosh_cli.errors import IdentificationError, InputError, ModelError
 
 Progress = Callable[[int], None]
 
@@ -181,13 +182,32 @@ class Identification:
         return t, f.predict(t) - f.offset
 
 
-def reference_indices(n: int, count: int) -> list[int]:
-    """Frames for the reference image: spread over the last 20 % of the record."""
-    if n <= 1:
-        return [0]
-    lo = int(0.8 * n)
-    idx = np.unique(np.linspace(lo, n - 1, min(count, n - lo)).astype(int))
-    return [int(i) for i in idx]
+REFERENCE_SHARE = 0.2
+"""The reference image is the median of frames spread over this share of the analysed span, at
+its end (the liquid nearest to rest); where the ROI search finds no surface there (the glass
+lifted out of view before the recording stopped, garbage frames at its end), each earlier
+window of the same length in turn."""
+
+
+def reference_windows(t_rel: np.ndarray, count: int, start: float | None = None,
+                      end: float | None = None) -> list[list[int]]:
+    """Frames for the reference image, in the order they are tried: ``count`` spread over each
+    window of REFERENCE_SHARE of the frames between ``start`` and ``end`` (s after the first
+    frame; None: the record's), the last window first."""
+    span = np.nonzero((t_rel >= (-np.inf if start is None else start))
+                      & (t_rel <= (np.inf if end is None else end)))[0]
+    if span.size == 0:
+        span = np.arange(t_rel.size)
+    n = span.size
+    width = max(int(round(REFERENCE_SHARE * n)), 1)
+    out = []
+    hi = n
+    while hi > 0:
+        lo = max(hi - width, 0)
+        pick = np.unique(np.linspace(lo, hi - 1, min(count, hi - lo)).astype(int))
+        out.append([int(span[i]) for i in pick])
+        hi = lo
+    return out
 
 
 def disc_roi(k: Intrinsics, circle: tuple[float, float, float], source: str) -> Roi:
@@ -214,10 +234,21 @@ class Located:
 
 
 def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located:
-    """The reference image and the ROI (the disc of ``opts``, else found on the image)."""
-    ref = reference_image(frames.reference(reference_indices(len(frames), opts.reference_frames)))
-    ref_m = ref / frames.depth_scale
-    return Located(choose_roi(frames, ref_m, opts), ref_m, time.perf_counter())
+    """The reference image and the ROI (the disc of ``opts``, else found on the image), both
+    from the frames between ``opts.start`` and ``opts.end`` (:func:`reference_windows`: the
+    last window in which the search finds the surface)."""
+    windows = reference_windows(frames.t - frames.t[0], opts.reference_frames, opts.start,
+                                opts.end)
+    failed = None
+    for indices in windows:
+        try:
+            ref_m = reference_image(frames.reference(indices)) / frames.depth_scale
+            return Located(choose_roi(frames, ref_m, opts), ref_m, time.perf_counter())
+        except (IdentificationError, InputError) as exc:
+            if opts.roi_circle is not None and isinstance(exc, IdentificationError):
+                raise
+            failed = failed or exc   # the message of the window at the end
+    raise failed
 
 
 MAX_GAP_SHARE = 0.5
@@ -339,5 +370,5 @@ def _motion_warnings(t_rel: np.ndarray, moving: np.ndarray | None,
             "liquid decayed freely",)
 
 
-__all__ = ["IdentifyOptions", "Frames", "Roi", "Located", "Identification", "reference_indices",
+__all__ = ["IdentifyOptions", "Frames", "Roi", "Located", "Identification", "reference_windows",
            "disc_roi", "choose_roi", "locate", "identify"]

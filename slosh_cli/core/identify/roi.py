@@ -1,8 +1,8 @@
 """Automatic region of interest: find the liquid surface in a depth image, return the part of it
 well inside the rim.
 
-Method (on a reference image: the per-pixel median of a few frames near the end of the record,
-where the liquid is nearly at rest; 0 = no data):
+Method (on a reference image: the per-pixel median of a few frames near the end of the span
+analysed, where the liquid is nearly at rest, ``pipeline.reference_windows``; 0 = no data):
 
 1. depth edges: pixels whose depth differs from a 4-neighbour by more than ``edge_m`` (the rim
    stands centimetres above the liquid and the table far below it), or without data;
