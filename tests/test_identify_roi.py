@@ -84,7 +84,7 @@ def _case(name):
 
 @pytest.mark.parametrize("name", ["down_055m_grazing_wall", "tilt15_small"])
 def test_auto_roi_where_the_wall_gives_no_depth_or_rises_from_the_liquid(name):
-    """Reference images of an independent ray caster (tests/data/roi, synthetic): a camera
+    """Reference images of independent ray casters (tests/data/roi, synthetic): a camera
     0.55 m straight above a glass, which sees the inner wall at grazing incidence and gets no
     depth there (a band of 2-4 px between liquid and rim), and a small glass seen 15 deg from
     the vertical, whose region runs from the liquid up the inner wall. The ROI lies inside the
@@ -96,6 +96,31 @@ def test_auto_roi_where_the_wall_gives_no_depth_or_rises_from_the_liquid(name):
     assert np.hypot(roi.cx - cx, roi.cy - cy) <= 3.0
     assert np.max(np.hypot(cols - cx, rows - cy)) <= r / 0.75
     assert roi.pixels >= 0.5 * np.pi * r * r
+
+
+@pytest.mark.parametrize("name", ["d435_05m_tilt20", "d415_07m_tilt20"])
+def test_auto_roi_where_the_walls_are_seen_in_small_depth_steps(name):
+    """A D435 (848x480) 0.5 m and a D415 (1280x720) 0.7 m from an opaque glass, 20 deg from the
+    vertical (tests/data/roi: crops of the reference images of an independent ray caster's
+    recordings): the walls are seen in depth steps below 1 cm per pixel, and the liquid's smooth
+    region runs over the inner wall, the rim and the outer wall into the table, to the image
+    border (roi.py ``_peeled``). Every ROI pixel is liquid at rest (``liquid_mask``) and the
+    ROI holds at least half of it. Before, both were refused."""
+    import json
+
+    import cv2
+
+    from slosh_cli.io.surface_process import single_threaded_ransac
+
+    single_threaded_ransac()   # as slosh identify runs the search: the same ROI on every run
+    depth, k, _ = _case(name)
+    spec = json.loads((ROI_DATA / "cases.json").read_text())[name]
+    liquid = cv2.imread(str(ROI_DATA / spec["liquid_mask"]), cv2.IMREAD_UNCHANGED) > 0
+    roi = find_surface(depth, k)
+    assert liquid[roi.mask].all()
+    assert roi.pixels >= 0.5 * liquid.sum()
+    again = find_surface(depth, k)                 # the same on every run
+    assert np.array_equal(again.mask, roi.mask)
 
 
 def test_auto_roi_does_not_take_the_inner_wall():

@@ -86,20 +86,9 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
     for nb in (pad[:-2, 1:-1], pad[2:, 1:-1], pad[1:-1, :-2], pad[1:-1, 2:]):
         jump = np.maximum(jump, np.where(nb > 0, np.abs(nb - d), 0.0))
     smooth = (valid & (jump <= edge_m)).astype(np.uint8)
-    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(smooth, connectivity=4)
-    h, w = d.shape
-    best = None
-    for lab in range(1, n_lab):
-        x, y, bw, bh, area = stats[lab]
-        if area < min_area or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
-            continue
-        plane = _cavity_plane(d, k, (labels == lab).astype(np.uint8), min_area)
-        if plane is None:
-            continue
-        dist = cv2.distanceTransform(plane, cv2.DIST_L2, 5)
-        rmax = float(dist.max())
-        if best is None or plane.sum() > best[0]:
-            best = (int(plane.sum()), dist, rmax)
+    best = _best_cavity(d, k, smooth, min_area, peel=False)
+    if best is None:
+        best = _best_cavity(d, k, smooth, min_area, peel=True)
     if best is None or best[2] * fraction < 2.0:
         raise _not_found(d)
     area, dist, rmax = best
@@ -123,6 +112,79 @@ def find_surface(depth_m: np.ndarray, k: Intrinsics, edge_m: float = 0.01, min_a
         ex, ey, a, b, ang = float(cols.mean()), float(rows.mean()), 1.0, 1.0, 0.0
     return AutoRoi(mask, float(cols.mean()), float(rows.mean()),
                    (float(ex), float(ey), float(a), float(b), ang), float(margin), area, rmax)
+
+
+def _best_cavity(d: np.ndarray, k: Intrinsics, smooth: np.ndarray, min_area: int, peel: bool
+                 ) -> tuple[int, np.ndarray, float] | None:
+    """The largest cavity plane among the smooth regions (step 3-4 of the module docstring):
+    (its pixels, its distance transform, its largest inscribed radius), or None.
+
+    ``peel``: the regions that touch the image border instead, each with its dominant plane
+    (:func:`_peeled`) taken out first. A camera close to the glass or of high resolution sees
+    the walls in depth steps below ``edge_m`` per pixel, and the liquid's region then runs over
+    the inner wall, the rim and the outer wall into the table, to the border; without the
+    table's plane it is a region of its own again."""
+    import cv2
+
+    h, w = d.shape
+    regions = []
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(smooth, connectivity=4)
+    for lab in range(1, n_lab):
+        x, y, bw, bh, area = stats[lab]
+        border = x == 0 or y == 0 or x + bw >= w or y + bh >= h
+        if area < min_area or border != peel:
+            continue
+        if not peel:
+            regions.append((labels == lab).astype(np.uint8))
+            continue
+        rest = _peeled(d, k, labels == lab)
+        n_sub, sub, st_sub, _ = cv2.connectedComponentsWithStats(rest, connectivity=4)
+        for j in range(1, n_sub):
+            x, y, bw, bh, area = st_sub[j]
+            if area >= min_area and not (x == 0 or y == 0 or x + bw >= w or y + bh >= h):
+                regions.append((sub == j).astype(np.uint8))
+    best = None
+    for region in regions:
+        plane = _cavity_plane(d, k, region, min_area)
+        if plane is None:
+            continue
+        dist = cv2.distanceTransform(plane, cv2.DIST_L2, 5)
+        if best is None or plane.sum() > best[0]:
+            best = (int(plane.sum()), dist, float(dist.max()))
+    return best
+
+
+PEEL_POINTS = 20000
+"""Points of a border region its dominant plane is looked for on (every n-th pixel): the table
+of a 1280x720 frame is ~0.5 M."""
+PEEL_M = 0.01
+"""Pixels within this of the dominant plane are taken out with it (the table's noise and the
+foot of the glass's outer wall; the liquid stands centimetres above the table)."""
+
+
+def _peeled(d: np.ndarray, k: Intrinsics, region: np.ndarray) -> np.ndarray:
+    """The pixels of ``region`` (bool) farther than PEEL_M from its dominant plane (open3d
+    RANSAC on at most PEEL_POINTS of them, the plane refined by least squares on its
+    inliers), as uint8."""
+    from slosh_cli.core.identify.open3d_import import import_open3d
+
+    o3d = import_open3d()
+    rows, cols = np.nonzero(region)
+    z = d[rows, cols].astype(float)
+    pts = np.stack([(cols - k.cx) / k.fx * z, (rows - k.cy) / k.fy * z, z], axis=1)
+    step = max(1, pts.shape[0] // PEEL_POINTS)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[::step]))
+    model, _ = pc.segment_plane(0.004, 3, 200)
+    normal, offset = np.asarray(model[:3]), float(model[3])
+    near = np.abs(pts @ normal + offset) <= 0.004
+    if near.sum() >= 3:   # least squares through the inliers: the plane of all the pixels
+        centre = pts[near].mean(axis=0)
+        normal = np.linalg.svd(pts[near] - centre, full_matrices=False)[2][-1]
+        offset = -float(normal @ centre)
+    keep = np.abs(pts @ normal + offset) > PEEL_M
+    out = np.zeros(region.shape, np.uint8)
+    out[rows[keep], cols[keep]] = 1
+    return out
 
 
 NORMAL_AGREE_DEG = 25.0
