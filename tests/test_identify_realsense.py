@@ -198,6 +198,25 @@ def test_incomplete_db3_is_refused_before_librealsense_opens_it(db3, tmp_path, k
     assert bad.read_bytes() == before
 
 
+def test_db3_without_a_frame_says_so(db3, tmp_path):
+    """A .db3 whose recorder was stopped before the first frame (its depth stream described, no
+    frame, no device description) was called 'not a complete RealSense recording'."""
+    import shutil
+    import sqlite3
+
+    bad = tmp_path / "empty.db3"
+    shutil.copy(db3[0], bad)
+    con = sqlite3.connect(bad)
+    con.execute("DELETE FROM messages WHERE topic_id NOT IN (SELECT id FROM topics WHERE "
+                "name = '/file_version' OR name LIKE '%/Depth_0/info')")
+    con.commit()
+    con.close()
+    r = run("identify", bad, "--json")
+    assert r.exit_code == 2 and r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "holds no depth frame" in lines[0] and str(bad) in lines[0]
+
+
 def test_stream_index_on_a_folder(db3):
     r = run("identify", db3[1], "--stream-index", 0)
     assert r.exit_code == 2 and "RealSense recordings" in r.stderr

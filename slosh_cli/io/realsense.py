@@ -107,12 +107,12 @@ def _choose(rs, dev, path: Path, stream_index: int | None):
         if stream_index not in indices:
             raise InputError(f"no depth stream with index {stream_index}; the recording's "
                              f"depth stream{'s have' if len(indices) > 1 else ' has'} index "
-                             f"{', '.join(map(str, indices))}", path=str(path),
+                             f"{', '.join(map(str, sorted(indices)))}", path=str(path),
                              field="--stream-index")
         return streams[indices.index(stream_index)]
     if len(streams) > 1:
         raise InputError(f"the recording has {len(streams)} depth streams (index "
-                         f"{', '.join(map(str, indices))}); choose one with --stream-index",
+                         f"{', '.join(map(str, sorted(indices)))}); choose one with --stream-index",
                          path=str(path), field="--stream-index")
     return streams[0]
 

@@ -92,6 +92,13 @@ def check_complete(path: Path) -> None:
     except sqlite3.Error:
         return
     missing = _missing(counts)
+    frames = any(c for n, c in counts.items() if n.endswith(("/image/data", "/compressedDepth")))
+    opened = any(c for n, c in counts.items() if "/Depth_" in n and n.endswith("/info"))
+    if missing and opened and not frames:   # the stream described, then stopped: no frame
+        raise InputError(
+            "the recording holds no depth frame (only " + ", ".join(sorted(counts)[:3])
+            + (" ..." if len(counts) > 3 else "") + "): the recorder was stopped before the "
+            "first frame arrived, or the camera sent none; record it again", path=str(path))
     if missing:
         more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
         raise InputError(
