@@ -199,7 +199,7 @@ def reference_windows(t_rel: np.ndarray, count: int, start: float | None = None,
     if span.size == 0:
         span = np.arange(t_rel.size)
     n = span.size
-    width = max(int(round(REFERENCE_SHARE * n)), 1)
+    width = max(n - int((1.0 - REFERENCE_SHARE) * n), 1)
     out = []
     hi = n
     while hi > 0:
