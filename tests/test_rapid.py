@@ -259,3 +259,38 @@ def test_tooldata_keeps_a_tiny_mass_and_large_offsets_to_nine_digits():
     assert float(mass) == 1e-9
     assert [float(v) for v in cog.split(",")] == [1234567.8, 0.0, -0.0123]
     assert_rapid_ok(f"MODULE m\n  LOCAL PERS tooldata t := {text};\nENDMODULE\n")
+
+
+def _joints_only(src, dst, drop=()):
+    """The trajectory file ``src`` with its time and joint columns only (what a controller log
+    or ``slosh stream --log`` gives), without the columns in ``drop``."""
+    lines = src.read_text().splitlines()
+    hi = next(i for i, line in enumerate(lines) if line.startswith("t_s"))
+    head = lines[hi].split(",")
+    keep = [head.index(c) for c in ["t_s"] + [f"q{i}_deg" for i in range(1, 7)] if c not in drop]
+    rows = [",".join(r.split(",")[i] for i in keep) for r in lines[hi:]]
+    dst.write_text("\n".join(lines[:hi] + rows) + "\n")
+    return dst
+
+
+def test_a_joint_only_file_keeps_the_planned_stops(tmp_path):
+    """Without rate columns the rates come from differences, which read a momentary stop as
+    a dt / 2 (0.6 deg/s at 5 rad/s^2): the stop on the way became a blended point (2 stops of
+    3). It now keeps the plan's stops and points, a sample away at most."""
+    out = tmp_path / "plan.csv"      # the default (optimal) plan: its stops are momentary
+    r = invoke("plan", SAMPLE, "-o", out, "--json", "--quiet")
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    joints = _joints_only(out, tmp_path / "joints.csv")
+    targets = []
+    for src in (out, joints):
+        mod = tmp_path / f"{src.stem}.mod"
+        r = invoke("rapid", src, "-o", mod, "--json", "--quiet")
+        assert r.exit_code == 0, r.output
+        assert json.loads(r.stdout)["stops"] == len(summary["stops"]) + 1 == 3   # and the start
+        rows = [line for line in mod.read_text().splitlines() if line.lstrip().startswith("[[")]
+        targets.append(np.array([[float(v) for v in row.split("]")[0].strip(" [").split(",")]
+                                 for row in rows]))
+    assert targets[0].shape == targets[1].shape
+    # a point a sample away at most: the joints move < 1 deg in 4 ms (IRB 140: <= 450 deg/s)
+    assert np.max(np.abs(targets[0] - targets[1])) < 1.0

@@ -64,11 +64,24 @@ class ReplayPoints:
         return int(self.index.size)
 
 
-def _rest_runs(speed: np.ndarray, stop_speed: float, end: int) -> list[tuple[int, int, int]]:
-    """(first, slowest, last) sample of each run at rest up to ``end``; the start and the end
-    are always rests (the replay starts at the first sample and stops at the last run's slowest,
-    the plan's arrival: what follows is settling, not replayed)."""
-    rest = speed[: end + 1] < stop_speed
+def difference_slack(t: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """How far joint rates from differences of the positions (``qd``, (N, nq)) may be from the
+    true rates at a momentary stop: the largest acceleration within two samples times the
+    sample step. A joint braking to rest at a and leaving it at a moves a dt^2 / 2 in the step
+    on either side, which central differences read as a dt / 2 (0.6 deg/s at 5 rad/s^2 and
+    4 ms, six times ``stop_speed``): a planned stop on the way became a blended point."""
+    from scipy.ndimage import maximum_filter1d
+
+    acc = maximum_filter1d(np.abs(np.gradient(qd, t, axis=0)), size=5, axis=0)
+    dt = np.gradient(t)
+    return acc * dt[:, None]
+
+
+def _rest_runs(speed: np.ndarray, at_rest: np.ndarray, end: int) -> list[tuple[int, int, int]]:
+    """(first, slowest, last) sample of each run at rest (``at_rest``) up to ``end``; the start
+    and the end are always rests (the replay starts at the first sample and stops at the last
+    run's slowest, the plan's arrival: what follows is settling, not replayed)."""
+    rest = at_rest[: end + 1].copy()
     rest[0] = rest[end] = True
     runs, k = [], 0
     while k <= end:
@@ -92,9 +105,14 @@ def replay_points(t: np.ndarray, q: np.ndarray, qd: np.ndarray | None, opts: Rep
     end = t.size - 1 if end is None else int(end)
     if not 1 <= end < t.size:
         raise ModelError(f"the motion end {end} is outside the {t.size} samples")
-    qd = np.gradient(q, t, axis=0) if qd is None else np.asarray(qd, dtype=float)
+    if qd is None:
+        qd = np.gradient(q, t, axis=0)
+        over = np.abs(qd) - difference_slack(t, qd)
+    else:
+        qd = np.asarray(qd, dtype=float)
+        over = np.abs(qd)
     speed = np.max(np.abs(qd), axis=1)
-    runs = _rest_runs(speed, opts.stop_speed, end)
+    runs = _rest_runs(speed, np.max(over, axis=1) < opts.stop_speed, end)
     idx, fine, dwell, notes = [0], [True], [0.0], []
     depart = 0
     for r, (first, slow, last) in enumerate(runs):
