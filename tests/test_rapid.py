@@ -294,3 +294,19 @@ def test_a_joint_only_file_keeps_the_planned_stops(tmp_path):
     assert targets[0].shape == targets[1].shape
     # a point a sample away at most: the joints move < 1 deg in 4 ms (IRB 140: <= 450 deg/s)
     assert np.max(np.abs(targets[0] - targets[1])) < 1.0
+
+
+def test_a_missing_joint_column_is_refused_by_every_irc5_output(sample, tmp_path):
+    """A joint file without its q6_deg column: RAPID wrote joint 6 as 0 deg at every point and
+    the ROS export had 5 joints, exit 0; now rapid, ros and stream refuse it (exit 2), naming
+    the column, and write nothing."""
+    out, _, _, _ = sample
+    five = _joints_only(out, tmp_path / "five.csv", drop=("q6_deg",))
+    for args in (("rapid", five, "-o", tmp_path / "f.mod"),
+                 ("rapid", five, "-o", tmp_path / "e.mod", "--egm"),
+                 ("ros", five, "--yaml", tmp_path / "f.yaml"),
+                 ("stream", five, "--port", 1, "--wait-robot", 0.1)):
+        r = invoke(*args)
+        assert r.exit_code == 2, (args, r.output)
+        assert "q6_deg" in r.stderr and "6 joint columns" in r.stderr and "five.csv" in r.stderr
+    assert not any(p.exists() for p in (tmp_path / "f.mod", tmp_path / "e.mod", tmp_path / "f.yaml"))

@@ -13,6 +13,9 @@ from slosh_cli.cli.options import NON_NEGATIVE, POSITIVE, OutputFile
 from slosh_cli.errors import InputError
 from slosh_cli.io.csv_table import parse_number, parse_numbers
 
+IRC5_AXES = 6
+"""Robot axes of an IRC5 jointtarget (robax rax_1 ... rax_6) and of its EGM joints: a RAPID
+module, an EGM stream and the ROS export are of six joint columns."""
 STREAM_HOLDS_S = 0.1 + 2.0
 """The default start and end holds of 'slosh stream' (s), covered by the EGM module's run time."""
 
@@ -95,8 +98,7 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
     from slosh_cli.io.rapid_egm import egm_module
 
     traj = tf.traj
-    if traj.q is None:
-        raise InputError("a RAPID module needs joint positions (q1_deg ...)", path=tf.path, field="q1_deg")
+    tf.require_joints(IRC5_AXES, "a RAPID module")
     name = check_name(spec.name or name_from_file(out_path))
     tool = tooldata(tf)
     if tool.assumed:

@@ -31,7 +31,10 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
     if yaml_path is None and mcap_path is None:
         raise click.UsageError("give --yaml OUT.yaml and/or --mcap OUT.mcap")
     tf = read_trajectory(traj)
+    from slosh_cli.cli.rapid_cmd import IRC5_AXES
     from slosh_cli.errors import InputError
+
+    tf.require_joints(IRC5_AXES, "a JointTrajectory of the IRB 140 (joint_1 ... joint_6)")
 
     try:
         msg = joint_trajectory(tf.traj, frame_id)

@@ -68,8 +68,9 @@ def stream(traj, port, host, start_tol_deg, start_hold, end_hold, max_dev_deg, s
     from slosh_cli.io.traj_csv import read_trajectory
 
     tf = read_trajectory(traj)
-    if tf.traj.q is None:
-        raise InputError("streaming needs joint columns (q1_deg ... q6_deg)", path=traj, field="q1_deg")
+    from slosh_cli.cli.rapid_cmd import IRC5_AXES
+
+    tf.require_joints(IRC5_AXES, "streaming to an IRC5")
     try:
         opts = StreamOptions(start_tol=math.radians(start_tol_deg), start_hold=start_hold, end_hold=end_hold,
                              max_deviation=math.radians(max_dev_deg), wait_start=wait_start)

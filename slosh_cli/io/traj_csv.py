@@ -85,6 +85,21 @@ class TrajectoryFile:
     def line_of(self, index: int) -> int | None:
         return None if self.lines is None else int(self.lines[index])
 
+    def require_joints(self, n: int, what: str) -> np.ndarray:
+        """The joint positions (N, n), rad; InputError naming the file if it has none or another
+        number of joint columns (an IRC5's robot has 6 axes: a missing column was written as
+        0 deg by the RAPID and EGM outputs)."""
+        q = self.traj.q
+        if q is None:
+            raise InputError(f"{what} needs joint positions ({', '.join(f'q{i}_deg' for i in range(1, n + 1))})",
+                             path=self.path, field="q1_deg")
+        if q.shape[1] != n:
+            have = ", ".join(self.columns.get(f"q{i}", f"q{i}") for i in range(1, q.shape[1] + 1))
+            raise InputError(f"{what} needs {n} joint columns (q1_deg ... q{n}_deg), the file has "
+                             f"{q.shape[1]} ({have})", path=self.path, field=f"q{min(q.shape[1], n) + 1}_deg"
+                             if q.shape[1] < n else f"q{q.shape[1]}_deg")
+        return q
+
     def meta_float(self, key: str) -> float | None:
         """A numeric metadata value, or None if absent; InputError naming the line if not a number."""
         if key not in self.meta:
