@@ -408,9 +408,14 @@ def _identify_cases() -> list[Case]:
             p = r / "depth" / f"{k:06d}.png"
             p.write_bytes(p.read_bytes()[:300])
 
-    def decreasing(r: Path) -> None:
+    def decreasing(r: Path) -> None:   # one frame out of order: dropped, counted, warned
         lines = (r / "frames.csv").read_text().splitlines()
         lines[10], lines[11] = lines[11], lines[10]
+        (r / "frames.csv").write_text("\n".join(lines) + "\n")
+
+    def shuffled(r: Path) -> None:     # 10 of them: a broken clock, refused
+        lines = (r / "frames.csv").read_text().splitlines()
+        lines[10:21] = lines[10:21][::-1]
         (r / "frames.csv").write_text("\n".join(lines) + "\n")
 
     def bom(r: Path) -> None:
@@ -444,7 +449,8 @@ def _identify_cases() -> list[Case]:
         Case("identify_bad_header", i, (BAD,), _recording(_frames_line(0, "time,file"))),
         Case("identify_timestamp_underscore", i, (BAD,),
              _recording(_frames_line(3, "0_1,depth/000002.png"))),
-        Case("identify_timestamps_decreasing", i, (BAD,), _recording(decreasing)),
+        Case("identify_timestamps_decreasing", i, (OK,), _recording(decreasing)),
+        Case("identify_timestamps_shuffled", i, (BAD,), _recording(shuffled)),
         Case("identify_intrinsics_dup", i, (BAD,), _recording(dup_json)),
         Case("identify_intrinsics_missing", i, (BAD,),
              _recording(lambda r: (r / "intrinsics.json").unlink())),

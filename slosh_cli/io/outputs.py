@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import errno
 import os
 import shutil
 import stat
@@ -61,6 +62,41 @@ def _umask() -> int:
 
 def _ident(st: os.stat_result) -> tuple[int, int]:
     return (st.st_dev, st.st_ino)
+
+
+_UNKEPT = object()
+"""What :func:`_keep` gives for an existing file it could not keep (no hard link allowed)."""
+
+
+def _keep(t: _Target):
+    """The existing file a rename will replace, kept as a hard link beside it (its path); None
+    if there is none (a new file, or a folder target: it is empty); _UNKEPT if the link fails."""
+    if t.folder or not os.path.lexists(t.dest) or os.path.isdir(t.dest):
+        return None
+    folder = os.path.dirname(t.dest) or "."
+    for _ in range(8):
+        keep = os.path.join(folder, f".{os.path.basename(t.dest)}.{os.urandom(4).hex()}.kept")
+        try:
+            os.link(t.dest, keep, follow_symlinks=False)
+            return keep
+        except FileExistsError:
+            continue
+        except OSError:
+            return _UNKEPT
+    return _UNKEPT
+
+
+def _put_back(t: _Target, kept) -> None:
+    """Undo the rename of ``t``: its old file back (``kept``), or the new one removed."""
+    with contextlib.suppress(OSError):
+        if isinstance(kept, str):
+            os.replace(kept, t.dest)
+        elif t.folder:
+            shutil.rmtree(t.dest)
+            if t.ident is not None:      # it was an empty folder
+                os.mkdir(t.dest, t.mode)
+        elif kept is None:
+            os.unlink(t.dest)
 
 
 class OutputSet:
@@ -206,9 +242,6 @@ class OutputSet:
                 fh.write(data)
                 fh.flush()
                 os.fchmod(fh.fileno(), t.mode)
-                if t.owner is not None and os.geteuid() == 0:
-                    with contextlib.suppress(OSError):
-                        os.fchown(fh.fileno(), *t.owner)
                 os.fsync(fh.fileno())
         except OSError as exc:
             self._drop(t)
@@ -233,34 +266,18 @@ class OutputSet:
     # ------------------------------------------------------------------ commit
     def commit(self) -> None:
         """Replace every staged target: devices and FIFOs first (they may still fail, a full
-        device), then the renames. Everything not committed is discarded on a failure.
-        A Ctrl-C meanwhile (cli/main.py) waits for the renames, then raises KeyboardInterrupt."""
-        self.committing = True
+        device, a FIFO nobody reads), then the renames, all or none: each existing file is kept
+        as a hard link until every rename is done, and put back if one fails (a file another
+        user owns in a sticky folder, a target that became a folder meanwhile). Everything not
+        committed is discarded on a failure. A Ctrl-C during the renames (cli/main.py) waits
+        for them, then raises KeyboardInterrupt."""
         try:
             for t in self._targets:
                 if t.special and t.data is not None:
                     self._write_special(t)
                     t.data = None
-            folders = set()
-            for t in self._targets:
-                if t.tmp is None:
-                    continue
-                try:
-                    if t.folder and os.path.isdir(t.dest):
-                        os.rmdir(t.dest)         # empty (checked at the claim)
-                    os.replace(t.tmp, t.dest)
-                except OSError as exc:
-                    raise InputError(f"cannot replace the file: {exc.strerror or exc}",
-                                     path=t.path, field=t.flag) from exc
-                t.tmp = None
-                folders.add(os.path.dirname(t.dest) or ".")
-            for folder in folders:               # make the renames durable
-                with contextlib.suppress(OSError):
-                    fd = os.open(folder, os.O_RDONLY)
-                    try:
-                        os.fsync(fd)
-                    finally:
-                        os.close(fd)
+            self.committing = True
+            self._rename_all([t for t in self._targets if t.tmp is not None])
         finally:
             self.committing = False
             self.discard()
@@ -268,11 +285,48 @@ class OutputSet:
             _INTERRUPT["pending"] = False
             raise KeyboardInterrupt
 
+    def _rename_all(self, targets: list[_Target]) -> None:
+        kept = {id(t): _keep(t) for t in targets}
+        # a target whose old file could not be kept goes last: nothing after it can fail
+        order = sorted(targets, key=lambda t: kept[id(t)] is _UNKEPT)
+        done: list[_Target] = []
+        try:
+            for t in order:
+                try:
+                    if t.folder and os.path.isdir(t.dest):
+                        os.rmdir(t.dest)         # empty (checked at the claim)
+                    os.replace(t.tmp, t.dest)
+                except OSError as exc:
+                    for d in reversed(done):
+                        _put_back(d, kept[id(d)])
+                    raise InputError(f"cannot replace the file: {exc.strerror or exc}; no output "
+                                     "was changed", path=t.path, field=t.flag) from exc
+                t.tmp = None
+                done.append(t)
+                if t.owner is not None and os.geteuid() == 0:   # root keeps the file's owner
+                    with contextlib.suppress(OSError):          # (after the rename: a temporary
+                        os.chown(t.dest, *t.owner)              # file stays ours to remove)
+        finally:
+            for k in kept.values():
+                if isinstance(k, str):
+                    with contextlib.suppress(OSError):
+                        os.unlink(k)
+        for folder in {os.path.dirname(t.dest) or "." for t in done}:   # make them durable
+            with contextlib.suppress(OSError):
+                fd = os.open(folder, os.O_RDONLY)
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
+
     @staticmethod
     def _write_special(t: _Target) -> None:
         try:
-            fd = os.open(t.dest, os.O_WRONLY)    # no O_CREAT: never turn it into a file
+            # no O_CREAT: never turn it into a file; O_NONBLOCK: a FIFO nobody reads is an
+            # error (ENXIO), not a wait for ever
+            fd = os.open(t.dest, os.O_WRONLY | os.O_NONBLOCK)
             try:
+                os.set_blocking(fd, True)
                 view = memoryview(t.data)
                 while view:
                     n = os.write(fd, view)
@@ -280,8 +334,9 @@ class OutputSet:
             finally:
                 os.close(fd)
         except OSError as exc:
-            raise InputError(f"cannot write: {exc.strerror or exc}", path=t.path,
-                             field=t.flag) from exc
+            why = ("no program reads from this FIFO" if exc.errno == errno.ENXIO
+                   else exc.strerror or str(exc))
+            raise InputError(f"cannot write: {why}", path=t.path, field=t.flag) from exc
 
     @staticmethod
     def _drop(t: _Target) -> None:
