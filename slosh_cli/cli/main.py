@@ -63,13 +63,17 @@ class SloshGroup(click.Group):
                 for sig in (signal.SIGINT, signal.SIGTERM):
                     if signal.getsignal(sig) is not signal.SIG_IGN:   # nohup, background jobs
                         signal.signal(sig, _interrupted)
+        real_stdout = sys.stdout
         try:
             try:
-                with warnings.catch_warnings(), outputs.run():
+                sys.stdout = GuardedStdout(real_stdout)
+                with warnings.catch_warnings(), outputs.run() as outs:
+                    outs.json_on_stdout = "--json" in argv
                     quiet_libraries(debug)
                     # every output is staged, and committed only if the command succeeds
                     rv = super().main(args=argv, prog_name=prog_name or "slosh",
                                       complete_var=complete_var, standalone_mode=False, **extra)
+                sys.stdout.flush()   # a full disk or a closed pipe, while it can still be said
             except click.exceptions.Exit as exc:
                 sys.exit(exc.exit_code)
             except click.UsageError as exc:
@@ -108,8 +112,43 @@ class SloshGroup(click.Group):
                       "traceback)", EXIT_INTERNAL, debug)
             sys.exit(rv if isinstance(rv, int) else 0)
         finally:
+            sys.stdout = real_stdout
             if args is None:
                 _run_over()
+
+
+class StdoutError(SloshError):
+    """Standard output could not be written (a full disk, a pipe whose reader has gone)."""
+
+
+class GuardedStdout:
+    """``sys.stdout`` during a run: a write that fails is a StdoutError (exit 2, one line), not
+    an internal error; after a closed pipe the rest goes to /dev/null, so that the exit does
+    not print Python's own 'Exception ignored' chatter."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _guard(self, call, *a):
+        try:
+            return call(*a)
+        except OSError as exc:
+            if isinstance(exc, BrokenPipeError):
+                with contextlib.suppress(OSError, ValueError, AttributeError):
+                    devnull = os.open(os.devnull, os.O_WRONLY)
+                    os.dup2(devnull, self._stream.fileno())
+                raise StdoutError("standard output closed before the output was written "
+                                  "(its reader has gone)") from exc
+            raise StdoutError(f"cannot write to standard output: {exc.strerror or exc}") from exc
+
+    def write(self, text):
+        return self._guard(self._stream.write, text)
+
+    def flush(self):
+        return self._guard(self._stream.flush)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
 
 
 def _run_over() -> None:

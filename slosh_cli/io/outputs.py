@@ -60,6 +60,16 @@ def _umask() -> int:
     return old
 
 
+def _is_stdout(st: os.stat_result) -> bool:
+    """Whether ``st`` is the file this process's standard output writes to."""
+    import sys
+
+    try:
+        return os.path.samestat(st, os.fstat(sys.stdout.fileno()))
+    except (AttributeError, OSError, ValueError):   # no file behind it (a test runner's buffer)
+        return False
+
+
 def _ident(st: os.stat_result) -> tuple[int, int]:
     return (st.st_dev, st.st_ino)
 
@@ -104,6 +114,7 @@ class OutputSet:
 
     def __init__(self) -> None:
         self.committing = False                 # the renames are under way (see commit)
+        self.json_on_stdout = False             # --json: no output may be standard output
         self._targets: list[_Target] = []
         self._inputs: list[tuple[str, str, tuple[int, int]]] = []   # (path, realpath, ident)
         self._umask = _umask()
@@ -201,6 +212,9 @@ class OutputSet:
                     raise err("exists and is not an empty folder: give a new folder or an empty one")
                 return _Target(path, flag, dest, False, folder=True, ident=_ident(st),
                                mode=stat.S_IMODE(st.st_mode))
+            if self.json_on_stdout and _is_stdout(st):
+                raise err("is the standard output, where --json prints its one JSON object: "
+                          "give another file (or leave --json out)")
             if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
                 return _Target(path, flag, path, True)
             if not stat.S_ISREG(st.st_mode):
