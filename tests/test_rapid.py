@@ -310,3 +310,29 @@ def test_a_missing_joint_column_is_refused_by_every_irc5_output(sample, tmp_path
         assert r.exit_code == 2, (args, r.output)
         assert "q6_deg" in r.stderr and "6 joint columns" in r.stderr and "five.csv" in r.stderr
     assert not any(p.exists() for p in (tmp_path / "f.mod", tmp_path / "e.mod", tmp_path / "f.yaml"))
+
+
+@pytest.mark.parametrize("mass, cog, field, says", [
+    (1e9, [0, 0, 0.05], "mass_kg", "rated payload of 6 kg"),
+    (6.5, [0, 0, 0.05], "mass_kg", "rated payload of 6 kg"),
+    (1.0, [0, 0, 1e6], "cog_m", "at most 1 m"),
+])
+def test_a_payload_the_robot_cannot_carry_is_refused(tmp_path, sample, mass, cog, field, says):
+    """A tooldata of 1e9 kg, or a centre of gravity 1000 km away, was written into the module,
+    exit 0; refused by plan (the path file's line) and by rapid (the trajectory file's)."""
+    doc = yaml.safe_load(SAMPLE.read_text())
+    doc["tool"]["mass_kg"], doc["tool"]["cog_m"] = mass, cog
+    p = tmp_path / "heavy.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    r = invoke("plan", p, "-o", tmp_path / "t.csv", "--rapid", tmp_path / "t.mod")
+    assert r.exit_code == 2 and f"tool.{field}" in r.stderr and says in r.stderr
+    assert not (tmp_path / "t.csv").exists() and not (tmp_path / "t.mod").exists()
+    out, _, _, _ = sample
+    text = out.read_text().replace("# tool_mass_kg: 0.6", f"# tool_mass_kg: {mass:g}").replace(
+        "# tool_cog_m: 0,0,0.08", "# tool_cog_m: " + ",".join(f"{v:g}" for v in cog))
+    assert text != out.read_text()
+    csv = tmp_path / "heavy.csv"
+    csv.write_text(text)
+    r = invoke("rapid", csv, "-o", tmp_path / "h.mod")
+    assert r.exit_code == 2 and f"tool_{field}" in r.stderr and says in r.stderr
+    assert not (tmp_path / "h.mod").exists()

@@ -34,7 +34,7 @@ class ModuleSpec:
 def tooldata(tf):
     """The tooldata of the trajectory file's tool (``tool``, ``tool_mass_kg``, ``tool_cog_m``
     metadata); InputError naming the file's line."""
-    from slosh_cli.io.rapid import DEFAULT_TOOL_MASS_KG, ToolData
+    from slosh_cli.io.rapid import DEFAULT_TOOL_MASS_KG, ToolData, payload_problem
     from slosh_cli.io.robot_file import parse_tool
 
     meta, where = tf.meta, tf.path
@@ -53,6 +53,12 @@ def tooldata(tf):
         if mass is None or not mass > 0 or not math.isfinite(mass):
             raise InputError(f"tool_mass_kg must be a mass > 0 kg, got '{meta['tool_mass_kg']}'",
                              path=where, field="tool_mass_kg")
+    else:
+        mass = None
+    if (why := payload_problem(mass, cog, meta.get("robot", "irb140").strip())) is not None:
+        key = "tool_mass_kg" if "mass" in why else "tool_cog_m"
+        raise InputError(why, path=where, line=tf.meta_lines.get(key), field=key)
+    if mass is not None:
         return ToolData(tool=tool, mass=mass, cog=cog, assumed=False)
     return ToolData(tool=tool, mass=DEFAULT_TOOL_MASS_KG, cog=cog, assumed=True)
 

@@ -256,6 +256,10 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         tool_mass = _num(tdoc["mass_kg"], "tool mass_kg", err_for("tool", "mass_kg"), positive=True)
     if tdoc.get("cog_m") is not None:
         tool_cog = tuple(float(v) for v in _vec(tdoc["cog_m"], 3, "tool cog_m", err_for("tool", "cog_m")))
+    from slosh_cli.io.rapid import payload_problem
+
+    if (why := payload_problem(tool_mass, tool_cog, rlabel)) is not None:
+        raise err_for("tool", "mass_kg" if "mass" in why else "cog_m")(why)
     tool = Tool(tuple(_vec(tdoc.get("xyz", [0, 0, 0]), 3, "tool xyz", err_for("tool", "xyz"))),
                 tuple(_vec(tdoc.get("rpy_deg", [0, 0, 0]), 3, "tool rpy_deg", err_for("tool", "rpy_deg"))))
     acc_deg = None

@@ -55,6 +55,27 @@ from slosh_cli.io.text_line import one_line
 DEFAULT_TOOL_MASS_KG = 1.0
 """Payload assumed when the path file gives no ``tool.mass_kg`` (with a warning): 1 kg."""
 
+RATED_PAYLOAD_KG = {"irb140": 6.0}
+"""Handling capacity of the built-in robots, kg (ABB, IRB 140 product specification: 6 kg): a
+tooldata mass above it overloads the axes, and is refused."""
+MAX_COG_M = 1.0
+"""Largest distance of a tooldata's centre of gravity from tool0, m: the IRB 140's load
+diagram ends within 0.3 m; a metre is a typo (mm for m), not a tool."""
+
+
+def payload_problem(mass: float | None, cog, robot: str) -> str | None:
+    """What is wrong with a tooldata payload (``mass`` kg, ``cog`` (3,) m on tool0) for
+    ``robot`` (a built-in name or a URDF), or None."""
+    cap = RATED_PAYLOAD_KG.get(robot)
+    if mass is not None and cap is not None and mass > cap:
+        return (f"tool mass {mass:g} kg is above the {robot}'s rated payload of {cap:g} kg: "
+                "the controller would be overloaded (give the container's mass in kg)")
+    if cog is not None and float(np.linalg.norm(cog)) > MAX_COG_M:
+        return (f"the tool's centre of gravity is {float(np.linalg.norm(cog)):g} m from tool0 "
+                f"(at most {MAX_COG_M:g} m; cog_m is in metres)")
+    return None
+
+
 ZONE = "z1"
 """Zone of the moving points (1 mm): blends the replay's corners, never at a stop."""
 
