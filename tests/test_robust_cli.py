@@ -58,3 +58,10 @@ def test_bad_boxes_are_one_line_errors(tmp_path):
     m = tmp_path / "m.yaml"
     m.write_text("omega_n: 22.7\nxi: 0.008\n")
     one_line_error(invoke("verify", SAMPLE, "--model", m, "--robust", "1"), "omega_n_std")
+
+
+def test_robust_k_must_be_a_finite_number():
+    """--robust nan and inf were accepted (a passing robust result from a tank-theory model)."""
+    for k in ("nan", "inf", "-inf", "-1"):
+        r = invoke("verify", DATA / "sample_traj.csv", "--robust", k, "--json")
+        assert r.exit_code == 2 and "'--robust'" in r.stderr and r.stdout == ""

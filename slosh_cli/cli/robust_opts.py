@@ -16,6 +16,7 @@ import math
 
 import click
 
+from slosh_cli.cli.options import NON_NEGATIVE
 from slosh_cli.errors import InputError, shown
 from slosh_cli.io.csv_table import parse_numbers
 
@@ -43,7 +44,7 @@ class NumberOrRange(click.ParamType):
 
 def liquid_range_options(f):
     """--model / --omega-n W|LO:HI / --xi W|LO:HI / --robust K."""
-    f = click.option("--robust", "robust_k", type=click.FloatRange(min=0.0), default=None, metavar="K",
+    f = click.option("--robust", "robust_k", type=NON_NEGATIVE, default=None, metavar="K",
                      help="Certify every liquid within K standard errors of the model file's omega_n "
                           "and xi (a tank-theory model: omega_n +-2 %, xi +-30 %).")(f)
     f = click.option("--xi", type=NumberOrRange(), default=None,
@@ -135,7 +136,7 @@ def print_robust(r: dict) -> None:
 # -- plan / bound: a plan or bound for every liquid of a box ----------------------------------------
 def box_options(f):
     """--robust K / --omega-n LO:HI / --xi LO:HI for ``slosh plan`` and ``slosh bound``."""
-    f = click.option("--robust", "robust_k", type=click.FloatRange(min=0.0), default=None,
+    f = click.option("--robust", "robust_k", type=NON_NEGATIVE, default=None,
                      metavar="K",
                      help="Plan for every liquid within K standard errors of the model's omega_n "
                           "and xi (a tank-theory model: omega_n +-2 %, xi +-30 %); the plan passes "
