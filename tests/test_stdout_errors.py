@@ -53,3 +53,13 @@ def test_json_and_an_output_on_stdout_are_refused(tmp_path):
         p = subprocess.run(SLOSH + MODEL + ["-o", "/dev/stdout"], stdout=fh,
                            stderr=subprocess.PIPE, text=True, timeout=120, cwd=ROOT)
     assert p.returncode == 0 and "omega_n:" in out.read_text()
+
+
+def test_no_matplotlib_chatter_without_a_writable_home(tmp_path):
+    """A HOME where matplotlib cannot make its config folder: it logged two lines on stderr."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("MPLCONFIGDIR", "XDG_CONFIG_HOME", "XDG_CACHE_HOME")}
+    env["HOME"] = "/dev/null/no-home"
+    p = _run(["verify", ROOT / "data" / "sample_traj.csv", "--plot", tmp_path / "a.png", "--json"],
+             env=env)
+    assert p.returncode == 0 and p.stderr == "" and (tmp_path / "a.png").stat().st_size > 1000

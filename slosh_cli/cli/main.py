@@ -181,6 +181,12 @@ def quiet_libraries(debug: bool) -> None:
         # the same in the processes multiprocessing starts (resource tracker, workers)
         os.environ.setdefault("PYTHONWARNINGS", "ignore")
     os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+    if not debug:
+        # matplotlib logs a warning when it finds no writable config or cache folder (a
+        # read-only HOME) and makes a temporary one, which is all a plot needs
+        import logging
+
+        logging.getLogger("matplotlib").setLevel(logging.ERROR)
 
 
 def _interrupted(signum, frame):
