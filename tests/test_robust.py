@@ -152,3 +152,47 @@ def test_a_rough_motion_stops_at_the_time_grids_floor():
     assert rc.point_bound > 1.01 * rc.linear_worst          # the time grid's floor is above 1 %
     assert rc.converged and rc.cells < 2000
     assert ref <= rc.linear_bound <= rc.point_bound * (1 + 0.005 / 5) * (1 + 1e-12)
+
+
+def _vertical_shake(wn=22.7, amp_g=0.5, seconds=4.0, h=0.004, seed=1e-3):
+    """A vertical shake at 2 omega_n (0.5 g) after a tiny sideways shove: the nonlinear
+    pendulum's parametric resonance, which the linear model (horizontal drive only) does not
+    see. Positions and velocities exact for an acceleration linear between samples."""
+    tv = np.pi / wn
+    dur = round(seconds / tv) * tv
+    n = int(round(dur / h))
+    t = np.linspace(0, dur, n + 1)
+    t = np.concatenate([t, dur + (t[1] - t[0]) * np.arange(1, 6)])
+    acc = np.zeros((t.size, 3))
+    acc[:, 2] = np.where(t <= dur + 1e-12, amp_g * G * np.cos(2 * wn * np.minimum(t, dur)), 0.0)
+    k = int(round(0.05 / (t[1] - t[0])))
+    acc[1:k + 1, 0], acc[k + 1:2 * k + 1, 0] = seed, -seed
+
+    def integrate(a):
+        x, v = np.zeros((t.size, 3)), np.zeros((t.size, 3))
+        x[0] = (0.45, 0.0, 0.4)
+        for i in range(t.size - 1):
+            dt = t[i + 1] - t[i]
+            v[i + 1] = v[i] + dt * (a[i] + a[i + 1]) / 2
+            x[i + 1] = x[i] + dt * v[i] + dt * dt * (2 * a[i] + a[i + 1]) / 6
+        return x, v
+
+    x, v = integrate(acc)
+    acc[1:n, 2] -= v[-1, 2] / ((t[1] - t[0]) * (n - 1))   # ends at rest
+    x, v = integrate(acc)
+    return Trajectory(t=t, position=x, velocity=v, acceleration=acc)
+
+
+def test_the_nonlinear_model_is_checked_beyond_the_linear_worst_liquid():
+    """A vertical shake at 2 omega_n: 106 deg (nonlinear) at omega_n 22.7, xi 0.001, inside the
+    box 22-30 x 0.001-0.002, while the linear model's worst liquid swings 0.01 deg; the robust
+    result passed (the nonlinear model certified at that liquid only). The box's corners are
+    certified with the nonlinear model too: 80 deg at (22, 0.001), and it fails."""
+    traj = _vertical_shake()
+    lim = np.radians(10)
+    inside = certify(traj, LiquidModel(22.7, 0.001), lim)
+    assert inside.models["nonlinear"].alpha_max > np.radians(60) and inside.passed is False
+    rc = robust_certify(traj, ParamBox(22.0, 30.0, 0.001, 0.002), lim)
+    assert rc.linear_bound < np.radians(0.1)
+    assert rc.nonlinear_worst > np.radians(60) and rc.passed is False
+    assert rc.nonlinear_omega == 22.0 and rc.nonlinear_xi == 0.001

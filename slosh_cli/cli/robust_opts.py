@@ -113,6 +113,9 @@ def robust_dict(rc) -> dict:
         "worst_xi": rc.xi_worst,
         "corner_worst_deg": deg(rc.corner_worst),
         "nonlinear_at_worst_deg": deg(rc.at_worst.nonlinear.alpha_max),
+        "nonlinear_checked": {"liquids": "the linear model's worst and the box's 4 corners",
+                              "max_deg": deg(rc.nonlinear_worst), "omega_n": rc.nonlinear_omega,
+                              "xi": rc.nonlinear_xi, "bound_over_box": False},
         "liquids_evaluated": rc.cells,
         "converged": rc.converged,
         "pass": rc.passed,
@@ -126,11 +129,16 @@ def print_robust(r: dict) -> None:
     click.echo(f"    linear model: <= {r['linear_bound_deg']:.3f} deg for all of them (worst found "
                f"{r['linear_worst_deg']:.3f} deg at omega_n {r['worst_omega_n']:.3f}, xi "
                f"{r['worst_xi']:.4f}; corners {r['corner_worst_deg']:.3f} deg)")
-    click.echo(f"    nonlinear model at that liquid: {r['nonlinear_at_worst_deg']:.3f} deg")
+    nl = r["nonlinear_checked"]
+    click.echo(f"    nonlinear model at that liquid: {r['nonlinear_at_worst_deg']:.3f} deg; at it and "
+               f"the 4 corners at most {nl['max_deg']:.3f} deg (omega_n {nl['omega_n']:.3f}, xi "
+               f"{nl['xi']:.4f})")
     if not r["converged"]:
         click.echo("    (the bound did not reach its tolerance within the evaluation budget; it still holds)")
     res = {True: "PASS", False: "FAIL", None: "no limit"}[r["pass"]]
-    click.echo(f"    robust result: {res}")
+    click.echo(f"    robust result: {res}" + (
+        " (the linear model for every liquid of the box; the nonlinear model at those 5 "
+        "liquids only: certify another with --omega-n W --xi Z)" if r["pass"] else ""))
 
 
 # -- plan / bound: a plan or bound for every liquid of a box ----------------------------------------

@@ -237,6 +237,7 @@ def _print_table(r: dict, lim_source) -> None:
     elif lim is None:
         click.echo("  no limit given (--alpha-lim): nothing to pass or fail")
     elif r["models"]["linear"]["pass"] and r["models"]["nonlinear"]["pass"]:
-        click.echo(f"  PASS: both models stay below {lim:g} deg for all time (limit from {lim_source})")
+        at = " at this liquid (every liquid of the box: below)" if "robust" in r else ""
+        click.echo(f"  PASS: both models stay below {lim:g} deg for all time{at} (limit from {lim_source})")
     else:
         click.echo(f"  FAIL: the sloshing angle can exceed {lim:g} deg (limit from {lim_source})")

@@ -71,6 +71,11 @@ class RobustCertificate:
         converged: the bound is within the requested tolerance of ``linear_worst`` or of
             ``point_bound``.
         at_worst: the full certificate (both models) at the worst liquid.
+        nonlinear_worst: the largest nonlinear angle of the liquids it is certified at (the
+            worst liquid of the linear model and the box's four corners), at
+            ``nonlinear_omega``, ``nonlinear_xi``. Not a bound over the box: the nonlinear
+            pendulum's parametric resonance (a vertical shake at twice omega_n) is not the
+            linear model's worst liquid, and may lie between the corners.
     """
 
     box: ParamBox
@@ -84,15 +89,20 @@ class RobustCertificate:
     converged: bool
     at_worst: Certificate
     alpha_lim: float | None
+    nonlinear_worst: float = float("nan")
+    nonlinear_omega: float = float("nan")
+    nonlinear_xi: float = float("nan")
 
     @property
     def passed(self) -> bool | None:
-        """The linear bound over the box and the nonlinear model at the worst liquid within the limit."""
+        """The linear bound over the box and the nonlinear model at the liquids it is certified
+        at within the limit."""
         if self.alpha_lim is None:
             return None
         return bool(self.at_worst.ends_at_rest and self.at_worst.starts_at_rest
                     and self.linear_bound <= self.alpha_lim
-                    and self.at_worst.nonlinear.alpha_max <= self.alpha_lim)
+                    and max(self.at_worst.nonlinear.alpha_max, self.nonlinear_worst)
+                    <= self.alpha_lim)
 
 
 class _BranchAndBound:
@@ -185,11 +195,18 @@ def robust_certify(traj: Trajectory, box: ParamBox, alpha_lim: float | None = No
     best, w_best, z_best = bb.best
     at_worst = certify(traj, LiquidModel(w_best, z_best), alpha_lim, positions=pos,
                        rotations=rotations, points_per_period=points_per_period)
+    nonlinear = [(at_worst.nonlinear.alpha_max, w_best, z_best)]
+    for w, z in box.corners:   # the nonlinear model where the linear one does not look
+        c = certify(traj, LiquidModel(w, z), alpha_lim, positions=pos, rotations=rotations,
+                    points_per_period=points_per_period)
+        nonlinear.append((c.nonlinear.alpha_max, w, z))
+    nl, nl_w, nl_z = max(nonlinear)
     return RobustCertificate(box=box, linear_bound=bb.bound, linear_worst=best, omega_worst=w_best,
                              xi_worst=z_best, corner_worst=corner_worst, cells=bb.cells,
                              point_bound=bb.own,
                              converged=bool(bb.bound <= bb.target(rel_tol)), at_worst=at_worst,
-                             alpha_lim=alpha_lim)
+                             alpha_lim=alpha_lim, nonlinear_worst=nl, nonlinear_omega=nl_w,
+                             nonlinear_xi=nl_z)
 
 
 def worse_robust(a: RobustCertificate, b: RobustCertificate) -> RobustCertificate:
