@@ -161,3 +161,25 @@ def test_positions_that_contradict_the_joints_are_refused(tmp_path):
     write_trajectory(p, Trajectory(t=t, q=q, position=pos + [0.0, 0.0, 0.02]),
                      {"robot": "irb140", "tool": "0,0,0.1,180,0,0", **META})
     assert_one_line_error(invoke("verify", p), "20.0 mm from the forward kinematics", "x_m")
+
+
+def test_samples_too_sparse_for_the_liquid_are_warned():
+    """A resonant motion sampled 2.5 times per natural period is certified as the spline
+    through its samples, silently; now warned (fewer than 8 per period, the moving steps
+    only: a rest sampled sparsely is not)."""
+    import numpy as np
+
+    from slosh_cli.core.certify.verify import certify
+    from slosh_cli.core.liquid.model import LiquidModel
+    from slosh_cli.core.trajectory import Trajectory
+
+    model = LiquidModel(50.0, 0.005)
+    for step, warned in ((model.period / 2.5, True), (model.period / 10, False)):
+        t = np.arange(0, 3.0, step)
+        x = 0.01 * np.sin(np.pi * t / t[-1]) ** 2
+        t = np.concatenate([t, [t[-1] + 5.0]])           # a rest, 5 s later
+        x = np.concatenate([x, [x[-1]]])
+        pos = np.stack([0.45 + x, np.zeros_like(x), np.full_like(x, 0.4)], axis=1)
+        cert = certify(Trajectory(t=t, position=pos), model, None)
+        said = [w for w in cert.warnings if "per natural period" in w]
+        assert bool(said) == warned, cert.warnings

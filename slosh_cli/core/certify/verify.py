@@ -347,6 +347,31 @@ def _finish(name, grid, alpha, upper, margin, motion_end, after, after_margin) -
                             0.0 if after_margin is None else after_margin, grid, alpha)
 
 
+MIN_SAMPLES_PER_PERIOD = 8
+"""Fewer samples per natural period than this are warned: the certificate is of the motion the
+file describes (a spline through its samples, or its acceleration columns), and a robot's own
+interpolation between samples that far apart may excite the liquid differently (a resonant
+cosine sampled 2.5 times per period certified at 23.3 deg where the cosine itself reaches
+27.9 deg)."""
+
+
+def _sampling_warning(t: np.ndarray, pos: np.ndarray, model: LiquidModel,
+                      warnings: list[str]) -> None:
+    """The warning of MIN_SAMPLES_PER_PERIOD, on the steps in which the container moves (a
+    rest may be sampled as sparsely as a file likes)."""
+    moving = np.any(np.abs(np.diff(pos, axis=0)) > 1e-9, axis=1)
+    if not moving.any():
+        return
+    step = float(np.max(np.diff(t)[moving]))
+    per = model.period / step
+    if per < MIN_SAMPLES_PER_PERIOD:
+        warnings.append(f"samples up to {step:.4g} s apart: {per:.1f} per natural period of the "
+                        f"liquid ({model.period:.4g} s); what is certified is the motion between "
+                        "them that the file describes (a spline through them), which a robot "
+                        f"interpolating them otherwise need not make: sample at "
+                        f"{model.period / MIN_SAMPLES_PER_PERIOD:.3g} s or finer")
+
+
 def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None,
             positions: np.ndarray | None = None, rotations: np.ndarray | None = None,
             points_per_period: int = 50, after_periods: float = 3.0) -> Certificate:
@@ -373,6 +398,7 @@ def certify(traj: Trajectory, model: LiquidModel, alpha_lim: float | None = None
     motion = pivot_motion(traj, pos)
     ends_at_rest, warnings = _rest_at_end(traj, motion)
     starts_at_rest = _rest_at_start(traj, motion, warnings)
+    _sampling_warning(traj.t, pos, model, warnings)
     orient = max_tilt = end_tilt = None
     if rotations is not None:
         orient = container_orientation(traj.t, rotations)
