@@ -63,3 +63,16 @@ def test_no_matplotlib_chatter_without_a_writable_home(tmp_path):
     p = _run(["verify", ROOT / "data" / "sample_traj.csv", "--plot", tmp_path / "a.png", "--json"],
              env=env)
     assert p.returncode == 0 and p.stderr == "" and (tmp_path / "a.png").stat().st_size > 1000
+
+
+def test_a_plot_is_written_in_the_format_its_name_says(tmp_path):
+    """--plot a.pdf and a.svg wrote PNG bytes; now PDF and SVG, and a.jpg is refused at once."""
+    from conftest import invoke
+
+    traj = ROOT / "data" / "sample_traj.csv"
+    for name, magic in (("a.png", b"\x89PNG"), ("a.pdf", b"%PDF"), ("a.svg", b"<?xml")):
+        r = invoke("verify", traj, "--plot", tmp_path / name)
+        assert r.exit_code == 0, r.output
+        assert (tmp_path / name).read_bytes().startswith(magic)
+    r = invoke("verify", traj, "--plot", tmp_path / "a.jpg")
+    assert r.exit_code == 2 and "'.jpg'" in r.stderr and not (tmp_path / "a.jpg").exists()

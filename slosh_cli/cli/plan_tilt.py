@@ -109,7 +109,7 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
         from slosh_cli.plots.tilt_plot import tilt_figure_png
 
         png = tilt_figure_png(plan.t, plan.alpha_rel, plan.tilt, spec.alpha_lim,
-                              plan.motion_time, title=f"{path_file} (tilt)")
+                              plan.motion_time, title=f"{path_file} (tilt)", path=plot_path)
     atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, png)])
     outputs.commit()
     deg = math.degrees

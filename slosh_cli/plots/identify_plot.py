@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 
 import numpy as np
 
@@ -10,9 +9,9 @@ from slosh_cli.io.atomic import atomic_write_bytes
 
 
 def _save(fig, path: str) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    atomic_write_bytes(path, buf.getvalue())
+    from slosh_cli.plots import figure_bytes
+
+    atomic_write_bytes(path, figure_bytes(fig, path, 110))
 
 
 def plot_fit(path: str, t: np.ndarray, tilt_deg: np.ndarray, used: np.ndarray,

@@ -3,15 +3,14 @@ the unconstrained run (alpha_lim = infinity)."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 
-from slosh_cli.plots import new_figure
+from slosh_cli.plots import figure_bytes, new_figure
 
 
-def plan_figure_png(res, ref, spec, title: str = "") -> bytes:
+def plan_figure_png(res, ref, spec, title: str = "", path: str = "plot.png") -> bytes:
     """PNG bytes of the figure (the CLI writes them atomically with its other outputs)."""
     import matplotlib.pyplot as plt
 
@@ -36,7 +35,4 @@ def plan_figure_png(res, ref, spec, title: str = "") -> bytes:
     ax.set_ylabel("joints (deg); dotted: unconstrained")
     ax.legend(loc="upper right", fontsize=8, ncol=3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
+    return figure_bytes(fig, path, 110)

@@ -3,19 +3,16 @@ container's tilt from the vertical against time, with the limit."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 
-from slosh_cli.plots import new_figure
+from slosh_cli.plots import figure_bytes, new_figure
 
 
 def tilt_figure_png(t: np.ndarray, alpha_rel: np.ndarray, tilt: np.ndarray, alpha_lim: float,
-                    motion_time: float, title: str = "") -> bytes:
+                    motion_time: float, title: str = "", path: str = "plot.png") -> bytes:
     """PNG bytes of the figure (the CLI writes them atomically with its other outputs)."""
-    import matplotlib.pyplot as plt
-
     fig, ax = new_figure(1, 1, figsize=(9, 4))
     ax.plot(t, np.degrees(alpha_rel), color="tab:blue", lw=1.3,
             label=f"alpha_rel, liquid to container axis (max {math.degrees(alpha_rel.max()):.2f} deg)")
@@ -30,7 +27,4 @@ def tilt_figure_png(t: np.ndarray, alpha_rel: np.ndarray, tilt: np.ndarray, alph
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
+    return figure_bytes(fig, path, 110)
