@@ -215,3 +215,11 @@ def test_reference_windows_cover_the_span_from_its_end():
     w = reference_windows(t, 11, 2.0, 6.0)       # frames 20-60
     assert w[0][-1] == 60 and w[0][0] >= 52 and w[-1][0] == 20
     assert all(20 <= i <= 60 for x in w for i in x)
+
+
+def test_a_recording_of_three_frames_says_so(copy):
+    """3 frames were blamed on a timestamp jump ('the frames' timestamps jump by ...')."""
+    lines = (copy / "frames.csv").read_text().splitlines()
+    (copy / "frames.csv").write_text("\n".join(lines[:4]) + "\n")
+    r = run("identify", copy, "--roi", "80,70,10")
+    assert r.exit_code == 2 and "only 3 frames: need at least 12" in r.stderr

@@ -251,6 +251,8 @@ def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located
     raise failed
 
 
+MIN_FRAMES = 12
+"""Fewest frames a decay fit takes (core/identify/decay_fit.py asks the same of its span)."""
 MAX_GAP_SHARE = 0.5
 """Largest share of the analysed span one step between two frames may take. Dropped frames,
 even a second of them, are fitted through (the model is evaluated at the frames' own times:
@@ -300,6 +302,12 @@ def identify(frames: Frames, opts: IdentifyOptions = IdentifyOptions(),
     t_rel = frames.t - frames.t[0]
     span = (t_rel >= (-np.inf if opts.start is None else opts.start)) & (
         t_rel <= (np.inf if opts.end is None else opts.end))
+    if int(span.sum()) < MIN_FRAMES:   # before the gap check: 3 frames are not a "jump"
+        raise IdentificationError(
+            f"only {int(span.sum())} frames" + (" between --start and --end" if
+                                               opts.start is not None or opts.end is not None
+                                               else "") +
+            f": need at least {MIN_FRAMES} for a fit (and {opts.min_cycles:g} cycles of the slosh)")
     _check_gaps(t_rel, span)
     ok, reasons = _accepted(planes, span, opts, plane.quantum)
     moving = None if planes.ring is None else moving_frames(
