@@ -110,3 +110,20 @@ def test_cli_exits_3_on_an_internal_check_and_writes_nothing(tmp_path, monkeypat
     assert "joint velocity limit" in lines[0] and "Traceback" not in r.stderr
     assert r.stdout == ""
     assert not out.exists() and not mod.exists()
+
+
+def test_a_robot_name_that_is_not_built_in_names_the_line(tmp_path):
+    """A 300-character robot name gave 'File name too long' without the file, line or field."""
+    import yaml
+
+    from conftest import invoke
+
+    sample = Path(__file__).resolve().parents[1] / "data" / "sample_path.yaml"
+    doc = yaml.safe_load(sample.read_text())
+    for name in ("a" * 300, "irb1400", "robot.urdf"):
+        doc["robot"] = name
+        p = tmp_path / "p.yaml"
+        p.write_text(yaml.safe_dump(doc))
+        r = invoke("plan", p, "-o", tmp_path / "o.csv")
+        assert r.exit_code == 2 and "field 'robot'" in r.stderr and "not a built-in robot" in r.stderr
+        assert "{urdf: FILE, flange: FRAME}" in r.stderr

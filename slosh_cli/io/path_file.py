@@ -244,6 +244,12 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         # (io/input_file.py; only files named on the command line may be pipes)
         require_regular(rlabel, "URDF file", listing=path, line=lines.top.get("robot"))
     elif isinstance(rspec, str):
+        from slosh_cli.io.robot_file import BUILTIN
+
+        if rspec not in BUILTIN:
+            raise err_for("robot")(f"robot '{shown(rspec, 40)}' is not a built-in robot "
+                                   f"({', '.join(sorted(BUILTIN))}); for another robot give "
+                                   "{urdf: FILE, flange: FRAME}")
         rlabel = rspec
     else:
         raise err_for("robot")("robot must be 'irb140' or {urdf: FILE, flange: FRAME}")
