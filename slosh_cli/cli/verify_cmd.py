@@ -240,4 +240,6 @@ def _print_table(r: dict, lim_source) -> None:
         at = " at this liquid (every liquid of the box: below)" if "robust" in r else ""
         click.echo(f"  PASS: both models stay below {lim:g} deg for all time{at} (limit from {lim_source})")
     else:
-        click.echo(f"  FAIL: the sloshing angle can exceed {lim:g} deg (limit from {lim_source})")
+        which = [name for name, x in r["models"].items() if x["pass"] is False]
+        click.echo(f"  FAIL: the sloshing angle can exceed {lim:g} deg ({' and '.join(which)}"
+                   f" model{'s' if len(which) > 1 else ''}; limit from {lim_source})")
