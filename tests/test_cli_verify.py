@@ -149,7 +149,6 @@ def test_tilting_joint_trajectory_is_certified_relative_to_the_container(tmp_pat
     (["verify", "nope.csv", "--omega-n", "20", "--xi", "0.01"], ["nope.csv", "file not found"]),
     (["verify", SAMPLE, "--model", "nope.yaml"], ["nope.yaml", "not found"]),
     (["verify", SAMPLE, "--model", SAMPLE, "--omega-n", "3"], ["either --model or --omega-n"]),
-    (["verify", SAMPLE, "--omega-n", "3"], ["--omega-n and --xi go together"]),
     (["verify", SAMPLE, "--omega-n", "-3", "--xi", "0.1"], ["omega_n must be"]),
     (["verify", SAMPLE, "--alpha-lim", "-3"], ["alpha limit"]),
     (["verify", SAMPLE, "--robot", "irb9999"], []),  # positions given: the robot is not needed
@@ -284,3 +283,17 @@ def test_an_upside_down_container_is_warned_with_the_tools_rotation(tmp_path):
     r = invoke("verify", joint, "--tool", "0,0,0.1")
     assert r.exit_code == 1 and "starts 180 deg from upright" in r.stderr
     assert "from upright" not in invoke("verify", joint).stderr
+
+
+def test_one_liquid_flag_overrides_one_metadata_value(tmp_path):
+    """--omega-n alone (a sensitivity check) takes xi from the file's metadata, and says so;
+    without the metadata it needs --xi too."""
+    r = invoke("verify", SAMPLE, "--omega-n", "20", "--json")
+    assert r.exit_code in (0, 1), r.output
+    m = json.loads(r.stdout)["model"]
+    assert m["omega_n"] == 20.0 and "xi from the metadata" in m["source"]
+    bare = tmp_path / "bare.csv"
+    bare.write_text("".join(line for line in SAMPLE.read_text().splitlines(keepends=True)
+                            if not line.startswith(("# omega_n", "# xi"))))
+    r = invoke("verify", bare, "--omega-n", "20")
+    assert r.exit_code == 2 and "--omega-n needs --xi too" in r.stderr

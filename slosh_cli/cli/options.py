@@ -98,10 +98,21 @@ def resolve_liquid(model_path, omega_n, xi, meta_omega=None, meta_xi=None, where
     if model_path is not None:
         return read_model(model_path), f"from {model_path}"
     if (omega_n is None) != (xi is None):
-        raise InputError("--omega-n and --xi go together: give both (rad/s, and the damping "
-                         "ratio), or a model file", field="--omega-n/--xi")
-    source, from_flags = "from flags", True
-    if omega_n is None:
+        # one flag overrides one metadata value (a sensitivity check); without it, both are due
+        given, other, meta_other = (("omega-n", "xi", meta_xi) if xi is None
+                                    else ("xi", "omega-n", meta_omega))
+        if meta_other is None:
+            raise InputError(f"--{given} needs --{other} too (the file gives no "
+                             f"'{other.replace('-', '_')}'): give both (rad/s, and the damping "
+                             "ratio), or a model file", field=f"--{other}")
+        omega_n = meta_omega if omega_n is None else omega_n
+        xi = meta_xi if xi is None else xi
+        source = (f"--{given} from the flag, {other.replace('-', '_')} from the metadata of "
+                  f"{where}")
+        from_flags = True
+    elif omega_n is not None:
+        source, from_flags = "from flags", True
+    else:
         omega_n, xi, source, from_flags = meta_omega, meta_xi, f"from the metadata of {where}", False
     if omega_n is None or xi is None:
         raise InputError("no liquid model: give --model M.yaml or --omega-n W --xi Z "
