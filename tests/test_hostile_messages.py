@@ -135,7 +135,7 @@ def test_an_empty_robot_is_not_the_working_directory(tmp_path):
     p = tmp_path / "p.yaml"
     p.write_text(text.replace("robot: irb140", "robot: ''", 1))
     line = _only_error_line(invoke("plan", p, "-o", tmp_path / "t.csv").stderr)
-    assert "unknown robot ''" in line and "irb140" in line and "folder" not in line
+    assert "robot '' is not a built-in robot" in line and "irb140" in line and "folder" not in line
 
 
 def test_model_file_range_errors_carry_the_line(tmp_path):
