@@ -26,7 +26,7 @@ def test_a_failed_rename_puts_back_the_outputs_already_renamed(tmp_path):
     outs = _staged(tmp_path, ["a.csv", "b.mod", "c.yaml"])
     (tmp_path / "c.yaml").mkdir()                  # becomes a folder while the run goes on
     (tmp_path / "c.yaml" / "x").write_text("x")
-    with pytest.raises(InputError, match="no output was changed") as exc:
+    with pytest.raises(InputError, match="no file output was changed") as exc:
         outs.commit()
     assert exc.value.field == "--c.yaml"
     after = os.stat(tmp_path / "a.csv")
@@ -45,7 +45,8 @@ def test_a_commit_replaces_every_output_and_leaves_nothing_beside_them(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.mod"]
 
 
-def test_a_fifo_nobody_reads_is_an_error_not_a_hang(tmp_path):
+def test_a_fifo_nobody_reads_is_an_error_not_a_hang(tmp_path, monkeypatch):
+    monkeypatch.setattr("slosh_cli.io.outputs.FIFO_WAIT_S", 0.3)
     fifo = tmp_path / "out.fifo"
     os.mkfifo(fifo)
     outs = OutputSet()
@@ -64,3 +65,57 @@ def _commit_error(outs) -> str:
     except InputError as exc:
         return str(exc)
     return ""
+
+
+def test_a_fifo_whose_reader_comes_late_is_written(tmp_path):
+    fifo = tmp_path / "late.fifo"
+    os.mkfifo(fifo)
+    outs = OutputSet()
+    outs.claim(fifo, "--output")
+    outs.stage(fifo, b"data\n", "--output")
+    got = []
+
+    def reader():
+        import time
+
+        time.sleep(0.5)
+        with open(fifo, "rb") as fh:
+            got.append(fh.read())
+
+    worker = threading.Thread(target=reader, daemon=True)
+    worker.start()
+    outs.commit()
+    worker.join(10)
+    assert got == [b"data\n"]
+
+
+def test_a_sticky_folder_gets_no_link_to_another_users_file(tmp_path, monkeypatch):
+    """In a sticky folder (/tmp) a hard link to another user's file could not be removed again:
+    such a file is not kept (it goes last), and nothing is left beside it."""
+    from slosh_cli.io import outputs as mod
+
+    target = tmp_path / "theirs.csv"
+    target.write_text("theirs\n")
+    st = os.stat(target)
+    real_stat = os.stat
+
+    class Fake:   # the folder sticky, the file another user's
+        def __init__(self, s, uid, mode):
+            self._s, self.st_uid, self.st_mode = s, uid, mode
+
+        def __getattr__(self, name):
+            return getattr(self._s, name)
+
+    def fake_stat(path, *a, **k):
+        s = real_stat(path, *a, **k)
+        if os.fspath(path) == str(target):
+            return Fake(s, st.st_uid + 4242, s.st_mode)
+        if os.fspath(path) == str(tmp_path):
+            return Fake(s, s.st_uid + 4242, s.st_mode | 0o1000)
+        return s
+
+    t = mod._Target(str(target), "--output", str(target), False)
+    monkeypatch.setattr(mod.os, "stat", fake_stat)
+    assert mod._keep(t) is mod._UNKEPT
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["theirs.csv"]

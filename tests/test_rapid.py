@@ -336,3 +336,21 @@ def test_a_payload_the_robot_cannot_carry_is_refused(tmp_path, sample, mass, cog
     r = invoke("rapid", csv, "-o", tmp_path / "h.mod")
     assert r.exit_code == 2 and f"tool_{field}" in r.stderr and says in r.stderr
     assert not (tmp_path / "h.mod").exists()
+
+
+def test_noisy_joint_positions_keep_the_plain_rest_rule(tmp_path):
+    """On positions with noise the differences' slack is the noise's: 0.001 deg of it gave
+    4-6 stops where the plan keeps moving. Noisy positions keep the plain rule (stops where
+    every joint is below 0.1 deg/s); a plan's own positions are smooth."""
+    from slosh_cli.core.execute.replay_points import smooth_positions
+
+    out = tmp_path / "plan.csv"
+    assert invoke("plan", SAMPLE, "-o", out, "--quiet").exit_code == 0
+    tf = read_trajectory(out)
+    assert smooth_positions(tf.traj.q)
+    rng = np.random.default_rng(1)
+    for noise_deg in (1e-4, 1e-3, 1e-2):
+        noisy = tf.traj.q + np.radians(noise_deg) * rng.standard_normal(tf.traj.q.shape)
+        assert not smooth_positions(noisy)
+        p = replay_points(tf.traj.t, noisy, None, ReplayOptions())
+        assert int(p.fine.sum()) <= 3

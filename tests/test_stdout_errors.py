@@ -66,13 +66,13 @@ def test_no_matplotlib_chatter_without_a_writable_home(tmp_path):
 
 
 def test_a_plot_is_written_in_the_format_its_name_says(tmp_path):
-    """--plot a.pdf and a.svg wrote PNG bytes; now PDF and SVG, and a.jpg is refused at once."""
+    """--plot a.pdf and a.svg wrote PNG bytes; now the format the extension names where
+    matplotlib writes it, else PNG (a temporary name, a name without an extension)."""
     from conftest import invoke
 
     traj = ROOT / "data" / "sample_traj.csv"
-    for name, magic in (("a.png", b"\x89PNG"), ("a.pdf", b"%PDF"), ("a.svg", b"<?xml")):
+    for name, magic in (("a.png", b"\x89PNG"), ("a.pdf", b"%PDF"), ("a.SVG", b"<?xml"),
+                        ("a.jpg", b"\xff\xd8"), ("plot.png.tmp", b"\x89PNG"), ("plot", b"\x89PNG")):
         r = invoke("verify", traj, "--plot", tmp_path / name)
         assert r.exit_code == 0, r.output
-        assert (tmp_path / name).read_bytes().startswith(magic)
-    r = invoke("verify", traj, "--plot", tmp_path / "a.jpg")
-    assert r.exit_code == 2 and "'.jpg'" in r.stderr and not (tmp_path / "a.jpg").exists()
+        assert (tmp_path / name).read_bytes().startswith(magic), name

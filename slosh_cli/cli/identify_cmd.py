@@ -13,7 +13,7 @@ import numpy as np
 
 from slosh_cli import budget
 from slosh_cli.cli.common import EXIT_OK, emit_json, fmt, info, progress, warn
-from slosh_cli.cli.options import NUMBER, Number, OutputFile, PlotFile
+from slosh_cli.cli.options import NUMBER, Number, OutputFile
 from slosh_cli.errors import IdentificationError, InputError
 from slosh_cli.io.csv_table import parse_numbers
 from slosh_cli.io.frame_source import DEPTH_SCALE_RANGE
@@ -57,8 +57,8 @@ def _roi_model_entry(roi_info: dict, pixels: int) -> dict:
 @click.option("-o", "--output", type=OutputFile(), default=None, metavar="MODEL.yaml",
               help="Write the model file.")
 @click.option("--alpha-out", type=OutputFile(), default=None, metavar="CSV", help="Per-frame tilt components (deg).")
-@click.option("--plot", "plot_path", type=PlotFile(), default=None, metavar="PNG", help="Measured vs fitted plot (PNG; .pdf or .svg by the name).")
-@click.option("--preview", type=PlotFile(), default=None, metavar="PNG", help="Draw the ROI on a depth frame (PNG; .pdf or .svg by the name).")
+@click.option("--plot", "plot_path", type=OutputFile(), default=None, metavar="PNG", help="Measured vs fitted plot (PNG, or as the extension says: .pdf, .svg, ...).")
+@click.option("--preview", type=OutputFile(), default=None, metavar="PNG", help="Draw the ROI on a depth frame (PNG, or as the extension says).")
 @click.option("--stream-index", type=int, default=None,
               help="Which depth stream of a RealSense recording (if it has several).")
 @click.option("--jobs", type=int, default=None,

@@ -66,14 +66,16 @@ class SloshGroup(click.Group):
         real_stdout = sys.stdout
         try:
             try:
-                sys.stdout = GuardedStdout(real_stdout)
+                if real_stdout is not None:   # None: started with stdout closed (>&-)
+                    sys.stdout = GuardedStdout(real_stdout)
                 with warnings.catch_warnings(), outputs.run() as outs:
                     outs.json_on_stdout = "--json" in argv
                     quiet_libraries(debug)
                     # every output is staged, and committed only if the command succeeds
                     rv = super().main(args=argv, prog_name=prog_name or "slosh",
                                       complete_var=complete_var, standalone_mode=False, **extra)
-                sys.stdout.flush()   # a full disk or a closed pipe, while it can still be said
+                if sys.stdout is not None:   # a full disk or a closed pipe, while it can be said
+                    sys.stdout.flush()
             except click.exceptions.Exit as exc:
                 sys.exit(exc.exit_code)
             except click.UsageError as exc:

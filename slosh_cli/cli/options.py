@@ -147,23 +147,6 @@ class OutputFile(click.ParamType):
         return value
 
 
-class PlotFile(OutputFile):
-    """A plot's output file: PNG, PDF or SVG by its extension (``plots.PLOT_FORMATS``; a name
-    without one, such as /dev/null, is PNG). Another extension is refused here, before any
-    work (it was written as PNG bytes under the name a.pdf or a.jpg)."""
-
-    def convert(self, value, param, ctx):
-        from pathlib import PurePath
-
-        from slosh_cli.plots import PLOT_FORMATS
-
-        suffix = PurePath(str(value)).suffix.lower() if value is not None else ""
-        if suffix and suffix not in PLOT_FORMATS:
-            self.fail(f"'{value}': a plot is written as PNG, PDF or SVG, by the file's extension "
-                      f"({', '.join(PLOT_FORMATS)}), not '{suffix}'", param, ctx)
-        return super().convert(value, param, ctx)
-
-
 def _flag_name(param) -> str:
     """The name a user typed for an option (its longest flag) or an argument's metavar."""
     if param is None:

@@ -13,7 +13,7 @@ import click
 import numpy as np
 
 from slosh_cli.cli.common import EXIT_OK, StatusLine, emit_json, fmt, info, is_terminal, warn
-from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile, PlotFile
+from slosh_cli.cli.options import NUMBER_OR_INF, POSITIVE, OutputFile
 from slosh_cli.cli.robust_opts import box_options, plan_robust, print_plan_robust, spec_with_box
 from slosh_cli.core.paths import VERTICAL_ACC_SHARE
 from slosh_cli.errors import InfeasibleError, KinematicsError
@@ -170,7 +170,7 @@ def _check_certified(traj, spec, method: str):
                    "the limit applies to the liquid's angle to the container axis; the upright "
                    "plan is kept where the tilted one is not faster; the CSV gets the orientation "
                    "columns qw,qx,qy,qz (docs/plan.md, Tilt compensation).")
-@click.option("--plot", "plot_path", type=PlotFile(), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="PNG: alpha(t) with the limit and the joints, against the unconstrained run.")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Liquid model file (e.g. from slosh identify); overrides the path file's liquid/model.")

@@ -34,7 +34,9 @@ def ros(traj, yaml_path, mcap_path, frame_id, as_json, quiet):
     from slosh_cli.cli.rapid_cmd import IRC5_AXES
     from slosh_cli.errors import InputError
 
-    tf.require_joints(IRC5_AXES, "a JointTrajectory of the IRB 140 (joint_1 ... joint_6)")
+    robot = tf.meta.get("robot", "irb140").strip()
+    if robot == "irb140":   # a URDF robot's joints are its own (joint_1 ... joint_N)
+        tf.require_joints(IRC5_AXES, "a JointTrajectory of the IRB 140 (joint_1 ... joint_6)")
 
     try:
         msg = joint_trajectory(tf.traj, frame_id)

@@ -10,7 +10,7 @@ from slosh_cli.cli.common import EXIT_FAILED, EXIT_OK, emit_json, fmt, warn
 from slosh_cli.cli.options import (
     NON_NEGATIVE,
     NUMBER_OR_INF,
-    PlotFile,
+    OutputFile,
     resolve_liquid,
     robot_options,
 )
@@ -36,7 +36,7 @@ which a tilt this small changes by at most that much (a turn about the vertical 
                    "'inf': no pass/fail, whatever the file says).")
 @robot_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--plot", "plot_path", type=PlotFile(), default=None,
+@click.option("--plot", "plot_path", type=OutputFile(), default=None,
               help="Write alpha(t) of both models against the limit as PNG.")
 @click.option("--measured", "measured_path", type=click.Path(dir_okay=False), default=None,
               help="A measured alpha CSV (t_s, alpha_deg; as 'slosh identify --alpha-out' writes) for the plot.")

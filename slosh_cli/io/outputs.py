@@ -70,6 +70,13 @@ def _is_stdout(st: os.stat_result) -> bool:
         return False
 
 
+def _is_devnull(st: os.stat_result) -> bool:
+    try:
+        return os.path.samestat(st, os.stat(os.devnull))
+    except OSError:
+        return False
+
+
 def _ident(st: os.stat_result) -> tuple[int, int]:
     return (st.st_dev, st.st_ino)
 
@@ -84,6 +91,13 @@ def _keep(t: _Target):
     if t.folder or not os.path.lexists(t.dest) or os.path.isdir(t.dest):
         return None
     folder = os.path.dirname(t.dest) or "."
+    try:
+        st, fst = os.stat(t.dest), os.stat(folder)
+    except OSError:
+        return _UNKEPT
+    if fst.st_mode & stat.S_ISVTX and os.geteuid() not in (st.st_uid, fst.st_uid):
+        # a sticky folder (/tmp): a link to another user's file could not be removed again
+        return _UNKEPT
     for _ in range(8):
         keep = os.path.join(folder, f".{os.path.basename(t.dest)}.{os.urandom(4).hex()}.kept")
         try:
@@ -107,6 +121,29 @@ def _put_back(t: _Target, kept) -> None:
                 os.mkdir(t.dest, t.mode)
         elif kept is None:
             os.unlink(t.dest)
+
+
+FIFO_WAIT_S = 10.0
+"""How long a FIFO given as an output may take to get a reader, s: then it is an error, not a
+wait for ever (Ctrl-C ends the wait too)."""
+
+
+def _open_special(path: str) -> int:
+    """A device or FIFO opened for writing; no O_CREAT: never turn it into a file. A FIFO
+    without a reader (ENXIO with O_NONBLOCK) is retried up to FIFO_WAIT_S."""
+    import time
+
+    deadline = time.monotonic() + FIFO_WAIT_S
+    while True:
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError as exc:
+            if exc.errno != errno.ENXIO or time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
+            continue
+        os.set_blocking(fd, True)
+        return fd
 
 
 class OutputSet:
@@ -212,7 +249,7 @@ class OutputSet:
                     raise err("exists and is not an empty folder: give a new folder or an empty one")
                 return _Target(path, flag, dest, False, folder=True, ident=_ident(st),
                                mode=stat.S_IMODE(st.st_mode))
-            if self.json_on_stdout and _is_stdout(st):
+            if self.json_on_stdout and _is_stdout(st) and not _is_devnull(st):
                 raise err("is the standard output, where --json prints its one JSON object: "
                           "give another file (or leave --json out)")
             if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
@@ -313,8 +350,11 @@ class OutputSet:
                 except OSError as exc:
                     for d in reversed(done):
                         _put_back(d, kept[id(d)])
-                    raise InputError(f"cannot replace the file: {exc.strerror or exc}; no output "
-                                     "was changed", path=t.path, field=t.flag) from exc
+                    lost = [d.path for d in done if kept[id(d)] is _UNKEPT]
+                    said = ("no file output was changed" if not lost else
+                            "already replaced, and not put back: " + ", ".join(lost))
+                    raise InputError(f"cannot replace the file: {exc.strerror or exc}; {said}",
+                                     path=t.path, field=t.flag) from exc
                 t.tmp = None
                 done.append(t)
                 if t.owner is not None and os.geteuid() == 0:   # root keeps the file's owner
@@ -336,11 +376,8 @@ class OutputSet:
     @staticmethod
     def _write_special(t: _Target) -> None:
         try:
-            # no O_CREAT: never turn it into a file; O_NONBLOCK: a FIFO nobody reads is an
-            # error (ENXIO), not a wait for ever
-            fd = os.open(t.dest, os.O_WRONLY | os.O_NONBLOCK)
+            fd = _open_special(t.dest)
             try:
-                os.set_blocking(fd, True)
                 view = memoryview(t.data)
                 while view:
                     n = os.write(fd, view)
@@ -348,7 +385,8 @@ class OutputSet:
             finally:
                 os.close(fd)
         except OSError as exc:
-            why = ("no program reads from this FIFO" if exc.errno == errno.ENXIO
+            why = (f"no program reads from this FIFO (waited {FIFO_WAIT_S:g} s)"
+                   if exc.errno == errno.ENXIO
                    else exc.strerror or str(exc))
             raise InputError(f"cannot write: {why}", path=t.path, field=t.flag) from exc
 

@@ -59,8 +59,9 @@ RATED_PAYLOAD_KG = {"irb140": 6.0}
 """Handling capacity of the built-in robots, kg (ABB, IRB 140 product specification: 6 kg): a
 tooldata mass above it overloads the axes, and is refused."""
 MAX_COG_M = 1.0
-"""Largest distance of a tooldata's centre of gravity from tool0, m: the IRB 140's load
-diagram ends within 0.3 m; a metre is a typo (mm for m), not a tool."""
+"""Largest distance of a tooldata's centre of gravity from tool0 for the built-in robots, m: the
+IRB 140's load diagram ends within 0.3 m; a metre is a typo (mm for m), not a tool. (A URDF
+robot's payload and reach are its own: not checked.)"""
 
 
 def payload_problem(mass: float | None, cog, robot: str) -> str | None:
@@ -70,7 +71,7 @@ def payload_problem(mass: float | None, cog, robot: str) -> str | None:
     if mass is not None and cap is not None and mass > cap:
         return (f"tool mass {mass:g} kg is above the {robot}'s rated payload of {cap:g} kg: "
                 "the controller would be overloaded (give the container's mass in kg)")
-    if cog is not None and float(np.linalg.norm(cog)) > MAX_COG_M:
+    if cog is not None and cap is not None and float(np.linalg.norm(cog)) > MAX_COG_M:
         return (f"the tool's centre of gravity is {float(np.linalg.norm(cog)):g} m from tool0 "
                 f"(at most {MAX_COG_M:g} m; cog_m is in metres)")
     return None

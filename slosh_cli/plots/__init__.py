@@ -1,14 +1,14 @@
-"""Figures of core results (matplotlib, Agg backend): PNG, or PDF or SVG by the file's name."""
+"""Figures of core results (matplotlib, Agg backend): PNG, or the format the file's extension
+names (PDF, SVG, ...: :func:`plot_format`)."""
 
-PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
-"""A plot's format by its file's extension; a name without one (``/dev/null``) is PNG, another
-extension is refused when the command line is read (cli/options.py ``PlotFile``)."""
-
-
-def plot_format(path) -> str:
+def plot_format(fig, path) -> str:
+    """The format of a figure saved as ``path``: its extension where matplotlib writes it
+    (png, pdf, svg, eps, jpg, tif, webp, ...), else PNG (a name without one, /dev/null, a
+    mktemp name, ``plot.png.tmp``)."""
     from pathlib import PurePath
 
-    return PLOT_FORMATS.get(PurePath(str(path)).suffix.lower(), "png")
+    ext = PurePath(str(path)).suffix.lower().lstrip(".")
+    return ext if ext in fig.canvas.get_supported_filetypes() else "png"
 
 
 def figure_bytes(fig, path, dpi: int) -> bytes:
@@ -18,7 +18,7 @@ def figure_bytes(fig, path, dpi: int) -> bytes:
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
-    fig.savefig(buf, format=plot_format(path), dpi=dpi)
+    fig.savefig(buf, format=plot_format(fig, path), dpi=dpi)
     plt.close(fig)
     return buf.getvalue()
 

@@ -77,6 +77,19 @@ def difference_slack(t: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return acc * dt[:, None]
 
 
+def smooth_positions(q: np.ndarray) -> bool:
+    """Whether joint positions (N, nq) are a smooth motion's, not noise's: the median fourth
+    difference is below half the median third one (a plan's: 0.01-0.14; white noise's, also
+    1e-4 deg of it, or coarse printing: 1.8). On noisy positions the slack of
+    :func:`difference_slack` is the noise's and would make rests where the motion goes on (a
+    log with 0.001 deg of noise got 4-6 stops for 2): they keep the plain rule."""
+    if q.shape[0] < 6:
+        return False
+    m3 = float(np.median(np.abs(np.diff(q, 3, axis=0))))
+    m4 = float(np.median(np.abs(np.diff(q, 4, axis=0))))
+    return m3 == 0.0 or m4 < 0.5 * m3
+
+
 def _rest_runs(speed: np.ndarray, at_rest: np.ndarray, end: int) -> list[tuple[int, int, int]]:
     """(first, slowest, last) sample of each run at rest (``at_rest``) up to ``end``; the start
     and the end are always rests (the replay starts at the first sample and stops at the last
@@ -107,7 +120,7 @@ def replay_points(t: np.ndarray, q: np.ndarray, qd: np.ndarray | None, opts: Rep
         raise ModelError(f"the motion end {end} is outside the {t.size} samples")
     if qd is None:
         qd = np.gradient(q, t, axis=0)
-        over = np.abs(qd) - difference_slack(t, qd)
+        over = np.abs(qd) - (difference_slack(t, qd) if smooth_positions(q) else 0.0)
     else:
         qd = np.asarray(qd, dtype=float)
         over = np.abs(qd)
