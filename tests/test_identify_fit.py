@@ -180,3 +180,19 @@ def test_error_bars_noise_growing_with_tilt():
         rng, lambda t, y: rng.normal(0, 1, y.shape) * (0.0005 + 0.12 * np.abs(y - [0.01, -0.004])))
     assert sd > 1.1 * iid
     assert 0.7 < rms / sd < 1.35
+
+
+def test_a_decay_near_the_noise_is_warned():
+    """A free decay starting ~4x the per-frame noise: the fit's xi error bar is optimistic
+    there (an independent set: z-scores of rms 1.5); warned, not refused. 20x: no warning."""
+    from slosh_cli.core.identify.decay_fit import fit_decay
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 12, 1 / 30)
+    w, z = 21.0, 0.01
+    clean = np.exp(-z * w * t)[:, None] * np.stack([np.cos(w * t), 0.5 * np.sin(w * t)], 1)
+    for noise, warned in ((0.25, True), (0.05, False)):
+        y = np.radians(clean + noise * rng.standard_normal(clean.shape))
+        fit = fit_decay(t, y, start=0.0)
+        said = [m for m in fit.warnings if "per-frame noise" in m]
+        assert bool(said) == warned, fit.warnings

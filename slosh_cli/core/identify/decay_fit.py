@@ -32,6 +32,10 @@ from slosh_cli.core.identify.spectrum import spectrum_peak
 from slosh_cli.errors import IdentificationError, ModelError
 
 MIN_CYCLES = 5.0
+LOW_SNR = 6.0
+"""A free decay whose first amplitude is below this many times the per-frame noise is warned:
+there the fit is far from linear in xi and its standard error is optimistic (an independent
+set at 1.5 m, 35 deg, ~3.5x: xi z-scores of rms 1.5, one at -3.0)."""
 
 
 @dataclass(frozen=True)
@@ -280,6 +284,10 @@ def fit_decay(t: np.ndarray, y: np.ndarray, start: float | None = None, end: flo
         raise IdentificationError(
             f"no oscillation found in the free decay: amplitude {np.degrees(amp0):.3f} deg is "
             f"below 3x the noise ({np.degrees(np.sqrt(s2)):.3f} deg)")
+    if amp0 < LOW_SNR * np.sqrt(s2):
+        warns.append(f"the free decay starts only {amp0 / np.sqrt(s2):.1f}x the per-frame noise "
+                     f"({np.degrees(np.sqrt(s2)):.2f} deg): xi's standard error may be optimistic "
+                     "(a nearer camera, a larger ROI or a larger excitation give more)")
     if decay_ratio > 0.8:
         warns.append(f"the amplitude decays only {100 * (1 - decay_ratio):.0f}% over the fitted "
                      "region: xi is poorly determined; record a longer decay")
