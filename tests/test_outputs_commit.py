@@ -45,13 +45,17 @@ def test_a_commit_replaces_every_output_and_leaves_nothing_beside_them(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.mod"]
 
 
+def _staged_fifo(path):
+    os.mkfifo(path)
+    outs = OutputSet()
+    outs.claim(path, "--output")
+    outs.stage(path, b"data\n", "--output")
+    return outs
+
+
 def test_a_fifo_nobody_reads_is_an_error_not_a_hang(tmp_path, monkeypatch):
     monkeypatch.setattr("slosh_cli.io.outputs.FIFO_WAIT_S", 0.3)
-    fifo = tmp_path / "out.fifo"
-    os.mkfifo(fifo)
-    outs = OutputSet()
-    outs.claim(fifo, "--output")
-    outs.stage(fifo, b"data\n", "--output")
+    outs = _staged_fifo(tmp_path / "out.fifo")
     done = []
     worker = threading.Thread(target=lambda: done.append(_commit_error(outs)), daemon=True)
     worker.start()
@@ -69,10 +73,7 @@ def _commit_error(outs) -> str:
 
 def test_a_fifo_whose_reader_comes_late_is_written(tmp_path):
     fifo = tmp_path / "late.fifo"
-    os.mkfifo(fifo)
-    outs = OutputSet()
-    outs.claim(fifo, "--output")
-    outs.stage(fifo, b"data\n", "--output")
+    outs = _staged_fifo(fifo)
     got = []
 
     def reader():
