@@ -127,3 +127,20 @@ def test_a_robot_name_that_is_not_built_in_names_the_line(tmp_path):
         r = invoke("plan", p, "-o", tmp_path / "o.csv")
         assert r.exit_code == 2 and "field 'robot'" in r.stderr and "not a built-in robot" in r.stderr
         assert "{urdf: FILE, flange: FRAME}" in r.stderr
+
+
+@pytest.mark.parametrize("name, says", [
+    ("wrist_turn_blocked", "joint 6 turned the other way round"),
+    ("behind_joint1_limit", "blocked by the limit of joint 1"),
+])
+def test_a_waypoint_a_joint_limit_blocks_is_not_called_out_of_reach(name, says, tmp_path):
+    """Two independent tester's paths: joint 6 at 360 deg asked to turn on by 90 deg, and a
+    waypoint behind the robot whose straight line crosses joint 1's range. Both were refused
+    as "out of reach ... 0.2 mm / 150 mm away", though both poses are reachable; the message
+    now names the joint and what to do."""
+    from conftest import invoke
+
+    path = Path(__file__).resolve().parent / "data" / "paths" / f"{name}.yaml"
+    r = invoke("plan", path, "-o", tmp_path / "o.csv")
+    assert r.exit_code == 2 and says in r.stderr and "out of reach" not in r.stderr
+    assert "a waypoint in between" in r.stderr

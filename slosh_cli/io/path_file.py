@@ -198,6 +198,26 @@ def _check_pass_points(waypoints: list[Waypoint], start: np.ndarray, path, lines
                     path=path, line=lines.item("waypoints", i), field=f"waypoints[{i + 1}]")
 
 
+def _other_turn(robot, q_seed, xyz, yaw: float) -> str:
+    """What to say when the heading is reachable turning the other way round (the plan turns
+    the shortest way: a wrist near its range's end, joint 6 at 360 deg, cannot turn on by 90)."""
+    lim = robot.limits
+    for j in (5, 3):                       # joint 6, then joint 4: a turn of 2 pi the other way
+        for shift in (-2 * math.pi, 2 * math.pi):
+            seed = np.array(q_seed, dtype=float)
+            seed[j] += shift
+            if not lim.q_min[j] <= seed[j] <= lim.q_max[j]:
+                continue
+            try:
+                solve_upright_ik(robot, seed, xyz, yaw)
+            except KinematicsError:
+                continue
+            return (f"; the pose is reached with joint {j + 1} turned the other way round, "
+                    "which a plan does only through a waypoint between (the heading turns the "
+                    "shortest way to each)")
+    return ""
+
+
 def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
     """Read, validate and check a path file (robot, start upright, waypoints reachable).
 
@@ -423,8 +443,9 @@ def read_path(path: str | Path, alpha_lim_deg: float | None = None) -> PathSpec:
         try:
             q_seed = solve_upright_ik(robot, q_seed, xyz, yaw)
         except KinematicsError as exc:
-            raise e(f"{name} at ({', '.join(f'{v:g}' for v in xyz)}) m, yaw {math.degrees(yaw):g} deg "
-                    f"cannot be reached upright: {exc}") from exc
+            raise e(f"{name} at ({', '.join(f'{v:g}' for v in xyz)}) m, yaw "
+                    f"{round(math.degrees(yaw), 6):g} deg cannot be reached upright: {exc}"
+                    + _other_turn(robot, q_seed, xyz, yaw)) from exc
         waypoints.append(Waypoint(position=xyz, yaw=wyaw, pass_through=pas, name=name))
     if waypoints[-1].pass_through:
         raise InputError("the last waypoint must be a stop (pass: false)", path=path,

@@ -44,7 +44,12 @@ def solve_upright_ik(robot: RobotModel, q_seed: np.ndarray, position: np.ndarray
     fs = robot.frame_state(q)
     dist = float(np.linalg.norm(np.asarray(position) - fs.position))
     at_lim = np.where((q <= lim.q_min + 1e-6) | (q >= lim.q_max - 1e-6))[0]
-    why = f"out of reach: the closest upright pose found is {dist * 1000:.1f} mm away"
     if at_lim.size:
-        why += f" with joint {', '.join(str(i + 1) for i in at_lim)} at its limit"
+        names = ", ".join(str(i + 1) for i in at_lim)
+        why = (f"blocked by the limit of joint{'s' if at_lim.size > 1 else ''} {names} on the way "
+               f"from the previous pose (the closest upright pose found is {dist * 1000:.1f} mm "
+               "away): the motion there would cross the joint's range; a waypoint in between, "
+               "or another start configuration")
+    else:
+        why = f"out of reach: the closest upright pose found is {dist * 1000:.1f} mm away"
     raise KinematicsError(why)
