@@ -354,3 +354,14 @@ def test_noisy_joint_positions_keep_the_plain_rest_rule(tmp_path):
         assert not smooth_positions(noisy)
         p = replay_points(tf.traj.t, noisy, None, ReplayOptions())
         assert int(p.fine.sum()) <= 3
+
+
+def test_a_trajectory_that_does_not_move_says_so(tmp_path):
+    """A plan whose only waypoint is its start (0.004 s of motion): rapid said 'needs at least
+    2 points ... moves too little or too briefly'; it says there is nothing to replay."""
+    t = np.arange(0, 0.5, 0.004)
+    q = np.tile(START, (t.size, 1))
+    p = tmp_path / "still.csv"
+    p.write_text(trajectory_to_csv(Trajectory(t=t, q=q, qd=np.zeros_like(q)), META))
+    r = invoke("rapid", p, "-o", tmp_path / "s.mod")
+    assert r.exit_code == 2 and "does not move" in r.stderr and not (tmp_path / "s.mod").exists()

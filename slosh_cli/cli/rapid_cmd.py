@@ -133,6 +133,12 @@ def module_text(tf, out_path: str, spec: ModuleSpec, source: str) -> tuple[str, 
         pts = replay_points(traj.t, traj.q, traj.qd, opts, end=end)
     except ModelError as exc:
         raise InputError(str(exc), field=spec.flags) from exc
+    moved = float(np.max(np.abs(traj.q - traj.q[0]))) if traj.n else 0.0
+    if pts.n < 2 and moved < opts.min_move:
+        raise InputError(f"the trajectory does not move (no joint leaves its first value by "
+                         f"{np.degrees(opts.min_move):g} deg or more in its {traj.n} rows): there "
+                         "is nothing to replay; the robot is where the trajectory holds it",
+                         path=tf.path)
     if pts.n < 2:
         raise InputError(f"a RAPID replay needs at least 2 points, and the trajectory's {traj.n} "
                          f"rows ({float(traj.t[-1] - traj.t[0]):.3g} s) give {pts.n}: the robot "
