@@ -219,7 +219,7 @@ def test_a_rapid_replay_of_too_few_points_says_why(tmp_path):
     r = invoke("rapid", p, "-o", tmp_path / "x.mod")
     assert r.exit_code == 2
     last = r.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"error: {p}: a RAPID replay needs at least 2 points") and "2 rows" in last
+    assert last.startswith(f"error: {p}: the trajectory does not move") and "2 rows" in last
 
 
 def test_synth_onto_an_existing_realsense_file_says_file_not_folder(tmp_path):
