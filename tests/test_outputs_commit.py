@@ -120,3 +120,18 @@ def test_a_sticky_folder_gets_no_link_to_another_users_file(tmp_path, monkeypatc
     assert mod._keep(t) is mod._UNKEPT
     monkeypatch.undo()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["theirs.csv"]
+
+
+def test_a_ctrl_c_during_the_renames_puts_every_target_back(tmp_path, monkeypatch):
+    """A Ctrl-C that arrives while the renames run is deferred to their end (cli/main.py); the
+    run then ends with exit 130, and every target is as it was (it was: all replaced)."""
+    from slosh_cli.io import outputs as mod
+
+    (tmp_path / "a.csv").write_text("old a\n")
+    outs = _staged(tmp_path, ["a.csv", "b.mod"])
+    monkeypatch.setitem(mod._INTERRUPT, "pending", True)
+    with pytest.raises(KeyboardInterrupt):
+        outs.commit()
+    assert (tmp_path / "a.csv").read_text() == "old a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+    assert mod._INTERRUPT["pending"] is False

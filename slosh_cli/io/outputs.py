@@ -321,7 +321,8 @@ class OutputSet:
         as a hard link until every rename is done, and put back if one fails (a file another
         user owns in a sticky folder, a target that became a folder meanwhile). Everything not
         committed is discarded on a failure. A Ctrl-C during the renames (cli/main.py) waits
-        for them, then raises KeyboardInterrupt."""
+        for them, puts every target back as it was (if each could be kept), then raises
+        KeyboardInterrupt."""
         try:
             for t in self._targets:
                 if t.special and t.data is not None:
@@ -360,6 +361,12 @@ class OutputSet:
                 if t.owner is not None and os.geteuid() == 0:   # root keeps the file's owner
                     with contextlib.suppress(OSError):          # (after the rename: a temporary
                         os.chown(t.dest, *t.owner)              # file stays ours to remove)
+            if _INTERRUPT["pending"] and all(kept[id(d)] is not _UNKEPT for d in done):
+                # a Ctrl-C during the renames aborts the run: every target as it was, then
+                # KeyboardInterrupt (commit), as a Ctrl-C before them does
+                for d in reversed(done):
+                    _put_back(d, kept[id(d)])
+                done = []
         finally:
             for k in kept.values():
                 if isinstance(k, str):
