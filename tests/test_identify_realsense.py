@@ -479,8 +479,8 @@ def test_nan_timestamps_in_a_folder_are_an_input_error(tmp_path):
 
 
 def test_frames_out_of_time_order_are_dropped_up_to_a_share():
-    """A frame not after every earlier one is dropped (a repeat, a stamp 1 ms back, one far
-    ahead drops the frames it hides), up to max(2, 1 %) of them; more is refused."""
+    """A frame not after every earlier one is dropped (a repeat, a stamp 1 ms back; one far
+    ahead is dropped alone), up to max(2, 1 %) of them; more is refused."""
     from slosh_cli.errors import InputError
     from slosh_cli.io.frame_source import ordered_frames
 
@@ -497,10 +497,14 @@ def test_frames_out_of_time_order_are_dropped_up_to_a_share():
     keep, (n, first) = ordered_frames(two, "x.csv", range(2, 102), "t")
     assert n == 2 and first == "line 12"
     ahead = t.copy()
-    ahead[50] = t[53] + 1e-4              # hides frames 51-53: 3 of 100 dropped
+    ahead[50] = t[53] + 1e-4              # it alone is dropped, not the 3 frames it hides
+    keep, (n, first) = ordered_frames(ahead, "x.csv", range(2, 102), "t")
+    assert n == 1 and first == "line 52" and 50 not in keep
+    three = t.copy()
+    three[[10, 20, 30]] = three[[9, 19, 29]]   # 3 repeats of 100: a broken clock
     with pytest.raises(InputError, match="3 of 100 frames") as exc:
-        ordered_frames(ahead, "x.csv", range(2, 102), "t")
-    assert exc.value.line == 53
+        ordered_frames(three, "x.csv", range(2, 102), "t")
+    assert exc.value.line == 12
     long = np.arange(1000) / 30.0
     long[100:110] = long[99]              # 10 of 1000: 1 %
     assert ordered_frames(long, "x.db3", None, "timestamp")[1][0] == 10
@@ -522,3 +526,14 @@ def test_depth_units_outside_any_camera_are_refused(tmp_path):
     assert r.exit_code == 2, r.output
     line = r.stderr.strip().splitlines()[-1]
     assert line.startswith(f"error: {p}, field 'depth_units'") and "--depth-scale" in line, line
+
+
+def test_one_frame_stamped_far_ahead_is_dropped_alone():
+    """A first frame stamped 100 s ahead hid every frame after it (all refused, naming frame
+    2); the most frames in time order are kept instead."""
+    from slosh_cli.io.frame_source import ordered_frames
+
+    t = np.arange(200) / 30.0
+    t[0] = 100.0
+    keep, (n, first) = ordered_frames(t, "x.db3", None, "timestamp")
+    assert n == 1 and first == "frame 1" and keep[0] == 1 and keep.size == 199

@@ -79,12 +79,40 @@ millisecond) is dropped, counted and warned, the rest is identified. More means 
 recording is refused."""
 
 
+def _longest_increasing(t: np.ndarray) -> np.ndarray:
+    """Mask of a longest strictly increasing subsequence of ``t`` (patience sorting, O(n log n));
+    of equally long ones, the one ending earliest at every length (ties keep earlier frames)."""
+    import bisect
+
+    tails: list[float] = []          # smallest last value of an increasing run of each length
+    tail_idx: list[int] = []
+    prev = np.full(t.size, -1, dtype=np.int64)
+    for k, v in enumerate(t.tolist()):
+        j = bisect.bisect_left(tails, v)
+        if j == len(tails):
+            tails.append(v)
+            tail_idx.append(k)
+        elif v < tails[j]:
+            tails[j], tail_idx[j] = v, k
+        else:
+            continue                 # equal to that tail: a repeat, the earlier frame stays
+        prev[k] = tail_idx[j - 1] if j > 0 else -1
+    keep = np.zeros(t.size, dtype=bool)
+    k = tail_idx[-1] if tail_idx else -1
+    while k >= 0:
+        keep[k] = True
+        k = prev[k]
+    return keep
+
+
 def ordered_frames(t: np.ndarray, path: str, lines: Iterable[int] | None, name: str,
                    allowed: int | None = None) -> tuple[np.ndarray, tuple[int, str]]:
     """The indices of the frames kept in time order, and (how many were dropped, where the first
     was: its line, or its frame counted from 1 if ``lines`` is None).
 
-    A frame is kept if its timestamp is after every earlier frame's. InputError if a timestamp
+    A frame is kept if its timestamp is after every earlier frame's, unless more frames are in
+    time order without one (the longest strictly increasing subsequence: a frame stamped far
+    ahead is dropped alone, not every frame after it). InputError if a timestamp
     is not finite, if more than ``allowed`` frames are dropped (default: MAX_OUT_OF_ORDER), or
     if the frames kept are too far apart (MAX_FRAME_INTERVAL)."""
     lines = None if lines is None else list(lines)
@@ -94,8 +122,11 @@ def ordered_frames(t: np.ndarray, path: str, lines: Iterable[int] | None, name: 
         raise InputError(f"timestamp {t[k]} is not a number" + ("" if lines is not None else
                                                                  f" (frame {k + 1})"),
                          path=path, line=None if lines is None else lines[k], field=name)
-    keep = np.ones(t.size, dtype=bool)
+    keep = np.ones(t.size, dtype=bool)     # not after every earlier frame: dropped
     keep[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
+    most = _longest_increasing(t)
+    if most.sum() > keep.sum():            # a frame stamped far ahead hid the ones after it
+        keep = most
     bad = np.nonzero(~keep)[0]
     if allowed is None:
         allowed = max(MAX_OUT_OF_ORDER[0], int(MAX_OUT_OF_ORDER[1] * t.size))

@@ -239,6 +239,8 @@ def locate(frames: Frames, opts: IdentifyOptions = IdentifyOptions()) -> Located
     last window in which the search finds the surface)."""
     windows = reference_windows(frames.t - frames.t[0], opts.reference_frames, opts.start,
                                 opts.end)
+    if not windows:
+        raise IdentificationError("the recording holds no frames")
     failed = None
     for indices in windows:
         try:
