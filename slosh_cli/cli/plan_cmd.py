@@ -268,15 +268,15 @@ def plan(path_file, out, alpha_lim, rapid_path, rapid_spacing, cone, mode, metho
         from slosh_cli.cli.rapid_cmd import rapid_for_plan
 
         rapid_text = rapid_for_plan(traj, meta, path_file, rapid_path, rapid_spacing)
-    png = None
+    plot_bytes = None
     if plot_path is not None:
-        from slosh_cli.plots.plan_plot import plan_figure_png
+        from slosh_cli.plots.plan_plot import plan_figure
 
         # the unconstrained comparison: the same method without an angle limit
         ref = res if not math.isfinite(spec.alpha_lim) else run_plan(
             spec, RunOptions(mode=mode, cone=cone, method=method, alpha_lim=math.inf)).plan
-        png = plan_figure_png(res, ref, spec, title=f"{path_file} ({mode}, {cone})", path=plot_path)
-    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, png)])
+        plot_bytes = plan_figure(res, ref, spec, title=f"{path_file} ({mode}, {cone})", path=plot_path)
+    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, plot_bytes)])
     outputs.commit()
     result = summary(res, spec, mode, cone)
     result["method"] = method

@@ -100,17 +100,17 @@ def write_tilted(choice, spec, path_file: str, out: str, rapid_path, rapid_spaci
     meta["tilt_limit_deg"] = f"{math.degrees(spec.tilt_max):.9g}"
     meta["motion_end_s"] = f"{plan.motion_time:.6f}"
     csv_text = trajectory_to_csv(traj, meta)
-    rapid_text = png = None
+    rapid_text = plot_bytes = None
     if rapid_path is not None:
         from slosh_cli.cli.rapid_cmd import rapid_for_plan
 
         rapid_text = rapid_for_plan(traj, meta, path_file, rapid_path, rapid_spacing)
     if plot_path is not None:
-        from slosh_cli.plots.tilt_plot import tilt_figure_png
+        from slosh_cli.plots.tilt_plot import tilt_figure
 
-        png = tilt_figure_png(plan.t, plan.alpha_rel, plan.tilt, spec.alpha_lim,
-                              plan.motion_time, title=f"{path_file} (tilt)", path=plot_path)
-    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, png)])
+        plot_bytes = tilt_figure(plan.t, plan.alpha_rel, plan.tilt, spec.alpha_lim,
+                                 plan.motion_time, title=f"{path_file} (tilt)", path=plot_path)
+    atomic_write_all([(out, csv_text), (rapid_path, rapid_text), (plot_path, plot_bytes)])
     outputs.commit()
     deg = math.degrees
     result = {

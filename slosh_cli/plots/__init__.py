@@ -33,7 +33,7 @@ def new_figure(*args, **kwargs):
     return plt.subplots(*args, **kwargs)
 
 
-def save_png(fig, path) -> None:
+def save_figure(fig, path) -> None:
     """Save a figure atomically (PNG, or PDF/SVG by the name) and close it."""
     from slosh_cli.io.atomic import atomic_write_bytes
 

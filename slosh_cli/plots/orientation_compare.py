@@ -6,18 +6,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.plots import new_figure, save_png
+from slosh_cli.plots import new_figure, save_figure
 
 _COLORS = ("0.35", "tab:blue", "tab:green", "tab:red")
 
 
 def plot_orientations(certs: list[tuple[str, object]], path, alpha_lim: float | None,
                       title: str = "") -> None:
-    """Write the PNG.
+    """Write the figure (PNG, or the format of the name: plots.plot_format).
 
     Args:
         certs: (label, :class:`slosh_cli.core.certify.verify.Certificate`) per plan.
-        path: output PNG.
+        path: output file.
         alpha_lim: the limit, rad (None: not drawn).
     """
     fig, ax = new_figure(figsize=(9, 4.5))
@@ -36,4 +36,4 @@ def plot_orientations(certs: list[tuple[str, object]], path, alpha_lim: float | 
     ax.legend(loc="upper right", fontsize=8)
     ax.set_ylim(bottom=0)
     fig.tight_layout()
-    save_png(fig, path)
+    save_figure(fig, path)

@@ -10,8 +10,9 @@ import numpy as np
 from slosh_cli.plots import figure_bytes, new_figure
 
 
-def plan_figure_png(res, ref, spec, title: str = "", path: str = "plot.png") -> bytes:
-    """PNG bytes of the figure (the CLI writes them atomically with its other outputs)."""
+def plan_figure(res, ref, spec, title: str = "", path: str = "plot.png") -> bytes:
+    """The figure's bytes, in the format of ``path``'s name (:func:`slosh_cli.plots.plot_format`;
+    the CLI writes them atomically with its other outputs)."""
     import matplotlib.pyplot as plt
 
     fig, axes = new_figure(2, 1, figsize=(9, 7), sharex=True)

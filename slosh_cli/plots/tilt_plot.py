@@ -10,9 +10,10 @@ import numpy as np
 from slosh_cli.plots import figure_bytes, new_figure
 
 
-def tilt_figure_png(t: np.ndarray, alpha_rel: np.ndarray, tilt: np.ndarray, alpha_lim: float,
-                    motion_time: float, title: str = "", path: str = "plot.png") -> bytes:
-    """PNG bytes of the figure (the CLI writes them atomically with its other outputs)."""
+def tilt_figure(t: np.ndarray, alpha_rel: np.ndarray, tilt: np.ndarray, alpha_lim: float,
+                motion_time: float, title: str = "", path: str = "plot.png") -> bytes:
+    """The figure's bytes, in the format of ``path``'s name (:func:`slosh_cli.plots.plot_format`;
+    the CLI writes them atomically with its other outputs)."""
     fig, ax = new_figure(1, 1, figsize=(9, 4))
     ax.plot(t, np.degrees(alpha_rel), color="tab:blue", lw=1.3,
             label=f"alpha_rel, liquid to container axis (max {math.degrees(alpha_rel.max()):.2f} deg)")

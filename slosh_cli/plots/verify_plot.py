@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from slosh_cli.plots import new_figure, save_png
+from slosh_cli.plots import new_figure, save_figure
 
 
 def plot_verify(cert, path, measured=None, title: str = "") -> None:
-    """Write the verification plot as PNG.
+    """Write the verification plot (PNG, or the format of the name: plots.plot_format).
 
     Args:
         cert: a :class:`slosh_cli.core.certify.verify.Certificate`.
-        path: output PNG.
+        path: output file.
         measured: optional :class:`slosh_cli.io.alpha_csv.MeasuredAlpha` drawn on top.
     """
     fig, ax = new_figure(figsize=(9, 4.5))
@@ -37,4 +37,4 @@ def plot_verify(cert, path, measured=None, title: str = "") -> None:
     ax.legend(loc="upper right", fontsize=8)
     ax.set_ylim(bottom=0)
     fig.tight_layout()
-    save_png(fig, path)
+    save_figure(fig, path)
