@@ -142,7 +142,7 @@ def identify(recording, intrinsics_path, depth_scale, roi_text, start, end, radi
     summary = _summary(source, res, container, tank, started)
     # outputs, all after the fit succeeded (nothing is written on an error)
     if output:
-        _write_model(output, source, res, container, tank)
+        _write_model(output, source, res, summary, tank)
     if alpha_out:
         _write_alpha(alpha_out, source, res)
     _plots(plot_path, preview, Path(source.path).name, res)
@@ -241,7 +241,7 @@ def _summary(source, res, container: dict, tank: float | None, started: float) -
     }
 
 
-def _write_model(output: str, source, res, container: dict, tank: float | None) -> None:
+def _write_model(output: str, source, res, summary: dict, tank: float | None) -> None:
     from slosh_cli.core.liquid.model import LiquidModel
     from slosh_cli.io.model_file import ModelFile, write_model
 
@@ -249,10 +249,11 @@ def _write_model(output: str, source, res, container: dict, tank: float | None) 
     extra = {"identify": {"recording": str(source.path),
                           "fit_region_s": [round(fit.t_start, 4), round(fit.t_end, 4)],
                           "frames_used": res.frames_used,
-                          "frames_rejected": res.n_frames + source.out_of_order[0] - res.n_ok,
+                          "frames_rejected": summary["frames_rejected"],
                           "rms_deg": round(math.degrees(fit.rms), 5),
                           **_roi_model_entry(res.roi.info(), res.roi.rays.size),
                           "roi_source": res.roi.source}}
+    container = summary["container"]
     if container:
         extra["container"] = container
     if tank is not None:
